@@ -1,0 +1,184 @@
+"""Analytic inverse kinematics of a 6-DOF humanoid leg (hip yaw-roll-pitch, knee, ankle pitch-roll).
+
+The hip's three axes intersect at the *hip point* and the ankle's two axes at the *ankle point*,
+which is what makes the closed form possible (Kajita et al., "Introduction to Humanoid
+Robotics", §2.5): the knee angle follows from the hip-ankle distance, the ankle angles from the
+direction of the hip seen from the foot, and the hip angles from the remaining rotation.
+
+Frames: the *hip frame* has its origin at the hip point and the trunk's axes (x forward,
+y left, z up). A foot pose is the sole site's position in the hip frame and the foot's rotation
+relative to the trunk. The leg's geometry is read from the MJCF, never typed in, so the IK
+follows the model (and another robot) automatically.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from pushbench.envs.robot_spec import RobotSpec
+
+_AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
+_EXPECTED_AXES = ("z", "x", "y", "y", "y", "x")
+_TOL = 1e-9
+
+
+class IKUnreachableError(ValueError):
+    """The requested foot pose is outside the leg's workspace or its joint ranges."""
+
+
+def rot_x(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def rot_y(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0, s], [0, 1.0, 0], [-s, 0, c]])
+
+
+def rot_z(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+
+
+@dataclass(frozen=True)
+class LegGeometry:
+    """Lengths and offsets of one leg, in the trunk frame at zero joint angles."""
+
+    side: str
+    hip_point: np.ndarray  # (3,) hip point in the trunk frame
+    thigh: float  # hip point -> knee axis (m)
+    shin: float  # knee axis -> ankle point (m)
+    sole_offset: float  # ankle point -> sole site, straight down (m)
+    lower: np.ndarray  # (6,) joint range lower bounds (rad)
+    upper: np.ndarray  # (6,) joint range upper bounds (rad)
+
+    @property
+    def max_reach(self) -> float:
+        """Largest hip-to-ankle distance (straight knee)."""
+        return self.thigh + self.shin
+
+    @classmethod
+    def from_model(cls, model: mujoco.MjModel, spec: RobotSpec, side: str) -> LegGeometry:
+        """Read the leg from the compiled model; raise ``ValueError`` if it is not IK-shaped."""
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)  # qpos0: trunk at its body pos, every joint at zero
+        trunk = model.body(spec.trunk_body).id
+        r_trunk = data.xmat[trunk].reshape(3, 3)
+        p_trunk = data.xpos[trunk]
+        names = spec.leg_joints(side)
+        ids = [model.joint(n).id for n in names]
+        anchors = [r_trunk.T @ (data.xanchor[j] - p_trunk) for j in ids]
+        axes = [r_trunk.T @ data.xaxis[j] for j in ids]
+        for name, axis, want in zip(names, axes, _EXPECTED_AXES, strict=True):
+            if not np.allclose(axis, _AXES[want], atol=1e-6):
+                raise ValueError(
+                    f"leg joint {name!r} has axis {np.round(axis, 4).tolist()} at zero angles; "
+                    f"the analytic IK needs the trunk's {want} axis for this joint"
+                )
+        hip, knee, ankle = anchors[0], anchors[3], anchors[4]
+        for k, label in ((1, "hip roll"), (2, "hip pitch")):
+            if not np.allclose(anchors[k], hip, atol=1e-6):
+                raise ValueError(f"{names[k]!r} ({label}) axis does not pass through the hip point")
+        if not np.allclose(anchors[5], ankle, atol=1e-6):
+            raise ValueError(f"{names[5]!r} axis does not pass through the ankle point")
+        sole = r_trunk.T @ (data.site_xpos[model.site(spec.legs[side].sole_site).id] - p_trunk)
+        for a, b, what in ((hip, knee, "knee"), (knee, ankle, "ankle"), (ankle, sole, "sole")):
+            if not np.allclose((b - a)[:2], 0.0, atol=1e-6) or b[2] >= a[2]:
+                raise ValueError(
+                    f"the {side} {what} is not straight below the joint above it at zero angles "
+                    f"(offset {np.round(b - a, 4).tolist()}); the analytic IK needs a straight leg"
+                )
+        lower = np.array([model.jnt_range[j, 0] for j in ids])
+        upper = np.array([model.jnt_range[j, 1] for j in ids])
+        return cls(
+            side=side,
+            hip_point=hip.copy(),
+            thigh=float(hip[2] - knee[2]),
+            shin=float(knee[2] - ankle[2]),
+            sole_offset=float(ankle[2] - sole[2]),
+            lower=lower,
+            upper=upper,
+        )
+
+
+def leg_fk(geom: LegGeometry, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sole position (hip frame) and foot rotation (trunk frame) for joint angles ``q`` (6,)."""
+    r = rot_z(q[0]) @ rot_x(q[1]) @ rot_y(q[2])
+    p = r @ np.array([0.0, 0.0, -geom.thigh])
+    r = r @ rot_y(q[3])
+    p = p + r @ np.array([0.0, 0.0, -geom.shin])
+    r = r @ rot_y(q[4]) @ rot_x(q[5])
+    p = p + r @ np.array([0.0, 0.0, -geom.sole_offset])
+    return p, r
+
+
+def leg_ik(
+    geom: LegGeometry,
+    sole_pos: np.ndarray,
+    foot_rot: np.ndarray | None = None,
+    *,
+    check_limits: bool = True,
+) -> np.ndarray:
+    """Joint angles (6,) that put the sole at ``sole_pos`` (hip frame) with rotation ``foot_rot``.
+
+    ``foot_rot`` defaults to the identity (foot parallel to the trunk). The knee always bends
+    forward (positive angle). Raises :class:`IKUnreachableError` when the ankle is beyond the
+    leg's reach, too close to the hip, the hip is above the ankle plane seen from the foot, or
+    (``check_limits``) a joint would leave its range; the message says which and by how much.
+    """
+    p = np.asarray(sole_pos, dtype=float)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise ValueError(f"sole_pos must be a finite 3-vector, got {sole_pos!r}")
+    r_foot = np.eye(3) if foot_rot is None else np.asarray(foot_rot, dtype=float)
+    if r_foot.shape != (3, 3) or not np.allclose(r_foot.T @ r_foot, np.eye(3), atol=1e-6):
+        raise ValueError(f"foot_rot must be a 3x3 rotation matrix, got {foot_rot!r}")
+    a, b = geom.thigh, geom.shin
+    ankle = p + r_foot @ np.array([0.0, 0.0, geom.sole_offset])
+    # Vector from the ankle to the hip in the foot frame (Kajita's r).
+    r = r_foot.T @ (-ankle)
+    dist = float(np.linalg.norm(r))
+    if dist > a + b + _TOL:
+        raise IKUnreachableError(
+            f"{geom.side} foot target {np.round(p, 4).tolist()} needs hip-ankle distance "
+            f"{dist:.4f} m > the leg's reach {a + b:.4f} m"
+        )
+    if dist < abs(a - b) + 1e-4:
+        raise IKUnreachableError(
+            f"{geom.side} foot target {np.round(p, 4).tolist()} puts the ankle {dist:.4f} m from "
+            f"the hip: closer than the folded leg allows"
+        )
+    if r[2] <= 0.0:
+        raise IKUnreachableError(
+            f"{geom.side} foot target {np.round(p, 4).tolist()}: the hip is not above the foot's "
+            "sole plane"
+        )
+    cos_knee = np.clip((dist**2 - a**2 - b**2) / (2 * a * b), -1.0, 1.0)
+    q_knee = float(np.arccos(cos_knee))
+    # Angle between the ankle->hip line and the shin, from the triangle hip-knee-ankle.
+    alpha = float(np.arcsin(np.clip(a * np.sin(q_knee) / dist, -1.0, 1.0)))
+    q_ankle_roll = float(np.arctan2(r[1], r[2]))
+    q_ankle_pitch = float(-np.arctan2(r[0], np.hypot(r[1], r[2])) - alpha)
+    # What remains of the foot rotation belongs to the hip: R_hip = Rz Rx Ry.
+    r_hip = r_foot @ rot_x(-q_ankle_roll) @ rot_y(-(q_knee + q_ankle_pitch))
+    q_yaw = float(np.arctan2(-r_hip[0, 1], r_hip[1, 1]))
+    q_roll = float(
+        np.arctan2(r_hip[2, 1], -r_hip[0, 1] * np.sin(q_yaw) + r_hip[1, 1] * np.cos(q_yaw))
+    )
+    q_pitch = float(np.arctan2(-r_hip[2, 0], r_hip[2, 2]))
+    q = np.array([q_yaw, q_roll, q_pitch, q_knee, q_ankle_pitch, q_ankle_roll])
+    if check_limits:
+        low = q < geom.lower - 1e-9
+        high = q > geom.upper + 1e-9
+        if np.any(low | high):
+            bad = [
+                f"joint {i} = {q[i]:.3f} rad outside [{geom.lower[i]:.3f}, {geom.upper[i]:.3f}]"
+                for i in np.flatnonzero(low | high)
+            ]
+            raise IKUnreachableError(
+                f"{geom.side} foot target {np.round(p, 4).tolist()} needs " + "; ".join(bad)
+            )
+    return q

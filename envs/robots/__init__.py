@@ -1,0 +1,1 @@
+"""Robot specs: one module per robot."""
