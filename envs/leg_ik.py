@@ -13,6 +13,7 @@ follows the model (and another robot) automatically.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -127,7 +128,7 @@ def leg_ik(
 
     ``foot_rot`` defaults to the identity (foot parallel to the trunk). The knee always bends
     forward (positive angle). Raises :class:`IKUnreachableError` when the ankle is beyond the
-    leg's reach, too close to the hip, the hip is above the ankle plane seen from the foot, or
+    leg's reach, too close to the hip, the hip is below the foot's sole plane, or
     (``check_limits``) a joint would leave its range; the message says which and by how much.
     """
     p = np.asarray(sole_pos, dtype=float)
@@ -136,11 +137,24 @@ def leg_ik(
     r_foot = np.eye(3) if foot_rot is None else np.asarray(foot_rot, dtype=float)
     if r_foot.shape != (3, 3) or not np.allclose(r_foot.T @ r_foot, np.eye(3), atol=1e-6):
         raise ValueError(f"foot_rot must be a 3x3 rotation matrix, got {foot_rot!r}")
-    a, b = geom.thigh, geom.shin
-    ankle = p + r_foot @ np.array([0.0, 0.0, geom.sole_offset])
-    # Vector from the ankle to the hip in the foot frame (Kajita's r).
-    r = r_foot.T @ (-ankle)
-    dist = float(np.linalg.norm(r))
+    return solve_leg_ik(geom, p, r_foot, check_limits=check_limits)
+
+
+def solve_leg_ik(
+    geom: LegGeometry, p: np.ndarray, r_foot: np.ndarray, *, check_limits: bool = True
+) -> np.ndarray:
+    """:func:`leg_ik` without the input validation, for callers that build valid inputs.
+
+    It runs every control step for both legs, so it uses scalar ``math``; the workspace and
+    joint-limit checks stay: an unreachable pose still raises.
+    """
+    a, b, h = geom.thigh, geom.shin, geom.sole_offset
+    # Ankle point, then the vector from the ankle to the hip in the foot frame (Kajita's r).
+    ax, ay, az = p[0] + r_foot[0, 2] * h, p[1] + r_foot[1, 2] * h, p[2] + r_foot[2, 2] * h
+    rx = -(r_foot[0, 0] * ax + r_foot[1, 0] * ay + r_foot[2, 0] * az)
+    ry = -(r_foot[0, 1] * ax + r_foot[1, 1] * ay + r_foot[2, 1] * az)
+    rz = -(r_foot[0, 2] * ax + r_foot[1, 2] * ay + r_foot[2, 2] * az)
+    dist = math.sqrt(rx * rx + ry * ry + rz * rz)
     if dist > a + b + _TOL:
         raise IKUnreachableError(
             f"{geom.side} foot target {np.round(p, 4).tolist()} needs hip-ankle distance "
@@ -149,36 +163,33 @@ def leg_ik(
     if dist < abs(a - b) + 1e-4:
         raise IKUnreachableError(
             f"{geom.side} foot target {np.round(p, 4).tolist()} puts the ankle {dist:.4f} m from "
-            f"the hip: closer than the folded leg allows"
+            "the hip: closer than the folded leg allows"
         )
-    if r[2] <= 0.0:
+    if rz <= 0.0:
         raise IKUnreachableError(
             f"{geom.side} foot target {np.round(p, 4).tolist()}: the hip is not above the foot's "
             "sole plane"
         )
-    cos_knee = np.clip((dist**2 - a**2 - b**2) / (2 * a * b), -1.0, 1.0)
-    q_knee = float(np.arccos(cos_knee))
+    cos_knee = min(1.0, max(-1.0, (dist * dist - a * a - b * b) / (2 * a * b)))
+    q_knee = math.acos(cos_knee)
     # Angle between the ankle->hip line and the shin, from the triangle hip-knee-ankle.
-    alpha = float(np.arcsin(np.clip(a * np.sin(q_knee) / dist, -1.0, 1.0)))
-    q_ankle_roll = float(np.arctan2(r[1], r[2]))
-    q_ankle_pitch = float(-np.arctan2(r[0], np.hypot(r[1], r[2])) - alpha)
+    alpha = math.asin(min(1.0, a * math.sin(q_knee) / dist))
+    q_ankle_roll = math.atan2(ry, rz)
+    q_ankle_pitch = -math.atan2(rx, math.hypot(ry, rz)) - alpha
     # What remains of the foot rotation belongs to the hip: R_hip = Rz Rx Ry.
     r_hip = r_foot @ rot_x(-q_ankle_roll) @ rot_y(-(q_knee + q_ankle_pitch))
-    q_yaw = float(np.arctan2(-r_hip[0, 1], r_hip[1, 1]))
-    q_roll = float(
-        np.arctan2(r_hip[2, 1], -r_hip[0, 1] * np.sin(q_yaw) + r_hip[1, 1] * np.cos(q_yaw))
-    )
-    q_pitch = float(np.arctan2(-r_hip[2, 0], r_hip[2, 2]))
+    q_yaw = math.atan2(-r_hip[0, 1], r_hip[1, 1])
+    q_roll = math.atan2(r_hip[2, 1], -r_hip[0, 1] * math.sin(q_yaw) + r_hip[1, 1] * math.cos(q_yaw))
+    q_pitch = math.atan2(-r_hip[2, 0], r_hip[2, 2])
     q = np.array([q_yaw, q_roll, q_pitch, q_knee, q_ankle_pitch, q_ankle_roll])
     if check_limits:
-        low = q < geom.lower - 1e-9
-        high = q > geom.upper + 1e-9
-        if np.any(low | high):
-            bad = [
+        bad = (q < geom.lower - 1e-9) | (q > geom.upper + 1e-9)
+        if bad.any():
+            msg = "; ".join(
                 f"joint {i} = {q[i]:.3f} rad outside [{geom.lower[i]:.3f}, {geom.upper[i]:.3f}]"
-                for i in np.flatnonzero(low | high)
-            ]
+                for i in np.flatnonzero(bad)
+            )
             raise IKUnreachableError(
-                f"{geom.side} foot target {np.round(p, 4).tolist()} needs " + "; ".join(bad)
+                f"{geom.side} foot target {np.round(p, 4).tolist()} needs {msg}"
             )
     return q

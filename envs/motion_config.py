@@ -1,0 +1,111 @@
+"""Parameters of the open-loop motions, as data (one frozen dataclass per motion)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+CONTROL_DT = 0.01
+"""Control period (s): the paper's delta t, one IMU sample and one set of joint targets."""
+
+
+def _check_positive(obj: object, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not value > 0:
+            raise ValueError(f"{type(obj).__name__}.{name} must be > 0, got {value!r}")
+
+
+def _check_range(obj: object, name: str, low: float, high: float) -> None:
+    value = getattr(obj, name)
+    if not low <= value <= high:
+        raise ValueError(f"{type(obj).__name__}.{name} must be in [{low}, {high}], got {value!r}")
+
+
+@dataclass(frozen=True)
+class WalkConfig:
+    """The omnidirectional walk: parametric foot trajectories in the trunk frame.
+
+    The gait cycle has two steps; each leg swings for ``swing_fraction`` of the cycle, so the
+    rest is double support. The trunk sways laterally over the stance foot; a stance foot moves
+    backwards relative to the trunk at the commanded velocity, which is what carries the robot
+    forward, and the swing foot lands half a stance stride ahead of neutral.
+    """
+
+    step_frequency: float = 2.0  # gait cycles per second (two steps per cycle)
+    swing_fraction: float = 0.38  # of the cycle, per leg
+    foot_lift: float = 0.025  # m, swing foot apex height
+    lateral_sway: float = 0.009  # m, trunk sway amplitude (feet move the other way)
+    foot_spread: float = 0.01  # m, each foot outwards of the hip point (clearance)
+    leg_height: float = 0.25  # m, hip point to sole while walking (bent knees)
+    trunk_lean: float = 0.1  # rad, constant forward lean while walking
+    lean_per_vx: float = 0.15  # rad per m/s, extra lean in the walking direction
+    start_cycles: float = 1.0  # cycles to ramp sway and lift in (and out when stopping)
+    accel_limit: tuple[float, float, float] = (0.4, 0.3, 1.5)  # vx, vy (m/s^2), yaw (rad/s^2)
+    vx_range: tuple[float, float] = (-0.15, 0.25)  # m/s
+    vy_range: tuple[float, float] = (-0.08, 0.08)  # m/s
+    yaw_rate_range: tuple[float, float] = (-0.8, 0.8)  # rad/s
+
+    def __post_init__(self) -> None:
+        _check_positive(self, "step_frequency", "leg_height", "start_cycles")
+        _check_range(self, "swing_fraction", 0.05, 0.5)
+        for f in fields(self):
+            if f.name.endswith("_range"):
+                low, high = getattr(self, f.name)
+                if not low <= 0.0 <= high:
+                    raise ValueError(
+                        f"WalkConfig.{f.name} must be (min, max) with min <= 0 <= max, got "
+                        f"{(low, high)}"
+                    )
+
+    @property
+    def period(self) -> float:
+        """Gait cycle duration (s)."""
+        return 1.0 / self.step_frequency
+
+    def check_command(self, vx: float, vy: float, yaw_rate: float) -> None:
+        """Raise ``ValueError`` if a command is outside the engine's declared limits."""
+        for name, value, (low, high) in (
+            ("vx", vx, self.vx_range),
+            ("vy", vy, self.vy_range),
+            ("yaw_rate", yaw_rate, self.yaw_rate_range),
+        ):
+            if not low <= value <= high:
+                raise ValueError(
+                    f"walk command {name}={value!r} is outside the engine's limits "
+                    f"[{low}, {high}] ({'rad/s' if name == 'yaw_rate' else 'm/s'})"
+                )
+
+
+@dataclass(frozen=True)
+class KickConfig:
+    """A scripted kick: shift onto the support leg, lift, wind up, kick, return, shift back.
+
+    ``keyframes`` are (duration s, trunk shift over the support foot m, kick foot x m, kick
+    foot lift m, kick foot pitch rad, support foot roll rad); the engine interpolates them with
+    smoothstep. The support-foot roll pre-tilts the support leg against the servos' compliance
+    under the whole body's weight, so the trunk stays upright on one leg.
+    """
+
+    leg_height: float = 0.25
+    keyframes: tuple[tuple[float, float, float, float, float, float], ...] = (
+        (0.9, 0.045, 0.0, 0.0, 0.0, 0.0),  # shift the trunk over the support foot
+        (0.4, 0.058, 0.0, 0.04, 0.0, 0.04),  # lift the kicking foot
+        (0.3, 0.058, -0.04, 0.045, 0.15, 0.04),  # wind up
+        (0.15, 0.058, 0.09, 0.045, -0.1, 0.04),  # kick
+        (0.4, 0.058, 0.0, 0.04, 0.0, 0.04),  # retract
+        (0.4, 0.045, 0.0, 0.0, 0.0, 0.0),  # put the foot down
+        (1.2, 0.0, 0.0, 0.0, 0.0, 0.0),  # shift back to both feet
+    )
+
+    def __post_init__(self) -> None:
+        _check_positive(self, "leg_height")
+        for i, kf in enumerate(self.keyframes):
+            if len(kf) != 6 or not kf[0] > 0:
+                raise ValueError(
+                    f"KickConfig.keyframes[{i}] = {kf!r}: "
+                    "need (duration > 0, shift, x, lift, pitch, roll)"
+                )
+
+    @property
+    def duration(self) -> float:
+        return sum(kf[0] for kf in self.keyframes)

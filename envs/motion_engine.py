@@ -1,0 +1,280 @@
+"""Open-loop motions that keep the undisturbed robot upright: stand, omnidirectional walk, kick.
+
+The engine produces joint targets for the position servos every control period (10 ms). Leg
+targets come from foot poses through the analytic leg IK; arms and head hold the spec's nominal
+posture. Nothing here reads the robot's sensors: like the paper's motion generator, it is
+decoupled from balance control, which is what the reflex and the RL agents add on top.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from pushbench.envs.leg_ik import LegGeometry, rot_x, rot_y, rot_z, solve_leg_ik
+from pushbench.envs.motion_config import CONTROL_DT, KickConfig, WalkConfig
+from pushbench.envs.robot_spec import SIDES, RobotSpec, actuator_for_joint
+
+MOTIONS: tuple[str, ...] = ("stand", "walk", "kick")
+KICK_LEGS: tuple[str, ...] = ("left", "right")
+
+
+def smoothstep(s: float) -> float:
+    """C1-continuous 0->1 ramp on [0, 1] (zero velocity at both ends)."""
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+@dataclass
+class FootTarget:
+    """Desired sole pose relative to the trunk's walking frame (level, at the trunk origin).
+
+    ``x, y, z`` are the sole position (m); ``yaw``, ``pitch``, ``roll`` its rotation (rad),
+    applied in that order (Rz Ry Rx).
+    """
+
+    x: float
+    y: float
+    z: float
+    yaw: float = 0.0
+    pitch: float = 0.0
+    roll: float = 0.0
+
+
+class MotionEngine:
+    """Stand, walk and kick for a humanoid described by a :class:`RobotSpec`.
+
+    Usage::
+
+        engine = MotionEngine(model, spec)
+        engine.reset("walk", command=(0.1, 0.0, 0.0))
+        for _ in range(steps):
+            data.ctrl[:] = engine.step()
+            mujoco.mj_step(model, data, nstep=engine.n_substeps)
+
+    ``phase`` is the gait phase in [0, 1): the left foot swings during [0, swing_fraction),
+    the right one from 0.5. Walking starts and stops smoothly (``start_walking`` /
+    ``stop_walking``), commands are rate-limited, and ``command`` is the rate-limited one.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        spec: RobotSpec,
+        walk: WalkConfig | None = None,
+        kick: KickConfig | None = None,
+        dt: float = CONTROL_DT,
+    ) -> None:
+        if not dt > 0:
+            raise ValueError(f"dt must be > 0 s, got {dt!r}")
+        spec.validate_against(model)
+        self.model = model
+        self.spec = spec
+        self.walk_config = walk or WalkConfig()
+        self.kick_config = kick or KickConfig()
+        self.dt = dt
+        self.n_substeps = round(dt / model.opt.timestep)
+        if not math.isclose(self.n_substeps * model.opt.timestep, dt, rel_tol=1e-9):
+            raise ValueError(
+                f"control period dt={dt} s is not a whole number of physics steps "
+                f"({model.opt.timestep} s)"
+            )
+        self.legs = {side: LegGeometry.from_model(model, spec, side) for side in SIDES}
+        self._leg_act = {
+            side: np.array([actuator_for_joint(model, j) for j in spec.leg_joints(side)])
+            for side in SIDES
+        }
+        key = model.key(spec.home_key).id
+        self.home_ctrl = model.key_ctrl[key].copy()
+        for joint, angle in spec.nominal_posture.items():
+            self.home_ctrl[actuator_for_joint(model, joint)] = angle
+        self._ctrl = self.home_ctrl.copy()
+        self.reset()
+
+    # ------------------------------------------------------------------ state and commands
+    def reset(
+        self,
+        motion: str = "stand",
+        command: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        kick_leg: str = "left",
+    ) -> None:
+        """Start ``motion`` from the standing posture. ``walk`` starts already at ``command``
+        with full gait amplitude only after the start transition."""
+        if motion not in MOTIONS:
+            raise ValueError(f"motion must be one of {MOTIONS}, got {motion!r}")
+        self.time = 0.0
+        self.phase = 0.0
+        self.motion = "stand"
+        self._amplitude = 0.0
+        self._walking_requested = False
+        self._stop_countdown = 0.0
+        self._target_command = np.zeros(3)
+        self.command = np.zeros(3)
+        self._offsets = {side: np.zeros(3) for side in SIDES}  # x, y, yaw of each foot
+        self._lift_offsets = {side: np.zeros(3) for side in SIDES}
+        self._kick_t = 0.0
+        self._kick_leg = "left"
+        if motion == "walk":
+            self.start_walking(command)
+        elif motion == "kick":
+            self.start_kick(kick_leg)
+
+    def set_command(self, vx: float, vy: float, yaw_rate: float) -> None:
+        """Set the walking velocity command (m/s, m/s, rad/s); checked against the limits."""
+        self.walk_config.check_command(vx, vy, yaw_rate)
+        self._target_command = np.array([vx, vy, yaw_rate], dtype=float)
+
+    def start_walking(self, command: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+        """Begin (or keep) walking; sway and lift ramp in over ``start_cycles``."""
+        if self.motion == "kick":
+            raise ValueError("cannot start walking during a kick; wait for kick_done")
+        self.set_command(*command)
+        self.motion = "walk"
+        self._walking_requested = True
+
+    def stop_walking(self) -> None:
+        """Decelerate to zero, step in place for a cycle, ramp the gait out and stand."""
+        self._walking_requested = False
+        self._target_command = np.zeros(3)
+        self._stop_countdown = self.walk_config.period
+
+    def start_kick(self, leg: str = "left") -> None:
+        """Run the scripted kick with ``leg``; only from standing."""
+        if leg not in KICK_LEGS:
+            raise ValueError(f"kick leg must be one of {KICK_LEGS}, got {leg!r}")
+        if self.motion != "stand":
+            raise ValueError(f"a kick starts from standing, the engine is in {self.motion!r}")
+        self.motion = "kick"
+        self._kick_leg = leg
+        self._kick_t = 0.0
+
+    @property
+    def kick_done(self) -> bool:
+        return self.motion != "kick"
+
+    @property
+    def gait_amplitude(self) -> float:
+        """0 standing, 1 walking at full sway and lift; in between during transitions."""
+        return self._amplitude
+
+    # ------------------------------------------------------------------ stepping
+    def step(self) -> np.ndarray:
+        """Advance one control period and return the actuator targets (nu,)."""
+        if self.motion == "walk":
+            feet, lean = self._walk_step()
+        elif self.motion == "kick":
+            feet, lean = self._kick_step()
+        else:
+            feet, lean = self._stand_feet(self.walk_config.leg_height), 0.0
+        self.time += self.dt
+        return self.ctrl_from_feet(feet, lean)
+
+    def ctrl_from_feet(self, feet: dict[str, FootTarget], lean: float = 0.0) -> np.ndarray:
+        """Joint targets that place both feet; ``lean`` pitches the trunk forward (rad)."""
+        r_lean_t = rot_y(lean).T
+        for side in SIDES:
+            f = feet[side]
+            geom = self.legs[side]
+            r_foot = rot_z(f.yaw) @ rot_y(f.pitch) @ rot_x(f.roll)
+            sole = r_lean_t @ np.array([f.x, f.y, f.z]) - geom.hip_point
+            q = solve_leg_ik(geom, sole, r_lean_t @ r_foot)
+            self._ctrl[self._leg_act[side]] = q
+        return self._ctrl.copy()
+
+    def _stand_feet(self, leg_height: float) -> dict[str, FootTarget]:
+        feet = {}
+        for side in SIDES:
+            hip = self.legs[side].hip_point
+            sign = 1.0 if side == "left" else -1.0
+            feet[side] = FootTarget(hip[0], hip[1] + sign * self._spread(), hip[2] - leg_height)
+        return feet
+
+    def _spread(self) -> float:
+        return self.walk_config.foot_spread * self._amplitude
+
+    def _walk_step(self) -> tuple[dict[str, FootTarget], float]:
+        cfg = self.walk_config
+        dt = self.dt
+        # Rate-limit the command so feet never jump.
+        step = np.asarray(cfg.accel_limit) * dt
+        self.command += np.clip(self._target_command - self.command, -step, step)
+        # Gait amplitude: ramp in while walking is requested, out after the stop countdown.
+        ramp = dt / (cfg.start_cycles * cfg.period)
+        if self._walking_requested:
+            self._amplitude = min(1.0, self._amplitude + ramp)
+        elif np.all(self.command == 0.0):
+            if self._stop_countdown > 0.0:
+                self._stop_countdown -= dt
+            else:
+                self._amplitude = max(0.0, self._amplitude - ramp)
+        prev_phase = self.phase
+        self.phase = (self.phase + dt * cfg.step_frequency) % 1.0
+        if self._amplitude == 0.0 and not self._walking_requested:
+            if max(np.abs(o).max() for o in self._offsets.values()) < 1e-6:
+                self.motion = "stand"
+                self.phase = 0.0
+                return self._stand_feet(cfg.leg_height), 0.0
+        feet = {}
+        stance_time = (1.0 - cfg.swing_fraction) * cfg.period
+        vel = self.command  # stance feet move backwards at the body velocity
+        for side in SIDES:
+            leg_phase = (self.phase - (0.0 if side == "left" else 0.5)) % 1.0
+            prev_leg_phase = (prev_phase - (0.0 if side == "left" else 0.5)) % 1.0
+            o = self._offsets[side]
+            if leg_phase < cfg.swing_fraction:
+                if prev_leg_phase >= cfg.swing_fraction or prev_leg_phase > leg_phase:
+                    self._lift_offsets[side] = o.copy()  # lift-off: remember where we left
+                s = leg_phase / cfg.swing_fraction
+                land = vel * stance_time / 2.0
+                o[:] = self._lift_offsets[side] + (land - self._lift_offsets[side]) * smoothstep(s)
+                lift = cfg.foot_lift * self._amplitude * math.sin(math.pi * s)
+            else:
+                o -= vel * dt
+                lift = 0.0
+            hip = self.legs[side].hip_point
+            sign = 1.0 if side == "left" else -1.0
+            # Foot neutral position relative to the trunk origin, rotated by the foot's yaw so a
+            # turning step pivots about the trunk, not about the hip.
+            neutral = np.array([hip[0], hip[1] + sign * self._spread()])
+            c, s_ = math.cos(o[2]), math.sin(o[2])
+            xy = np.array([c * neutral[0] - s_ * neutral[1], s_ * neutral[0] + c * neutral[1]])
+            sway = cfg.lateral_sway * self._amplitude * math.sin(2.0 * math.pi * self.phase)
+            feet[side] = FootTarget(
+                x=xy[0] + o[0],
+                y=xy[1] + o[1] + sway,
+                z=hip[2] - cfg.leg_height + lift,
+                yaw=o[2],
+            )
+        lean = (cfg.trunk_lean + cfg.lean_per_vx * self.command[0]) * self._amplitude
+        return feet, lean
+
+    def _kick_step(self) -> tuple[dict[str, FootTarget], float]:
+        cfg = self.kick_config
+        self._kick_t += self.dt
+        t = self._kick_t
+        prev = np.zeros(5)
+        values = prev
+        for duration, *target in cfg.keyframes:
+            target = np.asarray(target)
+            if t <= duration:
+                values = prev + (target - prev) * smoothstep(t / duration)
+                break
+            t -= duration
+            prev = target
+        else:
+            self.motion = "stand"
+            values = np.zeros(5)
+        shift, x, lift, pitch, roll = values
+        kick, support = self._kick_leg, ("right" if self._kick_leg == "left" else "left")
+        toward_support = -1.0 if support == "right" else 1.0
+        feet = self._stand_feet(cfg.leg_height)
+        for side in SIDES:
+            feet[side].y -= toward_support * shift  # feet move, so the trunk goes over support
+        feet[kick].x += x
+        feet[kick].z += lift
+        feet[kick].pitch = pitch
+        feet[support].roll = toward_support * roll
+        return feet, 0.0
