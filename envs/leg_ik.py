@@ -87,12 +87,25 @@ class LegGeometry:
         if not np.allclose(anchors[5], ankle, atol=1e-6):
             raise ValueError(f"{names[5]!r} axis does not pass through the ankle point")
         sole = r_trunk.T @ (data.site_xpos[model.site(spec.legs[side].sole_site).id] - p_trunk)
-        for a, b, what in ((hip, knee, "knee"), (knee, ankle, "ankle"), (ankle, sole, "sole")):
+        sole_name = spec.legs[side].sole_site
+        for a, b, what in (
+            (hip, knee, f"knee joint {names[3]!r}"),
+            (knee, ankle, f"ankle joint {names[4]!r}"),
+            (ankle, sole, f"sole site {sole_name!r}"),
+        ):
             if not np.allclose((b - a)[:2], 0.0, atol=1e-6) or b[2] >= a[2]:
                 raise ValueError(
-                    f"the {side} {what} is not straight below the joint above it at zero angles "
+                    f"the {what} is not straight below the joint above it at zero angles "
                     f"(offset {np.round(b - a, 4).tolist()}); the analytic IK needs a straight leg"
                 )
+        # leg_fk returns the frame of the ankle-roll body; it must be the trunk's at zero angles.
+        foot_body = model.jnt_bodyid[ids[5]]
+        r_foot0 = r_trunk.T @ data.xmat[foot_body].reshape(3, 3)
+        if not np.allclose(r_foot0, np.eye(3), atol=1e-6):
+            raise ValueError(
+                f"foot body {model.body(foot_body).name!r} (carrying {names[5]!r}) is rotated "
+                "relative to the trunk at zero angles; the IK needs the foot frame aligned"
+            )
         lower = np.array([model.jnt_range[j, 0] for j in ids])
         upper = np.array([model.jnt_range[j, 1] for j in ids])
         return cls(
@@ -128,8 +141,8 @@ def leg_ik(
 
     ``foot_rot`` defaults to the identity (foot parallel to the trunk). The knee always bends
     forward (positive angle). Raises :class:`IKUnreachableError` when the ankle is beyond the
-    leg's reach, too close to the hip, the hip is below the foot's sole plane, or
-    (``check_limits``) a joint would leave its range; the message says which and by how much.
+    leg's reach, too close to the hip, or (``check_limits``) a joint would leave its range;
+    the message says which and by how much.
     """
     p = np.asarray(sole_pos, dtype=float)
     if p.shape != (3,) or not np.all(np.isfinite(p)):
@@ -165,17 +178,18 @@ def solve_leg_ik(
             f"{geom.side} foot target {np.round(p, 4).tolist()} puts the ankle {dist:.4f} m from "
             "the hip: closer than the folded leg allows"
         )
-    if rz <= 0.0:
-        raise IKUnreachableError(
-            f"{geom.side} foot target {np.round(p, 4).tolist()}: the hip is not above the foot's "
-            "sole plane"
-        )
     cos_knee = min(1.0, max(-1.0, (dist * dist - a * a - b * b) / (2 * a * b)))
     q_knee = math.acos(cos_knee)
     # Angle between the ankle->hip line and the shin, from the triangle hip-knee-ankle.
     alpha = math.asin(min(1.0, a * math.sin(q_knee) / dist))
+    # Ankle roll in [-pi/2, pi/2]; when the hip is behind the sole plane (rz < 0) the leg
+    # plane is flipped, so the pitch sees the sign of rz (Kajita et al., eq. 2.70).
     q_ankle_roll = math.atan2(ry, rz)
-    q_ankle_pitch = -math.atan2(rx, math.hypot(ry, rz)) - alpha
+    if q_ankle_roll > math.pi / 2:
+        q_ankle_roll -= math.pi
+    elif q_ankle_roll < -math.pi / 2:
+        q_ankle_roll += math.pi
+    q_ankle_pitch = -math.atan2(rx, math.copysign(math.hypot(ry, rz), rz)) - alpha
     # What remains of the foot rotation belongs to the hip: R_hip = Rz Rx Ry.
     r_hip = r_foot @ rot_x(-q_ankle_roll) @ rot_y(-(q_knee + q_ankle_pitch))
     q_yaw = math.atan2(-r_hip[0, 1], r_hip[1, 1])

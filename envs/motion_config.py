@@ -34,6 +34,7 @@ class WalkConfig:
     step_frequency: float = 2.0  # gait cycles per second (two steps per cycle)
     swing_fraction: float = 0.38  # of the cycle, per leg
     foot_lift: float = 0.025  # m, swing foot apex height
+    swing_ground_margin: float = 0.1  # of the swing, at each end, with no horizontal motion
     lateral_sway: float = 0.009  # m, trunk sway amplitude (feet move the other way)
     foot_spread: float = 0.01  # m, each foot outwards of the hip point (clearance)
     leg_height: float = 0.25  # m, hip point to sole while walking (bent knees)
@@ -48,6 +49,7 @@ class WalkConfig:
     def __post_init__(self) -> None:
         _check_positive(self, "step_frequency", "leg_height", "start_cycles")
         _check_range(self, "swing_fraction", 0.05, 0.5)
+        _check_range(self, "swing_ground_margin", 0.0, 0.4)
         for f in fields(self):
             if f.name.endswith("_range"):
                 low, high = getattr(self, f.name)

@@ -229,8 +229,11 @@ class MotionEngine:
                     self._lift_offsets[side] = o.copy()  # lift-off: remember where we left
                 s = leg_phase / cfg.swing_fraction
                 land = vel * stance_time / 2.0
-                o[:] = self._lift_offsets[side] + (land - self._lift_offsets[side]) * smoothstep(s)
-                lift = cfg.foot_lift * self._amplitude * math.sin(math.pi * s)
+                # Move horizontally while the foot is clear of the floor, not at lift-off/landing.
+                move = smoothstep((s - cfg.swing_ground_margin) / (1.0 - 2.0 * cfg.swing_ground_margin))
+                o[:] = self._lift_offsets[side] + (land - self._lift_offsets[side]) * move
+                # (1 - cos) lifts and lands with zero vertical velocity: no step in the knee's speed.
+                lift = cfg.foot_lift * self._amplitude * 0.5 * (1.0 - math.cos(2.0 * math.pi * s))
             else:
                 o -= vel * dt
                 lift = 0.0

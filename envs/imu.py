@@ -1,0 +1,591 @@
+"""IMU model: MuJoCo sensor values → integer ADC counts, plus attitude ground truth.
+
+The paper's robot (Radkhah et al., CLAWAR 2010, §2) reads a two-axis gyroscope and a
+two-axis accelerometer at the trunk through a 10-bit ADC every δt = 10 ms and runs an
+*integer* Kalman filter on the raw counts. To reproduce that pipeline the benchmark cannot
+hand the filter MuJoCo's exact floats: it needs the counts a real board would produce, with
+the defects the paper's filter and classifier exist to survive (gyro drift, accelerometer
+miscalibration as in Fig. 3, noise, saturation, quantization, dropped samples).
+
+Sensor convention (shared with ``envs/imu_calibration.py``, which the filters decode with)::
+
+    count = round(zero + sensitivity * ((1 + scale_error) * value + offset + bias + noise))
+
+saturated to ``[0, adc_max]``, returned as int32. ``value`` is MuJoCo's ``accelerometer``
+(specific force in the site frame, (0, 0, +g) at rest upright) or ``gyro`` (body rates in
+the site frame). With the ZYX (yaw-pitch-roll) convention used by
+:func:`attitude_ground_truth`, a static tilt gives ``f_x = -g sin(pitch)`` and
+``f_y = g cos(pitch) sin(roll)`` (so ``f_y = g sin(roll)`` for a pure roll), which is the
+paper's ``Φ_x = arcsin(g_y / g)``, ``Φ_y = arcsin(g_x / g)`` up to the sign of the pitch axis.
+
+Randomness: every draw comes from the ``numpy.random.Generator`` handed to
+:class:`ImuModel`, in a fixed order and a fixed number per sample regardless of which
+effects are enabled, so the same seed gives the same counts bit for bit and a faulty and a
+healthy sensor built from the same seed see the same noise (common random numbers).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.special import ndtri
+
+from .imu_calibration import ImuCalibration
+
+__all__ = [
+    "ImuModel",
+    "ImuParams",
+    "ImuSample",
+    "ImuSequence",
+    "MujocoImuReader",
+    "attitude_ground_truth",
+    "euler_rates",
+]
+
+# Nominal ADC: 10 bits referenced to the 3.3 V supply, so one count is 3.3 V / 1024.
+_ADC_COUNTS_PER_VOLT = 1024.0 / 3.3
+_G = 9.81
+# ADXL330: 300 mV/g typical (ratiometric, datasheet at Vs = 3 V) → ≈ 9.49 counts per m/s².
+_ACC_COUNTS_PER_MPS2 = 0.300 * _ADC_COUNTS_PER_VOLT / _G
+# ADXRS300: 5 mV/(°/s) typical → ≈ 88.9 counts per rad/s (≈ ±330 °/s across the ADC).
+_GYRO_COUNTS_PER_RADPS = 0.005 * _ADC_COUNTS_PER_VOLT * 180.0 / math.pi
+
+# Standard normals drawn per sample, in this order (fixed so that streams never shift):
+# [0:6] white noise (acc xyz, gyro xyz), [6:12] bias random-walk steps, [12] drop decision.
+_Z_DROP = 12
+_N_Z_SAMPLE = 13
+_N_Z_RESET = 12  # acc offset, acc scale, gyro bias, gyro scale (3 each)
+
+Vec3 = tuple[float, float, float]
+# Per-axis ImuParams fields, normalised to tuples of floats (hashable, frozen).
+_VEC_FIELDS = ("acc_offset_error_mps2", "acc_scale_error", "gyro_bias_radps", "gyro_scale_error")
+
+
+def _range_error(name: str, value: Any, allowed: str) -> ValueError:
+    return ValueError(f"ImuParams.{name}={value!r} is outside the allowed range {allowed}")
+
+
+@dataclass(frozen=True)
+class ImuParams:
+    """What the simulated IMU board really is (as opposed to what the robot believes).
+
+    Defaults model a RoboCup kid-size board of about 2010: an Analog Devices **ADXL330**
+    3-axis accelerometer and an **ADXRS300**-class rate gyro (the InvenSense IDG-300 is the
+    two-axis equivalent), both read by a 10-bit ADC referenced to 3.3 V.
+
+    Noise is given as a **per-sample standard deviation in physical units** (m/s², rad/s),
+    i.e. the datasheet noise density times √(equivalent noise bandwidth) of the sensor's
+    output filter: ADXL330 280 µg/√Hz over 50 Hz (×1.6 for a single-pole roll-off) ≈ 2.5 mg
+    ≈ 0.025 m/s² rms; ADXRS300 0.1 °/s/√Hz over 40 Hz (×1.57) ≈ 0.8 °/s ≈ 0.014 rad/s rms.
+    Calibration spreads are *residuals after a user calibration* (datasheet raw spreads are
+    far larger: ADXL330 0 g offset ±300 mV ≈ ±1 g and sensitivity ±10 %; ADXRS300 null
+    ±300 mV ≈ ±60 °/s and sensitivity ±8 %), since no team runs on uncalibrated parts.
+    Every effect can be switched off by setting its field to zero (or ``None``).
+
+    Per-axis fields (``*_offset_error_mps2``, ``*_scale_error``, ``gyro_bias_radps``) are
+    fixed, deterministic faults (e.g. the miscalibrated accelerometer of the paper's
+    Fig. 3); the matching ``*_std`` fields add a per-unit random realisation drawn at
+    :meth:`ImuModel.reset`.
+    """
+
+    # -- sampling and ADC ------------------------------------------------------------------
+    dt: float = 0.01
+    """Sample period in s (the paper's δt); scales the bias random walk."""
+    adc_bits: int = 10
+    """ADC resolution; counts span ``[0, 2**adc_bits - 1]``."""
+
+    # -- accelerometer (ADXL330) -----------------------------------------------------------
+    acc_counts_per_mps2: float = _ACC_COUNTS_PER_MPS2
+    """True nominal sensitivity, counts per m/s² (300 mV/g at 3.3 V / 1024 counts)."""
+    acc_zero_counts: float = 512.0
+    """Nominal 0 g output in counts (ratiometric Vs/2)."""
+    acc_noise_std_mps2: float = 0.025
+    """White noise, per-sample std in m/s² (≈ 0.23 counts)."""
+    acc_offset_error_mps2: Vec3 = (0.0, 0.0, 0.0)
+    """Fixed zero-offset error per axis in m/s² (Fig. 3 style miscalibration)."""
+    acc_offset_error_std_mps2: float = 0.1
+    """Random zero-offset error per unit, std in m/s² (≈ 10 mg ≈ 0.6° of tilt, 1 count)."""
+    acc_scale_error: Vec3 = (0.0, 0.0, 0.0)
+    """Fixed relative sensitivity error per axis (0.02 = reads 2 % high)."""
+    acc_scale_error_std: float = 0.01
+    """Random relative sensitivity error per unit, std (1 %)."""
+    acc_bias_random_walk: float = 0.0
+    """Accelerometer bias random walk in m/s²/√s (off by default: the ADXL330 drifts mainly
+    with temperature, which an episode does not see)."""
+    acc_full_scale_mps2: float | None = 3.6 * _G
+    """Analog clip of the sensor itself in m/s² (ADXL330 ±3.6 g typical); ``None`` = only the
+    ADC range (±5.5 g at the nominal sensitivity) limits."""
+
+    # -- gyroscope (ADXRS300 / IDG-300 class) ----------------------------------------------
+    gyro_counts_per_radps: float = _GYRO_COUNTS_PER_RADPS
+    """True nominal sensitivity, counts per rad/s (5 mV/(°/s) at 3.3 V / 1024 counts)."""
+    gyro_zero_counts: float = 512.0
+    """Nominal zero-rate output in counts."""
+    gyro_noise_std_radps: float = 0.014
+    """White noise (angle random walk), per-sample std in rad/s (≈ 1.2 counts)."""
+    gyro_bias_radps: Vec3 = (0.0, 0.0, 0.0)
+    """Fixed initial bias per axis in rad/s (a drift fault)."""
+    gyro_bias_std_radps: float = 0.01
+    """Random initial bias per unit, std in rad/s (≈ 0.6 °/s left after a start-up
+    zero-rate calibration)."""
+    gyro_bias_random_walk: float = 0.001
+    """Bias random walk (drift) in rad/s/√s: the bias std grows as this × √t
+    (≈ 0.6 °/s after 100 s, the warm-up drift of an uncompensated MEMS gyro)."""
+    gyro_scale_error: Vec3 = (0.0, 0.0, 0.0)
+    """Fixed relative sensitivity error per axis."""
+    gyro_scale_error_std: float = 0.03
+    """Random relative sensitivity error per unit, std (3 %: teams rarely calibrate gyro
+    scale, and the ADXRS300 is ±8 % off the shelf)."""
+    gyro_full_scale_radps: float | None = None
+    """Analog clip of the gyro in rad/s; ``None`` = only the ADC range (±5.76 rad/s ≈
+    ±330 °/s, about the ADXRS300's ±300 °/s rating) limits."""
+
+    # -- transport -------------------------------------------------------------------------
+    drop_probability: float = 0.0
+    """Probability that a sample is lost (bus error, missed ADC interrupt); a dropped sample
+    repeats the last delivered counts and is flagged in :attr:`ImuSample.dropped`."""
+
+    def __post_init__(self) -> None:
+        """Validate every field; the message names the field, its value and the range."""
+        for name in _VEC_FIELDS:
+            raw = getattr(self, name)
+            arr = np.asarray(raw, dtype=np.float64)
+            if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+                raise _range_error(name, raw, "(3 finite floats)")
+            if name.endswith("scale_error") and np.any(arr <= -1.0):
+                raise _range_error(name, raw, "(-1, inf) per axis")
+            object.__setattr__(self, name, tuple(float(v) for v in arr))
+
+        if not isinstance(self.adc_bits, (int, np.integer)) or not 1 <= self.adc_bits <= 30:
+            raise _range_error("adc_bits", self.adc_bits, "integer in [1, 30]")
+        self._check("dt", self.dt, positive=True)
+        for name in ("acc_counts_per_mps2", "gyro_counts_per_radps"):
+            self._check(name, getattr(self, name), positive=True)
+        for name in ("acc_zero_counts", "gyro_zero_counts"):
+            value = getattr(self, name)
+            if not _is_real(value) or not 0.0 <= value <= self.adc_max:
+                raise _range_error(name, value, f"[0, adc_max={self.adc_max}]")
+        for name in (
+            "acc_noise_std_mps2",
+            "acc_offset_error_std_mps2",
+            "acc_scale_error_std",
+            "acc_bias_random_walk",
+            "gyro_noise_std_radps",
+            "gyro_bias_std_radps",
+            "gyro_bias_random_walk",
+            "gyro_scale_error_std",
+        ):
+            self._check(name, getattr(self, name), positive=False)
+        for name in ("acc_full_scale_mps2", "gyro_full_scale_radps"):
+            value = getattr(self, name)
+            if value is not None:
+                self._check(name, value, positive=True, allowed="None or (0, inf)")
+        p = self.drop_probability
+        if not _is_real(p) or not 0.0 <= p <= 1.0:
+            raise _range_error("drop_probability", p, "[0, 1]")
+
+    @staticmethod
+    def _check(name: str, value: Any, *, positive: bool, allowed: str | None = None) -> None:
+        ok = _is_real(value) and math.isfinite(value) and (value > 0 if positive else value >= 0)
+        if not ok:
+            raise _range_error(name, value, allowed or ("(0, inf)" if positive else "[0, inf)"))
+
+    @property
+    def adc_max(self) -> int:
+        """Largest ADC count (1023 for 10 bits)."""
+        return (1 << int(self.adc_bits)) - 1
+
+    @classmethod
+    def ideal(cls, **overrides: Any) -> ImuParams:
+        """Nominal sensitivities and offsets with every noise, error and fault off.
+
+        Used by tests and as a "perfect sensor" ablation: counts are then exactly
+        ``round(zero + sensitivity * value)`` within the ADC range.
+        """
+        off = dict(
+            acc_noise_std_mps2=0.0,
+            acc_offset_error_std_mps2=0.0,
+            acc_scale_error_std=0.0,
+            acc_bias_random_walk=0.0,
+            acc_full_scale_mps2=None,
+            gyro_noise_std_radps=0.0,
+            gyro_bias_std_radps=0.0,
+            gyro_bias_random_walk=0.0,
+            gyro_scale_error_std=0.0,
+            gyro_full_scale_radps=None,
+            drop_probability=0.0,
+        )
+        off.update(overrides)
+        return cls(**off)
+
+    def nominal_calibration(self) -> ImuCalibration:
+        """The calibration a robot built with these parts believes in (datasheet values).
+
+        The filter consumes counts through this, so the filter's zero and sensitivity are
+        the *nominal* ones while :class:`ImuModel` adds the unit's real errors: that
+        difference is exactly the miscalibration the paper's adaptive neutral copes with.
+        """
+        return ImuCalibration(
+            acc_zero=self.acc_zero_counts,
+            acc_counts_per_mps2=self.acc_counts_per_mps2,
+            gyro_zero=self.gyro_zero_counts,
+            gyro_counts_per_radps=self.gyro_counts_per_radps,
+            adc_max=self.adc_max,
+            g=_G,
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dict of the public fields (for logging episode metadata)."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.init}
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+
+
+# eq=False: numpy arrays have no boolean equality; compare the fields.
+@dataclass(frozen=True, slots=True, eq=False)
+class ImuSample:
+    """One IMU reading as the microcontroller sees it.
+
+    ``acc_counts`` and ``gyro_counts`` are int32 arrays of shape (3,) (x, y, z).
+    ``dropped``: the sample was lost and the counts repeat the previous delivered ones
+    (ground truth for ``info``; whether the policy may see it is the env's choice).
+    ``saturated``: at least one axis hit the sensor's analog clip or the ADC rails.
+    """
+
+    acc_counts: NDArray[np.int32]
+    gyro_counts: NDArray[np.int32]
+    dropped: bool
+    saturated: bool
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ImuSequence:
+    """N consecutive readings from :meth:`ImuModel.sample_sequence` (arrays (N, 3), (N,))."""
+
+    acc_counts: NDArray[np.int32]
+    gyro_counts: NDArray[np.int32]
+    dropped: NDArray[np.bool_]
+    saturated: NDArray[np.bool_]
+
+
+class ImuModel:
+    """Stateful IMU board: per-unit miscalibration, drifting gyro bias, last sample held.
+
+    Call :meth:`reset` at every episode start (the constructor does it once) with the
+    episode's generator; then :meth:`sample` once per control step.
+
+    The six channels (acc x, y, z, gyro x, y, z) share one code path. :meth:`sample` works
+    on Python floats (a 6-element numpy pipeline costs ~2–3× more in call overhead, and it
+    runs every 10 ms step); :meth:`sample_sequence` is the numpy twin. Both evaluate the
+    same IEEE operations in the same order, so they agree bit for bit (a test checks it).
+    """
+
+    def __init__(self, params: ImuParams, rng: np.random.Generator) -> None:
+        self.params = params
+        p = params
+        zero = [float(p.acc_zero_counts)] * 3 + [float(p.gyro_zero_counts)] * 3
+        sens = [float(p.acc_counts_per_mps2)] * 3 + [float(p.gyro_counts_per_radps)] * 3
+        sqrt_dt = math.sqrt(p.dt)
+        walk = [float(p.acc_bias_random_walk) * sqrt_dt] * 3
+        walk += [float(p.gyro_bias_random_walk) * sqrt_dt] * 3
+        self._zero, self._sens, self._walk = zero, sens, walk
+        self._noise = [float(p.acc_noise_std_mps2)] * 3 + [float(p.gyro_noise_std_radps)] * 3
+        # Delivered counts lie in [lo, hi]: the ADC rails, narrowed by the sensor's analog
+        # clip where it has one. Clipping the rounded count to rounded bounds equals
+        # rounding the clipped signal, because rounding is monotone.
+        fs = [p.acc_full_scale_mps2] * 3 + [p.gyro_full_scale_radps] * 3
+        self._lo = [
+            0 if f is None else max(0, round(z - s * f))
+            for z, s, f in zip(zero, sens, fs, strict=True)
+        ]
+        self._hi = [
+            p.adc_max if f is None else min(p.adc_max, round(z + s * f))
+            for z, s, f in zip(zero, sens, fs, strict=True)
+        ]
+        self._np = {
+            k: np.array(getattr(self, "_" + k))
+            for k in ("zero", "sens", "walk", "noise", "lo", "hi")
+        }
+        # A standard normal below Φ⁻¹(p) has probability p: the drop decision then uses the
+        # same normal stream as everything else, which keeps batched and per-step sampling
+        # bit-identical (numpy fills an (N, 13) array exactly like N fills of 13).
+        self._drop_threshold = float(ndtri(p.drop_probability))
+        self.reset(rng)
+
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        """Draw this unit's miscalibration and initial bias; forget the held sample.
+
+        ``rng=None`` keeps the current generator (continues its stream).
+        """
+        if rng is not None:
+            if not isinstance(rng, np.random.Generator):
+                raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng)!r}")
+            self._rng = rng
+        p = self.params
+        z = self._rng.standard_normal(_N_Z_RESET)
+        acc_offset = np.asarray(p.acc_offset_error_mps2) + p.acc_offset_error_std_mps2 * z[0:3]
+        acc_scale = np.asarray(p.acc_scale_error) + p.acc_scale_error_std * z[3:6]
+        gyro_bias = np.asarray(p.gyro_bias_radps) + p.gyro_bias_std_radps * z[6:9]
+        gyro_scale = np.asarray(p.gyro_scale_error) + p.gyro_scale_error_std * z[9:12]
+        # A many-σ random scale error could flip a sensor's sign; no real part does that.
+        self._gain: list[float] = np.maximum(
+            1.0 + np.concatenate([acc_scale, gyro_scale]), 1e-3
+        ).tolist()
+        # Fixed per-unit offset (acc only) and the drifting part (acc walk, gyro bias).
+        self._offset: list[float] = [*acc_offset.tolist(), 0.0, 0.0, 0.0]
+        self._bias: list[float] = [0.0, 0.0, 0.0, *gyro_bias.tolist()]
+        self._last: ImuSample | None = None
+
+    # -- read-only views of the realisation (ground truth for analysis, not for the policy)
+    @property
+    def acc_offset_error_mps2(self) -> NDArray[np.float64]:
+        """This unit's accelerometer zero-offset error plus its drift so far, m/s²."""
+        return np.add(self._offset[:3], self._bias[:3])
+
+    @property
+    def acc_scale_error(self) -> NDArray[np.float64]:
+        """This unit's relative accelerometer sensitivity error per axis."""
+        return np.subtract(self._gain[:3], 1.0)
+
+    @property
+    def gyro_bias_radps(self) -> NDArray[np.float64]:
+        """Current true gyro bias (initial bias + random walk so far), rad/s."""
+        return np.array(self._bias[3:])
+
+    @property
+    def gyro_scale_error(self) -> NDArray[np.float64]:
+        """This unit's relative gyro sensitivity error per axis."""
+        return np.subtract(self._gain[3:], 1.0)
+
+    # -- sampling --------------------------------------------------------------------------
+    @staticmethod
+    def _stack_inputs(acc_si: ArrayLike, gyro_si: ArrayLike, ndim: int) -> NDArray[np.float64]:
+        acc = np.asarray(acc_si, dtype=np.float64)
+        gyro = np.asarray(gyro_si, dtype=np.float64)
+        shape = "(3,)" if ndim == 1 else "(N, 3)"
+        for name, arr in (("acc_si", acc), ("gyro_si", gyro)):
+            if arr.ndim != ndim or arr.shape[-1] != 3:
+                raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
+        if acc.shape != gyro.shape:
+            raise ValueError(f"acc_si {acc.shape} and gyro_si {gyro.shape} differ in length")
+        x = np.concatenate((acc, gyro), axis=-1)
+        # NaN has no count; a diverged simulation must be caught, not digitised.
+        if np.isnan(x).any():
+            raise ValueError(
+                f"sensor input contains NaN (diverged physics?): acc={acc!r}, gyro={gyro!r}"
+            )
+        return x
+
+    def sample(self, acc_si: ArrayLike, gyro_si: ArrayLike) -> ImuSample:
+        """Digitise one reading: specific force (m/s², site frame) and body rates (rad/s).
+
+        Time advances by ``params.dt`` per call (bias random walk), dropped or not.
+        """
+        acc = np.asarray(acc_si, dtype=np.float64)
+        gyro = np.asarray(gyro_si, dtype=np.float64)
+        if acc.shape != (3,) or gyro.shape != (3,):
+            self._stack_inputs(acc, gyro, 1)  # raises, saying what is wrong
+        x = acc.tolist() + gyro.tolist()
+        if any(map(math.isnan, x)):
+            self._stack_inputs(acc, gyro, 1)
+        z = self._rng.standard_normal(_N_Z_SAMPLE).tolist()
+        self._bias = bias = [
+            b + w * s for b, w, s in zip(self._bias, self._walk, z[6:12], strict=True)
+        ]
+        # The first sample after reset has nothing to repeat, so it is never dropped.
+        last = self._last
+        if last is not None and z[_Z_DROP] < self._drop_threshold:
+            return ImuSample(last.acc_counts.copy(), last.gyro_counts.copy(), True, last.saturated)
+        counts = []
+        saturated = False
+        channels = zip(
+            self._gain, x, self._offset, bias, self._noise, z[:6], self._zero, self._sens,
+            self._lo, self._hi, strict=True,
+        )  # fmt: skip
+        for gain, xi, off, b, noise, zi, zero, sens, lo, hi in channels:
+            # Same expression, same order as the numpy twin in sample_sequence().
+            analog = zero + sens * (gain * xi + off + b + noise * zi)
+            if math.isinf(analog):  # cannot be rounded, but rails like any large value
+                c, saturated = (hi if analog > 0 else lo), True
+            else:
+                c = round(analog)  # half to even, like np.rint
+                if c < lo or c > hi:  # clip before the int32 cast: rail, never wrap
+                    c, saturated = (lo if c < lo else hi), True
+            counts.append(c)
+        acc_c = np.array(counts[:3], dtype=np.int32)
+        gyro_c = np.array(counts[3:], dtype=np.int32)
+        # Hold a private copy: the caller may modify the arrays it was given.
+        self._last = ImuSample(acc_c.copy(), gyro_c.copy(), False, saturated)
+        return ImuSample(acc_c, gyro_c, False, saturated)
+
+    def sample_sequence(self, acc_si: ArrayLike, gyro_si: ArrayLike) -> ImuSequence:
+        """Digitise N consecutive readings ((N, 3) each) at once.
+
+        Bit-identical to N calls of :meth:`sample` (same draws, same state afterwards);
+        meant for offline signals and Monte Carlo studies.
+        """
+        x = self._stack_inputs(acc_si, gyro_si, 2)
+        n = x.shape[0]
+        if n == 0:
+            empty = np.zeros((0, 3), dtype=np.int32)
+            return ImuSequence(empty, empty.copy(), np.zeros(0, bool), np.zeros(0, bool))
+        c = self._np
+        z = self._rng.standard_normal((n, _N_Z_SAMPLE))
+        # cumsum over [previous bias; steps] adds in the same order as the per-step loop.
+        bias = np.cumsum(np.vstack([self._bias, c["walk"] * z[:, 6:12]]), axis=0)[1:]
+        sig = np.asarray(self._gain) * x + np.asarray(self._offset) + bias + c["noise"] * z[:, :6]
+        counts = np.rint(c["zero"] + c["sens"] * sig)  # np.rint: half to even, like round()
+        saturated = ((counts < c["lo"]) | (counts > c["hi"])).any(axis=1)
+        counts = np.minimum(np.maximum(counts, c["lo"]), c["hi"]).astype(np.int32)
+        dropped = z[:, _Z_DROP] < self._drop_threshold
+        if self._last is None:
+            dropped[0] = False
+        if dropped.any():
+            # Forward-fill each dropped row from the last delivered one; leading drops get
+            # index -1, which after the append below is the sample held from before.
+            idx = np.where(dropped, -1, np.arange(n))
+            np.maximum.accumulate(idx, out=idx)
+            if idx[0] < 0 and self._last is not None:
+                held = np.concatenate([self._last.acc_counts, self._last.gyro_counts])
+                counts = np.vstack([counts, held])
+                saturated = np.append(saturated, self._last.saturated)
+            counts, saturated = counts[idx], saturated[idx]
+        self._bias = bias[-1].tolist()
+        last = counts[-1]
+        self._last = ImuSample(last[:3].copy(), last[3:].copy(), False, bool(saturated[-1]))
+        return ImuSequence(counts[:, :3], counts[:, 3:], dropped, saturated)
+
+
+class MujocoImuReader:
+    """Reads one accelerometer and one gyro sensor of a compiled MuJoCo model.
+
+    Addresses are resolved once, so :meth:`read` is two slices (it runs every 10 ms step).
+    Names come from the robot spec, never from here, so any MJCF humanoid plugs in.
+    Note that MuJoCo's own sensor ``noise`` attribute is ignored by the simulator and a
+    sensor ``cutoff`` clips the value before this model sees it; leave both unset and let
+    :class:`ImuParams` own noise and saturation.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        *,
+        accelerometer: str,
+        gyro: str,
+        site: str | None = None,
+    ) -> None:
+        self._acc_adr = self._resolve(model, accelerometer, mujoco.mjtSensor.mjSENS_ACCELEROMETER)
+        self._gyro_adr = self._resolve(model, gyro, mujoco.mjtSensor.mjSENS_GYRO)
+        acc_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, accelerometer)
+        gyro_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, gyro)
+        acc_site = int(model.sensor_objid[acc_id])
+        gyro_site = int(model.sensor_objid[gyro_id])
+        if site is None:
+            site_id = acc_site
+        else:
+            site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
+            if site_id < 0:
+                names = _names(model, mujoco.mjtObj.mjOBJ_SITE, model.nsite)
+                raise ValueError(f"site {site!r} not in the model; available sites: {names}")
+        # The filter's accelerometer/gyro relations hold in one frame only.
+        if acc_site != site_id or gyro_site != site_id:
+            site_name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, site_id)
+            raise ValueError(
+                f"accelerometer {accelerometer!r} and gyro {gyro!r} must both sit on site "
+                f"{site_name!r}; they are on "
+                f"{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, acc_site)!r} and "
+                f"{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, gyro_site)!r}"
+            )
+        self.site_id: int = int(site_id)
+        self.site_name: str = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, site_id)
+
+    @classmethod
+    def from_spec(cls, model: mujoco.MjModel, spec: Any) -> MujocoImuReader:
+        """Reader for a robot spec with ``accelerometer``, ``gyro`` and ``imu_site`` names."""
+        return cls(model, accelerometer=spec.accelerometer, gyro=spec.gyro, site=spec.imu_site)
+
+    @staticmethod
+    def _resolve(model: mujoco.MjModel, name: str, kind: mujoco.mjtSensor) -> int:
+        sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+        same_kind = [
+            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, i)
+            for i in range(model.nsensor)
+            if model.sensor_type[i] == kind
+        ]
+        if sid < 0:
+            raise ValueError(
+                f"sensor {name!r} not in the model; available {kind.name} sensors: {same_kind}; "
+                f"all sensors: {_names(model, mujoco.mjtObj.mjOBJ_SENSOR, model.nsensor)}"
+            )
+        if model.sensor_type[sid] != kind:
+            actual = mujoco.mjtSensor(int(model.sensor_type[sid])).name
+            raise ValueError(
+                f"sensor {name!r} is {actual}, expected {kind.name}; "
+                f"available {kind.name} sensors: {same_kind}"
+            )
+        if model.sensor_objtype[sid] != mujoco.mjtObj.mjOBJ_SITE or model.sensor_dim[sid] != 3:
+            raise ValueError(f"sensor {name!r} must be a 3-axis sensor attached to a site")
+        return int(model.sensor_adr[sid])
+
+    def read(self, data: mujoco.MjData) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(specific force m/s², body rates rad/s), both in the site frame, as copies.
+
+        Copies, because ``data.sensordata`` is overwritten by the next step. After
+        ``mj_step`` (Euler or implicit integrator) the values belong to the state at the
+        *start* of that step, as do
+        ``site_xmat`` and ``cvel``, so :func:`attitude_ground_truth` on the same ``data``
+        describes the same instant.
+        """
+        sd = data.sensordata
+        a, g = self._acc_adr, self._gyro_adr
+        return sd[a : a + 3].copy(), sd[g : g + 3].copy()
+
+
+def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, n: int) -> list[str]:
+    return [mujoco.mj_id2name(model, obj, i) or f"<unnamed {i}>" for i in range(n)]
+
+
+def attitude_ground_truth(
+    model: mujoco.MjModel, data: mujoco.MjData, site_id: int
+) -> tuple[float, float, float, float]:
+    """True (roll, pitch, roll_rate, pitch_rate) of the IMU site, from MuJoCo's state.
+
+    Angles: ZYX (yaw-pitch-roll, intrinsic) Euler angles of the site frame, R = Rz·Ry·Rx,
+    so roll = atan2(R[2,1], R[2,2]) and pitch = -asin(R[2,0]). They are independent of yaw
+    and match the accelerometer at rest: f = g·R[2,:] gives f_x = -g sin(pitch),
+    f_y = g cos(pitch) sin(roll).
+
+    Rates: the site's angular velocity in its own frame (x → ``roll_rate``, y →
+    ``pitch_rate``), i.e. what an ideal gyro reads. The benchmark calls these the rates
+    because the paper's filter state ω is the gyro rate and its classifier weighs
+    L = α_Φ·Φ + α_ω·ω with that ω; the Euler-angle derivatives differ by O(tilt · other
+    rates) (see :func:`euler_rates`) and would make a perfect filter look wrong.
+    """
+    if not 0 <= site_id < model.nsite:
+        raise ValueError(f"site_id={site_id} is outside the allowed range [0, {model.nsite})")
+    r = data.site_xmat[site_id]  # row-major 3x3: r[6], r[7], r[8] is the third row
+    roll = math.atan2(r[7], r[8])
+    pitch = -math.asin(min(1.0, max(-1.0, r[6])))  # clamp: rounding can leave |r| > 1
+    vel = np.empty(6)
+    mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site_id, vel, 1)
+    return roll, pitch, float(vel[0]), float(vel[1])
+
+
+def euler_rates(roll: float, pitch: float, body_rates: ArrayLike) -> tuple[float, float]:
+    """d(roll)/dt and d(pitch)/dt (ZYX) from body rates (ω_x, ω_y, ω_z) in the site frame.
+
+    For comparing with finite differences of the angles; the benchmark's ``roll_rate`` /
+    ``pitch_rate`` are the body rates themselves (see :func:`attitude_ground_truth`).
+    """
+    wx, wy, wz = (float(v) for v in np.asarray(body_rates, dtype=np.float64))
+    sr, cr = math.sin(roll), math.cos(roll)
+    droll = wx + math.tan(pitch) * (sr * wy + cr * wz)
+    dpitch = cr * wy - sr * wz
+    return droll, dpitch

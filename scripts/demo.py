@@ -1,0 +1,86 @@
+"""A scripted demo episode: the robot stands, walks, turns, stops and kicks; prints what happened.
+
+Until the evaluation suites exist this is the quick start's main job. It uses only the motion
+engine (no disturbances, no reflex), so it shows the undisturbed robot the benchmark builds on.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from pushbench.envs.simulation import HumanoidSim
+
+# (start time s, action, argument)
+SCRIPT: tuple[tuple[float, str, object], ...] = (
+    (1.0, "walk", (0.15, 0.0, 0.0)),
+    (6.0, "walk", (0.05, 0.0, 0.4)),
+    (10.0, "stop", None),
+    (13.0, "kick", "right"),
+    (18.0, "walk", (-0.08, 0.03, 0.0)),
+    (22.0, "stop", None),
+)
+
+
+def run_demo(seed: int = 0, duration: float = 26.0, verbose: bool = True) -> dict[str, object]:
+    """Run the script; return a summary (distance, heading change, fall, events)."""
+    sim = HumanoidSim()
+    sim.reset(np.random.default_rng(seed), motion="stand")
+    engine = sim.engine
+    pending = list(SCRIPT)
+    events: list[str] = []
+    start_xy = sim.data.qpos[:2].copy()
+    fell = None
+    for i in range(round(duration / sim.control_dt)):
+        t = i * sim.control_dt
+        while pending and t >= pending[0][0]:
+            _, action, arg = pending.pop(0)
+            if action == "walk":
+                if engine.motion == "walk":
+                    engine.set_command(*arg)
+                else:
+                    engine.start_walking(arg)
+            elif action == "stop":
+                engine.stop_walking()
+            elif action == "kick":
+                engine.start_kick(arg)
+            events.append(f"t={t:5.2f} s  {action} {arg if arg is not None else ''}".rstrip())
+            if verbose:
+                print(
+                    events[-1], f"(trunk at x={sim.data.qpos[0]:+.3f} y={sim.data.qpos[1]:+.3f} m)"
+                )
+        sim.step()
+        cause = sim.fall_cause()
+        if cause:
+            fell = (sim.time, cause)
+            break
+    r = sim.data.xmat[sim.model.body(sim.spec.trunk_body).id].reshape(3, 3)
+    summary = {
+        "seed": seed,
+        "simulated_s": round(sim.time, 2),
+        "fell": fell,
+        "displacement_m": np.round(sim.data.qpos[:2] - start_xy, 3).tolist(),
+        "heading_deg": round(float(np.degrees(np.arctan2(r[1, 0], r[0, 0]))), 1),
+        "final_motion": engine.motion,
+        "events": events,
+    }
+    if verbose:
+        status = f"FELL at {fell[0]:.2f} s ({fell[1]})" if fell else "stayed up"
+        print(
+            f"\n{summary['simulated_s']} s simulated, robot {status}; displacement "
+            f"{summary['displacement_m']} m, heading {summary['heading_deg']} deg, "
+            f"final motion {engine.motion!r}"
+        )
+    return summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="pushbench demo", description=__doc__.split("\n")[0])
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--duration", type=float, default=26.0)
+    args = parser.parse_args(argv)
+    if args.duration <= 0:
+        parser.error(f"--duration must be > 0 s, got {args.duration}")
+    summary = run_demo(args.seed, args.duration)
+    return 1 if summary["fell"] else 0
