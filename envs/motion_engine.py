@@ -230,9 +230,10 @@ class MotionEngine:
                 s = leg_phase / cfg.swing_fraction
                 land = vel * stance_time / 2.0
                 # Move horizontally while the foot is clear of the floor, not at lift-off/landing.
-                move = smoothstep((s - cfg.swing_ground_margin) / (1.0 - 2.0 * cfg.swing_ground_margin))
+                margin = cfg.swing_ground_margin
+                move = smoothstep((s - margin) / (1.0 - 2.0 * margin))
                 o[:] = self._lift_offsets[side] + (land - self._lift_offsets[side]) * move
-                # (1 - cos) lifts and lands with zero vertical velocity: no step in the knee's speed.
+                # (1 - cos) lifts and lands at zero vertical speed: no step in the knee's velocity.
                 lift = cfg.foot_lift * self._amplitude * 0.5 * (1.0 - math.cos(2.0 * math.pi * s))
             else:
                 o -= vel * dt

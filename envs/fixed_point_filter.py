@@ -1,0 +1,571 @@
+"""The paper's integer Kalman filter (Radkhah et al., CLAWAR 2010, §2.3), batched over robots.
+
+Per axis (0 = roll, 1 = pitch) the state ``(Φ, ω)`` is kept as the integers
+``(f_ω·f_dt·Φ)`` and ``(f_ω·f_dt·ω)`` and updated every δt from raw ADC counts::
+
+    predict   (f_ω f_dt Φ⁻) = (f_ω f_dt Φ) + (f_ω f_dt ω) / f_dt        ω⁻ = ω
+    measure   (f_a z_Φ) = ∓ Δacc   (arcsin x ≈ x)                (f_ω z_ω) = Δgyro · 2^s
+    correct   x = x⁻ + K [ (f_a z_Φ)·(f_ω f_dt / f_a) − Φ⁻ ,  (f_ω z_ω)·f_dt − ω⁻ ]
+
+Scale factors (the paper's accuracy/overflow compromise)
+--------------------------------------------------------
+* ``f_a`` = accelerometer counts per radian (small angle) = ``acc_counts_per_mps2·g`` ≈ 93.1
+  and the gyro sensitivity ≈ 88.9 counts per rad/s are fixed by the sensor: the raw counts
+  *are* the scaled measurements, no multiply is needed to read them.
+* ``f_dt = 1/δt`` = 100 /s is forced by the predict step, which adds ``ω·δt`` with one
+  integer division by ``f_dt`` (so ``1/δt`` must be an integer).
+* ``f_ω = 2^s`` × gyro sensitivity, i.e. ``(f_ω z_ω)`` is the raw gyro count shifted left by
+  ``s = state_shift`` bits — the free choice. The state unit is ``S = f_ω·f_dt``. Accuracy
+  wants ``s`` large: every correction ``K11·y_Φ`` rounds to 0 while ``|y_Φ| < 1/(2 K11)``
+  ≈ 25 counts, a dead band of ±25/S that the state can stall in, ±0.16° at ``s = 0`` (the
+  paper's literal form). Overflow wants ``s`` small: every intermediate grows as ``2^s``, and
+  for the q15 gain the product ``K·y`` must fit int32, so gain bits ``b`` and state bits trade
+  one for one (``b + s = 14`` here). Default ``s = 4``: dead band and worst-case rounding
+  error 0.01° and 0.02° (``S`` ≈ 142 232 counts per rad), worst case 2.2e6 for the paper form
+  (a thousandth of int32) and ``b = 10`` for q15 (``K11`` quantised by 1.6 %, a 1.6 % change of
+  the ≈ 0.5 s accelerometer time constant; the ≈ 1e-4 cross gains quantise to 0, which changes
+  the angle by far less than one sensor count).
+* The only real constants are ``c = f_ω f_dt / f_a`` ≈ 1528 (accelerometer count → state
+  unit) and ``K``. ``gain="paper"`` keeps both real as the paper does ("partially ∈ ℝ due to
+  K"): ``c·Δacc`` and ``K11·y_Φ + K12·y_ω`` are formed in float64 and rounded to the nearest
+  integer (one rounding per result). ``gain="q15"`` is microcontroller-ready: ``c`` and ``K``
+  become integers ``round(c·2^bc)`` and ``round(K·2^b)``, multiplied in int32 and brought back
+  by a rounding shift ``(v + 2^(b-1)) >> b``; ``b`` and ``bc`` are 15 (Q15) unless the worst
+  case below does not fit int32, then the largest that does (``b = 10``, ``bc = 11`` by default;
+  ``gain_frac_bits`` forces ``b`` and is refused if it could overflow).
+
+Overflow argument (worst case from the declared ADC range)
+----------------------------------------------------------
+Inputs are validated to ``[0, adc_max]``, so the zero-subtracted counts satisfy
+``|Δacc| ≤ A = max(zero, adc_max − zero)`` (512 by default) and ``|Δgyro| ≤ W`` (512).
+Measurements in state units: ``|m_Φ| ≤ c·A + ½`` (7.8e5) and ``|m_ω| = 2^s f_dt W``
+(8.2e5). Every rounding (``ω/f_dt``, ``c·Δacc``, ``K·y``) is to nearest, error ≤ ½, so the
+integer filter is the linear system ``x⁺ = F x + u`` with ``F = (I − K)A`` and
+``|u| ≤ ū = |K| m̄ + ½|(I−K)e₁| + ½`` (componentwise). A steady-state Kalman filter has
+``ρ(F) < 1``, so for *every* input sequence and every step
+``|x_k| ≤ Σ_j |F^j| ū + sup_j ‖F^j‖∞ · |x_0|`` with ``|x_0| ≤ S·π/2`` (``reset``) — the ℓ1
+norm of the impulse response, computed at construction with a rigorous geometric tail
+(:func:`closed_loop_sums`). Defaults: ``|Φ-state| ≤ 1.4e6``, ``|ω-state| ≤ 1.05e6``, prior
+1.4e6, innovations ≤ 2.2e6 and 1.9e6, corrections ≤ 1.9e6; q15 accumulators
+``|K_q,i1 y_Φ| + |K_q,i2 y_ω| + 2^(b-1) ≤ 1.9e9`` and ``Δacc·c_q + 2^(bc-1) ≤ 1.6e9`` — all
+below ``2³¹ − 1`` ≈ 2.1e9 (at ``s = 0`` a Q15 gain would reach 3.8e9, hence the rule). The
+filter computes every bound (:attr:`FixedPointKalmanFilter.worst_case`) and refuses to
+construct if any exceeds int32, so int32 arithmetic can never wrap on validated input;
+inputs outside the declared range raise ``ValueError`` before any arithmetic.
+``checked=True`` reruns the same arithmetic in int64, records the largest |value| of every
+intermediate (:attr:`~FixedPointKalmanFilter.max_abs_seen`) and raises ``OverflowError`` if
+one ever leaves int32 — bit-identical to the int32 path whenever it does not.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, Literal, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .imu_calibration import ImuCalibration, tilt_and_rate_counts
+from .kalman_gain import DEFAULT_DT, DEFAULT_Q, DEFAULT_R, attitude_gain
+
+__all__ = [
+    "INT32_MAX",
+    "FilterOutput",
+    "FixedPointKalmanFilter",
+    "FixedPointState",
+    "GainForm",
+    "ImuCalibration",
+    "check_batch_size",
+    "check_initial_angle",
+    "closed_loop_sums",
+    "fdt_from_dt",
+    "gain_for",
+]
+
+INT32_MAX = int(np.iinfo(np.int32).max)
+GainForm = Literal["paper", "q15"]
+_MAX_FRAC_BITS = 15
+DEFAULT_STATE_SHIFT = 4
+# Margin for the float64 evaluation of the bounds and of the paper form's float products.
+_BOUND_MARGIN = 1.0 + 1e-9
+
+
+class FilterOutput(NamedTuple):
+    """Filter estimate in SI units, axis order (roll, pitch): angle (N, 2) rad, rate rad/s."""
+
+    angle: NDArray[np.float64]
+    rate: NDArray[np.float64]
+
+
+class FixedPointState(NamedTuple):
+    """Raw integer state: ``(f_ω·f_dt·Φ)`` and ``(f_ω·f_dt·ω)``, int32 (N, 2) each."""
+
+    angle: NDArray[np.int32]
+    rate: NDArray[np.int32]
+
+
+def fdt_from_dt(dt: float) -> int:
+    """``f_dt = 1/δt`` as an integer; the predict step divides by it, so it must be one."""
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.integer, np.floating)):
+        raise ValueError(f"dt={dt!r} must be a real number of seconds in (0, 1]")
+    if not (math.isfinite(dt) and 0 < dt <= 1):
+        raise ValueError(f"dt={dt!r} is outside the allowed range (0, 1] seconds")
+    fdt = round(1.0 / dt)
+    if abs(fdt * dt - 1.0) > 1e-9:
+        raise ValueError(
+            f"dt={dt!r}: 1/dt must be an integer (f_dt is an integer divisor), e.g. 0.01 or 0.005"
+        )
+    return int(fdt)
+
+
+def check_batch_size(batch_size: Any) -> int:
+    """Validate the number of independent robots filtered per call."""
+    if isinstance(batch_size, bool) or not isinstance(batch_size, (int, np.integer)):
+        raise ValueError(f"batch_size={batch_size!r} must be an integer >= 1")
+    if batch_size < 1:
+        raise ValueError(f"batch_size={batch_size!r} is outside the allowed range [1, inf)")
+    return int(batch_size)
+
+
+def check_initial_angle(initial_angle: ArrayLike | None, batch_size: int) -> NDArray[np.float64]:
+    """Initial roll/pitch in rad, broadcast to (N, 2); must be finite and within ±π/2."""
+    if initial_angle is None:
+        return np.zeros((batch_size, 2))
+    try:
+        arr = np.array(initial_angle, dtype=np.float64)
+        arr = np.broadcast_to(arr, (batch_size, 2)).copy()
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"initial_angle must broadcast to shape ({batch_size}, 2) (roll, pitch in rad), "
+            f"got {initial_angle!r}"
+        ) from None
+    if not np.all(np.isfinite(arr)) or np.any(np.abs(arr) > math.pi / 2):
+        raise ValueError(
+            f"initial_angle values must be finite and in [-pi/2, pi/2] rad, got {arr.tolist()}"
+        )
+    return arr
+
+
+def gain_for(dt: float, Q: ArrayLike | None, R: ArrayLike | None) -> NDArray[np.float64]:
+    """Steady-state K for (dt, Q, R), memoised: filters are built often, K is offline."""
+    Qt = _as_key(DEFAULT_Q if Q is None else Q, "Q")
+    Rt = _as_key(DEFAULT_R if R is None else R, "R")
+    return _gain_cached(float(dt), Qt, Rt).copy()
+
+
+def _as_key(m: ArrayLike, name: str) -> tuple[float, ...]:
+    arr = np.asarray(m, dtype=np.float64)
+    if arr.shape != (2, 2):
+        raise ValueError(f"{name} must have shape (2, 2), got {arr.shape}")
+    return tuple(float(v) for v in arr.ravel())
+
+
+_GAIN_CACHE: dict[tuple[Any, ...], NDArray[np.float64]] = {}
+
+
+def _gain_cached(dt: float, Q: tuple[float, ...], R: tuple[float, ...]) -> NDArray[np.float64]:
+    key = (dt, Q, R)
+    if key not in _GAIN_CACHE:
+        K = attitude_gain(dt, np.reshape(Q, (2, 2)), np.reshape(R, (2, 2))).K
+        K.setflags(write=False)
+        _GAIN_CACHE[key] = K
+    return _GAIN_CACHE[key]
+
+
+_SUMS_CACHE: dict[tuple[bytes, float], tuple[NDArray[np.float64], float]] = {}
+
+
+def closed_loop_sums(
+    F: NDArray[np.float64], tail_ratio: float = 1e-9, max_terms: int = 10_000_000
+) -> tuple[NDArray[np.float64], float]:
+    """Upper bounds on ``Σ_j |F^j|`` (elementwise) and on ``sup_j ‖F^j‖∞``.
+
+    Sums the first J powers exactly; once ``ρ_J = ‖F^J‖∞ < tail_ratio`` the rest obeys
+    ``Σ_{j≥J} ‖F^j‖ ≤ ρ_J/(1−ρ_J) · Σ_{j<J} ‖F^j‖`` (sub-multiplicativity), added to every
+    element. Raises ``ValueError`` if F is not (numerically) stable.
+    """
+    key = (np.ascontiguousarray(F, dtype=np.float64).tobytes(), float(tail_ratio))
+    if key not in _SUMS_CACHE:  # filters are built often with the same gain
+        _SUMS_CACHE[key] = _closed_loop_sums(F, tail_ratio, max_terms)
+    total, sup = _SUMS_CACHE[key]
+    return total.copy(), sup
+
+
+def _closed_loop_sums(
+    F: NDArray[np.float64], tail_ratio: float, max_terms: int
+) -> tuple[NDArray[np.float64], float]:
+    n = F.shape[0]
+    power = np.eye(n)
+    total = np.zeros((n, n))
+    norm_sum = 0.0
+    sup = 0.0
+    for _ in range(max_terms):
+        total += np.abs(power)
+        nrm = float(np.max(np.sum(np.abs(power), axis=1)))
+        norm_sum += nrm
+        sup = max(sup, nrm)
+        power = power @ F
+        rho = float(np.max(np.sum(np.abs(power), axis=1)))
+        if rho < tail_ratio:
+            return total + norm_sum * rho / (1.0 - rho), sup
+    raise ValueError(f"closed-loop matrix F={F.tolist()} is not stable: K does not converge")
+
+
+class FixedPointKalmanFilter:
+    """Integer attitude filter of §2.3 for ``batch_size`` independent robots.
+
+    Parameters
+    ----------
+    batch_size:
+        Number of robots N; every call updates N filters at once (bit-identical to N
+        separate filters, since all arithmetic is elementwise).
+    calibration:
+        What the robot believes about its IMU (zeros, sensitivities, ADC range).
+    dt:
+        Sample period in s; ``1/dt`` must be an integer (the paper: 0.01).
+    Q, R:
+        Process/measurement covariances (2×2, SI units) for the offline gain.
+    gain:
+        ``"paper"`` (real K, float products rounded to integers) or ``"q15"`` (integer K).
+    state_shift:
+        Extra state bits ``s`` (``f_ω`` = 2^s × gyro sensitivity); the accuracy/overflow
+        trade-off of the module docstring. 0 is the paper's literal scaling.
+    gain_frac_bits:
+        Force the q15 fractional bits instead of the largest that provably fits int32
+        (``ValueError`` if the forced value could overflow).
+    checked:
+        Compute in int64, record the largest |intermediate| and raise ``OverflowError`` if
+        any leaves int32 (debug/proof mode; same results, slower).
+    """
+
+    def __init__(
+        self,
+        batch_size: int = 1,
+        calibration: ImuCalibration | None = None,
+        dt: float = DEFAULT_DT,
+        Q: ArrayLike | None = None,
+        R: ArrayLike | None = None,
+        gain: GainForm = "paper",
+        gain_frac_bits: int | None = None,
+        state_shift: int = DEFAULT_STATE_SHIFT,
+        checked: bool = False,
+    ) -> None:
+        self._n = check_batch_size(batch_size)
+        if calibration is None:
+            calibration = ImuCalibration()
+        if not isinstance(calibration, ImuCalibration):
+            raise ValueError(f"calibration must be an ImuCalibration, got {calibration!r}")
+        if gain not in ("paper", "q15"):
+            raise ValueError(f"gain={gain!r} is not one of the allowed values ('paper', 'q15')")
+        self._cal = calibration
+        self._gain_form: GainForm = gain
+        self._checked = bool(checked)
+        self._fdt = fdt_from_dt(dt)
+        self._dt = 1.0 / self._fdt
+        self._K = gain_for(self._dt, Q, R)
+        if isinstance(state_shift, bool) or not isinstance(state_shift, (int, np.integer)):
+            raise ValueError(f"state_shift={state_shift!r} must be an integer in [0, 16]")
+        if not 0 <= state_shift <= 16:
+            raise ValueError(f"state_shift={state_shift!r} is outside the allowed range [0, 16]")
+        self._shift = int(state_shift)
+        # State counts per rad (and per rad/s): f_ω·f_dt, with f_ω = 2^s × gyro sensitivity.
+        self._S = calibration.f_omega * self._fdt * 2**self._shift
+        self._omega_meas_scale = self._fdt << self._shift  # (f_ω z_ω)·f_dt = count·2^s·f_dt
+        self._c = self._S / calibration.f_a  # accelerometer tilt count -> state counts
+        self._A_max = calibration.max_abs_tilt_count()
+        self._W_max = calibration.max_abs_rate_count()
+
+        if gain == "q15":
+            self._bc = self._choose_bits(None, self._acc_bound_ok, "measurement scale")
+            self._c_q = round(self._c * 2**self._bc)
+            self._c_eff = self._c_q / 2**self._bc
+            self._b = self._choose_bits(gain_frac_bits, self._gain_bound_ok, "gain_frac_bits")
+            self._K_q = np.rint(self._K * 2**self._b).astype(np.int64)
+            self._K_eff = self._K_q / 2**self._b
+        else:
+            if gain_frac_bits is not None:
+                raise ValueError("gain_frac_bits applies only to gain='q15'")
+            self._bc = self._b = 0
+            self._c_q = 0
+            self._c_eff = self._c
+            self._K_q = np.zeros((2, 2), dtype=np.int64)
+            self._K_eff = self._K.copy()
+        self._bounds = self._analyse(self._K_eff, self._c_eff)
+        worst = max(self._bounds, key=lambda k: self._bounds[k])
+        if self._bounds[worst] > INT32_MAX:
+            raise ValueError(
+                f"calibration/Q/R: worst-case |{worst}| = {self._bounds[worst]:.4g} exceeds int32 "
+                f"({INT32_MAX}); the declared ADC range [0, {calibration.adc_max}] is too wide "
+                "for these scale factors"
+            )
+        self._consts = {dt_: self._integer_constants(dt_) for dt_ in (np.int32, np.int64)}
+        self._max_abs_seen: dict[str, int] = {}
+        self.reset()
+
+    def _integer_constants(self, dtype: type[np.signedinteger[Any]]) -> dict[str, Any]:
+        """Scalars typed at the working width, so no operation promotes or wraps."""
+        ints = {
+            "fdt": self._fdt,
+            "half_fdt": self._fdt // 2,
+            "omega_scale": self._omega_meas_scale,
+            "c_q": self._c_q,
+            "half_c": 1 << self._bc >> 1,
+            "bc": self._bc,
+            "b": self._b,
+            "half_b": 1 << self._b >> 1,
+        }
+        for i in range(2):
+            for j in range(2):
+                ints[f"k{i}{j}"] = int(self._K_q[i, j])
+        return {name: dtype(v) for name, v in ints.items()}
+
+    # ------------------------------------------------------------------ analysis
+    def _choose_bits(self, forced: int | None, fits: Callable[[int], bool], name: str) -> int:
+        if forced is not None:
+            if isinstance(forced, bool) or not isinstance(forced, (int, np.integer)):
+                raise ValueError(f"{name}={forced!r} must be an integer in [0, 30]")
+            if not 0 <= forced <= 30:
+                raise ValueError(f"{name}={forced!r} is outside the allowed range [0, 30]")
+            if not fits(int(forced)):
+                raise ValueError(
+                    f"{name}={forced}: Q{forced} products can exceed int32 for the declared "
+                    f"ADC range [0, {self._cal.adc_max}]; use fewer fractional bits"
+                )
+            return int(forced)
+        for bits in range(_MAX_FRAC_BITS, -1, -1):
+            if fits(bits):
+                return bits
+        raise ValueError(f"no {name} fits int32 for ADC range [0, {self._cal.adc_max}]")
+
+    def _acc_bound_ok(self, bc: int) -> bool:
+        c_q = round(self._c * 2**bc)
+        return self._A_max * c_q + (1 << bc >> 1) <= INT32_MAX
+
+    def _gain_bound_ok(self, b: int) -> bool:
+        K_q = np.rint(self._K * 2**b)
+        try:
+            bounds = self._analyse(K_q / 2**b, self._c_eff, K_q=K_q, b=b)
+        except ValueError:  # quantised K no longer stabilises: too few bits
+            return False
+        return max(bounds.values()) <= INT32_MAX
+
+    def _analyse(
+        self,
+        K: NDArray[np.float64],
+        c: float,
+        K_q: NDArray[Any] | None = None,
+        b: int | None = None,
+    ) -> dict[str, float]:
+        """Worst-case |value| of every intermediate over all inputs in the ADC range."""
+        if K_q is None and self._gain_form == "q15":
+            K_q, b = self._K_q, self._b
+        fdt = self._fdt
+        A = np.array([[1.0, 1.0 / fdt], [0.0, 1.0]])
+        IK = np.eye(2) - K
+        F = IK @ A
+        G, sup = closed_loop_sums(F)
+        m_bar = np.array([c * self._A_max + 0.5, float(self._omega_meas_scale * self._W_max)])
+        u_bar = np.abs(K) @ m_bar + 0.5 * np.abs(IK[:, 0]) + 0.5
+        x0 = round(self._S * math.pi / 2) + 1.0
+        x_bar = (G @ u_bar + sup * x0) * _BOUND_MARGIN
+        prior = x_bar[0] + x_bar[1] / fdt + 0.5
+        y_bar = np.array([m_bar[0] + prior, m_bar[1] + x_bar[1]]) * _BOUND_MARGIN
+        bounds = {
+            "phi": x_bar[0],
+            "omega": x_bar[1],
+            "predict_sum": x_bar[1] + fdt // 2,
+            "phi_prior": prior,
+            "phi_meas": m_bar[0],
+            "omega_meas": m_bar[1],
+            "innov_phi": y_bar[0],
+            "innov_omega": y_bar[1],
+        }
+        if K_q is not None and b is not None:
+            bounds["acc_product"] = float(self._A_max * self._c_q + (1 << self._bc >> 1))
+            for i, axis in enumerate(("phi", "omega")):
+                bounds[f"gain_acc_{axis}"] = float(np.abs(K_q[i]) @ y_bar) + (1 << b >> 1)
+        corr = (np.abs(K) @ y_bar) * _BOUND_MARGIN + 0.5
+        bounds["corr_phi"], bounds["corr_omega"] = float(corr[0]), float(corr[1])
+        return {k: float(v) for k, v in bounds.items()}
+
+    def rounding_error_bound(self, initial_error_counts: float = 0.5) -> NDArray[np.float64]:
+        """Max |integer − float64| (angle rad, rate rad/s) for all inputs in the ADC range.
+
+        Against a float64 filter with the same effective gain (:attr:`effective_gain`), the
+        same linearised measurement ``arcsin x ≈ x`` and the same initial angle, the
+        difference obeys ``d⁺ = F d + w`` with ``|w| ≤ ½|(I−K)e₁| + |K e₁|(½ + |Δc|A) + ½``
+        (the three roundings, plus the q15 quantisation ``Δc`` of ``c``); hence
+        ``|d| ≤ Σ|F^j| w̄ + sup‖F^j‖·|d₀|``.
+        """
+        K = self._K_eff
+        A = np.array([[1.0, 1.0 / self._fdt], [0.0, 1.0]])
+        IK = np.eye(2) - K
+        G, sup = closed_loop_sums(IK @ A)
+        dc = abs(self._c_eff - self._c) * self._A_max
+        w_bar = 0.5 * np.abs(IK[:, 0]) + np.abs(K[:, 0]) * (0.5 + dc) + 0.5
+        return (G @ w_bar + sup * initial_error_counts) * _BOUND_MARGIN / self._S
+
+    # ------------------------------------------------------------------ API
+    @property
+    def batch_size(self) -> int:
+        """Number of robots N filtered per call."""
+        return self._n
+
+    @property
+    def calibration(self) -> ImuCalibration:
+        """The sensor calibration the filter believes."""
+        return self._cal
+
+    @property
+    def dt(self) -> float:
+        """Sample period in s (exactly ``1/f_dt``)."""
+        return self._dt
+
+    @property
+    def gain(self) -> NDArray[np.float64]:
+        """The real steady-state K (2×2, shared by roll and pitch)."""
+        return self._K.copy()
+
+    @property
+    def effective_gain(self) -> NDArray[np.float64]:
+        """The K actually applied: K itself (paper) or ``K_q / 2^b`` (q15)."""
+        return self._K_eff.copy()
+
+    @property
+    def gain_frac_bits(self) -> int | None:
+        """Fractional bits b of the q15 gain (``None`` for the paper form)."""
+        return self._b if self._gain_form == "q15" else None
+
+    @property
+    def scale_factors(self) -> dict[str, float]:
+        """``f_a``, ``f_omega``, ``f_dt``, state unit ``S`` and ``c = S/f_a`` (and q15 ints)."""
+        out = {
+            "f_a": self._cal.f_a,
+            "f_omega": self._cal.f_omega,
+            "f_dt": float(self._fdt),
+            "state_shift": float(self._shift),
+            "S": self._S,
+            "c": self._c,
+        }
+        if self._gain_form == "q15":
+            out |= {"c_q": float(self._c_q), "c_frac_bits": float(self._bc)}
+            out |= {"gain_frac_bits": float(self._b)}
+        return out
+
+    @property
+    def state_scale(self) -> float:
+        """State counts per rad (angle) and per rad/s (rate): ``S = f_ω·f_dt``."""
+        return self._S
+
+    @property
+    def worst_case(self) -> dict[str, float]:
+        """Proven upper bound on |value| of each intermediate (all ≤ ``INT32_MAX``)."""
+        return dict(self._bounds)
+
+    @property
+    def max_abs_seen(self) -> dict[str, int]:
+        """Largest |value| of each intermediate since construction (``checked=True`` only)."""
+        return dict(self._max_abs_seen)
+
+    @property
+    def raw_state(self) -> FixedPointState:
+        """Copy of the integer state ``(f_ω f_dt Φ, f_ω f_dt ω)``, int32 (N, 2) each."""
+        return FixedPointState(self._phi.copy(), self._omega.copy())
+
+    def reset(self, initial_angle: ArrayLike | None = None) -> FilterOutput:
+        """Start from ``initial_angle`` (rad, broadcast to (N, 2); default 0) and zero rate."""
+        angle = check_initial_angle(initial_angle, self._n)
+        self._phi = np.rint(angle * self._S).astype(np.int32)
+        self._omega = np.zeros((self._n, 2), dtype=np.int32)
+        return self.output()
+
+    def output(self) -> FilterOutput:
+        """Current estimate in SI units."""
+        return FilterOutput(self._phi / self._S, self._omega / self._S)
+
+    def update(self, acc_counts: ArrayLike, gyro_counts: ArrayLike) -> FilterOutput:
+        """One δt step from raw ADC counts, (N, 3) or (N, 2) integer arrays (x, y[, z])."""
+        tilt, rate = tilt_and_rate_counts(self._cal, acc_counts, gyro_counts, self._n)
+        if self._checked:
+            phi, omega = self._step(tilt, rate, np.int64, self._record)
+        else:
+            phi, omega = self._step(tilt, rate, np.int32, None)
+        self._phi = phi.astype(np.int32, copy=False)
+        self._omega = omega.astype(np.int32, copy=False)
+        return self.output()
+
+    # ------------------------------------------------------------------ arithmetic
+    def _record(self, name: str, value: NDArray[Any]) -> None:
+        """Checked mode: keep the running max |value| and refuse anything outside int32."""
+        peak = float(max(value.max(), -value.min())) if value.size else 0.0
+        if peak > INT32_MAX:
+            raise OverflowError(
+                f"fixed-point intermediate {name!r} reached |{peak:.6g}| > int32 max {INT32_MAX}"
+            )
+        self._max_abs_seen[name] = max(self._max_abs_seen.get(name, 0), int(peak))
+
+    def _step(
+        self,
+        tilt: NDArray[np.int32],
+        rate: NDArray[np.int32],
+        dtype: type[np.signedinteger[Any]],
+        rec: Callable[[str, NDArray[Any]], None] | None,
+    ) -> tuple[NDArray[Any], NDArray[Any]]:
+        """Predict, measure, correct. Same code for int32 (fast) and int64 (checked)."""
+        k = self._consts[dtype]  # integer constants at the working width
+        phi = self._phi.astype(dtype, copy=False)  # never mutated in place below
+        omega = self._omega.astype(dtype, copy=False)
+        tilt = tilt.astype(dtype, copy=False)
+        rate = rate.astype(dtype, copy=False)
+
+        # Predict: Φ⁻ = Φ + ω/f_dt, rounded to nearest ((x + f_dt/2) // f_dt, floor division).
+        num = omega + k["half_fdt"]
+        phi_prior = phi + num // k["fdt"]
+        # Measure, in state units: (f_a z_Φ)·(f_ω f_dt/f_a) and (f_ω z_ω)·f_dt.
+        if self._gain_form == "q15":
+            prod = tilt * k["c_q"] + k["half_c"]
+            phi_meas = prod >> k["bc"]
+        else:
+            prod = np.rint(tilt * self._c)  # real c: "partially ∈ ℝ", rounded once
+            if rec is not None:
+                rec("phi_meas", prod)
+            phi_meas = prod.astype(dtype)
+        omega_meas = rate * k["omega_scale"]
+        innov_phi = phi_meas - phi_prior
+        innov_omega = omega_meas - omega
+        # Correct: x = x⁻ + K·y.
+        if self._gain_form == "q15":
+            prods = [k[f"k{i}0"] * innov_phi + k[f"k{i}1"] * innov_omega for i in range(2)]
+            accs = [p + k["half_b"] for p in prods]
+            corr = [a >> k["b"] for a in accs]
+        else:
+            K = self._K
+            accs = [np.rint(K[i, 0] * innov_phi + K[i, 1] * innov_omega) for i in range(2)]
+            if rec is not None:
+                rec("corr_phi", accs[0])
+                rec("corr_omega", accs[1])
+            corr = [a.astype(dtype) for a in accs]
+        phi_new = phi_prior + corr[0]
+        omega_new = omega + corr[1]
+
+        if rec is not None:
+            rec("predict_sum", num)
+            rec("phi_prior", phi_prior)
+            rec("phi_meas", phi_meas)
+            rec("omega_meas", omega_meas)
+            rec("innov_phi", innov_phi)
+            rec("innov_omega", innov_omega)
+            if self._gain_form == "q15":
+                rec("acc_product", prod)
+                for i, axis in enumerate(("phi", "omega")):
+                    # Partial products are bounded by the same |K_i1||y1| + |K_i2||y2| + half.
+                    rec(f"gain_acc_{axis}", k[f"k{i}0"] * innov_phi)
+                    rec(f"gain_acc_{axis}", k[f"k{i}1"] * innov_omega)
+                    rec(f"gain_acc_{axis}", prods[i])
+                    rec(f"gain_acc_{axis}", accs[i])
+                rec("corr_phi", corr[0])
+                rec("corr_omega", corr[1])
+            rec("phi", phi_new)
+            rec("omega", omega_new)
+        return phi_new, omega_new

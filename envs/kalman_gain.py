@@ -1,0 +1,173 @@
+"""Offline steady-state Kalman gain for the paper's per-axis attitude model (§2.1, §2.3).
+
+Per axis the state is ``x = (Φ, ω)`` (angle, rate), the model is a constant-rate
+integrator ``A = [[1, δt], [0, 1]]`` and both components are measured (accelerometer angle,
+gyro rate), so ``H = I``. With constant ``Q`` and ``R`` the gain converges, and the paper
+computes it once offline "starting with a random error covariance P0" — here by iterating
+the Riccati recursion until it stops changing. The microcontroller then only ever applies
+the constant ``K``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "DEFAULT_DT",
+    "DEFAULT_Q",
+    "DEFAULT_R",
+    "GainResult",
+    "attitude_gain",
+    "attitude_model",
+    "steady_state_gain",
+]
+
+DEFAULT_DT = 0.01
+"""The paper's sample period: new sensor data every 10 ms (§2.2, footnote a)."""
+
+# Defaults for a walking kid-size humanoid at 10 ms (the paper only says "experimentally
+# determined"), in SI units (rad, rad/s):
+# * Q_ΦΦ = (3e-3 rad)²: the angle is integrated exactly from ω, so only a small unmodelled
+#   part per step (rate changing within the step).
+# * Q_ωω = (0.2 rad/s)²: trunk rates change quickly when walking or pushed (≈ 1 rad/s in a
+#   few steps), so the rate model is trusted little and follows the gyro.
+# * R_ΦΦ = (0.16 rad)² ≈ (9°)²: accelerometer "angle" during walking is dominated by foot
+#   impacts and trunk acceleration (the paper's Fig. 2: "very noisy").
+# * R_ωω = (0.02 rad/s)² ≈ (1.1 °/s)²: gyro noise plus one-count quantisation (≈ 0.011 rad/s).
+# Result: K11 ≈ 0.020 (accelerometer pulls gyro drift back with a ≈ 0.5 s time constant),
+# K22 ≈ 0.99 (the filtered rate is essentially the gyro rate).
+DEFAULT_Q: NDArray[np.float64] = np.diag([1.0e-5, 4.0e-2])
+DEFAULT_R: NDArray[np.float64] = np.diag([2.5e-2, 4.0e-4])
+
+
+class GainResult(NamedTuple):
+    """Steady-state gain ``K`` and the converged *a-priori* error covariance ``P``.
+
+    ``P`` solves the filter DARE, i.e. ``scipy.linalg.solve_discrete_are(A.T, H.T, Q, R)``,
+    and ``K = P Hᵀ (H P Hᵀ + R)⁻¹``.
+    """
+
+    K: NDArray[np.float64]
+    P: NDArray[np.float64]
+    iterations: int
+
+
+def attitude_model(dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(A, H)`` of the paper's per-axis model for sample period ``dt`` seconds."""
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.integer, np.floating)):
+        raise ValueError(f"dt={dt!r} must be a real number of seconds in (0, inf)")
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt={dt!r} is outside the allowed range (0, inf) seconds")
+    A = np.array([[1.0, float(dt)], [0.0, 1.0]])
+    H = np.eye(2)
+    return A, H
+
+
+def _matrix(name: str, value: ArrayLike, shape: tuple[int, int]) -> NDArray[np.float64]:
+    try:
+        m = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a real {shape[0]}x{shape[1]} matrix: {exc}") from None
+    if m.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {m.shape}")
+    if not np.all(np.isfinite(m)):
+        raise ValueError(f"{name} must be finite, got {m.tolist()}")
+    return m
+
+
+def _check_covariance(name: str, m: NDArray[np.float64], *, definite: bool) -> None:
+    """Symmetric and PSD (or PD): otherwise the Riccati recursion has no meaning."""
+    scale = max(float(np.max(np.abs(m))), 1e-300)
+    if not np.allclose(m, m.T, rtol=0.0, atol=1e-12 * scale):
+        raise ValueError(f"{name} must be symmetric, got {m.tolist()}")
+    eig = np.linalg.eigvalsh(0.5 * (m + m.T))
+    kind = "positive definite" if definite else "positive semidefinite"
+    bad = eig.min() <= 0 if definite else eig.min() < -1e-12 * scale
+    if bad:
+        raise ValueError(
+            f"{name} must be symmetric {kind}, got eigenvalues {eig.tolist()} "
+            f"(allowed: all {'> 0' if definite else '>= 0'})"
+        )
+
+
+def steady_state_gain(
+    A: ArrayLike,
+    H: ArrayLike,
+    Q: ArrayLike,
+    R: ArrayLike,
+    P0: ArrayLike | None = None,
+    tol: float = 1e-14,
+    max_iter: int = 200_000,
+) -> GainResult:
+    """Iterate the Riccati recursion from ``P0`` until the a-priori covariance is stationary.
+
+        One iteration is the filter's own update: ``K = P⁻Hᵀ(HP⁻Hᵀ+R)⁻¹``, the Joseph-form
+    a-posteriori ``P = (I-KH)P⁻(I-KH)ᵀ + KRKᵀ`` (stays symmetric PSD in floating point), then
+    ``P⁻ ← A P Aᵀ + Q``. It stops when the largest change is below ``tol`` relative to
+    ``max|P⁻|``; the error left is about ``tol / (1 - ρ²)`` with ρ the closed-loop spectral
+    radius (≈ 1e-11 relative for the defaults). ``P0`` defaults to the identity: the limit
+    does not depend on it when the model is detectable, which the paper's "random P0" relies
+    on. Raises ``ValueError`` naming the argument for malformed input or no convergence.
+    """
+    A_shape = np.shape(A)
+    if len(A_shape) != 2 or A_shape[0] != A_shape[1] or A_shape[0] == 0:
+        raise ValueError(f"A must be a square (n, n) matrix, got shape {A_shape}")
+    n = A_shape[0]
+    A = _matrix("A", A, (n, n))
+    H_shape = np.shape(H)
+    if len(H_shape) != 2 or H_shape[1] != n or H_shape[0] == 0:
+        raise ValueError(f"H must have shape (m, {n}), got shape {H_shape}")
+    m = H_shape[0]
+    H = _matrix("H", H, (m, n))
+    Q = _matrix("Q", Q, (n, n))
+    R = _matrix("R", R, (m, m))
+    _check_covariance("Q", Q, definite=False)
+    _check_covariance("R", R, definite=True)
+    P = np.eye(n) if P0 is None else _matrix("P0", P0, (n, n))
+    _check_covariance("P0", P, definite=False)
+    if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol={tol!r} is outside the allowed range (0, inf)")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise ValueError(f"max_iter={max_iter!r} must be an integer >= 1")
+
+    eye = np.eye(n)
+    # Below ~32 ulp the change is rounding noise, not convergence progress.
+    threshold = max(float(tol), 32 * np.finfo(np.float64).eps)
+    diverged = ""
+    with np.errstate(over="ignore", invalid="ignore"):
+        for it in range(1, int(max_iter) + 1):
+            K = _gain(P, H, R)
+            IKH = eye - K @ H
+            P_post = IKH @ P @ IKH.T + K @ R @ K.T
+            P_next = A @ P_post @ A.T + Q
+            P_next = 0.5 * (P_next + P_next.T)
+            change = float(np.max(np.abs(P_next - P)))
+            P = P_next
+            if not np.all(np.isfinite(P)):
+                diverged = f" (covariance diverged after {it} iterations)"
+                break
+            if change <= threshold * max(float(np.max(np.abs(P))), 1e-300):
+                return GainResult(K=_gain(P, H, R), P=P, iterations=it)
+    raise ValueError(
+        f"Riccati iteration did not converge within max_iter={max_iter} (tol={tol}){diverged}; "
+        "is (A, H) detectable and (A, Q) stabilisable?"
+    )
+
+
+def _gain(P: NDArray[np.float64], H: NDArray[np.float64], R: NDArray[np.float64]) -> Any:
+    S = H @ P @ H.T + R
+    # K = P Hᵀ S⁻¹, via a solve on the symmetric S rather than an explicit inverse.
+    return np.linalg.solve(S, H @ P).T
+
+
+def attitude_gain(
+    dt: float = DEFAULT_DT,
+    Q: ArrayLike | None = None,
+    R: ArrayLike | None = None,
+) -> GainResult:
+    """Steady-state gain of the paper's attitude model (defaults: :data:`DEFAULT_Q`, ``R``)."""
+    A, H = attitude_model(dt)
+    return steady_state_gain(A, H, DEFAULT_Q if Q is None else Q, DEFAULT_R if R is None else R)

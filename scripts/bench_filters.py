@@ -1,0 +1,64 @@
+"""Per-update cost of the attitude filters, scalar (N=1) and batched (N=64, 1024).
+
+Run: ``python -m pushbench.scripts.bench_filters [--repeats R]``. Prints µs per ``update``
+call and per robot, and the per-robot cost ratio batched/scalar (how much batching saves
+when one process steps many simulated robots).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
+from pushbench.envs.reference_filters import FloatKalmanFilter
+
+BATCHES = (1, 64, 1024)
+FILTERS: dict[str, Callable[[int], object]] = {
+    "fixed_point/paper": lambda n: FixedPointKalmanFilter(n, gain="paper"),
+    "fixed_point/q15": lambda n: FixedPointKalmanFilter(n, gain="q15"),
+    "fixed_point/paper checked": lambda n: FixedPointKalmanFilter(n, checked=True),
+    "float64": lambda n: FloatKalmanFilter(n),
+}
+
+
+def time_update(make: Callable[[int], object], n: int, repeats: int, steps: int = 64) -> float:
+    """Best-of-``repeats`` mean seconds per update over ``steps`` pre-generated samples."""
+    rng = np.random.default_rng(0)
+    acc = rng.integers(0, 1024, size=(steps, n, 3), dtype=np.int32)
+    gyro = rng.integers(0, 1024, size=(steps, n, 3), dtype=np.int32)
+    filt = make(n)
+    update = filt.update  # type: ignore[attr-defined]
+    for k in range(steps):  # warm-up
+        update(acc[k], gyro[k])
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for k in range(steps):
+            update(acc[k], gyro[k])
+        best = min(best, (time.perf_counter() - t0) / steps)
+    return best
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=20, help="best of R timing runs")
+    args = parser.parse_args(argv)
+    header = f"{'filter':<27}{'N':>6}{'µs/update':>12}{'µs/robot':>11}{'ratio vs N=1':>14}"
+    print(header)
+    print("-" * len(header))
+    for name, make in FILTERS.items():
+        scalar = None
+        for n in BATCHES:
+            t = time_update(make, n, args.repeats) * 1e6
+            per = t / n
+            scalar = per if scalar is None else scalar
+            print(f"{name:<27}{n:>6}{t:>12.1f}{per:>11.3f}{per / scalar:>14.4f}")
+
+
+if __name__ == "__main__":
+    main()

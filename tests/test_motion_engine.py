@@ -1,0 +1,207 @@
+"""Motion engine: command validation, trajectory shape (through our FK), and short physics runs."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pushbench.envs.leg_ik import leg_fk, rot_y
+from pushbench.envs.motion_config import CONTROL_DT, KickConfig, WalkConfig
+from pushbench.envs.motion_engine import MotionEngine
+from pushbench.envs.robot_spec import SIDES
+from pushbench.envs.robots.kidsize import SPEC
+from pushbench.envs.simulation import HumanoidSim
+
+
+@pytest.fixture(scope="module")
+def model():
+    return SPEC.load_model()
+
+
+@pytest.fixture
+def engine(model):
+    return MotionEngine(model, SPEC)
+
+
+def _sole(engine: MotionEngine, ctrl: np.ndarray, side: str) -> np.ndarray:
+    """Sole position in the hip frame implied by the engine's joint targets (our FK)."""
+    return leg_fk(engine.legs[side], ctrl[engine._leg_act[side]])[0]
+
+
+def test_unknown_motion_is_rejected(engine):
+    """A typo in a motion name must fail loudly, naming the value and the choices."""
+    with pytest.raises(ValueError, match=r"'run'.*|.*stand.*walk.*kick"):
+        engine.reset("run")
+
+
+def test_command_beyond_limits_is_rejected(engine):
+    """Commands outside the declared limits would make the IK fail mid-walk or the robot fall."""
+    with pytest.raises(ValueError, match=r"vx=0\.5.*\[-0\.15, 0\.25\]"):
+        engine.start_walking((0.5, 0.0, 0.0))
+    with pytest.raises(ValueError, match=r"yaw_rate=-2\.0"):
+        engine.set_command(0.0, 0.0, -2.0)
+
+
+def test_bad_configs_are_rejected():
+    """Config values that cannot produce a gait are caught at construction, by field name."""
+    with pytest.raises(ValueError, match="swing_fraction"):
+        WalkConfig(swing_fraction=0.7)
+    with pytest.raises(ValueError, match="vx_range"):
+        WalkConfig(vx_range=(0.1, 0.3))
+    with pytest.raises(ValueError, match="step_frequency"):
+        WalkConfig(step_frequency=0.0)
+    with pytest.raises(ValueError, match=r"keyframes\[0\]"):
+        KickConfig(keyframes=((0.0, 0, 0, 0, 0, 0),))
+
+
+def test_bad_kick_requests_are_rejected(engine):
+    """A kick needs a real leg and a standing robot."""
+    with pytest.raises(ValueError, match="'middle'"):
+        engine.start_kick("middle")
+    engine.start_walking((0.1, 0.0, 0.0))
+    with pytest.raises(ValueError, match="from standing"):
+        engine.start_kick("left")
+
+
+def test_walk_foot_trajectories(engine):
+    """Through our FK of the targets: the swing foot lifts by foot_lift only in its swing
+    window, the stance foot slides back at exactly the commanded speed, and the phase advances
+    at step_frequency. A failure means the gait the IK realises is not the one configured."""
+    cfg = engine.walk_config
+    vx = 0.1
+    engine.reset("walk", command=(vx, 0.0, 0.0))
+    for _ in range(400):  # past the start ramp and the command ramp
+        engine.step()
+    assert engine.gait_amplitude == 1.0
+    assert np.allclose(engine.command, (vx, 0.0, 0.0))
+    max_lift = {s: -np.inf for s in SIDES}
+    for _ in range(round(cfg.period / CONTROL_DT)):
+        phase_before = engine.phase
+        ctrl = engine.step()
+        assert 0.0 <= engine.phase < 1.0
+        dphase = (engine.phase - phase_before) % 1.0
+        assert dphase == pytest.approx(cfg.step_frequency * CONTROL_DT)
+        for side in SIDES:
+            leg_phase = (engine.phase - (0.0 if side == "left" else 0.5)) % 1.0
+            # Heights are measured along the walking frame's vertical (undo the trunk lean).
+            lean = cfg.trunk_lean + cfg.lean_per_vx * vx
+            p = rot_y(lean) @ (_sole(engine, ctrl, side) + engine.legs[side].hip_point)
+            if leg_phase < cfg.swing_fraction:
+                max_lift[side] = max(max_lift[side], p[2])
+            else:
+                assert p[2] == pytest.approx(engine.legs[side].hip_point[2] - cfg.leg_height)
+    for side in SIDES:
+        lift = max_lift[side] - (engine.legs[side].hip_point[2] - cfg.leg_height)
+        assert lift == pytest.approx(cfg.foot_lift, abs=0.002)
+
+
+def test_stance_foot_moves_at_commanded_velocity(engine):
+    """The stance foot's backward speed in the walking frame is what carries the robot."""
+    cfg = engine.walk_config
+    engine.reset("walk", command=(0.15, 0.0, 0.0))
+    for _ in range(400):
+        engine.step()
+    lean = cfg.trunk_lean + cfg.lean_per_vx * 0.15
+    while not cfg.swing_fraction + 0.01 < engine.phase < 0.9:
+        engine.step()  # wait until the left foot is well inside its stance
+    xs = []
+    while engine.phase < 0.98:
+        ctrl = engine.step()
+        p = rot_y(lean) @ (_sole(engine, ctrl, "left") + engine.legs["left"].hip_point)
+        xs.append(p[0])
+    speeds = -np.diff(xs) / CONTROL_DT
+    assert len(speeds) >= 5
+    np.testing.assert_allclose(speeds, 0.15, rtol=1e-6)
+
+
+def _target_history(engine: MotionEngine, command, schedule=None, steps=900) -> np.ndarray:
+    engine.reset("walk", command=command)
+    out = [engine.step()]
+    for i in range(steps):
+        if schedule and i in schedule:
+            if schedule[i] is None:
+                engine.stop_walking()
+            else:
+                engine.set_command(*schedule[i])
+        out.append(engine.step())
+    return np.array(out)
+
+
+def test_targets_never_jump(engine):
+    """Command steps, the start and the stop must not make any joint target jump, nor its
+    velocity (either would kick the robot over): the per-step change and its second difference
+    stay within those of the steady gait at the most demanding command."""
+    steady = _target_history(engine, (0.25, 0.08, 0.8))[200:]
+    schedule = {150: (-0.15, 0.08, 0.0), 300: (0.0, -0.08, 0.8), 450: None}
+    moving = _target_history(engine, (0.2, 0.0, 0.0), schedule)
+    assert engine.motion == "stand"  # the stop finished within 4.5 s
+    for order in (1, 2):
+        bound = np.abs(np.diff(steady, order, axis=0)).max()
+        worst = np.abs(np.diff(moving, order, axis=0)).max()
+        assert worst <= 1.05 * bound, f"difference of order {order}: {worst} > {bound}"
+
+
+def test_stop_returns_to_the_stand_posture(engine):
+    """After a stop the engine stands on the same targets it started from."""
+    engine.reset("stand")
+    stand = engine.step()
+    engine.start_walking((0.1, 0.0, 0.3))
+    for _ in range(300):
+        engine.step()
+    engine.stop_walking()
+    for _ in range(400):
+        ctrl = engine.step()
+    assert engine.motion == "stand" and engine.phase == 0.0
+    np.testing.assert_allclose(ctrl, stand, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("motion", "command", "seconds"),
+    [("stand", (0.0, 0.0, 0.0), 5.0), ("walk", (0.1, 0.0, 0.0), 12.0)],
+)
+def test_physics_motion_stays_up(motion, command, seconds):
+    """Short physics run with reset noise: the open-loop motion keeps the robot up, and a walk
+    moves at the commanded speed within 30 % (the full 10-seed, 60 s table is
+    ``pushbench bench-motion``)."""
+    sim = HumanoidSim()
+    sim.reset(np.random.default_rng(3), motion=motion, command=command)
+    vx = []
+    for i in range(round(seconds / sim.control_dt)):
+        sim.step()
+        assert sim.fall_cause() is None, f"fell at {sim.time:.2f} s: {sim.fall_cause()}"
+        if i * sim.control_dt > 4.0:
+            vx.append(sim.trunk_heading_velocity()[0])
+    if command[0]:
+        assert np.mean(vx) == pytest.approx(command[0], rel=0.3)
+
+
+@pytest.mark.parametrize("leg", ["left", "right"])
+def test_physics_kick_completes(leg):
+    """The scripted kick finishes and the robot is still up and standing afterwards."""
+    sim = HumanoidSim()
+    sim.reset(np.random.default_rng(5), motion="kick", kick_leg=leg)
+    kick_time = sim.engine.kick_config.duration
+    for _ in range(round((kick_time + 1.0) / sim.control_dt)):
+        sim.step()
+        assert sim.fall_cause() is None
+    assert sim.engine.kick_done and sim.engine.motion == "stand"
+
+
+def test_reset_noise_is_seeded():
+    """Same seed, same initial state bit for bit; another seed, another state."""
+    a, b = HumanoidSim(), HumanoidSim()
+    a.reset(np.random.default_rng(11))
+    b.reset(np.random.default_rng(11))
+    assert np.array_equal(a.data.qpos, b.data.qpos) and np.array_equal(a.data.qvel, b.data.qvel)
+    b.reset(np.random.default_rng(12))
+    assert not np.array_equal(a.data.qpos, b.data.qpos)
+
+
+def test_walk_config_is_data():
+    """Configs are frozen dataclasses, so a variant is a replace(), never a mutation."""
+    cfg = WalkConfig()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.step_frequency = 3.0  # type: ignore[misc]
+    assert dataclasses.replace(cfg, step_frequency=1.5).period == pytest.approx(1 / 1.5)
