@@ -1,0 +1,246 @@
+"""Disturbance events and random schedules, as validated data.
+
+Everything here is plain data: a suite file or a user's script lists events, the env's
+:class:`~pushbench.envs.disturbances.DisturbanceManager` carries them out. Directions are in
+the robot's *heading frame* (horizontal, x forward, y left), in degrees counter-clockwise from
+forward, and name where the robot is pushed *towards*: 0 = pushed forward, 90 = pushed to its
+left, 180 = pushed backwards.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
+from typing import Any, ClassVar, Literal
+
+Range = tuple[float, float]
+SENSOR_FAULT_KINDS: tuple[str, ...] = ("acc_offset", "gyro_drift", "noise", "dropout")
+
+
+def _positive(obj: object, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{type(obj).__name__}.{name} must be a finite number > 0, got {v!r}")
+
+
+def _non_negative(obj: object, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+            raise ValueError(f"{type(obj).__name__}.{name} must be a finite number >= 0, got {v!r}")
+
+
+def check_range(
+    owner: str, name: str, value: Any, low: float = -math.inf, high: float = math.inf
+) -> Range:
+    """Validate a ``(min, max)`` pair inside ``[low, high]``; return it as a float tuple."""
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{owner}.{name} must be a (min, max) pair, got {value!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi or lo < low or hi > high:
+        raise ValueError(
+            f"{owner}.{name} must be (min, max) with {low} <= min <= max <= {high}, got {value!r}"
+        )
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class Push:
+    """A force on the trunk for ``duration`` seconds; the impulse reported is force x duration.
+
+    It starts at ``start_time`` (s after reset) or, if ``start_phase`` is given, at the first
+    time after ``start_time`` that the gait phase crosses ``start_phase`` (for walking).
+    ``height`` is the point of application above the trunk origin on the trunk's z axis (m).
+    """
+
+    kind: ClassVar[str] = "push"
+    force: float
+    duration: float
+    direction_deg: float
+    start_time: float = 1.0
+    start_phase: float | None = None
+    height: float = 0.08
+
+    def __post_init__(self) -> None:
+        _positive(self, "force", "duration")
+        _non_negative(self, "start_time")
+        if not math.isfinite(self.direction_deg):
+            raise ValueError(f"Push.direction_deg must be finite, got {self.direction_deg!r}")
+        if self.start_phase is not None and not 0.0 <= self.start_phase < 1.0:
+            raise ValueError(f"Push.start_phase must be in [0, 1), got {self.start_phase!r}")
+        if not -0.1 <= self.height <= 0.25:
+            raise ValueError(
+                f"Push.height must be in [-0.1, 0.25] m on the trunk, got {self.height!r}"
+            )
+
+    @property
+    def impulse(self) -> float:
+        """N*s: what the benchmark reports and bisects on."""
+        return self.force * self.duration
+
+
+@dataclass(frozen=True)
+class Collision:
+    """A free ball of ``mass`` launched at ``speed`` so that contact does the pushing.
+
+    It starts ``distance`` m from the trunk, on the side opposite ``direction_deg``, at
+    ``height`` above the trunk origin, flying towards the trunk (so the robot is hit towards
+    ``direction_deg``). ``momentum`` = mass x speed is what it carries in; the impulse it
+    transfers depends on the contact and is measured, not assumed.
+    """
+
+    kind: ClassVar[str] = "collision"
+    mass: float
+    speed: float
+    direction_deg: float
+    start_time: float = 1.0
+    radius: float = 0.05
+    height: float = 0.08
+    distance: float = 0.35
+
+    def __post_init__(self) -> None:
+        _positive(self, "mass", "speed", "radius", "distance")
+        _non_negative(self, "start_time")
+        if not math.isfinite(self.direction_deg):
+            raise ValueError(f"Collision.direction_deg must be finite, got {self.direction_deg!r}")
+        if self.radius > 0.15:
+            raise ValueError(f"Collision.radius must be <= 0.15 m, got {self.radius!r}")
+
+    @property
+    def momentum(self) -> float:
+        return self.mass * self.speed
+
+
+@dataclass(frozen=True)
+class SensorFault:
+    """An IMU fault from ``start_time`` for ``duration`` s (None: to the end of the episode).
+
+    ``magnitude`` by kind: ``acc_offset`` m/s^2 added to the accelerometer's x and y (a
+    miscalibration as in the paper's Fig. 3); ``gyro_drift`` rad/s of extra gyro bias on x and
+    y; ``noise`` a factor on both sensors' white noise (>= 1); ``dropout`` the probability that
+    a sample is lost (the last one repeats).
+    """
+
+    kind_name: ClassVar[str] = "sensor_fault"
+    kind: Literal["acc_offset", "gyro_drift", "noise", "dropout"]
+    magnitude: float
+    start_time: float = 0.0
+    duration: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in SENSOR_FAULT_KINDS:
+            raise ValueError(
+                f"SensorFault.kind must be one of {SENSOR_FAULT_KINDS}, got {self.kind!r}"
+            )
+        if not math.isfinite(self.magnitude):
+            raise ValueError(f"SensorFault.magnitude must be finite, got {self.magnitude!r}")
+        if self.kind == "noise" and self.magnitude < 1.0:
+            raise ValueError(
+                f"SensorFault.magnitude for 'noise' must be >= 1, got {self.magnitude!r}"
+            )
+        if self.kind == "dropout" and not 0.0 <= self.magnitude <= 1.0:
+            raise ValueError(
+                f"SensorFault.magnitude for 'dropout' must be in [0, 1], got {self.magnitude!r}"
+            )
+        _non_negative(self, "start_time")
+        if self.duration is not None:
+            _positive(self, "duration")
+
+
+Event = Push | Collision | SensorFault
+EVENT_TYPES: dict[str, type] = {"push": Push, "collision": Collision, "sensor_fault": SensorFault}
+
+
+def event_to_dict(event: Event) -> dict[str, Any]:
+    """JSON-ready dict with a ``type`` tag (the inverse of :func:`event_from_dict`)."""
+    tag = "sensor_fault" if isinstance(event, SensorFault) else event.kind
+    return {"type": tag, **asdict(event)}
+
+
+def event_from_dict(data: Mapping[str, Any]) -> Event:
+    """Build an event from a dict; unknown types or fields raise ``ValueError`` naming them."""
+    if not isinstance(data, Mapping) or "type" not in data:
+        raise ValueError(f"a disturbance event must be a mapping with a 'type', got {data!r}")
+    tag = data["type"]
+    if tag not in EVENT_TYPES:
+        raise ValueError(f"unknown disturbance type {tag!r}; allowed: {sorted(EVENT_TYPES)}")
+    cls = EVENT_TYPES[tag]
+    allowed = {f.name for f in fields(cls)}
+    extra = sorted(set(data) - allowed - {"type"})
+    if extra:
+        raise ValueError(f"{tag} event has unknown fields {extra}; allowed: {sorted(allowed)}")
+    try:
+        return cls(**{k: v for k, v in data.items() if k != "type"})
+    except TypeError as exc:  # a required field is missing
+        raise ValueError(f"{tag} event {dict(data)!r}: {exc}") from None
+
+
+@dataclass(frozen=True)
+class RandomPushes:
+    """The training distribution of pushes: a schedule drawn at reset from the env's RNG.
+
+    Pushes arrive with gaps drawn uniformly from ``interval`` (s) after ``first_after`` s;
+    each draws force, duration, direction and height uniformly from its range. Sensor faults
+    and collisions are off unless their probabilities are > 0.
+    """
+
+    interval: Range = (2.0, 4.0)
+    first_after: float = 1.0
+    force: Range = (5.0, 40.0)
+    duration: Range = (0.05, 0.15)
+    direction_deg: Range = (0.0, 360.0)
+    height: Range = (0.0, 0.12)
+    collision_probability: float = 0.0
+    collision_mass: Range = (0.2, 0.6)
+    collision_speed: Range = (2.0, 5.0)
+    sensor_fault_probability: float = 0.0
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        for name, low, high in (
+            ("interval", 0.05, math.inf),
+            ("force", 0.0, math.inf),
+            ("duration", 1e-3, 5.0),
+            ("direction_deg", -360.0, 720.0),
+            ("height", -0.1, 0.25),
+            ("collision_mass", 1e-3, 20.0),
+            ("collision_speed", 0.0, 50.0),
+        ):
+            object.__setattr__(self, name, check_range(owner, name, getattr(self, name), low, high))
+        _non_negative(self, "first_after")
+        for name in ("collision_probability", "sensor_fault_probability"):
+            p = getattr(self, name)
+            if not 0.0 <= p <= 1.0:
+                raise ValueError(f"{owner}.{name} must be in [0, 1], got {p!r}")
+
+
+@dataclass(frozen=True)
+class DomainRandomization:
+    """Model parameters drawn at reset (off by default in the env: pass one to enable).
+
+    Scales are multiplicative factors ``(min, max)`` on the nominal model; latencies are whole
+    control periods ``(min, max)``, inclusive.
+    """
+
+    mass_scale: Range = (0.9, 1.1)
+    friction_scale: Range = (0.7, 1.3)
+    servo_gain_scale: Range = (0.8, 1.2)
+    action_latency_steps: tuple[int, int] = (0, 1)
+    sensor_latency_steps: tuple[int, int] = (0, 1)
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        for name in ("mass_scale", "friction_scale", "servo_gain_scale"):
+            object.__setattr__(
+                self, name, check_range(owner, name, getattr(self, name), 1e-3, 10.0)
+            )
+        for name in ("action_latency_steps", "sensor_latency_steps"):
+            lo, hi = check_range(owner, name, getattr(self, name), 0, 20)
+            if lo != int(lo) or hi != int(hi):
+                raise ValueError(
+                    f"{owner}.{name} must be whole control periods, got {getattr(self, name)!r}"
+                )
+            object.__setattr__(self, name, (int(lo), int(hi)))
