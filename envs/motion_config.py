@@ -31,15 +31,15 @@ class WalkConfig:
     forward, and the swing foot lands half a stance stride ahead of neutral.
     """
 
-    step_frequency: float = 2.0  # gait cycles per second (two steps per cycle)
-    swing_fraction: float = 0.38  # of the cycle, per leg
-    foot_lift: float = 0.025  # m, swing foot apex height
-    swing_ground_margin: float = 0.1  # of the swing, at each end, with no horizontal motion
-    lateral_sway: float = 0.009  # m, trunk sway amplitude (feet move the other way)
-    foot_spread: float = 0.01  # m, each foot outwards of the hip point (clearance)
+    step_frequency: float = 2.35  # gait cycles per second (two steps per cycle)
+    swing_fraction: float = 0.275  # of the cycle, per leg
+    foot_lift: float = 0.0325  # m, swing foot apex height
+    swing_ground_margin: float = 0.085  # of the swing, at each end, with no horizontal motion
+    lateral_sway: float = 0.0035  # m, trunk sway amplitude (feet move the other way)
+    foot_spread: float = 0.02  # m, each foot outwards of the hip point (clearance)
     leg_height: float = 0.25  # m, hip point to sole while walking (bent knees)
-    trunk_lean: float = 0.1  # rad, constant forward lean while walking
-    lean_per_vx: float = 0.15  # rad per m/s, extra lean in the walking direction
+    trunk_lean: float = 0.073  # rad, constant forward lean while walking
+    lean_per_vx: float = 0.13  # rad per m/s, extra lean in the walking direction
     start_cycles: float = 1.0  # cycles to ramp sway and lift in (and out when stopping)
     accel_limit: tuple[float, float, float] = (0.4, 0.3, 1.5)  # vx, vy (m/s^2), yaw (rad/s^2)
     vx_range: tuple[float, float] = (-0.15, 0.25)  # m/s
@@ -111,3 +111,53 @@ class KickConfig:
     @property
     def duration(self) -> float:
         return sum(kf[0] for kf in self.keyframes)
+
+
+@dataclass(frozen=True)
+class LungeConfig:
+    """The lunge step of the paper's §4, as the motion engine carries it out.
+
+    On a trigger both feet go to the floor and the trunk shifts ``shift`` m towards the stance
+    foot (``shift_time``), unloading the stepping leg; the stepping foot is lifted, moved by
+    the requested horizontal offset and put down (``swing_time``); the robot holds the wide
+    stance (``hold_time``), steps the foot back beside the stance foot (``return_time``),
+    re-centres the trunk over both feet (``settle_time``) and resumes its motion. The trunk
+    keeps the lean it had until the settle, so the trigger itself does not pitch it.
+    ``max_offset`` caps the step (m), and the leg's reach caps it further; for
+    ``refractory_time`` after the end no new lunge starts.
+    """
+
+    shift_time: float = 0.1
+    shift: float = 0.02
+    swing_time: float = 0.2
+    lift: float = 0.03
+    hold_time: float = 0.5
+    return_time: float = 0.25
+    settle_time: float = 0.3
+    refractory_time: float = 0.3
+    max_offset: float = 0.1
+
+    def __post_init__(self) -> None:
+        _check_positive(
+            self,
+            "shift_time",
+            "swing_time",
+            "lift",
+            "hold_time",
+            "return_time",
+            "settle_time",
+            "max_offset",
+        )
+        if not self.shift >= 0:
+            raise ValueError(f"LungeConfig.shift must be >= 0 m, got {self.shift!r}")
+        if not self.refractory_time >= 0:
+            raise ValueError(
+                f"LungeConfig.refractory_time must be >= 0 s, got {self.refractory_time!r}"
+            )
+
+    @property
+    def duration(self) -> float:
+        """From trigger to resuming the motion (s)."""
+        return (
+            self.shift_time + self.swing_time + self.hold_time + self.return_time + self.settle_time
+        )

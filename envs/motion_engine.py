@@ -8,17 +8,19 @@ decoupled from balance control, which is what the reflex and the RL agents add o
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from pushbench.envs.leg_ik import LegGeometry, rot_x, rot_y, rot_z, solve_leg_ik
-from pushbench.envs.motion_config import CONTROL_DT, KickConfig, WalkConfig
+from pushbench.envs.leg_ik import IKUnreachableError, LegGeometry, rot_x, rot_y, rot_z, solve_leg_ik
+from pushbench.envs.motion_config import CONTROL_DT, KickConfig, LungeConfig, WalkConfig
 from pushbench.envs.robot_spec import SIDES, RobotSpec, actuator_for_joint
 
 MOTIONS: tuple[str, ...] = ("stand", "walk", "kick")
+"""Motions a caller can start; ``"lunge"`` is entered only through :meth:`start_lunge`."""
 KICK_LEGS: tuple[str, ...] = ("left", "right")
 
 
@@ -67,6 +69,7 @@ class MotionEngine:
         walk: WalkConfig | None = None,
         kick: KickConfig | None = None,
         dt: float = CONTROL_DT,
+        lunge: LungeConfig | None = None,
     ) -> None:
         if not dt > 0:
             raise ValueError(f"dt must be > 0 s, got {dt!r}")
@@ -75,6 +78,7 @@ class MotionEngine:
         self.spec = spec
         self.walk_config = walk or WalkConfig()
         self.kick_config = kick or KickConfig()
+        self.lunge_config = lunge or LungeConfig()
         self.dt = dt
         self.n_substeps = round(dt / model.opt.timestep)
         if not math.isclose(self.n_substeps * model.opt.timestep, dt, rel_tol=1e-9):
@@ -117,6 +121,10 @@ class MotionEngine:
         self._lift_offsets = {side: np.zeros(3) for side in SIDES}
         self._kick_t = 0.0
         self._kick_leg = "left"
+        self._last_feet = self._stand_feet(self.walk_config.leg_height)
+        self._last_lean = 0.0
+        self._lunge: _Lunge | None = None
+        self._refractory_until = -1.0
         if motion == "walk":
             self.start_walking(command)
         elif motion == "kick":
@@ -156,6 +164,75 @@ class MotionEngine:
         return self.motion != "kick"
 
     @property
+    def can_lunge(self) -> bool:
+        """False while a lunge runs and during the refractory period after it."""
+        return self._lunge is None and self.time >= self._refractory_until
+
+    def start_lunge(self, leg: str, dx: float, dy: float) -> tuple[float, float] | None:
+        """Step ``leg`` by (dx, dy) m in the trunk's heading frame, then resume the motion.
+
+        The offset is capped at ``max_offset`` and, if the IK cannot place the foot there, cut
+        back along the same direction until it can. Returns the offset carried out, or None
+        if a lunge is running or refractory (the request is ignored, not queued).
+        """
+        if leg not in SIDES:
+            raise ValueError(f"lunge leg must be one of {SIDES}, got {leg!r}")
+        if not (math.isfinite(dx) and math.isfinite(dy)):
+            raise ValueError(f"lunge offset must be finite, got ({dx!r}, {dy!r})")
+        if not self.can_lunge:
+            return None
+        cfg = self.lunge_config
+        norm = math.hypot(dx, dy)
+        if norm > cfg.max_offset:
+            dx, dy = dx * cfg.max_offset / norm, dy * cfg.max_offset / norm
+        stance = "right" if leg == "left" else "left"
+        ground = min(f.z for f in self._last_feet.values())
+        toward_stance = 1.0 if stance == "left" else -1.0
+        # Both feet on the floor, shifted so the trunk sits over the stance foot.
+        shifted = {
+            side: dataclasses.replace(
+                f, z=ground, pitch=0.0, roll=0.0, y=f.y - toward_stance * cfg.shift
+            )
+            for side, f in self._last_feet.items()
+        }
+        for _ in range(20):
+            target = dataclasses.replace(shifted[leg], x=shifted[leg].x + dx, y=shifted[leg].y + dy)
+            if self._reachable({leg: target, stance: shifted[stance]}, self._last_lean):
+                break
+            dx, dy = 0.8 * dx, 0.8 * dy
+        else:
+            dx = dy = 0.0
+            target = shifted[leg]
+        neutral = self._stand_feet(self.walk_config.leg_height)
+        # Where the foot goes back to: beside the stance foot, as in the stand posture.
+        back = dataclasses.replace(
+            shifted[stance],
+            x=shifted[stance].x + neutral[leg].x - neutral[stance].x,
+            y=shifted[stance].y + neutral[leg].y - neutral[stance].y,
+        )
+        resume = (self.motion, self._target_command.copy(), self._walking_requested)
+        self._lunge = _Lunge(
+            leg=leg,
+            stance=stance,
+            lift_from=dataclasses.replace(self._last_feet[leg]),
+            stance_from=dataclasses.replace(self._last_feet[stance]),
+            shifted=shifted,
+            target=target,
+            back=back,
+            lean=self._last_lean,
+            resume=resume,
+        )
+        self.motion = "lunge"
+        return dx, dy
+
+    def _reachable(self, feet: dict[str, FootTarget], lean: float) -> bool:
+        try:
+            self.ctrl_from_feet(feet, lean)
+        except IKUnreachableError:
+            return False
+        return True
+
+    @property
     def gait_amplitude(self) -> float:
         """0 standing, 1 walking at full sway and lift; in between during transitions."""
         return self._amplitude
@@ -167,9 +244,12 @@ class MotionEngine:
             feet, lean = self._walk_step()
         elif self.motion == "kick":
             feet, lean = self._kick_step()
+        elif self.motion == "lunge":
+            feet, lean = self._lunge_step()
         else:
             feet, lean = self._stand_feet(self.walk_config.leg_height), 0.0
         self.time += self.dt
+        self._last_feet, self._last_lean = feet, lean
         return self.ctrl_from_feet(feet, lean)
 
     def ctrl_from_feet(self, feet: dict[str, FootTarget], lean: float = 0.0) -> np.ndarray:
@@ -282,3 +362,93 @@ class MotionEngine:
         feet[kick].pitch = pitch
         feet[support].roll = toward_support * roll
         return feet, 0.0
+
+    def _lunge_step(self) -> tuple[dict[str, FootTarget], float]:
+        cfg, lg = self.lunge_config, self._lunge
+        assert lg is not None
+        lg.t += self.dt
+        t = lg.t
+        if t <= cfg.shift_time:
+            # Put both feet down and move the trunk over the stance foot (feet move the other
+            # way in the trunk frame), unloading the leg that will step.
+            s = smoothstep(t / cfg.shift_time)
+            return {
+                lg.leg: _lerp(lg.lift_from, lg.shifted[lg.leg], s),
+                lg.stance: _lerp(lg.stance_from, lg.shifted[lg.stance], s),
+            }, lg.lean
+        t -= cfg.shift_time
+        feet = {lg.stance: dataclasses.replace(lg.shifted[lg.stance])}
+        if t <= cfg.swing_time:
+            feet[lg.leg] = _swing(lg.shifted[lg.leg], lg.target, t / cfg.swing_time, cfg.lift)
+            return feet, lg.lean
+        t -= cfg.swing_time + cfg.hold_time
+        if t <= 0.0:
+            feet[lg.leg] = dataclasses.replace(lg.target)
+            return feet, lg.lean
+        if t <= cfg.return_time:
+            feet[lg.leg] = _swing(lg.target, lg.back, t / cfg.return_time, cfg.lift)
+            return feet, lg.lean
+        t -= cfg.return_time
+        neutral = self._stand_feet(self.walk_config.leg_height)
+        s = smoothstep(t / cfg.settle_time)
+        # Both feet move together: the trunk re-centres over them, nothing slides.
+        feet = {
+            lg.stance: _lerp(lg.shifted[lg.stance], neutral[lg.stance], s),
+            lg.leg: _lerp(lg.back, neutral[lg.leg], s),
+        }
+        if t >= cfg.settle_time:
+            self._finish_lunge()
+        return feet, lg.lean * (1.0 - s)
+
+    def _finish_lunge(self) -> None:
+        lg = self._lunge
+        assert lg is not None
+        motion, command, walking = lg.resume
+        self._lunge = None
+        self._refractory_until = self.time + self.lunge_config.refractory_time
+        self.motion = "stand"
+        self.phase = 0.0
+        self._amplitude = 0.0
+        self.command = np.zeros(3)
+        for side in SIDES:
+            self._offsets[side][:] = 0.0
+        if motion == "walk" and walking:
+            self.start_walking(tuple(command))
+
+
+@dataclass
+class _Lunge:
+    """A lunge in progress: the feet it starts from, goes through and returns to."""
+
+    leg: str
+    stance: str
+    lift_from: FootTarget
+    stance_from: FootTarget
+    shifted: dict[str, FootTarget]
+    target: FootTarget
+    back: FootTarget
+    lean: float
+    resume: tuple
+    t: float = 0.0
+
+
+def _lerp(a: FootTarget, b: FootTarget, s: float) -> FootTarget:
+    return FootTarget(
+        a.x + (b.x - a.x) * s,
+        a.y + (b.y - a.y) * s,
+        a.z + (b.z - a.z) * s,
+        a.yaw + (b.yaw - a.yaw) * s,
+        a.pitch + (b.pitch - a.pitch) * s,
+        a.roll + (b.roll - a.roll) * s,
+    )
+
+
+def _swing(a: FootTarget, b: FootTarget, s: float, lift: float) -> FootTarget:
+    """Lift-move-place from ``a`` to ``b``: horizontal motion while the foot is clear."""
+    f = _lerp(a, b, smoothstep((s - 0.1) / 0.8))
+    f.z = (
+        a.z
+        + (b.z - a.z) * smoothstep(s)
+        + lift * 0.5 * (1.0 - math.cos(2.0 * math.pi * min(s, 1.0)))
+    )
+    return f

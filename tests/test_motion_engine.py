@@ -205,3 +205,73 @@ def test_walk_config_is_data():
     with pytest.raises(dataclasses.FrozenInstanceError):
         cfg.step_frequency = 3.0  # type: ignore[misc]
     assert dataclasses.replace(cfg, step_frequency=1.5).period == pytest.approx(1 / 1.5)
+
+
+def test_stand_targets_equal_the_home_keyframe(engine, model):
+    """The engine's stand posture is the home keyframe, so a reset does not jerk the servos."""
+    engine.reset("stand")
+    np.testing.assert_allclose(engine.step(), model.key_ctrl[model.key("home").id], atol=1e-5)
+
+
+def test_lunge_requests_are_validated(engine):
+    """A lunge names a real leg and a finite offset; a request during a lunge is ignored."""
+    engine.reset("stand")
+    with pytest.raises(ValueError, match="'middle'"):
+        engine.start_lunge("middle", 0.0, 0.05)
+    with pytest.raises(ValueError, match="finite"):
+        engine.start_lunge("left", float("nan"), 0.0)
+    assert engine.start_lunge("left", 0.0, 0.05) == (0.0, 0.05)
+    assert engine.motion == "lunge" and not engine.can_lunge
+    assert engine.start_lunge("right", 0.0, -0.05) is None
+
+
+def test_lunge_offset_is_capped(engine):
+    """Offsets beyond max_offset are scaled down along the same direction, never ignored."""
+    engine.reset("stand")
+    cap = engine.lunge_config.max_offset
+    dx, dy = engine.start_lunge("right", -0.3, -0.4)
+    assert np.hypot(dx, dy) <= cap + 1e-12
+    assert np.arctan2(dy, dx) == pytest.approx(np.arctan2(-0.4, -0.3))
+
+
+def test_lunge_places_the_foot_and_resumes_walking(engine):
+    """Through our FK: the stepping foot lands at the requested offset (relative to where it
+    was after the weight shift), then the engine resumes the walk it was doing, after a
+    refractory period."""
+    cfg = engine.lunge_config
+    engine.reset("walk", command=(0.1, 0.0, 0.0))
+    for _ in range(150):
+        engine.step()
+    assert engine.start_lunge("right", -0.05, -0.03) == (-0.05, -0.03)
+    shifted = engine._lunge.shifted["right"]
+    for _ in range(round((cfg.shift_time + cfg.swing_time + 0.5 * cfg.hold_time) / CONTROL_DT)):
+        ctrl = engine.step()
+    lean = engine._lunge.lean
+    p = rot_y(lean) @ (_sole(engine, ctrl, "right") + engine.legs["right"].hip_point)
+    np.testing.assert_allclose(p[:2], [shifted.x - 0.05, shifted.y - 0.03], atol=1e-9)
+    steps = 0
+    while engine.motion == "lunge":
+        engine.step()
+        steps += 1
+    elapsed = steps + round((cfg.shift_time + cfg.swing_time + 0.5 * cfg.hold_time) / CONTROL_DT)
+    assert elapsed * CONTROL_DT == pytest.approx(cfg.duration, abs=1.5 * CONTROL_DT)
+    assert engine.motion == "walk" and not engine.can_lunge
+    np.testing.assert_allclose(engine._target_command, (0.1, 0.0, 0.0))
+    for _ in range(round(cfg.refractory_time / CONTROL_DT) + 1):
+        engine.step()
+    assert engine.can_lunge
+
+
+@pytest.mark.parametrize(("leg", "offset"), [("right", (-0.06, -0.02)), ("left", (0.0, 0.08))])
+def test_physics_lunge_while_standing_stays_up(leg, offset):
+    """An undisturbed lunge from standing is a stable motion on its own (shift, step, hold,
+    step back, settle): the robot is up and standing afterwards."""
+    sim = HumanoidSim()
+    sim.reset(np.random.default_rng(1), motion="stand")
+    for _ in range(50):
+        sim.step()
+    assert sim.engine.start_lunge(leg, *offset) is not None
+    for _ in range(round((sim.engine.lunge_config.duration + 0.5) / sim.control_dt)):
+        sim.step()
+        assert sim.fall_cause() is None
+    assert sim.engine.motion == "stand"

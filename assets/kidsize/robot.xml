@@ -1,7 +1,7 @@
 <!--
   pushbench kid-size humanoid ("kidsize"): a RoboCup humanoid kid-size robot of about 2010,
   written from primitive geoms. 20 position-controlled joints: 6 per leg, 3 per arm, 2 head.
-  Standing height about 0.56 m at the home keyframe, total mass about 3.9 kg.
+  Standing height about 0.56 m at the home keyframe, total mass about 3.7 kg.
 
   Servos are Dynamixel RX-64 class (6.4 N*m stall at 18 V) where the load is high (hip roll,
   hip pitch, knee, ankle pitch, ankle roll) and RX-28 class (3.7 N*m at 16 V) elsewhere; the
@@ -47,7 +47,7 @@
   </default>
 
   <worldbody>
-    <body name="trunk" pos="0 0 0.3005" childclass="kidsize">
+    <body name="trunk" pos="0 0 0.29" childclass="kidsize">
       <freejoint name="root"/>
       <camera name="track" mode="trackcom" pos="1.2 -1.2 0.25" xyaxes="0.707 0.707 0 -0.15 0.15 0.977" fovy="40"/>
       <!-- pelvis (servo bracket + hip servos' mounting) and torso (battery, PC, electronics) -->

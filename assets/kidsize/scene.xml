@@ -33,14 +33,15 @@
   </worldbody>
 
   <keyframe>
-    <!-- home: slightly bent knees, feet flat, arms down; ctrl equals the joint posture. -->
+    <!-- home: knees bent to a 0.25 m hip-to-sole height (the walk's), feet flat, arms down;
+         ctrl equals the joint posture. -->
     <key name="home"
-      qpos="0 0 0.3005 1 0 0 0
+      qpos="0 0 0.29 1 0 0 0
             0 0
             0.1 0.15 -0.2
             0.1 -0.15 -0.2
-            0 0 -0.35 0.7 -0.35 0
-            0 0 -0.35 0.7 -0.35 0"
-      ctrl="0 0 -0.35 0.7 -0.35 0  0 0 -0.35 0.7 -0.35 0  0.1 0.15 -0.2  0.1 -0.15 -0.2  0 0"/>
+            0 0 -0.460493 0.920987 -0.460493 0
+            0 0 -0.460493 0.920987 -0.460493 0"
+      ctrl="0 0 -0.460493 0.920987 -0.460493 0  0 0 -0.460493 0.920987 -0.460493 0  0.1 0.15 -0.2  0.1 -0.15 -0.2  0 0"/>
   </keyframe>
 </mujoco>
