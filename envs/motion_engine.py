@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pushbench.envs.leg_ik import IKUnreachableError, LegGeometry, rot_x, rot_y, rot_z, solve_leg_ik
+from pushbench.envs.leg_ik import IKUnreachableError, LegGeometry, euler_zyx, solve_leg_ik
 from pushbench.envs.motion_config import CONTROL_DT, KickConfig, LungeConfig, WalkConfig
 from pushbench.envs.robot_spec import SIDES, RobotSpec, actuator_for_joint
 
@@ -115,10 +115,10 @@ class MotionEngine:
         self._amplitude = 0.0
         self._walking_requested = False
         self._stop_countdown = 0.0
-        self._target_command = np.zeros(3)
-        self.command = np.zeros(3)
-        self._offsets = {side: np.zeros(3) for side in SIDES}  # x, y, yaw of each foot
-        self._lift_offsets = {side: np.zeros(3) for side in SIDES}
+        self._target_command = [0.0, 0.0, 0.0]
+        self.command = [0.0, 0.0, 0.0]  # the rate-limited command the gait follows
+        self._offsets = {side: [0.0, 0.0, 0.0] for side in SIDES}  # x, y, yaw of each foot
+        self._lift_offsets = {side: [0.0, 0.0, 0.0] for side in SIDES}
         self._kick_t = 0.0
         self._kick_leg = "left"
         self._last_feet = self._stand_feet(self.walk_config.leg_height)
@@ -133,7 +133,7 @@ class MotionEngine:
     def set_command(self, vx: float, vy: float, yaw_rate: float) -> None:
         """Set the walking velocity command (m/s, m/s, rad/s); checked against the limits."""
         self.walk_config.check_command(vx, vy, yaw_rate)
-        self._target_command = np.array([vx, vy, yaw_rate], dtype=float)
+        self._target_command = [float(vx), float(vy), float(yaw_rate)]
 
     def start_walking(self, command: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
         """Begin (or keep) walking; sway and lift ramp in over ``start_cycles``."""
@@ -146,7 +146,7 @@ class MotionEngine:
     def stop_walking(self) -> None:
         """Decelerate to zero, step in place for a cycle, ramp the gait out and stand."""
         self._walking_requested = False
-        self._target_command = np.zeros(3)
+        self._target_command = [0.0, 0.0, 0.0]
         self._stop_countdown = self.walk_config.period
 
     def start_kick(self, leg: str = "left") -> None:
@@ -210,7 +210,7 @@ class MotionEngine:
             x=shifted[stance].x + neutral[leg].x - neutral[stance].x,
             y=shifted[stance].y + neutral[leg].y - neutral[stance].y,
         )
-        resume = (self.motion, self._target_command.copy(), self._walking_requested)
+        resume = (self.motion, tuple(self._target_command), self._walking_requested)
         self._lunge = _Lunge(
             leg=leg,
             stance=stance,
@@ -254,14 +254,21 @@ class MotionEngine:
 
     def ctrl_from_feet(self, feet: dict[str, FootTarget], lean: float = 0.0) -> np.ndarray:
         """Joint targets that place both feet; ``lean`` pitches the trunk forward (rad)."""
-        r_lean_t = rot_y(lean).T
+        # Everything here is Python floats: it runs every 10 ms and numpy's per-call overhead
+        # on 3-vectors would cost more than the arithmetic.
+        cl, sl = math.cos(lean), math.sin(lean)
         for side in SIDES:
             f = feet[side]
-            geom = self.legs[side]
-            r_foot = rot_z(f.yaw) @ rot_y(f.pitch) @ rot_x(f.roll)
-            sole = r_lean_t @ np.array([f.x, f.y, f.z]) - geom.hip_point
-            q = solve_leg_ik(geom, sole, r_lean_t @ r_foot)
-            self._ctrl[self._leg_act[side]] = q
+            hx, hy, hz = self.legs[side].hip_list
+            # Ry(lean)^T applied to the sole position and to the foot rotation.
+            sole = (cl * f.x - sl * f.z - hx, f.y - hy, sl * f.x + cl * f.z - hz)
+            r = euler_zyx(f.yaw, f.pitch, f.roll)
+            r_t = (
+                tuple(cl * r[0][j] - sl * r[2][j] for j in range(3)),
+                r[1],
+                tuple(sl * r[0][j] + cl * r[2][j] for j in range(3)),
+            )
+            self._ctrl[self._leg_act[side]] = solve_leg_ik(self.legs[side], sole, r_t)
         return self._ctrl.copy()
 
     def _stand_feet(self, leg_height: float) -> dict[str, FootTarget]:
@@ -279,13 +286,15 @@ class MotionEngine:
         cfg = self.walk_config
         dt = self.dt
         # Rate-limit the command so feet never jump.
-        step = np.asarray(cfg.accel_limit) * dt
-        self.command += np.clip(self._target_command - self.command, -step, step)
+        cmd = self.command
+        for k in range(3):
+            lim = cfg.accel_limit[k] * dt
+            cmd[k] += min(lim, max(-lim, self._target_command[k] - cmd[k]))
         # Gait amplitude: ramp in while walking is requested, out after the stop countdown.
         ramp = dt / (cfg.start_cycles * cfg.period)
         if self._walking_requested:
             self._amplitude = min(1.0, self._amplitude + ramp)
-        elif np.all(self.command == 0.0):
+        elif cmd[0] == cmd[1] == cmd[2] == 0.0:
             if self._stop_countdown > 0.0:
                 self._stop_countdown -= dt
             else:
@@ -293,46 +302,47 @@ class MotionEngine:
         prev_phase = self.phase
         self.phase = (self.phase + dt * cfg.step_frequency) % 1.0
         if self._amplitude == 0.0 and not self._walking_requested:
-            if max(np.abs(o).max() for o in self._offsets.values()) < 1e-6:
+            if max(abs(v) for o in self._offsets.values() for v in o) < 1e-6:
                 self.motion = "stand"
                 self.phase = 0.0
                 return self._stand_feet(cfg.leg_height), 0.0
         feet = {}
-        stance_time = (1.0 - cfg.swing_fraction) * cfg.period
-        vel = self.command  # stance feet move backwards at the body velocity
+        half_stance = 0.5 * (1.0 - cfg.swing_fraction) * cfg.period
+        sway = cfg.lateral_sway * self._amplitude * math.sin(2.0 * math.pi * self.phase)
+        spread = self._spread()
         for side in SIDES:
-            leg_phase = (self.phase - (0.0 if side == "left" else 0.5)) % 1.0
-            prev_leg_phase = (prev_phase - (0.0 if side == "left" else 0.5)) % 1.0
-            o = self._offsets[side]
+            shift = 0.0 if side == "left" else 0.5
+            leg_phase = (self.phase - shift) % 1.0
+            prev_leg_phase = (prev_phase - shift) % 1.0
+            o = self._offsets[side]  # x, y, yaw of the foot relative to its neutral place
             if leg_phase < cfg.swing_fraction:
                 if prev_leg_phase >= cfg.swing_fraction or prev_leg_phase > leg_phase:
-                    self._lift_offsets[side] = o.copy()  # lift-off: remember where we left
+                    self._lift_offsets[side] = list(o)  # lift-off: remember where we left
+                lift_o = self._lift_offsets[side]
                 s = leg_phase / cfg.swing_fraction
-                land = vel * stance_time / 2.0
                 # Move horizontally while the foot is clear of the floor, not at lift-off/landing.
                 margin = cfg.swing_ground_margin
                 move = smoothstep((s - margin) / (1.0 - 2.0 * margin))
-                o[:] = self._lift_offsets[side] + (land - self._lift_offsets[side]) * move
+                for k in range(3):  # land half a stance stride ahead of neutral
+                    o[k] = lift_o[k] + (cmd[k] * half_stance - lift_o[k]) * move
                 # (1 - cos) lifts and lands at zero vertical speed: no step in the knee's velocity.
                 lift = cfg.foot_lift * self._amplitude * 0.5 * (1.0 - math.cos(2.0 * math.pi * s))
             else:
-                o -= vel * dt
+                for k in range(3):  # stance feet move backwards at the body velocity
+                    o[k] -= cmd[k] * dt
                 lift = 0.0
-            hip = self.legs[side].hip_point
-            sign = 1.0 if side == "left" else -1.0
-            # Foot neutral position relative to the trunk origin, rotated by the foot's yaw so a
-            # turning step pivots about the trunk, not about the hip.
-            neutral = np.array([hip[0], hip[1] + sign * self._spread()])
+            hx, hy, hz = self.legs[side].hip_list
+            ny = hy + (spread if side == "left" else -spread)
+            # The neutral place rotates with the foot's yaw, so a turning step pivots about the
+            # trunk, not about the hip.
             c, s_ = math.cos(o[2]), math.sin(o[2])
-            xy = np.array([c * neutral[0] - s_ * neutral[1], s_ * neutral[0] + c * neutral[1]])
-            sway = cfg.lateral_sway * self._amplitude * math.sin(2.0 * math.pi * self.phase)
             feet[side] = FootTarget(
-                x=xy[0] + o[0],
-                y=xy[1] + o[1] + sway,
-                z=hip[2] - cfg.leg_height + lift,
+                x=c * hx - s_ * ny + o[0],
+                y=s_ * hx + c * ny + o[1] + sway,
+                z=hz - cfg.leg_height + lift,
                 yaw=o[2],
             )
-        lean = (cfg.trunk_lean + cfg.lean_per_vx * self.command[0]) * self._amplitude
+        lean = (cfg.trunk_lean + cfg.lean_per_vx * cmd[0]) * self._amplitude
         return feet, lean
 
     def _kick_step(self) -> tuple[dict[str, FootTarget], float]:
@@ -409,9 +419,9 @@ class MotionEngine:
         self.motion = "stand"
         self.phase = 0.0
         self._amplitude = 0.0
-        self.command = np.zeros(3)
+        self.command = [0.0, 0.0, 0.0]
         for side in SIDES:
-            self._offsets[side][:] = 0.0
+            self._offsets[side] = [0.0, 0.0, 0.0]
         if motion == "walk" and walking:
             self.start_walking(tuple(command))
 
