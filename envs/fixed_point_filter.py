@@ -19,20 +19,21 @@ Scale factors (the paper's accuracy/overflow compromise)
   wants ``s`` large: every correction ``K11·y_Φ`` rounds to 0 while ``|y_Φ| < 1/(2 K11)``
   ≈ 25 counts, a dead band of ±25/S that the state can stall in, ±0.16° at ``s = 0`` (the
   paper's literal form). Overflow wants ``s`` small: every intermediate grows as ``2^s``, and
-  for the q15 gain the product ``K·y`` must fit int32, so gain bits ``b`` and state bits trade
-  one for one (``b + s = 14`` here). Default ``s = 4``: dead band and worst-case rounding
-  error 0.01° and 0.02° (``S`` ≈ 142 232 counts per rad), worst case 2.2e6 for the paper form
-  (a thousandth of int32) and ``b = 10`` for q15 (``K11`` quantised by 1.6 %, a 1.6 % change of
-  the ≈ 0.5 s accelerometer time constant; the ≈ 1e-4 cross gains quantise to 0, which changes
-  the angle by far less than one sensor count).
+  for the integer gain the product ``K·y`` must fit int32, so gain bits ``b`` and state bits
+  trade one for one (``b + s = 14`` here). Default ``s = 4``: dead band and worst-case
+  rounding error 0.01° and 0.02° (``S`` ≈ 142 232 counts per rad), worst case 2.2e6 for the
+  paper form (a thousandth of int32) and ``b = 10`` for the integer gain (``K11`` quantised
+  by 1.6 %, a 1.6 % change of the ≈ 0.5 s accelerometer time constant; the ≈ 1e-4 cross
+  gains quantise to 0, which changes the angle by far less than one sensor count).
 * The only real constants are ``c = f_ω f_dt / f_a`` ≈ 1528 (accelerometer count → state
   unit) and ``K``. ``gain="paper"`` keeps both real as the paper does ("partially ∈ ℝ due to
   K"): ``c·Δacc`` and ``K11·y_Φ + K12·y_ω`` are formed in float64 and rounded to the nearest
-  integer (one rounding per result). ``gain="q15"`` is microcontroller-ready: ``c`` and ``K``
-  become integers ``round(c·2^bc)`` and ``round(K·2^b)``, multiplied in int32 and brought back
-  by a rounding shift ``(v + 2^(b-1)) >> b``; ``b`` and ``bc`` are 15 (Q15) unless the worst
-  case below does not fit int32, then the largest that does (``b = 10``, ``bc = 11`` by default;
-  ``gain_frac_bits`` forces ``b`` and is refused if it could overflow).
+  integer (one rounding per result). ``gain="integer"`` is microcontroller-ready: ``c`` and
+  ``K`` become integers ``round(c·2^bc)`` and ``round(K·2^b)``, multiplied in int32 and
+  brought back by a rounding shift ``(v + 2^(b-1)) >> b``. ``b`` and ``bc`` are at most 15
+  (Q15) and in practice the largest that the worst case below proves to fit int32
+  (``b = 10``, ``bc = 11`` by default, not 15);
+  ``gain_frac_bits`` forces ``b`` and is refused if it could overflow.
 
 Overflow argument (worst case from the declared ADC range)
 ----------------------------------------------------------
@@ -46,7 +47,7 @@ integer filter is the linear system ``x⁺ = F x + u`` with ``F = (I − K)A`` a
 ``|x_k| ≤ Σ_j |F^j| ū + sup_j ‖F^j‖∞ · |x_0|`` with ``|x_0| ≤ S·π/2`` (``reset``) — the ℓ1
 norm of the impulse response, computed at construction with a rigorous geometric tail
 (:func:`closed_loop_sums`). Defaults: ``|Φ-state| ≤ 1.4e6``, ``|ω-state| ≤ 1.05e6``, prior
-1.4e6, innovations ≤ 2.2e6 and 1.9e6, corrections ≤ 1.9e6; q15 accumulators
+1.4e6, innovations ≤ 2.2e6 and 1.9e6, corrections ≤ 1.9e6; integer-gain accumulators
 ``|K_q,i1 y_Φ| + |K_q,i2 y_ω| + 2^(b-1) ≤ 1.9e9`` and ``Δacc·c_q + 2^(bc-1) ≤ 1.6e9`` — all
 below ``2³¹ − 1`` ≈ 2.1e9 (at ``s = 0`` a Q15 gain would reach 3.8e9, hence the rule). The
 filter computes every bound (:attr:`FixedPointKalmanFilter.worst_case`) and refuses to
@@ -70,6 +71,7 @@ from .imu_calibration import ImuCalibration, tilt_and_rate_counts
 from .kalman_gain import DEFAULT_DT, DEFAULT_Q, DEFAULT_R, attitude_gain
 
 __all__ = [
+    "GAIN_FORMS",
     "INT32_MAX",
     "FilterOutput",
     "FixedPointKalmanFilter",
@@ -84,7 +86,8 @@ __all__ = [
 ]
 
 INT32_MAX = int(np.iinfo(np.int32).max)
-GainForm = Literal["paper", "q15"]
+GainForm = Literal["paper", "integer"]
+GAIN_FORMS: tuple[str, ...] = ("paper", "integer")  # the values ``gain=`` accepts
 _MAX_FRAC_BITS = 15
 DEFAULT_STATE_SHIFT = 4
 # Margin for the float64 evaluation of the bounds and of the paper form's float products.
@@ -227,12 +230,14 @@ class FixedPointKalmanFilter:
     Q, R:
         Process/measurement covariances (2×2, SI units) for the offline gain.
     gain:
-        ``"paper"`` (real K, float products rounded to integers) or ``"q15"`` (integer K).
+        ``"paper"`` (real K, float products rounded to integers) or ``"integer"`` (K and
+        ``c`` as fixed-point integers with ``gain_frac_bits`` fractional bits, int32 only:
+        microcontroller-ready).
     state_shift:
         Extra state bits ``s`` (``f_ω`` = 2^s × gyro sensitivity); the accuracy/overflow
         trade-off of the module docstring. 0 is the paper's literal scaling.
     gain_frac_bits:
-        Force the q15 fractional bits instead of the largest that provably fits int32
+        Force the integer gain's fractional bits instead of the largest that provably fits int32
         (``ValueError`` if the forced value could overflow).
     checked:
         Compute in int64, record the largest |intermediate| and raise ``OverflowError`` if
@@ -256,8 +261,8 @@ class FixedPointKalmanFilter:
             calibration = ImuCalibration()
         if not isinstance(calibration, ImuCalibration):
             raise ValueError(f"calibration must be an ImuCalibration, got {calibration!r}")
-        if gain not in ("paper", "q15"):
-            raise ValueError(f"gain={gain!r} is not one of the allowed values ('paper', 'q15')")
+        if gain not in GAIN_FORMS:
+            raise ValueError(f"gain={gain!r} is not one of the allowed values {GAIN_FORMS}")
         self._cal = calibration
         self._gain_form: GainForm = gain
         self._checked = bool(checked)
@@ -276,7 +281,7 @@ class FixedPointKalmanFilter:
         self._A_max = calibration.max_abs_tilt_count()
         self._W_max = calibration.max_abs_rate_count()
 
-        if gain == "q15":
+        if gain == "integer":
             self._bc = self._choose_bits(None, self._acc_bound_ok, "measurement scale")
             self._c_q = round(self._c * 2**self._bc)
             self._c_eff = self._c_q / 2**self._bc
@@ -285,7 +290,7 @@ class FixedPointKalmanFilter:
             self._K_eff = self._K_q / 2**self._b
         else:
             if gain_frac_bits is not None:
-                raise ValueError("gain_frac_bits applies only to gain='q15'")
+                raise ValueError("gain_frac_bits applies only to gain='integer'")
             self._bc = self._b = 0
             self._c_q = 0
             self._c_eff = self._c
@@ -358,7 +363,7 @@ class FixedPointKalmanFilter:
         b: int | None = None,
     ) -> dict[str, float]:
         """Worst-case |value| of every intermediate over all inputs in the ADC range."""
-        if K_q is None and self._gain_form == "q15":
+        if K_q is None and self._gain_form == "integer":
             K_q, b = self._K_q, self._b
         fdt = self._fdt
         A = np.array([[1.0, 1.0 / fdt], [0.0, 1.0]])
@@ -395,7 +400,7 @@ class FixedPointKalmanFilter:
         Against a float64 filter with the same effective gain (:attr:`effective_gain`), the
         same linearised measurement ``arcsin x ≈ x`` and the same initial angle, the
         difference obeys ``d⁺ = F d + w`` with ``|w| ≤ ½|(I−K)e₁| + |K e₁|(½ + |Δc|A) + ½``
-        (the three roundings, plus the q15 quantisation ``Δc`` of ``c``); hence
+        (the three roundings, plus the integer gain's quantisation ``Δc`` of ``c``); hence
         ``|d| ≤ Σ|F^j| w̄ + sup‖F^j‖·|d₀|``.
         """
         K = self._K_eff
@@ -429,17 +434,17 @@ class FixedPointKalmanFilter:
 
     @property
     def effective_gain(self) -> NDArray[np.float64]:
-        """The K actually applied: K itself (paper) or ``K_q / 2^b`` (q15)."""
+        """The K actually applied: K itself (paper) or ``K_q / 2^b`` (integer)."""
         return self._K_eff.copy()
 
     @property
     def gain_frac_bits(self) -> int | None:
-        """Fractional bits b of the q15 gain (``None`` for the paper form)."""
-        return self._b if self._gain_form == "q15" else None
+        """Fractional bits b of the integer gain (``None`` for the paper form)."""
+        return self._b if self._gain_form == "integer" else None
 
     @property
     def scale_factors(self) -> dict[str, float]:
-        """``f_a``, ``f_omega``, ``f_dt``, state unit ``S`` and ``c = S/f_a`` (and q15 ints)."""
+        """``f_a``, ``f_omega``, ``f_dt``, state unit ``S``, ``c = S/f_a`` (+ integer-gain ints)."""
         out = {
             "f_a": self._cal.f_a,
             "f_omega": self._cal.f_omega,
@@ -448,7 +453,7 @@ class FixedPointKalmanFilter:
             "S": self._S,
             "c": self._c,
         }
-        if self._gain_form == "q15":
+        if self._gain_form == "integer":
             out |= {"c_q": float(self._c_q), "c_frac_bits": float(self._bc)}
             out |= {"gain_frac_bits": float(self._b)}
         return out
@@ -523,7 +528,7 @@ class FixedPointKalmanFilter:
         num = omega + k["half_fdt"]
         phi_prior = phi + num // k["fdt"]
         # Measure, in state units: (f_a z_Φ)·(f_ω f_dt/f_a) and (f_ω z_ω)·f_dt.
-        if self._gain_form == "q15":
+        if self._gain_form == "integer":
             prod = tilt * k["c_q"] + k["half_c"]
             phi_meas = prod >> k["bc"]
         else:
@@ -535,7 +540,7 @@ class FixedPointKalmanFilter:
         innov_phi = phi_meas - phi_prior
         innov_omega = omega_meas - omega
         # Correct: x = x⁻ + K·y.
-        if self._gain_form == "q15":
+        if self._gain_form == "integer":
             prods = [k[f"k{i}0"] * innov_phi + k[f"k{i}1"] * innov_omega for i in range(2)]
             accs = [p + k["half_b"] for p in prods]
             corr = [a >> k["b"] for a in accs]
@@ -556,7 +561,7 @@ class FixedPointKalmanFilter:
             rec("omega_meas", omega_meas)
             rec("innov_phi", innov_phi)
             rec("innov_omega", innov_omega)
-            if self._gain_form == "q15":
+            if self._gain_form == "integer":
                 rec("acc_product", prod)
                 for i, axis in enumerate(("phi", "omega")):
                     # Partial products are bounded by the same |K_i1||y1| + |K_i2||y2| + half.

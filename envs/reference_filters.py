@@ -90,7 +90,7 @@ class FloatKalmanFilter(_CountsEstimator):
     """Float64 steady-state Kalman filter of the paper's model (exact or linearised arcsin).
 
     ``gain`` overrides the K computed from ``(dt, Q, R)``, e.g. to mirror the quantised
-    gain of the integer filter's q15 form exactly.
+    gain of the integer filter's integer-gain form exactly.
     """
 
     def __init__(

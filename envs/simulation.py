@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from pushbench.envs.falls import FallCriteria, FallDetector
-from pushbench.envs.motion_config import CONTROL_DT, KickConfig, WalkConfig
+from pushbench.envs.motion_config import CONTROL_DT, KickConfig, LungeConfig, WalkConfig
 from pushbench.envs.motion_engine import MotionEngine
 from pushbench.envs.robot_spec import RobotSpec
 from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
@@ -41,11 +41,17 @@ class HumanoidSim:
         kick: KickConfig | None = None,
         falls: FallCriteria | None = None,
         control_dt: float = CONTROL_DT,
+        lunge: LungeConfig | None = None,
+        model: mujoco.MjModel | None = None,
     ) -> None:
+        """``model`` overrides the spec's scene (e.g. one with a projectile added); it must
+        still hold everything the spec names."""
         self.spec = spec
-        self.model = spec.load_model()
+        self.model = spec.load_model() if model is None else model
         self.data = mujoco.MjData(self.model)
-        self.engine = MotionEngine(self.model, spec, walk=walk, kick=kick, dt=control_dt)
+        self.engine = MotionEngine(
+            self.model, spec, walk=walk, kick=kick, dt=control_dt, lunge=lunge
+        )
         self.fall_detector = FallDetector(self.model, spec, falls)
         self.n_substeps = self.engine.n_substeps
         self.control_dt = control_dt

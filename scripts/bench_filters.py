@@ -19,7 +19,7 @@ from pushbench.envs.reference_filters import FloatKalmanFilter
 BATCHES = (1, 64, 1024)
 FILTERS: dict[str, Callable[[int], object]] = {
     "fixed_point/paper": lambda n: FixedPointKalmanFilter(n, gain="paper"),
-    "fixed_point/q15": lambda n: FixedPointKalmanFilter(n, gain="q15"),
+    "fixed_point/integer": lambda n: FixedPointKalmanFilter(n, gain="integer"),
     "fixed_point/paper checked": lambda n: FixedPointKalmanFilter(n, checked=True),
     "float64": lambda n: FloatKalmanFilter(n),
 }

@@ -1,26 +1,29 @@
-"""The ``pushbench`` command line: one subcommand per job."""
+"""The ``pushbench`` command line: one subcommand per job, each a module with ``main(argv)``."""
 
 from __future__ import annotations
 
+import importlib
 import sys
-from collections.abc import Callable
 
-
-def _demo(argv: list[str]) -> int:
-    from pushbench.scripts.demo import main
-
-    return main(argv)
-
-
-def _bench_motion(argv: list[str]) -> int:
-    from pushbench.scripts.bench_motion import main
-
-    return main(argv)
-
-
-COMMANDS: dict[str, tuple[Callable[[list[str]], int], str]] = {
-    "demo": (_demo, "scripted demo episode: stand, walk, turn, stop, kick"),
-    "bench-motion": (_bench_motion, "undisturbed motions over seeds: falls, velocity, throughput"),
+COMMANDS: dict[str, tuple[str, str]] = {
+    "demo": ("pushbench.scripts.demo", "scripted demo episode: stand, walk, turn, stop, kick"),
+    "suites": (
+        "pushbench.scripts.list_suites",
+        "list the published evaluation and training suites",
+    ),
+    "bench-motion": (
+        "pushbench.scripts.bench_motion",
+        "undisturbed motions over seeds: falls, velocity, physics throughput",
+    ),
+    "bench-filters": ("pushbench.scripts.bench_filters", "per-update cost of the IMU filters"),
+    "sensor-report": (
+        "pushbench.scripts.sensor_chain_report",
+        "attitude estimators vs MuJoCo ground truth (paper §2)",
+    ),
+    "plot-fig2": (
+        "pushbench.scripts.plot_fig2",
+        "the paper's Fig. 2 from simulation (accelerometer/gyro vs filter)",
+    ),
 }
 
 
@@ -37,7 +40,8 @@ def main(argv: list[str] | None = None) -> int:
             f"pushbench: unknown command {name!r}; choose from {sorted(COMMANDS)}", file=sys.stderr
         )
         return 2
-    return COMMANDS[name][0](rest)
+    module = importlib.import_module(COMMANDS[name][0])
+    return int(module.main(rest) or 0)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ from pushbench.envs.reference_filters import FloatKalmanFilter
 
 CAL = ImuCalibration()
 DT = 0.01
-GAINS = ["paper", "q15"]
+GAINS = ["paper", "integer"]
 
 
 def counts(
@@ -94,7 +94,7 @@ def test_integer_filter_tracks_linearised_float_filter_within_proven_rounding_bo
 ) -> None:
     """If this fails the integer steps are not the float filter's steps up to rounding
     (wrong scale factor, a truncating instead of rounding division, a sign error in ∓, or
-    a wrong q15 shift): the deviation exceeds the worst-case rounding bound (≈ 0.33°)."""
+    a wrong integer-gain shift): the deviation exceeds the worst-case rounding bound (≈ 0.33°)."""
     acc, gyro = scenario_signals()
     fx = FixedPointKalmanFilter(3, gain=gain)  # type: ignore[arg-type]
     ref = FloatKalmanFilter(3, gain=fx.effective_gain, linearize=True)
@@ -271,14 +271,14 @@ def test_checked_mode_raises_instead_of_wrapping() -> None:
     np.testing.assert_array_equal(f.raw_state.rate, before.rate)
 
 
-def test_q15_refuses_fractional_bits_that_could_overflow() -> None:
+def test_integer_gain_refuses_fractional_bits_that_could_overflow() -> None:
     """If this fails a forced Q15 gain would be accepted although K22·y_ω can reach ≈ 3.8e9
     (> 2³¹) even at the paper's literal scaling (state_shift=0); the analysis must choose
     fewer bits itself, trading gain bits for state bits one for one."""
     with pytest.raises(ValueError, match="gain_frac_bits=15"):
-        FixedPointKalmanFilter(gain="q15", gain_frac_bits=15, state_shift=0)
+        FixedPointKalmanFilter(gain="integer", gain_frac_bits=15, state_shift=0)
     for shift in range(6):
-        f = FixedPointKalmanFilter(gain="q15", state_shift=shift)
+        f = FixedPointKalmanFilter(gain="integer", state_shift=shift)
         assert f.gain_frac_bits == 14 - shift
         assert f.worst_case["gain_acc_omega"] <= INT32_MAX
         # Bits lost to the compromise cost little: each K entry is within half an LSB.
@@ -388,6 +388,8 @@ def test_bad_counts_raise_value_error_naming_argument_and_range(
     ("kwargs", "match"),
     [
         ({"gain": "float"}, "gain='float' is not one of the allowed values"),
+        # The old name: no alias (unreleased), and the message lists what is allowed.
+        ({"gain": "q15"}, r"gain='q15' is not one of the allowed values \('paper', 'integer'\)"),
         ({"dt": 0.003}, "dt=0.003: 1/dt must be an integer"),
         ({"dt": -0.01}, r"dt=-0.01 is outside the allowed range"),
         ({"batch_size": 0}, r"batch_size=0 is outside the allowed range \[1, inf\)"),
@@ -395,8 +397,8 @@ def test_bad_counts_raise_value_error_naming_argument_and_range(
         ({"Q": -np.eye(2)}, "Q must be symmetric positive semidefinite"),
         ({"R": np.eye(3)}, r"R must have shape \(2, 2\)"),
         ({"calibration": "adxl"}, "calibration must be an ImuCalibration"),
-        ({"gain_frac_bits": 12}, "gain_frac_bits applies only to gain='q15'"),
-        ({"gain": "q15", "gain_frac_bits": 40}, r"gain_frac_bits=40 is outside"),
+        ({"gain_frac_bits": 12}, "gain_frac_bits applies only to gain='integer'"),
+        ({"gain": "integer", "gain_frac_bits": 40}, r"gain_frac_bits=40 is outside"),
     ],
 )
 def test_bad_constructor_arguments_raise(kwargs: dict, match: str) -> None:

@@ -45,6 +45,7 @@ REQUIRED = (
     "pushbench/envs/leg_ik.py",
     "pushbench/envs/robot_spec.py",
     "pushbench/envs/robots/kidsize.py",
+    "pushbench/envs/suite_data/walk-push-v0.json",
 )
 BUILD_TIMEOUT = 300  # s
 
