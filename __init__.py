@@ -5,3 +5,7 @@ instability detection for humanoid robots using minimal sensor input" (CLAWAR 20
 """
 
 __version__ = "0.1.0"
+
+from pushbench.envs.registration import register_envs as _register_envs
+
+_register_envs()

@@ -61,7 +61,7 @@ one ever leaves int32 — bit-identical to the int32 path whenever it does not.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
@@ -305,6 +305,9 @@ class FixedPointKalmanFilter:
                 "for these scale factors"
             )
         self._consts = {dt_: self._integer_constants(dt_) for dt_ in (np.int32, np.int64)}
+        self._py_consts = {name: int(v) for name, v in self._consts[np.int64].items()}
+        self._K_list = self._K.tolist()
+        self._offsets_py = (calibration._tilt_offset.tolist(), calibration._rate_offset.tolist())
         self._max_abs_seen: dict[str, int] = {}
         self.reset()
 
@@ -483,6 +486,7 @@ class FixedPointKalmanFilter:
         angle = check_initial_angle(initial_angle, self._n)
         self._phi = np.rint(angle * self._S).astype(np.int32)
         self._omega = np.zeros((self._n, 2), dtype=np.int32)
+        self._phi_py, self._omega_py = self._phi[0].tolist(), self._omega[0].tolist()
         return self.output()
 
     def output(self) -> FilterOutput:
@@ -498,7 +502,63 @@ class FixedPointKalmanFilter:
             phi, omega = self._step(tilt, rate, np.int32, None)
         self._phi = phi.astype(np.int32, copy=False)
         self._omega = omega.astype(np.int32, copy=False)
+        self._phi_py, self._omega_py = self._phi[0].tolist(), self._omega[0].tolist()
         return self.output()
+
+    def update_one(
+        self, acc_counts: Sequence[int], gyro_counts: Sequence[int]
+    ) -> tuple[tuple[float, float], tuple[float, float]]:
+        """:meth:`update` for ``batch_size == 1`` on Python ints: ((roll, pitch), rates).
+
+        The env calls this every 10 ms; numpy's per-call overhead on 2-element arrays costs
+        ~10x the arithmetic. Same operations in the same order as :meth:`_step` (floor
+        division, round-half-even, arithmetic shifts), on exact integers; the overflow proof
+        bounds every intermediate inside int32, so the result is bit-identical (a test
+        checks it). Counts are validated as in :meth:`update`.
+        """
+        if self._n != 1 or self._checked:
+            raise ValueError("update_one needs batch_size=1 and checked=False")
+        cal = self._cal
+        hi = cal.adc_max
+        for name, counts in (("acc_counts", acc_counts), ("gyro_counts", gyro_counts)):
+            if len(counts) not in (2, 3) or not all(
+                isinstance(c, (int, np.integer)) and 0 <= c <= hi for c in counts
+            ):
+                raise ValueError(
+                    f"{name} must be 2 or 3 integer counts in the ADC range [0, {hi}], "
+                    f"got {list(counts)!r}"
+                )
+        k = self._py_consts
+        t_off, r_off = self._offsets_py
+        tilt = (int(acc_counts[1]) + t_off[0], -int(acc_counts[0]) + t_off[1])
+        rate = (int(gyro_counts[0]) - r_off[0], int(gyro_counts[1]) - r_off[1])
+        phi_old, omega_old = self._phi_py, self._omega_py
+        phi_new, omega_new = [0, 0], [0, 0]
+        fdt, half_fdt, oscale = k["fdt"], k["half_fdt"], k["omega_scale"]
+        integer = self._gain_form == "integer"
+        for ax in range(2):
+            phi, omega = phi_old[ax], omega_old[ax]
+            phi_prior = phi + (omega + half_fdt) // fdt
+            if integer:
+                phi_meas = (tilt[ax] * k["c_q"] + k["half_c"]) >> k["bc"]
+            else:
+                phi_meas = round(tilt[ax] * self._c)
+            y_phi = phi_meas - phi_prior
+            y_omega = rate[ax] * oscale - omega
+            if integer:
+                c0 = (k["k00"] * y_phi + k["k01"] * y_omega + k["half_b"]) >> k["b"]
+                c1 = (k["k10"] * y_phi + k["k11"] * y_omega + k["half_b"]) >> k["b"]
+            else:
+                K = self._K_list
+                c0 = round(K[0][0] * y_phi + K[0][1] * y_omega)
+                c1 = round(K[1][0] * y_phi + K[1][1] * y_omega)
+            phi_new[ax] = phi_prior + c0
+            omega_new[ax] = omega + c1
+        self._phi_py, self._omega_py = phi_new, omega_new
+        self._phi = np.array([phi_new], dtype=np.int32)
+        self._omega = np.array([omega_new], dtype=np.int32)
+        S = self._S
+        return (phi_new[0] / S, phi_new[1] / S), (omega_new[0] / S, omega_new[1] / S)
 
     # ------------------------------------------------------------------ arithmetic
     def _record(self, name: str, value: NDArray[Any]) -> None:

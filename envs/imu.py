@@ -18,6 +18,11 @@ the site frame). With the ZYX (yaw-pitch-roll) convention used by
 ``f_y = g cos(pitch) sin(roll)`` (so ``f_y = g sin(roll)`` for a pure roll), which is the
 paper's ``Φ_x = arcsin(g_y / g)``, ``Φ_y = arcsin(g_x / g)`` up to the sign of the pitch axis.
 
+Faults (``envs/disturbances.py`` schedules them): :meth:`ImuModel.set_fault` switches on an
+accelerometer offset, extra gyro bias, a noise factor or sample dropout mid-episode and
+:meth:`ImuModel.clear_fault` switches it off. They change only the arithmetic on the draws,
+never the number of draws, so a faulty run and a healthy run share their noise.
+
 Randomness: every draw comes from the ``numpy.random.Generator`` handed to
 :class:`ImuModel`, in a fixed order and a fixed number per sample regardless of which
 effects are enabled, so the same seed gives the same counts bit for bit and a faulty and a
@@ -38,11 +43,13 @@ from scipy.special import ndtri
 from .imu_calibration import ImuCalibration
 
 __all__ = [
+    "FAULT_KINDS",
     "ImuModel",
     "ImuParams",
     "ImuSample",
     "ImuSequence",
     "MujocoImuReader",
+    "attitude_from_site",
     "attitude_ground_truth",
     "euler_rates",
 ]
@@ -60,10 +67,13 @@ _GYRO_COUNTS_PER_RADPS = 0.005 * _ADC_COUNTS_PER_VOLT * 180.0 / math.pi
 _Z_DROP = 12
 _N_Z_SAMPLE = 13
 _N_Z_RESET = 12  # acc offset, acc scale, gyro bias, gyro scale (3 each)
+_BLOCK = 4096  # normals drawn per generator call
 
 Vec3 = tuple[float, float, float]
 # Per-axis ImuParams fields, normalised to tuples of floats (hashable, frozen).
 _VEC_FIELDS = ("acc_offset_error_mps2", "acc_scale_error", "gyro_bias_radps", "gyro_scale_error")
+# The sensor faults that ImuModel.set_fault accepts (same names as SensorFault.kind).
+FAULT_KINDS: tuple[str, ...] = ("acc_offset", "gyro_drift", "noise", "dropout")
 
 
 def _range_error(name: str, value: Any, allowed: str) -> ValueError:
@@ -317,7 +327,23 @@ class ImuModel:
         # same normal stream as everything else, which keeps batched and per-step sampling
         # bit-identical (numpy fills an (N, 13) array exactly like N fills of 13).
         self._drop_threshold = float(ndtri(p.drop_probability))
+        self._faults: dict[str, float] = {}
         self.reset(rng)
+
+    def _normals(self, n: int) -> list[float]:
+        """The next ``n`` standard normals of the unit's stream.
+
+        Drawn from the generator in blocks (one numpy call per ~300 samples instead of one
+        per sample: the per-call overhead dominated). NumPy's normal stream does not depend
+        on how it is chunked, so the values, and the fixed order they are consumed in, are
+        exactly those of drawing each sample's normals on its own.
+        """
+        pos, buf = self._buffer_pos, self._buffer
+        if pos + n > len(buf):
+            buf = buf[pos:] + self._rng.standard_normal(max(n, _BLOCK)).tolist()
+            self._buffer, pos = buf, 0
+        self._buffer_pos = pos + n
+        return buf[pos : pos + n]
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Draw this unit's miscalibration and initial bias; forget the held sample.
@@ -328,8 +354,10 @@ class ImuModel:
             if not isinstance(rng, np.random.Generator):
                 raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng)!r}")
             self._rng = rng
+            self._buffer: list[float] = []
+            self._buffer_pos = 0
         p = self.params
-        z = self._rng.standard_normal(_N_Z_RESET)
+        z = np.asarray(self._normals(_N_Z_RESET))
         acc_offset = np.asarray(p.acc_offset_error_mps2) + p.acc_offset_error_std_mps2 * z[0:3]
         acc_scale = np.asarray(p.acc_scale_error) + p.acc_scale_error_std * z[3:6]
         gyro_bias = np.asarray(p.gyro_bias_radps) + p.gyro_bias_std_radps * z[6:9]
@@ -342,6 +370,69 @@ class ImuModel:
         self._offset: list[float] = [*acc_offset.tolist(), 0.0, 0.0, 0.0]
         self._bias: list[float] = [0.0, 0.0, 0.0, *gyro_bias.tolist()]
         self._last: ImuSample | None = None
+        # A fault belongs to an episode: a new episode starts healthy.
+        self._faults.clear()
+        self._apply_faults()
+
+    # -- faults ----------------------------------------------------------------------------
+    def set_fault(self, kind: str, magnitude: float) -> None:
+        """Switch a sensor fault on (or change its magnitude) from the next sample on.
+
+        ``acc_offset``: m/s² added to the accelerometer's x and y (a Fig. 3 style
+        miscalibration); ``gyro_drift``: rad/s of extra bias on the gyro's x and y;
+        ``noise``: factor (>= 1) on both sensors' white-noise std; ``dropout``: probability
+        in [0, 1] that a sample is lost, combined with ``params.drop_probability`` as an
+        independent loss. Setting a kind again replaces its magnitude (the caller combines
+        overlapping faults). :meth:`reset` clears every fault.
+        """
+        if kind not in FAULT_KINDS:
+            raise ValueError(f"fault kind {kind!r} is not one of the allowed {FAULT_KINDS}")
+        if not _is_real(magnitude) or not math.isfinite(magnitude):
+            raise ValueError(f"fault magnitude for {kind!r} must be finite, got {magnitude!r}")
+        if kind == "noise" and magnitude < 1.0:
+            raise ValueError(f"fault magnitude for 'noise' must be >= 1, got {magnitude!r}")
+        if kind == "dropout" and not 0.0 <= magnitude <= 1.0:
+            raise ValueError(f"fault magnitude for 'dropout' must be in [0, 1], got {magnitude!r}")
+        self._faults[kind] = float(magnitude)
+        self._apply_faults()
+
+    def clear_fault(self, kind: str) -> None:
+        """Switch a fault off (no-op if it is not on)."""
+        if kind not in FAULT_KINDS:
+            raise ValueError(f"fault kind {kind!r} is not one of the allowed {FAULT_KINDS}")
+        if self._faults.pop(kind, None) is not None:
+            self._apply_faults()
+
+    @property
+    def faults(self) -> dict[str, float]:
+        """The faults on now, kind → magnitude (a copy)."""
+        return dict(self._faults)
+
+    def _apply_faults(self) -> None:
+        """Recompute the effective offset, noise and drop threshold the samplers use.
+
+        Channels without a fault keep the unit's own numbers (no ``+ 0.0``), so a healthy
+        sensor gives exactly the counts it gave before faults existed.
+        """
+        f = self._faults
+        off = list(self._offset)
+        if "acc_offset" in f:
+            off[0] += f["acc_offset"]
+            off[1] += f["acc_offset"]
+        if "gyro_drift" in f:
+            off[3] += f["gyro_drift"]
+            off[4] += f["gyro_drift"]
+        self._offset_eff = off
+        if "noise" in f:
+            self._noise_eff = [n * f["noise"] for n in self._noise]
+        else:
+            self._noise_eff = list(self._noise)
+        self._np["noise"] = np.array(self._noise_eff)
+        if "dropout" in f:
+            p = 1.0 - (1.0 - float(self.params.drop_probability)) * (1.0 - f["dropout"])
+            self._drop_threshold_eff = float(ndtri(p))
+        else:
+            self._drop_threshold_eff = self._drop_threshold
 
     # -- read-only views of the realisation (ground truth for analysis, not for the policy)
     @property
@@ -395,18 +486,18 @@ class ImuModel:
         x = acc.tolist() + gyro.tolist()
         if any(map(math.isnan, x)):
             self._stack_inputs(acc, gyro, 1)
-        z = self._rng.standard_normal(_N_Z_SAMPLE).tolist()
+        z = self._normals(_N_Z_SAMPLE)
         self._bias = bias = [
             b + w * s for b, w, s in zip(self._bias, self._walk, z[6:12], strict=True)
         ]
         # The first sample after reset has nothing to repeat, so it is never dropped.
         last = self._last
-        if last is not None and z[_Z_DROP] < self._drop_threshold:
+        if last is not None and z[_Z_DROP] < self._drop_threshold_eff:
             return ImuSample(last.acc_counts.copy(), last.gyro_counts.copy(), True, last.saturated)
         counts = []
         saturated = False
         channels = zip(
-            self._gain, x, self._offset, bias, self._noise, z[:6], self._zero, self._sens,
+            self._gain, x, self._offset_eff, bias, self._noise_eff, z[:6], self._zero, self._sens,
             self._lo, self._hi, strict=True,
         )  # fmt: skip
         for gain, xi, off, b, noise, zi, zero, sens, lo, hi in channels:
@@ -437,14 +528,16 @@ class ImuModel:
             empty = np.zeros((0, 3), dtype=np.int32)
             return ImuSequence(empty, empty.copy(), np.zeros(0, bool), np.zeros(0, bool))
         c = self._np
-        z = self._rng.standard_normal((n, _N_Z_SAMPLE))
+        z = np.asarray(self._normals(n * _N_Z_SAMPLE)).reshape(n, _N_Z_SAMPLE)
         # cumsum over [previous bias; steps] adds in the same order as the per-step loop.
         bias = np.cumsum(np.vstack([self._bias, c["walk"] * z[:, 6:12]]), axis=0)[1:]
-        sig = np.asarray(self._gain) * x + np.asarray(self._offset) + bias + c["noise"] * z[:, :6]
+        sig = (
+            np.asarray(self._gain) * x + np.asarray(self._offset_eff) + bias + c["noise"] * z[:, :6]
+        )
         counts = np.rint(c["zero"] + c["sens"] * sig)  # np.rint: half to even, like round()
         saturated = ((counts < c["lo"]) | (counts > c["hi"])).any(axis=1)
         counts = np.minimum(np.maximum(counts, c["lo"]), c["hi"]).astype(np.int32)
-        dropped = z[:, _Z_DROP] < self._drop_threshold
+        dropped = z[:, _Z_DROP] < self._drop_threshold_eff
         if self._last is None:
             dropped[0] = False
         if dropped.any():
@@ -576,6 +669,18 @@ def attitude_ground_truth(
     vel = np.empty(6)
     mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site_id, vel, 1)
     return roll, pitch, float(vel[0]), float(vel[1])
+
+
+def attitude_from_site(
+    site_xmat: ArrayLike, gyro_si: ArrayLike
+) -> tuple[float, float, float, float]:
+    """:func:`attitude_ground_truth` from the site's ``xmat`` row and MuJoCo's (noise-free)
+    ``gyro`` sensor at that site, which is the same site-frame angular velocity; the env's
+    per-step path, without the ``mj_objectVelocity`` call. A test checks the two agree."""
+    r = site_xmat
+    roll = math.atan2(r[7], r[8])
+    pitch = -math.asin(min(1.0, max(-1.0, r[6])))
+    return roll, pitch, float(gyro_si[0]), float(gyro_si[1])
 
 
 def euler_rates(roll: float, pitch: float, body_rates: ArrayLike) -> tuple[float, float]:

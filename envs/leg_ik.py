@@ -13,7 +13,9 @@ follows the model (and another robot) automatically.
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -58,15 +60,16 @@ class LegGeometry:
     lower: np.ndarray  # (6,) joint range lower bounds (rad)
     upper: np.ndarray  # (6,) joint range upper bounds (rad)
 
-    @property
-    def hip_list(self) -> list[float]:
-        return self.hip_point.tolist()
+    @functools.cached_property
+    def hip_tuple(self) -> tuple[float, float, float]:
+        """The hip point as Python floats, for the per-step path."""
+        return tuple(self.hip_point.tolist())  # type: ignore[return-value]
 
-    @property
+    @functools.cached_property
     def lower_list(self) -> list[float]:
         return self.lower.tolist()
 
-    @property
+    @functools.cached_property
     def upper_list(self) -> list[float]:
         return self.upper.tolist()
 
@@ -195,14 +198,25 @@ def solve_leg_ik(
 ) -> np.ndarray:
     """:func:`leg_ik` without the input validation, for callers that build valid inputs.
 
-    It runs every control step for both legs, so it works on Python floats (``p`` and
-    ``r_foot`` may be numpy arrays or nested tuples); the workspace and joint-limit checks
-    stay: an unreachable pose still raises.
+    ``p`` and ``r_foot`` may be numpy arrays or nested tuples; the workspace and joint-limit
+    checks stay: an unreachable pose still raises.
     """
     if isinstance(p, np.ndarray):
         p = p.tolist()
     if isinstance(r_foot, np.ndarray):
         r_foot = r_foot.tolist()
+    return np.array(solve_leg_ik_tuple(geom, p, r_foot, check_limits=check_limits))
+
+
+def solve_leg_ik_tuple(
+    geom: LegGeometry,
+    p: Sequence[float],
+    r_foot: Mat3,
+    *,
+    check_limits: bool = True,
+) -> tuple[float, ...]:
+    """The IK on Python floats, returning a tuple: the motion engine's every-10-ms path,
+    where numpy's per-call overhead on 3-vectors would cost more than the arithmetic."""
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r_foot
     a, b, h = geom.thigh, geom.shin, geom.sole_offset
     # Ankle point, then the vector from the ankle to the hip in the foot frame (Kajita's r).
@@ -257,4 +271,4 @@ def solve_leg_ik(
             raise IKUnreachableError(
                 f"{geom.side} foot target {np.round(p, 4).tolist()} needs {msg}"
             )
-    return np.array(q)
+    return q

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pushbench.envs.leg_ik import IKUnreachableError, LegGeometry, euler_zyx, solve_leg_ik
+from pushbench.envs.leg_ik import IKUnreachableError, LegGeometry, euler_zyx, solve_leg_ik_tuple
 from pushbench.envs.motion_config import CONTROL_DT, KickConfig, LungeConfig, WalkConfig
 from pushbench.envs.robot_spec import SIDES, RobotSpec, actuator_for_joint
 
@@ -91,6 +91,7 @@ class MotionEngine:
             side: np.array([actuator_for_joint(model, j) for j in spec.leg_joints(side)])
             for side in SIDES
         }
+        self._both_legs_act = np.concatenate([self._leg_act[side] for side in SIDES])
         key = model.key(spec.home_key).id
         self.home_ctrl = model.key_ctrl[key].copy()
         for joint, angle in spec.nominal_posture.items():
@@ -254,21 +255,27 @@ class MotionEngine:
 
     def ctrl_from_feet(self, feet: dict[str, FootTarget], lean: float = 0.0) -> np.ndarray:
         """Joint targets that place both feet; ``lean`` pitches the trunk forward (rad)."""
-        # Everything here is Python floats: it runs every 10 ms and numpy's per-call overhead
-        # on 3-vectors would cost more than the arithmetic.
+        # Python floats throughout: it runs every 10 ms and numpy's per-call overhead on
+        # 3-vectors would cost more than the arithmetic.
         cl, sl = math.cos(lean), math.sin(lean)
+        q: list[float] = []
         for side in SIDES:
             f = feet[side]
-            hx, hy, hz = self.legs[side].hip_list
+            geom = self.legs[side]
+            hx, hy, hz = geom.hip_tuple
             # Ry(lean)^T applied to the sole position and to the foot rotation.
             sole = (cl * f.x - sl * f.z - hx, f.y - hy, sl * f.x + cl * f.z - hz)
-            r = euler_zyx(f.yaw, f.pitch, f.roll)
-            r_t = (
-                tuple(cl * r[0][j] - sl * r[2][j] for j in range(3)),
-                r[1],
-                tuple(sl * r[0][j] + cl * r[2][j] for j in range(3)),
-            )
-            self._ctrl[self._leg_act[side]] = solve_leg_ik(self.legs[side], sole, r_t)
+            if f.yaw == 0.0 and f.pitch == 0.0 and f.roll == 0.0:  # the common case
+                r_t = ((cl, 0.0, -sl), (0.0, 1.0, 0.0), (sl, 0.0, cl))
+            else:
+                r0, r1, r2 = euler_zyx(f.yaw, f.pitch, f.roll)
+                r_t = (
+                    (cl * r0[0] - sl * r2[0], cl * r0[1] - sl * r2[1], cl * r0[2] - sl * r2[2]),
+                    r1,
+                    (sl * r0[0] + cl * r2[0], sl * r0[1] + cl * r2[1], sl * r0[2] + cl * r2[2]),
+                )
+            q.extend(solve_leg_ik_tuple(geom, sole, r_t))
+        self._ctrl[self._both_legs_act] = q
         return self._ctrl.copy()
 
     def _stand_feet(self, leg_height: float) -> dict[str, FootTarget]:
@@ -331,7 +338,7 @@ class MotionEngine:
                 for k in range(3):  # stance feet move backwards at the body velocity
                     o[k] -= cmd[k] * dt
                 lift = 0.0
-            hx, hy, hz = self.legs[side].hip_list
+            hx, hy, hz = self.legs[side].hip_tuple
             ny = hy + (spread if side == "left" else -spread)
             # The neutral place rotates with the foot's yaw, so a turning step pivots about the
             # trunk, not about the hip.

@@ -14,6 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pushbench.envs.fixed_point_filter import (
+    GAIN_FORMS,
     INT32_MAX,
     FixedPointKalmanFilter,
     ImuCalibration,
@@ -449,3 +450,36 @@ def test_calibration_defaults_model_the_named_parts() -> None:
     sf = f.scale_factors
     assert sf["f_dt"] == 100 and sf["S"] == pytest.approx(CAL.f_omega * 100 * 2**4)
     assert FixedPointKalmanFilter(state_shift=0).state_scale == pytest.approx(CAL.f_omega * 100)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    gain=st.sampled_from(GAIN_FORMS),
+    seed=st.integers(0, 2**32 - 1),
+    spread=st.sampled_from([8, 64, 512]),
+)
+def test_update_one_is_bit_identical_to_update(gain: str, seed: int, spread: int) -> None:
+    """If this fails the env's scalar fast path (Python ints) computes a different filter
+    than the batched numpy one: the benchmark would not run the filter it documents."""
+    rng = np.random.default_rng(seed)
+    a = FixedPointKalmanFilter(1, gain=gain)  # type: ignore[arg-type]
+    b = FixedPointKalmanFilter(1, gain=gain)  # type: ignore[arg-type]
+    acc = np.clip(512 + rng.integers(-spread, spread + 1, (300, 3)), 0, 1023)
+    gyro = np.clip(512 + rng.integers(-spread, spread + 1, (300, 3)), 0, 1023)
+    for i in range(300):
+        out = a.update(acc[i][None], gyro[i][None])
+        angle, rate = b.update_one(acc[i].tolist(), gyro[i].tolist())
+        assert np.array_equal(a.raw_state.angle, b.raw_state.angle)
+        assert np.array_equal(a.raw_state.rate, b.raw_state.rate)
+        assert angle == tuple(out.angle[0]) and rate == tuple(out.rate[0])
+
+
+def test_update_one_rejects_out_of_range_counts() -> None:
+    """The fast path keeps the overflow proof's precondition: counts inside the ADC range."""
+    f = FixedPointKalmanFilter(1)
+    with pytest.raises(ValueError, match="acc_counts"):
+        f.update_one([512, 1024, 512], [512, 512, 512])
+    with pytest.raises(ValueError, match="gyro_counts"):
+        f.update_one([512, 512, 512], [512, -1])
+    with pytest.raises(ValueError, match="batch_size=1"):
+        FixedPointKalmanFilter(2).update_one([512, 512], [512, 512])

@@ -1,0 +1,526 @@
+"""The Gymnasium environment: a kid-size humanoid that stands, walks or kicks while it is pushed."""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from pushbench.envs.disturbance_events import (
+    Collision,
+    DomainRandomization,
+    Push,
+    RandomPushes,
+    SensorFault,
+    event_from_dict,
+)
+from pushbench.envs.disturbances import (
+    DisturbanceManager,
+    add_projectile,
+    draw_schedule,
+)
+from pushbench.envs.domain_randomization import DomainRandomizer, LatencyBuffer
+from pushbench.envs.falls import FallCriteria, add_ground_contact_sensors
+from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
+from pushbench.envs.imu import ImuModel, ImuParams, MujocoImuReader, attitude_from_site
+from pushbench.envs.motion_config import CONTROL_DT, KickConfig, LungeConfig, WalkConfig
+from pushbench.envs.motion_engine import KICK_LEGS, MOTIONS
+from pushbench.envs.reference_filters import AccelerometerEstimator, FloatKalmanFilter
+from pushbench.envs.robot_spec import RobotSpec
+from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
+from pushbench.envs.robots.kidsize import TRACKING_CAMERA
+from pushbench.envs.simulation import HumanoidSim, ResetNoise
+
+IMU_FILTERS: tuple[str, ...] = ("fixed_point", "float", "none")
+OBS_MODES: tuple[str, ...] = ("minimal", "proprio")
+ACTION_MODES: tuple[str, ...] = ("step", "joint_residual")
+RENDER_MODES: tuple[str, ...] = ("rgb_array", "human")
+REWARD_TERMS: tuple[str, ...] = ("reward_alive", "reward_upright", "reward_effort", "reward_fall")
+
+
+class PushRecoveryEnv(gym.Env):
+    """Push recovery for a kid-size humanoid (Radkhah et al., CLAWAR 2010).
+
+    ## Description
+
+    A 0.56 m, 3.7 kg humanoid with 20 position servos runs an open-loop motion (``stand``,
+    ``walk`` or ``kick``) from pushbench's motion engine while it is pushed, hit by a ball or
+    its IMU fails. The policy sees what the paper's robot sees: a hip IMU (2-axis gyro and
+    accelerometer, 10-bit ADC counts every 10 ms) filtered by the paper's fixed-point Kalman
+    filter, plus the gait phase and the motion command; it answers with a step request (the
+    paper's lunge) or with joint offsets on top of the motion.
+
+    ## Action space
+
+    | action_mode | shape | index | meaning | range | unit after scaling |
+    |---|---|---|---|---|---|
+    | step | (3,) | 0 | trigger: a lunge starts when > 0 (ignored while one runs) | [-1, 1] | - |
+    | step | (3,) | 1 | step offset forward (x, heading frame) / max_step_offset | [-1, 1] | m |
+    | step | (3,) | 2 | step offset left (y, heading frame) / max_step_offset | [-1, 1] | m |
+    | joint_residual | (20,) | 0-19 | actuator target offset / residual_scale | [-1, 1] | rad |
+
+    In ``step`` mode the stepping leg is the one on the side of the lateral offset (more than
+    1 cm); for a purely sagittal step it is the leg now swinging when walking, else the right
+    one (as in the paper's Fig. 5). The lunge runs in the motion engine (weight shift, lift,
+    move, place through the leg IK, hold, step back, resume the motion).
+
+    ## Observation space
+
+    ``env.unwrapped.observation_structure`` gives the layout; float32, unbounded.
+
+    | obs_mode | name | size | meaning | unit |
+    |---|---|---|---|---|
+    | minimal | roll | 1 | filtered trunk roll | rad |
+    | minimal | pitch | 1 | filtered trunk pitch | rad |
+    | minimal | roll_rate | 1 | filtered roll rate | rad/s |
+    | minimal | pitch_rate | 1 | filtered pitch rate | rad/s |
+    | minimal | gait_phase | 2 | sin and cos of 2π·phase (0 when not walking) | - |
+    | minimal | command | 3 | walking command (vx, vy, yaw rate) being followed | m/s, rad/s |
+    | minimal | lunge_active | 1 | 1 while a lunge (step mode or reflex) runs, else 0 | - |
+    | proprio | joint_pos | 20 | actuated joint angles (spec order) | rad |
+    | proprio | joint_vel | 20 | actuated joint velocities | rad/s |
+
+    ``imu_filter`` picks how the IMU counts become ``roll`` ... ``pitch_rate``:
+    ``fixed_point`` (the paper's integer filter, default), ``float`` (float64 Kalman filter
+    with exact arcsin), ``none`` (accelerometer angle and raw gyro rate, unfiltered).
+
+    ## Rewards
+
+    The reward is the sum of the terms in ``info`` (costs are negative):
+
+    | term | value |
+    |---|---|
+    | reward_alive | ``alive_reward`` per step while up |
+    | reward_upright | ``-upright_weight * (true_roll² + true_pitch²)`` (rad²) |
+    | reward_effort | ``-effort_weight * mean(action²)`` |
+    | reward_fall | ``-fall_penalty`` on the step the robot falls, else 0 |
+
+    ## Episode end
+
+    | condition | kind |
+    |---|---|
+    | trunk tilt beyond ``FallCriteria.max_tilt`` (50°) | terminated (fall) |
+    | trunk origin below ``FallCriteria.min_trunk_height`` (0.18 m) | terminated (fall) |
+    | a robot geom other than a foot touches the floor | terminated (fall) |
+    | the physics diverges (NaN, MuJoCo warning) | terminated, ``info["physics_diverged"]`` |
+    | ``max_episode_steps`` reached (registration) | truncated |
+
+    ## Arguments
+
+    | argument | default | meaning |
+    |---|---|---|
+    | motion | "walk" | "stand", "walk" or "kick" |
+    | command | (0.1, 0.0, 0.0) | walking command (vx m/s, vy m/s, yaw rate rad/s) |
+    | kick_leg | "left" | leg of the kick motion |
+    | imu_filter | "fixed_point" | "fixed_point", "float" or "none" |
+    | obs_mode | "minimal" | "minimal" or "proprio" |
+    | action_mode | "step" | "step" or "joint_residual" |
+    | disturbances | "random" | "random" (RandomPushes()), "none", a RandomPushes or events |
+    | domain_randomization | None | a DomainRandomization to draw model parameters at reset |
+    | imu_params | None | ImuParams of the simulated sensor (None: defaults) |
+    | reset_noise | None | ResetNoise on the home posture (None: defaults) |
+    | fall_criteria | None | FallCriteria (None: defaults) |
+    | max_step_offset | 0.1 | m, step offset at action ±1 (step mode) |
+    | residual_scale | 0.15 | rad, joint offset at action ±1 (joint_residual mode) |
+    | alive_reward | 1.0 | per step |
+    | upright_weight | 1.0 | per rad² |
+    | effort_weight | 0.01 | per mean squared action |
+    | fall_penalty | 10.0 | on falling |
+    | episode_horizon_s | 10.0 | s of disturbance schedule drawn at reset (≥ the time limit) |
+    | render_mode | None | "rgb_array" or "human" |
+    | width, height | 640, 480 | rendered image size (px) |
+
+    ## Version history
+
+    | version | change |
+    |---|---|
+    | v0 | first release |
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": list(RENDER_MODES),
+        "render_fps": round(1.0 / CONTROL_DT),
+    }
+
+    def __init__(
+        self,
+        motion: str = "walk",
+        command: Sequence[float] = (0.1, 0.0, 0.0),
+        kick_leg: str = "left",
+        imu_filter: str = "fixed_point",
+        obs_mode: str = "minimal",
+        action_mode: str = "step",
+        disturbances: str | RandomPushes | Sequence[Any] = "random",
+        domain_randomization: DomainRandomization | None = None,
+        imu_params: ImuParams | None = None,
+        reset_noise: ResetNoise | None = None,
+        fall_criteria: FallCriteria | None = None,
+        max_step_offset: float = 0.1,
+        residual_scale: float = 0.15,
+        alive_reward: float = 1.0,
+        upright_weight: float = 1.0,
+        effort_weight: float = 0.01,
+        fall_penalty: float = 10.0,
+        episode_horizon_s: float = 10.0,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+        robot: RobotSpec = KIDSIZE,
+        walk_config: WalkConfig | None = None,
+        kick_config: KickConfig | None = None,
+        lunge_config: LungeConfig | None = None,
+    ) -> None:
+        _choice("motion", motion, MOTIONS)
+        _choice("kick_leg", kick_leg, KICK_LEGS)
+        _choice("imu_filter", imu_filter, IMU_FILTERS)
+        _choice("obs_mode", obs_mode, OBS_MODES)
+        _choice("action_mode", action_mode, ACTION_MODES)
+        if render_mode is not None:
+            _choice("render_mode", render_mode, RENDER_MODES)
+        for name, value, low in (
+            ("max_step_offset", max_step_offset, 0.0),
+            ("residual_scale", residual_scale, 0.0),
+            ("episode_horizon_s", episode_horizon_s, 0.0),
+        ):
+            if not (math.isfinite(value) and value > low):
+                raise ValueError(f"{name} must be a finite number > {low}, got {value!r}")
+        for name, value in (
+            ("alive_reward", alive_reward),
+            ("upright_weight", upright_weight),
+            ("effort_weight", effort_weight),
+            ("fall_penalty", fall_penalty),
+        ):
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        for name, value in (("width", width), ("height", height)):
+            if not (isinstance(value, int) and 16 <= value <= 4096):
+                raise ValueError(f"{name} must be an int in [16, 4096] px, got {value!r}")
+        self._walk_config = walk_config or WalkConfig()
+        command = tuple(float(c) for c in command)
+        if len(command) != 3:
+            raise ValueError(f"command must be (vx, vy, yaw_rate), got {command!r}")
+        self._walk_config.check_command(*command)
+        self._motion = motion
+        self._command = command
+        self._kick_leg = kick_leg
+        self._imu_filter = imu_filter
+        self._obs_mode = obs_mode
+        self._action_mode = action_mode
+        self._schedule = _parse_disturbances(disturbances)
+        self._domain_randomization = domain_randomization
+        self._imu_params = imu_params or ImuParams()
+        self._reset_noise = reset_noise or ResetNoise()
+        self._max_step_offset = float(max_step_offset)
+        self._residual_scale = float(residual_scale)
+        self._alive_reward = float(alive_reward)
+        self._upright_weight = float(upright_weight)
+        self._effort_weight = float(effort_weight)
+        self._fall_penalty = float(fall_penalty)
+        self._episode_horizon_s = float(episode_horizon_s)
+        self.render_mode = render_mode
+        self._width, self._height = width, height
+
+        model = build_env_model(robot)
+        self.sim = HumanoidSim(
+            robot,
+            walk=self._walk_config,
+            kick=kick_config,
+            falls=fall_criteria,
+            lunge=lunge_config,
+            model=model,
+        )
+        self.model, self.data = self.sim.model, self.sim.data
+        self._nu = self.model.nu
+        self._imu_site = self.model.site(robot.imu_site).id
+        self._imu_reader = MujocoImuReader.from_spec(self.model, robot)
+        self._calibration = self._imu_params.nominal_calibration()
+        self._imu = ImuModel(self._imu_params, np.random.default_rng(0))
+        self.disturbances = DisturbanceManager(
+            self.model, self.data, robot, CONTROL_DT, imu=self._imu
+        )
+        self._randomizer = DomainRandomizer(self.model)
+        self._filter = self._make_filter()
+        joints = robot.all_joints()
+        jids = [self.model.joint(j).id for j in joints]
+        self._qpos_adr = self.model.jnt_qposadr[jids]
+        self._dof_adr = self.model.jnt_dofadr[jids]
+
+        structure: OrderedDict[str, int] = OrderedDict(
+            roll=1, pitch=1, roll_rate=1, pitch_rate=1, gait_phase=2, command=3, lunge_active=1
+        )
+        if obs_mode == "proprio":
+            structure["joint_pos"] = len(joints)
+            structure["joint_vel"] = len(joints)
+        self.observation_structure = structure
+        n_obs = sum(structure.values())
+        self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
+        n_act = 3 if action_mode == "step" else self._nu
+        self.action_space = spaces.Box(-1.0, 1.0, (n_act,), np.float32)
+        self._renderer = None
+        self._action_delay = LatencyBuffer(0, np.zeros(self._nu))
+        self._sensor_delay: LatencyBuffer | None = None
+        self._fallen = False
+
+    # ------------------------------------------------------------------ gym API
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        rng = self.np_random
+        # Independent streams for each consumer, all drawn from the episode's seed.
+        child = rng.spawn(4) if hasattr(rng, "spawn") else [rng] * 4
+        action_latency, sensor_latency = self._randomizer.apply(
+            child[0], self._domain_randomization
+        )
+        self.sim.reset(
+            child[1],
+            motion=self._motion,
+            command=self._command,
+            kick_leg=self._kick_leg,
+            noise=self._reset_noise,
+        )
+        self._imu.reset(child[2])
+        if isinstance(self._schedule, RandomPushes):
+            events = draw_schedule(self._schedule, self._episode_horizon_s, child[3])
+        else:
+            events = list(self._schedule)
+        self.disturbances.reset(events)
+        self._filter = self._make_filter()
+        self._action_delay = LatencyBuffer(action_latency, self.sim.engine.home_ctrl.copy())
+        self._sensor_delay = LatencyBuffer(sensor_latency, None) if sensor_latency else None
+        self._fallen = False
+        self._steps = 0
+        sample = self._sense()
+        return self._observation(sample), self._info(sample, diverged=False, rewards=None)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        action = self._check_action(action)
+        engine = self.sim.engine
+        if self._action_mode == "step" and action[0] > 0.0 and engine.can_lunge:
+            dx, dy = action[1] * self._max_step_offset, action[2] * self._max_step_offset
+            engine.start_lunge(self._step_leg(dy), dx, dy)
+        self.disturbances.apply(self.data.time, engine.phase if engine.motion == "walk" else None)
+        ctrl = engine.step()
+        if self._action_mode == "joint_residual":
+            ctrl = ctrl + np.asarray(action) * self._residual_scale
+        self.data.ctrl[:] = self._action_delay.push(ctrl)
+        t_before = self.data.time
+        try:
+            mujoco.mj_step(self.model, self.data, nstep=self.sim.n_substeps)
+            # On NaN/inf state or a bad acceleration MuJoCo warns and resets the data, so
+            # time going backwards is the cheap test; the warning counters confirm it.
+            diverged = self.data.time <= t_before and _diverged(self.data)
+        except mujoco.FatalError:
+            diverged = True
+        self._steps += 1
+        sample = self._sense(diverged)
+        cause = None if diverged else self.sim.fall_cause()
+        terminated = diverged or cause is not None
+        if cause is not None and not self._fallen:
+            self._fallen, self._fall_time, self._fall_cause = True, float(self.data.time), cause
+        rewards = self._rewards(sample, action, fell=cause is not None)
+        obs = self._observation(sample, diverged)
+        info = self._info(sample, diverged=diverged, rewards=rewards)
+        if self.render_mode == "human":
+            self.render()
+        return obs, sum(rewards.values()), terminated, False, info
+
+    def _check_action(self, action: Any) -> list[float]:
+        """The action as Python floats, or a ValueError naming what is wrong with it."""
+        arr = np.asarray(action, dtype=np.float64)
+        if arr.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {arr.shape}")
+        values = arr.tolist()
+        for v in values:
+            if not math.isfinite(v):
+                raise ValueError(f"action must be finite, got {values!r}")
+            if abs(v) > 1.0 + 1e-6:
+                raise ValueError(f"action must lie in [-1, 1] (the action space), got {values!r}")
+        return values
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode= to make")
+            return None
+        if self._renderer is None:
+            from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
+
+            self._renderer = MujocoRenderer(
+                self.model,
+                self.data,
+                width=self._width,
+                height=self._height,
+                camera_id=self.model.camera(TRACKING_CAMERA).id,
+            )
+        return self._renderer.render(self.render_mode)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # ------------------------------------------------------------------ internals
+    def _make_filter(self) -> Any:
+        if self._imu_filter == "fixed_point":
+            return FixedPointKalmanFilter(1, calibration=self._calibration, dt=CONTROL_DT)
+        if self._imu_filter == "float":
+            return FloatKalmanFilter(1, calibration=self._calibration, dt=CONTROL_DT)
+        return AccelerometerEstimator(
+            1, calibration=self._calibration, dt=CONTROL_DT, rate_source="gyro"
+        )
+
+    def _step_leg(self, dy: float) -> str:
+        if abs(dy) > 0.01:
+            return "left" if dy > 0 else "right"
+        engine = self.sim.engine
+        if engine.motion == "walk":
+            return "left" if engine.phase < 0.5 else "right"
+        return "right"
+
+    def _sense(self, diverged: bool = False) -> dict[str, Any]:
+        """IMU sample (counts), the filter's estimate and MuJoCo's ground truth, this step."""
+        if diverged:  # NaN physics: the step reports it; feed the sensor a resting reading
+            acc_si, gyro_si = np.array([0.0, 0.0, 9.81]), np.zeros(3)
+        else:
+            acc_si, gyro_si = self._imu_reader.read(self.data)
+        sample = self._imu.sample(acc_si, gyro_si)
+        if self._sensor_delay is not None:
+            sample = self._sensor_delay.push(sample) or sample
+        if self._imu_filter == "fixed_point":
+            angle, rate = self._filter.update_one(
+                sample.acc_counts.tolist(), sample.gyro_counts.tolist()
+            )
+        else:
+            est = self._filter.update(sample.acc_counts[None, :], sample.gyro_counts[None, :])
+            angle, rate = est.angle[0].tolist(), est.rate[0].tolist()
+        truth = attitude_from_site(self.data.site_xmat[self._imu_site], gyro_si)
+        return {"imu": sample, "angle": angle, "rate": rate, "truth": truth}
+
+    def _observation(self, sample: dict[str, Any], diverged: bool = False) -> np.ndarray:
+        if diverged:
+            return np.zeros(self.observation_space.shape, dtype=np.float32)
+        engine = self.sim.engine
+        angle, rate = sample["angle"], sample["rate"]
+        if engine.motion == "walk":
+            phase = 2.0 * math.pi * engine.phase
+            gait = [math.sin(phase), math.cos(phase)]
+        else:
+            gait = [0.0, 0.0]
+        values = [angle[0], angle[1], rate[0], rate[1], *gait, *engine.command]
+        values.append(1.0 if engine.motion == "lunge" else 0.0)
+        if self._obs_mode == "minimal":
+            return np.array(values, dtype=np.float32)
+        return np.concatenate(
+            [
+                np.array(values, dtype=np.float32),
+                self.data.qpos[self._qpos_adr].astype(np.float32),
+                self.data.qvel[self._dof_adr].astype(np.float32),
+            ]
+        )
+
+    def _rewards(self, sample: dict[str, Any], action: list[float], fell: bool) -> dict[str, float]:
+        roll, pitch = sample["truth"][0], sample["truth"][1]
+        tilt2 = roll * roll + pitch * pitch if math.isfinite(roll + pitch) else 0.0
+        effort = sum(a * a for a in action) / len(action)
+        return {
+            "reward_alive": 0.0 if fell else self._alive_reward,
+            "reward_upright": -self._upright_weight * tilt2,
+            "reward_effort": -self._effort_weight * effort,
+            "reward_fall": -self._fall_penalty if fell else 0.0,
+        }
+
+    def _info(
+        self, sample: dict[str, Any], diverged: bool, rewards: dict[str, float] | None
+    ) -> dict[str, Any]:
+        roll, pitch, roll_rate, pitch_rate = sample["truth"]
+        imu = sample["imu"]
+        info: dict[str, Any] = {
+            "true_roll": roll,
+            "true_pitch": pitch,
+            "true_roll_rate": roll_rate,
+            "true_pitch_rate": pitch_rate,
+            "imu_counts": {"acc": imu.acc_counts, "gyro": imu.gyro_counts},  # fresh each step
+            "imu_dropped": imu.dropped,
+            "disturbances": self.disturbances.events_so_far(),
+            "fallen": self._fallen,
+            "fall_time": self._fall_time if self._fallen else None,
+            "fall_cause": self._fall_cause if self._fallen else None,
+            "physics_diverged": diverged,
+            "motion": self.sim.engine.motion,
+            "gait_phase": self.sim.engine.phase,
+            "time": float(self.data.time),
+        }
+        info.update(rewards or dict.fromkeys(REWARD_TERMS, 0.0))
+        return info
+
+
+def build_env_model(robot: RobotSpec) -> mujoco.MjModel:
+    """The robot's scene plus the collision ball and the fall-check contact sensors."""
+    spec = mujoco.MjSpec.from_file(str(robot.scene_xml))
+    add_projectile(spec)
+    add_ground_contact_sensors(spec, robot)
+    model = spec.compile()
+    robot.validate_against(model)
+    return model
+
+
+def _choice(name: str, value: Any, allowed: Sequence[str]) -> None:
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {tuple(allowed)}, got {value!r}")
+
+
+def _parse_disturbances(value: Any) -> RandomPushes | list[Any]:
+    """``"random"``, ``"none"``, a RandomPushes, or a list of events / event dicts."""
+    if isinstance(value, str):
+        if value == "random":
+            return RandomPushes()
+        if value == "none":
+            return []
+        raise ValueError(
+            f"disturbances must be 'random', 'none', a RandomPushes or a list of events, "
+            f"got {value!r}"
+        )
+    if isinstance(value, RandomPushes):
+        return value
+    try:
+        items = list(value)
+    except TypeError:
+        raise ValueError(
+            f"disturbances must be 'random', 'none', a RandomPushes or a list of events, "
+            f"got {value!r}"
+        ) from None
+    events = []
+    for i, item in enumerate(items):
+        if isinstance(item, Push | Collision | SensorFault):
+            events.append(item)
+        elif isinstance(item, dict):
+            try:
+                events.append(event_from_dict(item))
+            except ValueError as exc:
+                raise ValueError(f"disturbances[{i}]: {exc}") from None
+        else:
+            raise ValueError(
+                f"disturbances[{i}] must be a Push, Collision, SensorFault or event dict, "
+                f"got {item!r}"
+            )
+    return events
+
+
+_DIVERGENCE_WARNINGS = [
+    int(mujoco.mjtWarning.mjWARN_BADQACC),
+    int(mujoco.mjtWarning.mjWARN_BADQPOS),
+    int(mujoco.mjtWarning.mjWARN_BADQVEL),
+]
+
+
+def _diverged(data: mujoco.MjData) -> bool:
+    """MuJoCo flags NaN/inf state and bad accelerations itself (and then resets the state),
+    so its warning counters are the complete test; ``reset`` clears them."""
+    counts = data.warning.number
+    return bool(counts[_DIVERGENCE_WARNINGS].any())

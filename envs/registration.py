@@ -1,0 +1,21 @@
+"""Gymnasium ids of pushbench: ``import pushbench`` registers them."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+ENTRY_POINT = "pushbench.envs.push_env:PushRecoveryEnv"
+# id -> (kwargs, max_episode_steps at the 10 ms control period)
+ENV_SPECS: dict[str, tuple[dict, int]] = {
+    "pushbench/Stand-v0": ({"motion": "stand"}, 1000),
+    "pushbench/Walk-v0": ({"motion": "walk", "command": (0.1, 0.0, 0.0)}, 1000),
+    "pushbench/Kick-v0": ({"motion": "kick", "kick_leg": "left"}, 600),
+}
+
+
+def register_envs() -> None:
+    """Register every id once (re-importing the package must not warn or fail)."""
+    for env_id, (kwargs, steps) in ENV_SPECS.items():
+        if env_id in gym.registry:
+            continue
+        gym.register(id=env_id, entry_point=ENTRY_POINT, kwargs=kwargs, max_episode_steps=steps)
