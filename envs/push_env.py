@@ -267,6 +267,24 @@ class PushRecoveryEnv(gym.Env):
         self._sensor_delay: LatencyBuffer | None = None
         self._fallen = False
 
+    @property
+    def action_mode(self) -> str:
+        return self._action_mode
+
+    @property
+    def max_step_offset(self) -> float:
+        """m of step offset at action +-1 (``step`` mode)."""
+        return self._max_step_offset
+
+    @property
+    def residual_scale(self) -> float:
+        """rad of joint offset at action +-1 (``joint_residual`` mode)."""
+        return self._residual_scale
+
+    @property
+    def control_dt(self) -> float:
+        return self.sim.control_dt
+
     # ------------------------------------------------------------------ gym API
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
