@@ -27,6 +27,11 @@ class PolicyContext:
     control_dt: float = 0.01
     max_step_offset: float = 0.1  # m at action +-1 (step mode)
     residual_scale: float = 0.15  # rad at action +-1 (joint_residual mode)
+    # The motion the env was asked for (its configuration, not its state): a policy that
+    # acts in joint_residual mode replays the open-loop motion engine to know the targets.
+    motion: str = "walk"
+    command: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    kick_leg: str = "left"
 
     @classmethod
     def from_env(cls, env: Any) -> PolicyContext:
@@ -38,6 +43,9 @@ class PolicyContext:
             control_dt=float(u.control_dt),
             max_step_offset=float(u.max_step_offset),
             residual_scale=float(u.residual_scale),
+            motion=u.motion,
+            command=tuple(u.command),
+            kick_leg=u.kick_leg,
         )
 
     def slices(self) -> dict[str, slice]:

@@ -127,9 +127,9 @@ class LungeConfig:
     ``refractory_time`` after the end no new lunge starts.
     """
 
-    shift_time: float = 0.1
+    shift_time: float = 0.04
     shift: float = 0.02
-    swing_time: float = 0.2
+    swing_time: float = 0.16
     lift: float = 0.03
     hold_time: float = 0.5
     return_time: float = 0.25

@@ -126,6 +126,9 @@ class MotionEngine:
         self._last_lean = 0.0
         self._lunge: _Lunge | None = None
         self._refractory_until = -1.0
+        # (roll, pitch) from the robot's own IMU filter, if the caller provides it each step:
+        # the lunge keeps its flying foot level with it. None: feet level with the trunk.
+        self.attitude_estimate: tuple[float, float] | None = None
         if motion == "walk":
             self.start_walking(command)
         elif motion == "kick":
@@ -169,6 +172,16 @@ class MotionEngine:
         """False while a lunge runs and during the refractory period after it."""
         return self._lunge is None and self.time >= self._refractory_until
 
+    def choose_lunge_leg(self, dy: float, min_lateral: float = 0.01) -> str:
+        """The leg that steps for a lateral offset ``dy`` (m): the one on that side; for a
+        sagittal step the leg now swinging when walking, else the right one (the paper's
+        Fig. 5: pushed backwards, the robot steps back with its right foot)."""
+        if abs(dy) > min_lateral:
+            return "left" if dy > 0 else "right"
+        if self.motion == "walk":
+            return "left" if self.phase < 0.5 else "right"
+        return "right"
+
     def start_lunge(self, leg: str, dx: float, dy: float) -> tuple[float, float] | None:
         """Step ``leg`` by (dx, dy) m in the trunk's heading frame, then resume the motion.
 
@@ -183,9 +196,6 @@ class MotionEngine:
         if not self.can_lunge:
             return None
         cfg = self.lunge_config
-        norm = math.hypot(dx, dy)
-        if norm > cfg.max_offset:
-            dx, dy = dx * cfg.max_offset / norm, dy * cfg.max_offset / norm
         stance = "right" if leg == "left" else "left"
         ground = min(f.z for f in self._last_feet.values())
         toward_stance = 1.0 if stance == "left" else -1.0
@@ -196,14 +206,7 @@ class MotionEngine:
             )
             for side, f in self._last_feet.items()
         }
-        for _ in range(20):
-            target = dataclasses.replace(shifted[leg], x=shifted[leg].x + dx, y=shifted[leg].y + dy)
-            if self._reachable({leg: target, stance: shifted[stance]}, self._last_lean):
-                break
-            dx, dy = 0.8 * dx, 0.8 * dy
-        else:
-            dx = dy = 0.0
-            target = shifted[leg]
+        target, dx, dy = self._capped_target(shifted, leg, stance, dx, dy)
         neutral = self._stand_feet(self.walk_config.leg_height)
         # Where the foot goes back to: beside the stance foot, as in the stand posture.
         back = dataclasses.replace(
@@ -222,9 +225,41 @@ class MotionEngine:
             back=back,
             lean=self._last_lean,
             resume=resume,
+            attitude0=self.attitude_estimate,
         )
         self.motion = "lunge"
         return dx, dy
+
+    def retarget_lunge(self, dx: float, dy: float) -> tuple[float, float] | None:
+        """Move the landing point of the running lunge while its foot is still in the air.
+
+        A reflex re-plans the step as the fall develops (the push may still be acting when
+        the lunge is triggered). Same cap as :meth:`start_lunge`; returns the offset now
+        targeted, or None when no lunge foot is in the air (the request is then ignored).
+        """
+        if not (math.isfinite(dx) and math.isfinite(dy)):
+            raise ValueError(f"lunge offset must be finite, got ({dx!r}, {dy!r})")
+        lg, cfg = self._lunge, self.lunge_config
+        if lg is None or lg.t >= cfg.shift_time + 0.8 * cfg.swing_time:
+            return None
+        lg.target, dx, dy = self._capped_target(lg.shifted, lg.leg, lg.stance, dx, dy)
+        return dx, dy
+
+    def _capped_target(
+        self, shifted: dict[str, FootTarget], leg: str, stance: str, dx: float, dy: float
+    ) -> tuple[FootTarget, float, float]:
+        """Landing pose for offset (dx, dy): capped at max_offset, then cut back along the
+        same direction until the IK reaches it (0 offset if nothing is reachable)."""
+        norm = math.hypot(dx, dy)
+        cap = self.lunge_config.max_offset
+        if norm > cap:
+            dx, dy = dx * cap / norm, dy * cap / norm
+        for _ in range(20):
+            target = dataclasses.replace(shifted[leg], x=shifted[leg].x + dx, y=shifted[leg].y + dy)
+            if self._reachable({leg: target, stance: shifted[stance]}, self._last_lean):
+                return target, dx, dy
+            dx, dy = 0.8 * dx, 0.8 * dy
+        return dataclasses.replace(shifted[leg]), 0.0, 0.0
 
     def _reachable(self, feet: dict[str, FootTarget], lean: float) -> bool:
         try:
@@ -396,14 +431,21 @@ class MotionEngine:
         t -= cfg.shift_time
         feet = {lg.stance: dataclasses.replace(lg.shifted[lg.stance])}
         if t <= cfg.swing_time:
-            feet[lg.leg] = _swing(lg.shifted[lg.leg], lg.target, t / cfg.swing_time, cfg.lift)
+            foot = _swing(lg.shifted[lg.leg], lg.target, t / cfg.swing_time, cfg.lift)
+            # Keep the flying sole parallel to the floor as the trunk tilts, so it lands flat
+            # instead of on an edge (from the onboard attitude estimate, if the env gives one).
+            if self.attitude_estimate is not None and lg.attitude0 is not None:
+                foot.roll = -(self.attitude_estimate[0] - lg.attitude0[0])
+                foot.pitch = -(self.attitude_estimate[1] - lg.attitude0[1])
+            lg.landed = foot
+            feet[lg.leg] = foot
             return feet, lg.lean
         t -= cfg.swing_time + cfg.hold_time
         if t <= 0.0:
-            feet[lg.leg] = dataclasses.replace(lg.target)
+            feet[lg.leg] = dataclasses.replace(lg.landed)
             return feet, lg.lean
         if t <= cfg.return_time:
-            feet[lg.leg] = _swing(lg.target, lg.back, t / cfg.return_time, cfg.lift)
+            feet[lg.leg] = _swing(lg.landed, lg.back, t / cfg.return_time, cfg.lift)
             return feet, lg.lean
         t -= cfg.return_time
         neutral = self._stand_feet(self.walk_config.leg_height)
@@ -446,6 +488,8 @@ class _Lunge:
     back: FootTarget
     lean: float
     resume: tuple
+    attitude0: tuple[float, float] | None = None
+    landed: FootTarget | None = None
     t: float = 0.0
 
 

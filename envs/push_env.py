@@ -60,15 +60,16 @@ class PushRecoveryEnv(gym.Env):
 
     | action_mode | shape | index | meaning | range | unit after scaling |
     |---|---|---|---|---|---|
-    | step | (3,) | 0 | trigger: a lunge starts when > 0 (ignored while one runs) | [-1, 1] | - |
+    | step | (3,) | 0 | trigger: > 0 starts a lunge, or re-aims its foot in flight | [-1, 1] | - |
     | step | (3,) | 1 | step offset forward (x, heading frame) / max_step_offset | [-1, 1] | m |
     | step | (3,) | 2 | step offset left (y, heading frame) / max_step_offset | [-1, 1] | m |
     | joint_residual | (20,) | 0-19 | actuator target offset / residual_scale | [-1, 1] | rad |
 
     In ``step`` mode the stepping leg is the one on the side of the lateral offset (more than
     1 cm); for a purely sagittal step it is the leg now swinging when walking, else the right
-    one (as in the paper's Fig. 5). The lunge runs in the motion engine (weight shift, lift,
-    move, place through the leg IK, hold, step back, resume the motion).
+    one (as in the paper's Fig. 5; ``MotionEngine.choose_lunge_leg``). The lunge runs in the
+    motion engine (weight shift, lift, move, place through the leg IK, hold, step back,
+    resume the motion).
 
     ## Observation space
 
@@ -285,6 +286,19 @@ class PushRecoveryEnv(gym.Env):
     def control_dt(self) -> float:
         return self.sim.control_dt
 
+    @property
+    def motion(self) -> str:
+        """The motion the env runs (configuration; the engine's current one is in info)."""
+        return self._motion
+
+    @property
+    def command(self) -> tuple[float, float, float]:
+        return self._command
+
+    @property
+    def kick_leg(self) -> str:
+        return self._kick_leg
+
     # ------------------------------------------------------------------ gym API
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -320,9 +334,13 @@ class PushRecoveryEnv(gym.Env):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         action = self._check_action(action)
         engine = self.sim.engine
-        if self._action_mode == "step" and action[0] > 0.0 and engine.can_lunge:
+        engine.attitude_estimate = self._attitude  # the onboard filter's, never ground truth
+        if self._action_mode == "step" and action[0] > 0.0:
             dx, dy = action[1] * self._max_step_offset, action[2] * self._max_step_offset
-            engine.start_lunge(self._step_leg(dy), dx, dy)
+            if engine.can_lunge:
+                engine.start_lunge(engine.choose_lunge_leg(dy), dx, dy)
+            elif engine.motion == "lunge":
+                engine.retarget_lunge(dx, dy)
         self.disturbances.apply(self.data.time, engine.phase if engine.motion == "walk" else None)
         ctrl = engine.step()
         if self._action_mode == "joint_residual":
@@ -393,14 +411,6 @@ class PushRecoveryEnv(gym.Env):
             1, calibration=self._calibration, dt=CONTROL_DT, rate_source="gyro"
         )
 
-    def _step_leg(self, dy: float) -> str:
-        if abs(dy) > 0.01:
-            return "left" if dy > 0 else "right"
-        engine = self.sim.engine
-        if engine.motion == "walk":
-            return "left" if engine.phase < 0.5 else "right"
-        return "right"
-
     def _sense(self, diverged: bool = False) -> dict[str, Any]:
         """IMU sample (counts), the filter's estimate and MuJoCo's ground truth, this step."""
         if diverged:  # NaN physics: the step reports it; feed the sensor a resting reading
@@ -417,6 +427,7 @@ class PushRecoveryEnv(gym.Env):
         else:
             est = self._filter.update(sample.acc_counts[None, :], sample.gyro_counts[None, :])
             angle, rate = est.angle[0].tolist(), est.rate[0].tolist()
+        self._attitude = (angle[0], angle[1])
         truth = attitude_from_site(self.data.site_xmat[self._imu_site], gyro_si)
         return {"imu": sample, "angle": angle, "rate": rate, "truth": truth}
 

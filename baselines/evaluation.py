@@ -1,0 +1,832 @@
+"""The benchmark runner: a policy over a suite, one JSON line per episode, then a summary.
+
+Protocol (DESIGN.md, "The benchmark protocol"): every suite episode is
+``gym.make("pushbench/<Motion>-v0", command=…, kick_leg=…, disturbances=<the episode's
+events>, max_episode_steps=round(duration / 10 ms))`` then ``reset(seed=episode.seed)`` and the
+policy stepped to the end. Two tracks:
+
+* ``recovery`` (closed loop): the policy's actions go to the env.
+* ``detection`` (open loop): the env gets zero actions (the reaction is disabled) while the
+  policy is still called every step so its detector runs; alarms are scored against the
+  simulator's fall labels.
+
+Results are written to ``out/episodes.jsonl`` as each episode finishes (append, flush,
+fsync), so an interrupted run loses at most the episodes in flight; re-running with the same
+``out`` resumes (episodes already there are skipped) and refuses a folder that holds another
+suite, policy, track or env configuration. Episodes are seeded and independent, so the
+records do not depend on the worker count or the order episodes finish in; the summary sorts
+them by suite index. Metric definitions live in :mod:`pushbench.envs.metrics`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing
+import os
+import statistics
+import time
+from collections import Counter
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import pushbench
+from pushbench.baselines.policies import make_policy
+from pushbench.baselines.policy_api import PolicyContext
+from pushbench.envs import metrics
+from pushbench.envs.disturbance_events import Push, event_from_dict, event_to_dict
+from pushbench.envs.suites import Suite, content_hash, load_suite
+
+ENV_IDS: dict[str, str] = {
+    "stand": "pushbench/Stand-v0",
+    "walk": "pushbench/Walk-v0",
+    "kick": "pushbench/Kick-v0",
+}
+CONTROL_DT = 0.01
+TRACKS: tuple[str, ...] = ("recovery", "detection")
+EPISODES_FILE = "episodes.jsonl"
+BISECTION_FILE = "bisection.jsonl"
+BISECT_DIRECTIONS: tuple[float, ...] = tuple(45.0 * k for k in range(8))
+IDENTITY_KEYS: tuple[str, ...] = ("suite", "suite_hash", "policy", "track", "env_kwargs")
+"""What makes two records part of the same experiment (resume refuses anything else)."""
+TIMING_KEYS: frozenset[str] = frozenset({"wall_time_s"})
+"""Record fields that depend on the machine, not on the experiment."""
+_RESERVED_ENV_KWARGS = frozenset({"motion", "command", "kick_leg", "disturbances"})
+
+
+# ----------------------------------------------------------------------------- one episode
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """Everything a worker needs to run one episode (plain data: it crosses processes)."""
+
+    motion: str
+    command: tuple[float, float, float]
+    kick_leg: str | None
+    seed: int
+    events: tuple[dict[str, Any], ...]
+    duration_s: float
+    policy: str
+    detection: bool = False
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+
+def make_env(spec: EpisodeSpec) -> gym.Env:
+    """The env of one episode exactly as the protocol fixes it."""
+    kwargs: dict[str, Any] = dict(spec.env_kwargs)
+    kwargs["command"] = tuple(spec.command)
+    if spec.kick_leg is not None:
+        kwargs["kick_leg"] = spec.kick_leg
+    kwargs["disturbances"] = [event_from_dict(e) for e in spec.events]
+    return gym.make(
+        ENV_IDS[spec.motion],
+        max_episode_steps=round(spec.duration_s / CONTROL_DT),
+        disable_env_checker=True,
+        **kwargs,
+    )
+
+
+class _ScoreTrace:
+    """Per-step detector bookkeeping kept O(1) per step (the hot loop runs ~10^5 times)."""
+
+    def __init__(self) -> None:
+        self.seen = False
+        self.onsets: list[float] = []
+        self.excursions: list[list[float]] = []
+        self.peak = -math.inf
+        self.peak_time: float | None = None
+        self._unstable = False
+        self._open: list[float] | None = None  # [start, end, peak, peak_time]
+
+    def add(self, t: float, score: float, unstable: bool) -> None:
+        self.seen = True
+        if unstable and not self._unstable:
+            self.onsets.append(t)
+        self._unstable = unstable
+        if not math.isfinite(score):
+            score = -math.inf
+        if score > self.peak:
+            self.peak, self.peak_time = score, t
+        if score > metrics.EXCURSION_FLOOR:
+            if self._open is None:
+                self._open = [t, t, score, t]
+            else:
+                self._open[1] = t
+                if score > self._open[2]:
+                    self._open[2], self._open[3] = score, t
+        elif self._open is not None:
+            self.excursions.append(self._open)
+            self._open = None
+
+    def close(self) -> None:
+        if self._open is not None:
+            self.excursions.append(self._open)
+            self._open = None
+
+
+def _event_summary(event: Mapping[str, Any]) -> dict[str, Any]:
+    keep = ("type", "start_time", "end_time", "direction_deg", "kind", "magnitude")
+    out = {k: event[k] for k in keep if k in event}
+    if event.get("type") == "push":
+        out["impulse"] = event.get("impulse")
+    elif event.get("type") == "collision":
+        out["momentum"] = event.get("momentum")
+        out["impulse"] = event.get("transferred_impulse")
+        out["hit"] = event.get("hit")
+    return out
+
+
+def _mechanical(events: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    return [e for e in events if e.get("type") in ("push", "collision")]
+
+
+def _resumed(motion: str, command: Sequence[float], final: str, survived: bool) -> bool:
+    """Back in its own motion at the end: a walk with a zero command settles to stand, and a
+    kick ends standing, so those count."""
+    if not survived:
+        return False
+    if motion == "walk":
+        return final == "walk" or (final == "stand" and not any(command))
+    if motion == "kick":
+        return final in ("kick", "stand")
+    return final == "stand"
+
+
+def simulate(spec: EpisodeSpec) -> dict[str, Any]:
+    """Run one episode; return its outcome fields (no suite identity: see :func:`run_episode`)."""
+    t0 = time.perf_counter()
+    env = make_env(spec)
+    try:
+        policy = make_policy(spec.policy, PolicyContext.from_env(env))
+        obs, info = env.reset(seed=spec.seed)
+        dt = float(env.unwrapped.control_dt)
+        force = env.unwrapped.data.actuator_force
+        zero = np.zeros(env.action_space.shape, dtype=np.float32)
+        trace = _ScoreTrace()
+        state: Any = None
+        t_obs = float(info["time"])
+        effort, lunges, lunging, steps = 0.0, 0, False, 0
+        first = True
+        while True:
+            action, state = policy.predict(
+                obs, state=state, episode_start=np.array([first]), deterministic=True
+            )
+            first = False
+            det = getattr(policy, "detection", None)
+            if det is not None:
+                trace.add(t_obs, float(det.score), bool(det.unstable))
+            obs, _r, terminated, truncated, info = env.step(zero if spec.detection else action)
+            steps += 1
+            effort += float(np.dot(force, force)) * dt
+            now_lunging = info["motion"] == "lunge"
+            lunges += now_lunging and not lunging
+            lunging = now_lunging
+            t_obs = float(info["time"])
+            if terminated or truncated:
+                break
+        trace.close()
+    finally:
+        env.close()
+    fell = bool(info["fallen"])
+    diverged = bool(info["physics_diverged"])
+    events = [_event_summary(e) for e in info["disturbances"]]
+    mech = _mechanical(events)
+    first_push = mech[0] if mech else None
+    scheduled_mech = sum(1 for e in spec.events if e.get("type") in ("push", "collision"))
+    fall_time = float(info["fall_time"]) if fell else None
+    return {
+        "motion": spec.motion,
+        "command": list(spec.command),
+        "fell": fell,
+        "fall_time": fall_time,
+        "fall_cause": info["fall_cause"],
+        "physics_diverged": diverged,
+        "survived": not fell and not diverged,
+        "duration_s": t_obs,
+        "steps": steps,
+        "final_motion": info["motion"],
+        "mechanical_disturbances": scheduled_mech,
+        "disturbances": events,
+        "push_start_time": None if first_push is None else first_push["start_time"],
+        "push_impulse": None if first_push is None else first_push.get("impulse"),
+        "push_direction_deg": None if first_push is None else first_push.get("direction_deg"),
+        "has_detector": trace.seen,
+        "first_alarm_time": trace.onsets[0] if trace.onsets else None,
+        "alarm_onsets": trace.onsets,
+        "peak_score": trace.peak if trace.seen and math.isfinite(trace.peak) else None,
+        "peak_score_time": trace.peak_time if trace.seen else None,
+        "excursions": trace.excursions,
+        "lunges": int(lunges),
+        "resumed_motion": _resumed(
+            spec.motion, spec.command, info["motion"], not fell and not diverged
+        ),
+        "effort": effort,
+        "wall_time_s": time.perf_counter() - t0,
+    }
+
+
+@dataclass(frozen=True)
+class EpisodeTask:
+    """One suite episode to run, with the identity its record carries."""
+
+    index: int
+    episode_id: str
+    tags: Mapping[str, Any]
+    identity: Mapping[str, Any]
+    spec: EpisodeSpec
+
+
+def run_episode(task: EpisodeTask) -> dict[str, Any]:
+    """Top-level (spawn-safe) worker: one suite episode → its JSON record."""
+    outcome = simulate(task.spec)
+    return {
+        "id": task.episode_id,
+        "index": task.index,
+        "seed": task.spec.seed,
+        **task.identity,
+        "tags": dict(task.tags),
+        **outcome,
+    }
+
+
+# ----------------------------------------------------------------------------- bisection
+def _push_spec(
+    policy: str,
+    motion: str,
+    direction_deg: float,
+    seed: int,
+    impulse: float,
+    push_at: float,
+    duration: float,
+    height: float,
+    episode_duration_s: float,
+    command: Sequence[float] | None,
+    kick_leg: str | None,
+    detection: bool,
+    env_kwargs: Mapping[str, Any] | None,
+) -> EpisodeSpec:
+    events: tuple[dict[str, Any], ...] = ()
+    if impulse > 0.0:
+        push = Push(
+            force=impulse / duration,
+            duration=duration,
+            direction_deg=direction_deg,
+            start_time=push_at,
+            height=height,
+        )
+        events = (event_to_dict(push),)
+    if command is None:
+        command = (0.1, 0.0, 0.0) if motion == "walk" else (0.0, 0.0, 0.0)
+    return EpisodeSpec(
+        motion=motion,
+        command=tuple(float(c) for c in command),
+        kick_leg=(kick_leg or "left") if motion == "kick" else None,
+        seed=seed,
+        events=events,
+        duration_s=episode_duration_s,
+        policy=policy,
+        detection=detection,
+        env_kwargs=dict(env_kwargs or {}),
+    )
+
+
+def bisect_impulse(
+    policy: str,
+    motion: str,
+    direction_deg: float,
+    seed: int,
+    lo: float = 0.0,
+    hi: float = 8.0,
+    iters: int = 6,
+    push_at: float = 2.0,
+    duration: float = 0.1,
+    height: float = 0.08,
+    episode_duration_s: float = 5.0,
+    command: Sequence[float] | None = None,
+    kick_leg: str | None = None,
+    detection: bool = False,
+    env_kwargs: Mapping[str, Any] | None = None,
+) -> tuple[float, list[tuple[float, bool]]]:
+    """:func:`largest_survivable_impulse` plus its trials ``[(impulse, survived)]``."""
+    if not (0.0 <= lo < hi and math.isfinite(hi)):
+        raise ValueError(f"bisection needs 0 <= lo < hi (finite), got lo={lo!r}, hi={hi!r}")
+    if not (isinstance(iters, int) and iters >= 1):
+        raise ValueError(f"iters must be an int >= 1, got {iters!r}")
+    if not push_at + duration < episode_duration_s:
+        raise ValueError(
+            f"the push ({push_at} s + {duration} s) must end before the episode "
+            f"({episode_duration_s} s)"
+        )
+    trials: list[tuple[float, bool]] = []
+
+    def ok(impulse: float) -> bool:
+        spec = _push_spec(
+            policy, motion, direction_deg, seed, impulse, push_at, duration, height,
+            episode_duration_s, command, kick_leg, detection, env_kwargs,
+        )  # fmt: skip
+        alive = bool(simulate(spec)["survived"])
+        trials.append((impulse, alive))
+        return alive
+
+    if ok(hi):
+        return hi, trials
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo, trials
+
+
+def largest_survivable_impulse(
+    policy: str,
+    motion: str,
+    direction_deg: float,
+    seed: int,
+    lo: float = 0.0,
+    hi: float = 8.0,
+    iters: int = 6,
+    push_at: float = 2.0,
+    duration: float = 0.1,
+    height: float = 0.08,
+    episode_duration_s: float = 5.0,
+    command: Sequence[float] | None = None,
+    kick_leg: str | None = None,
+    detection: bool = False,
+    env_kwargs: Mapping[str, Any] | None = None,
+) -> float:
+    """Largest push impulse (N·s) in ``direction_deg`` the policy survives, by bisection.
+
+    One seed, one push of ``duration`` s at ``push_at`` s, ``height`` m above the trunk
+    origin. ``hi`` is tried first (returned if survived); then ``iters`` halvings of
+    ``[lo, hi]``, assuming ``lo`` survives (``lo=0`` is no push at all), so the answer is
+    within ``(hi - lo) / 2**iters`` of the threshold. Survival need not be monotone in the
+    impulse (a bigger push can land a lucky step): bisection finds *a* crossing, which is
+    why the grid metric :func:`~pushbench.envs.metrics.max_impulse_by_direction` is kept
+    alongside it.
+    """
+    value, _ = bisect_impulse(
+        policy, motion, direction_deg, seed, lo, hi, iters, push_at, duration, height,
+        episode_duration_s, command, kick_leg, detection, env_kwargs,
+    )  # fmt: skip
+    return value
+
+
+@dataclass(frozen=True)
+class BisectionTask:
+    """One direction's bisection (a pool job like an episode)."""
+
+    identity: Mapping[str, Any]
+    config: Mapping[str, Any]
+
+
+def run_bisection(task: BisectionTask) -> dict[str, Any]:
+    """Top-level (spawn-safe) worker: one direction's bisection → its JSON record."""
+    t0 = time.perf_counter()
+    c = dict(task.config)
+    value, trials = bisect_impulse(
+        task.identity["policy"],
+        c["motion"],
+        c["direction_deg"],
+        c["seed"],
+        lo=c["lo"],
+        hi=c["hi"],
+        iters=c["iters"],
+        push_at=c["push_at"],
+        duration=c["duration"],
+        height=c["height"],
+        episode_duration_s=c["episode_duration_s"],
+        command=c["command"],
+        kick_leg=c["kick_leg"],
+        env_kwargs=task.identity["env_kwargs"],
+    )
+    return {
+        **task.identity,
+        "config": c,
+        "max_impulse": value,
+        "trials": [[imp, ok] for imp, ok in trials],
+        "wall_time_s": time.perf_counter() - t0,
+    }
+
+
+def bisection_configs(
+    suite: Suite, lo: float = 0.0, hi: float = 8.0, iters: int = 6
+) -> list[dict[str, Any]]:
+    """The 8 directions' bisection settings, taken from the suite so they match its pushes:
+    its most common motion (and that motion's first command / kick leg), the median start,
+    duration and height of its pushes (2 s, 0.1 s, 8 cm without pushes), its episode length;
+    direction ``k`` uses seed ``k`` (fixed, so a rerun is the same experiment)."""
+    motion = Counter(ep.motion for ep in suite).most_common(1)[0][0]
+    first = next(ep for ep in suite if ep.motion == motion)
+    pushes = [e for ep in suite for e in ep.disturbances if isinstance(e, Push)]
+
+    def med(values: list[float], default: float) -> float:
+        return float(statistics.median(values)) if values else default
+
+    push_at = med([p.start_time for p in pushes], 2.0)
+    duration = med([p.duration for p in pushes], 0.1)
+    return [
+        {
+            "motion": motion,
+            "command": list(first.command),
+            "kick_leg": first.kick_leg,
+            "direction_deg": d,
+            "seed": k,
+            "lo": float(lo),
+            "hi": float(hi),
+            "iters": int(iters),
+            "push_at": push_at,
+            "duration": duration,
+            "height": med([p.height for p in pushes], 0.08),
+            "episode_duration_s": max(suite.episode_duration_s, push_at + duration + 1.0),
+        }
+        for k, d in enumerate(BISECT_DIRECTIONS)
+    ]
+
+
+# ----------------------------------------------------------------------------- results file
+def read_jsonl(path: Path) -> list[dict[str, Any]]:
+    """The records of a results file; a half-written last line (an interrupted run) is cut
+    off the file so the next append starts on a clean line. A broken line elsewhere is
+    corruption, not an interruption, and raises ``ValueError`` naming the line."""
+    if not path.exists():
+        return []
+    data = path.read_bytes()
+    lines = data.split(b"\n")  # a complete file ends in b"\n", so the last item is b""
+    last = max((i for i, raw in enumerate(lines) if raw.strip()), default=-1)
+    records: list[dict[str, Any]] = []
+    offset = 0
+    for i, raw in enumerate(lines):
+        if raw.strip():
+            rec = _parse_line(raw) if i < len(lines) - 1 else None
+            if rec is None:
+                if i != last:
+                    raise ValueError(f"{path}: line {i + 1} is not a JSON record: {raw[:80]!r}")
+                with path.open("r+b") as f:  # an interrupted write: drop it
+                    f.truncate(offset)
+                break
+            records.append(rec)
+        offset += len(raw) + 1
+    return records
+
+
+def _parse_line(raw: bytes) -> dict[str, Any] | None:
+    try:
+        rec = json.loads(raw)
+    except ValueError:
+        return None
+    return rec if isinstance(rec, dict) else None
+
+
+def _append(path: Path, record: Mapping[str, Any]) -> None:
+    """One line, on disk before we go on (an interruption loses only episodes in flight)."""
+    line = json.dumps(record, allow_nan=False, separators=(",", ":")) + "\n"
+    with path.open("a", encoding="utf-8") as f:
+        f.write(line)
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def _check_identity(path: Path, records: Iterable[Mapping[str, Any]], identity: Mapping) -> None:
+    for rec in records:
+        theirs = {k: rec.get(k) for k in IDENTITY_KEYS}
+        if theirs != dict(identity):
+            diff = {k: (theirs[k], identity[k]) for k in IDENTITY_KEYS if theirs[k] != identity[k]}
+            detail = "; ".join(
+                f"{k}: folder has {a!r}, this run {b!r}" for k, (a, b) in diff.items()
+            )
+            raise ValueError(
+                f"{path} holds results of another experiment ({detail}); "
+                f"use another --out folder or delete it"
+            )
+
+
+# ----------------------------------------------------------------------------- summary
+@dataclass(frozen=True)
+class Summary:
+    """What :func:`evaluate` returns: the ``summary.json`` values and where they were written."""
+
+    values: Mapping[str, Any]
+    out: Path
+    records: tuple[Mapping[str, Any], ...] = ()
+
+    def __getitem__(self, key: str) -> Any:
+        return self.values[key]
+
+    @property
+    def episodes(self) -> int:
+        return self.values["episodes"]
+
+    @property
+    def falls(self) -> int:
+        return self.values["falls"]
+
+    @property
+    def survival_rate(self) -> float | None:
+        return self.values["survival_rate"]
+
+    @property
+    def tpr(self) -> float | None:
+        return self.values["tpr"]
+
+    @property
+    def false_alarms_per_min(self) -> float | None:
+        return self.values["false_alarms_per_min"]
+
+    @property
+    def lead_time_median_s(self) -> float | None:
+        return self.values["lead_time_median_s"]
+
+    @property
+    def max_impulse_by_direction(self) -> Mapping[str, float]:
+        return self.values["max_impulse_by_direction"]
+
+    def to_markdown(self) -> str:
+        return summary_markdown(self.values)
+
+
+SCALAR_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("policy", "policy"),
+    ("suite", "suite"),
+    ("track", "track"),
+    ("episodes", "episodes"),
+    ("falls", "falls"),
+    ("survival_rate", "survival"),
+    ("tpr", "TPR"),
+    ("false_alarms_per_min", "false alarms/min"),
+    ("false_alarms_per_min_pre_push", "false alarms/min (pre-push)"),
+    ("lead_time_median_s", "lead time median (s)"),
+    ("latency_median_s", "latency after push median (s)"),
+    ("resume_rate", "resume rate"),
+    ("lunges_per_episode", "lunges/episode"),
+    ("mean_effort_per_s", "effort (N²m²)/s"),
+    ("physics_diverged", "diverged"),
+)
+
+
+def fmt_value(v: Any) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def table_row(values: Mapping[str, Any]) -> dict[str, Any]:
+    """A summary as one flat row (scalars + ``max_impulse_<dir>``): the CSV/compare format."""
+    row = {key: values.get(key) for key, _ in SCALAR_COLUMNS}
+    for d, imp in values.get("max_impulse_by_direction", {}).items():
+        row[f"max_impulse_{d}"] = imp
+    for d, imp in (values.get("max_impulse_bisection_by_direction") or {}).items():
+        row[f"max_impulse_bisection_{d}"] = imp
+    return row
+
+
+def summary_markdown(values: Mapping[str, Any]) -> str:
+    """The summary as Markdown: headline table, max impulse per direction, survival grid."""
+    lines = [f"# {values.get('policy')} on {values.get('suite')} ({values.get('track')} track)", ""]
+    if not values.get("complete", True):
+        lines += [f"**Incomplete**: {values['episodes']} of {values['episodes_requested']}.", ""]
+    lines += ["| metric | value |", "|---|---|"]
+    lines += [f"| {label} | {fmt_value(values.get(k))} |" for k, label in SCALAR_COLUMNS[3:]]
+    grid = values.get("max_impulse_by_direction") or {}
+    bis = values.get("max_impulse_bisection_by_direction") or {}
+    dirs = sorted(set(grid) | set(bis), key=float)
+    if dirs:
+        lines += ["", "## Max survivable impulse (N·s) by push direction (deg, 0 = forward)", ""]
+        lines += ["| direction | " + " | ".join(dirs) + " |", "|---" * (len(dirs) + 1) + "|"]
+        if grid:
+            lines.append("| grid | " + " | ".join(fmt_value(grid.get(d)) for d in dirs) + " |")
+        if bis:
+            lines.append("| bisection | " + " | ".join(fmt_value(bis.get(d)) for d in dirs) + " |")
+    cells = values.get("survival_by_cell") or []
+    if cells:
+        imps = sorted({c["impulse"] for c in cells})
+        by = {(c["direction_deg"], c["impulse"]): c for c in cells}
+        lines += ["", "## Survival by direction (rows, deg) and impulse (columns, N·s)", ""]
+        lines += ["| dir \\ N·s | " + " | ".join(f"{i:g}" for i in imps) + " |"]
+        lines += ["|---" * (len(imps) + 1) + "|"]
+        for d in sorted({c["direction_deg"] for c in cells}):
+            row = [by.get((d, i)) for i in imps]
+            lines.append(
+                f"| {d:g} | "
+                + " | ".join("–" if c is None else f"{c['survived']}/{c['episodes']}" for c in row)
+                + " |"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def write_summary_files(out: Path, values: Mapping[str, Any]) -> None:
+    """``summary.json`` (all values), ``summary.md`` (tables), ``summary.csv`` (one row)."""
+    import csv
+
+    (out / "summary.json").write_text(
+        json.dumps(values, indent=2, allow_nan=False) + "\n", encoding="utf-8"
+    )
+    (out / "summary.md").write_text(summary_markdown(values), encoding="utf-8")
+    row = table_row(values)
+    with (out / "summary.csv").open("w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=list(row))
+        writer.writeheader()
+        writer.writerow({k: "" if v is None else v for k, v in row.items()})
+
+
+# ----------------------------------------------------------------------------- runner
+def _canonical_kwargs(env_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
+    kwargs = dict(env_kwargs or {})
+    bad = sorted(_RESERVED_ENV_KWARGS & set(kwargs))
+    if bad:
+        raise ValueError(f"env_kwargs may not set {bad}: the suite fixes them per episode")
+    try:
+        return json.loads(json.dumps(kwargs, sort_keys=True))
+    except TypeError as exc:
+        raise ValueError(
+            f"env_kwargs must be JSON data (it is recorded with the results): {exc}"
+        ) from None
+
+
+def _pool_map(
+    jobs: Sequence[tuple[Callable[[Any], dict[str, Any]], Any]],
+    workers: int,
+    on_result: Callable[[int, dict[str, Any]], None],
+) -> None:
+    """Run ``fn(arg)`` jobs in-process (workers=1) or in a spawn pool, reporting each result
+    as it arrives; the first failure cancels what has not started and is re-raised."""
+    if not jobs:
+        return
+    if workers == 1:
+        for i, (fn, arg) in enumerate(jobs):
+            on_result(i, fn(arg))
+        return
+    ctx = multiprocessing.get_context("spawn")  # fork after MuJoCo/torch init is unsafe
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+        futures: dict[Future, int] = {pool.submit(fn, arg): i for i, (fn, arg) in enumerate(jobs)}
+        try:
+            for fut in as_completed(futures):
+                on_result(futures[fut], fut.result())
+        except BaseException:
+            for fut in futures:
+                fut.cancel()
+            raise
+
+
+def evaluate(
+    policy: str,
+    suite: str | Suite,
+    out: Path | str,
+    workers: int = 1,
+    episodes: int | None = None,
+    detection: bool = False,
+    progress: bool = True,
+    env_kwargs: Mapping[str, Any] | None = None,
+    bisect: bool = False,
+    bisect_range: tuple[float, float] = (0.0, 8.0),
+    bisect_iters: int = 6,
+) -> Summary:
+    """Evaluate ``policy`` on ``suite`` (name, file path or :class:`Suite`) into ``out``.
+
+    ``episodes`` runs only the suite's first N episodes (file order); ``detection`` selects
+    the detection track (zero actions to the env, detector still run); ``bisect`` adds the
+    8-direction bisection (recovery track only). Writes ``episodes.jsonl`` (resumable),
+    ``summary.json/.md/.csv`` and the plots; returns the :class:`Summary`.
+    """
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ValueError(f"workers must be an int >= 1, got {workers!r}")
+    if episodes is not None and not (isinstance(episodes, int) and episodes >= 1):
+        raise ValueError(f"episodes must be an int >= 1 or None, got {episodes!r}")
+    if bisect and detection:
+        raise ValueError("bisection measures recovery; it cannot run on the detection track")
+    suite_obj = suite if isinstance(suite, Suite) else load_suite(suite)
+    kwargs = _canonical_kwargs(env_kwargs)
+    track = "detection" if detection else "recovery"
+    identity = {
+        "suite": suite_obj.name,
+        "suite_hash": content_hash(suite_obj),
+        "policy": policy,
+        "track": track,
+        "env_kwargs": kwargs,
+    }
+    selected = list(enumerate(suite_obj.episodes))[: episodes or len(suite_obj)]
+    tasks = [
+        EpisodeTask(
+            index=i,
+            episode_id=ep.id,
+            tags=dict(ep.tags),
+            identity=identity,
+            spec=EpisodeSpec(
+                motion=ep.motion,
+                command=ep.command,
+                kick_leg=ep.kick_leg,
+                seed=ep.seed,
+                events=tuple(ep.to_dict()["disturbances"]),
+                duration_s=suite_obj.episode_duration_s,
+                policy=policy,
+                detection=detection,
+                env_kwargs=kwargs,
+            ),
+        )
+        for i, ep in selected
+    ]
+    # Fail fast (before any pool or file) on a policy that cannot be built for this env.
+    probe = make_env(tasks[0].spec)
+    try:
+        make_policy(policy, PolicyContext.from_env(probe))
+    finally:
+        probe.close()
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    ep_path = out / EPISODES_FILE
+    existing = read_jsonl(ep_path)
+    _check_identity(ep_path, existing, identity)
+    done = {r["id"]: r for r in existing}
+    todo = [t for t in tasks if t.episode_id not in done]
+
+    bis_path = out / BISECTION_FILE
+    bis_configs = bisection_configs(suite_obj, *bisect_range, bisect_iters) if bisect else []
+    bis_done: dict[float, dict[str, Any]] = {}
+    if bisect:
+        old = read_jsonl(bis_path)
+        _check_identity(bis_path, old, identity)
+        for rec in old:
+            if rec.get("config") in bis_configs:
+                bis_done[rec["config"]["direction_deg"]] = rec
+    bis_todo = [c for c in bis_configs if c["direction_deg"] not in bis_done]
+
+    jobs: list[tuple[Callable[[Any], dict[str, Any]], Any]] = [(run_episode, t) for t in todo]
+    jobs += [(run_bisection, BisectionTask(identity, c)) for c in bis_todo]
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=len(tasks) + len(bis_configs),
+        initial=len(tasks) - len(todo) + len(bis_configs) - len(bis_todo),
+        disable=not progress,
+        desc=f"{policy} on {suite_obj.name}",
+        unit="ep",
+    )
+
+    def on_result(i: int, rec: dict[str, Any]) -> None:
+        if i < len(todo):
+            _append(ep_path, rec)
+            done[rec["id"]] = rec
+        else:
+            _append(bis_path, rec)
+            bis_done[rec["config"]["direction_deg"]] = rec
+        bar.update(1)
+
+    try:
+        _pool_map(jobs, workers, on_result)
+    finally:
+        bar.close()
+
+    wanted = {t.episode_id for t in tasks}
+    records = sorted((r for r in done.values() if r["id"] in wanted), key=lambda r: r["index"])
+    values: dict[str, Any] = {
+        **identity,
+        "pushbench_version": pushbench.__version__,
+        "episodes_requested": len(tasks),
+        "complete": len(records) == len(tasks),
+        **metrics.summarize(records),
+    }
+    if bisect:
+        values["max_impulse_bisection_by_direction"] = {
+            metrics.direction_key(c["direction_deg"]): bis_done[c["direction_deg"]]["max_impulse"]
+            for c in bis_configs
+        }
+        shared = {k: v for k, v in bis_configs[0].items() if k not in ("direction_deg", "seed")}
+        seeds = {metrics.direction_key(c["direction_deg"]): c["seed"] for c in bis_configs}
+        values["bisection"] = {**shared, "seeds": seeds}
+    write_summary_files(out, values)
+    from pushbench.baselines.plots import plot_summary
+
+    plot_summary(out)
+    return Summary(values=values, out=out, records=tuple(records))
+
+
+def strip_timing(record: Mapping[str, Any]) -> dict[str, Any]:
+    """A record without the machine-dependent fields (for comparing runs)."""
+    return {k: v for k, v in record.items() if k not in TIMING_KEYS}
+
+
+__all__ = [
+    "ENV_IDS",
+    "TRACKS",
+    "EpisodeSpec",
+    "Summary",
+    "bisect_impulse",
+    "evaluate",
+    "largest_survivable_impulse",
+    "make_env",
+    "read_jsonl",
+    "simulate",
+    "strip_timing",
+    "summary_markdown",
+]

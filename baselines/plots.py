@@ -1,0 +1,173 @@
+"""Plots and comparison tables of evaluation runs (read from their ``summary.json``).
+
+Everything works from the files a run wrote, not from live objects, so a run folder that
+was copied from a cluster, or published with a paper, can be re-plotted and compared.
+
+Survival polar plot convention: the angle is the push direction in the robot's heading
+frame (where the robot is pushed *towards*), 0° = forward at the **top**, counter-clockwise
+(90° = pushed to its left, on the left, as seen from above with the robot facing up); the
+radius is the largest survivable impulse in N·s. Each curve is closed (the last direction
+joins the first).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; never open a window (headless workers, CI)
+import matplotlib.pyplot as plt
+
+from pushbench.baselines.evaluation import SCALAR_COLUMNS, fmt_value, table_row
+
+
+def load_summary(run_dir: Path | str) -> dict[str, Any]:
+    """A run folder's ``summary.json``, or a ValueError naming the folder."""
+    path = Path(run_dir) / "summary.json"
+    if not path.is_file():
+        raise ValueError(f"{os.fspath(run_dir)!r} is not an evaluation folder (no summary.json)")
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def _label(s: Mapping[str, Any]) -> str:
+    return f"{s.get('policy')} ({s.get('track')})"
+
+
+def _curve(impulses: Mapping[str, float]) -> tuple[list[float], list[float]]:
+    dirs = sorted(impulses, key=float)
+    theta = [math.radians(float(d)) for d in dirs]
+    r = [float(impulses[d]) for d in dirs]
+    return theta + theta[:1], r + r[:1]
+
+
+def survival_polar(curves: Mapping[str, Mapping[str, float]], path: Path, title: str = "") -> Path:
+    """One closed curve per label: max survivable impulse (N·s) vs push direction (deg)."""
+    fig = plt.figure(figsize=(5.5, 5.5))
+    ax = fig.add_subplot(projection="polar")
+    ax.set_theta_zero_location("N")  # 0° = forward, up
+    ax.set_theta_direction(1)  # counter-clockwise: 90° = left
+    for label, impulses in curves.items():
+        if impulses:
+            theta, r = _curve(impulses)
+            ax.plot(theta, r, marker="o", label=label)
+    ax.set_title(title or "max survivable impulse (N·s) by push direction", fontsize=10)
+    ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.15), fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def roc_plot(rocs: Mapping[str, Sequence[Mapping[str, Any]]], path: Path) -> Path:
+    """TPR vs false alarms per minute over the bound scale (one line per label)."""
+    fig, ax = plt.subplots(figsize=(5.5, 4.0))
+    for label, points in rocs.items():
+        pts = [
+            (p["false_alarms_per_min"], p["tpr"], p["scale"])
+            for p in points
+            if p["tpr"] is not None and p["false_alarms_per_min"] is not None
+        ]
+        if not pts:
+            continue
+        x, y, _scales = zip(*pts, strict=True)
+        ax.plot(x, y, marker=".", label=label)
+        for xi, yi, si in pts:
+            if si == 1.0:
+                ax.annotate("s=1", (xi, yi), fontsize=7)
+    ax.set_xlabel("false alarms per minute (undisturbed)")
+    ax.set_ylabel("true-positive rate (falls alarmed)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def lead_time_histogram(lead_times: Sequence[float], path: Path, label: str = "") -> Path:
+    """Distribution of fall − first alarm (s) over the detected falls."""
+    fig, ax = plt.subplots(figsize=(5.5, 3.5))
+    ax.hist(lead_times, bins=min(30, max(5, len(lead_times) // 3)))
+    ax.set_xlabel("lead time: fall − first alarm (s)")
+    ax.set_ylabel("falls")
+    ax.set_title(label, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_summary(out: Path | str) -> list[Path]:
+    """The run's plots as PNGs next to its ``summary.json``; a plot without data is skipped
+    (e.g. no ROC for a policy without a detector). Returns the files written."""
+    out = Path(out)
+    s = load_summary(out)
+    written = []
+    curves = {}
+    if s.get("max_impulse_by_direction"):
+        curves[f"{_label(s)} grid"] = s["max_impulse_by_direction"]
+    if s.get("max_impulse_bisection_by_direction"):
+        curves[f"{_label(s)} bisection"] = s["max_impulse_bisection_by_direction"]
+    if curves:
+        written.append(survival_polar(curves, out / "survival_polar.png", s.get("suite", "")))
+    if any(p["tpr"] is not None and p["false_alarms_per_min"] is not None for p in s["roc"]):
+        written.append(roc_plot({_label(s): s["roc"]}, out / "roc.png"))
+    if s.get("lead_time_s"):
+        written.append(lead_time_histogram(s["lead_time_s"], out / "lead_time_hist.png", _label(s)))
+    return written
+
+
+def compare(run_dirs: Sequence[Path | str], out: Path | str) -> dict[str, Path]:
+    """Several runs side by side: ``comparison_polar.png`` (one curve per run, bisection
+    where the run has it, else the grid) and ``comparison.md`` / ``comparison.csv`` (a row
+    per run). Runs on different suites are allowed but flagged in the table's title."""
+    if not run_dirs:
+        raise ValueError("compare needs at least one run folder")
+    summaries = [load_summary(d) for d in run_dirs]
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [table_row(s) for s in summaries]
+    columns: list[str] = []
+    for row in rows:
+        columns += [c for c in row if c not in columns]
+    with (out / "comparison.csv").open("w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=columns)
+        w.writeheader()
+        for row in rows:
+            w.writerow({c: "" if row.get(c) is None else row.get(c) for c in columns})
+    suites = sorted({str(s.get("suite")) for s in summaries})
+    labels = dict(SCALAR_COLUMNS)
+    md = [f"# Comparison on {', '.join(suites)}", ""]
+    if len(suites) > 1:
+        md += ["**Warning**: these runs used different suites; rows are not comparable.", ""]
+    md.append("| " + " | ".join(labels.get(c, c) for c in columns) + " |")
+    md.append("|---" * len(columns) + "|")
+    md += ["| " + " | ".join(fmt_value(row.get(c)) for c in columns) + " |" for row in rows]
+    (out / "comparison.md").write_text("\n".join(md) + "\n", encoding="utf-8")
+    curves = {}
+    for s in summaries:
+        imp = s.get("max_impulse_bisection_by_direction") or s.get("max_impulse_by_direction")
+        if imp:
+            curves[_label(s)] = imp
+    files = {"csv": out / "comparison.csv", "md": out / "comparison.md"}
+    if curves:
+        files["polar"] = survival_polar(curves, out / "comparison_polar.png", ", ".join(suites))
+    return files
+
+
+__all__ = [
+    "compare",
+    "lead_time_histogram",
+    "load_summary",
+    "plot_summary",
+    "roc_plot",
+    "survival_polar",
+]

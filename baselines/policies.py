@@ -1,0 +1,146 @@
+"""Policies by name: the one place that turns ``--policy NAME`` into a :class:`Policy`.
+
+Names are a public contract (DESIGN.md, "Public names"): ``no-reflex``, ``threshold``,
+``paper-reflex``, and ``ppo:PATH`` / ``sac:PATH`` for Stable-Baselines3 checkpoints. Heavy or
+optional modules (the reflex, SB3 and torch) are imported only when their name is asked for,
+so ``pushbench evaluate --policy no-reflex`` never pays for torch and a machine without the
+``rl`` extra can still run the hand-made baselines.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pushbench.baselines.policy_api import NoReflexPolicy, Policy, PolicyContext
+
+POLICY_NAMES: tuple[str, ...] = ("no-reflex", "threshold", "paper-reflex", "ppo:PATH", "sac:PATH")
+"""What ``make_policy`` accepts (``PATH``: an SB3 ``.zip`` checkpoint)."""
+SB3_ALGOS: tuple[str, ...] = ("ppo", "sac")
+_REFLEX_DETECTORS: dict[str, str] = {"threshold": "threshold", "paper-reflex": "paper"}
+
+
+def _unknown(name: str) -> ValueError:
+    return ValueError(f"unknown policy {name!r}; choose from {list(POLICY_NAMES)}")
+
+
+def _split_sb3(name: str) -> tuple[str, Path] | None:
+    algo, sep, path = name.partition(":")
+    if not sep or algo.lower() not in SB3_ALGOS:
+        return None
+    if not path:
+        raise ValueError(f"policy {name!r} names no checkpoint; use {algo}:PATH/TO/model.zip")
+    return algo.lower(), Path(path)
+
+
+def _checkpoint(name: str, path: Path) -> Path:
+    """The file SB3 will read (it appends ``.zip`` itself), or a ValueError naming it."""
+    for candidate in (path, path.with_name(path.name + ".zip")):
+        if candidate.is_file():
+            return candidate
+    raise ValueError(f"policy {name!r}: checkpoint file {str(path)!r} does not exist")
+
+
+def check_policy_name(name: str) -> None:
+    """Validate a name without building anything (the CLI calls this before any work).
+
+    Raises ``ValueError`` for unknown names and for SB3 checkpoints that are not there.
+    """
+    if name == "no-reflex" or name in _REFLEX_DETECTORS:
+        return
+    sb3 = _split_sb3(name)
+    if sb3 is None:
+        raise _unknown(name)
+    _checkpoint(name, sb3[1])
+
+
+def make_policy(name: str, context: PolicyContext) -> Policy:
+    """A fresh policy (its own state) for one episode in the env ``context`` describes."""
+    if name == "no-reflex":
+        return NoReflexPolicy(context)
+    if name in _REFLEX_DETECTORS:
+        try:
+            from pushbench.baselines.reflex import ReflexPolicy
+        except ModuleNotFoundError as exc:
+            if exc.name != "pushbench.baselines.reflex":
+                raise
+            raise ValueError(
+                f"policy {name!r} is not available yet: pushbench.baselines.reflex is missing"
+            ) from None
+        return ReflexPolicy(context, detector=_REFLEX_DETECTORS[name])
+    sb3 = _split_sb3(name)
+    if sb3 is None:
+        raise _unknown(name)
+    algo, path = sb3
+    file = _checkpoint(name, path)
+    stat = file.stat()
+    model = _load_sb3(algo, os.fspath(file.resolve()), stat.st_mtime_ns, stat.st_size)
+    return SB3Policy(model, context, name=name)
+
+
+@functools.lru_cache(maxsize=8)
+def _load_sb3(algo: str, path: str, _mtime_ns: int, _size: int) -> Any:
+    """Load once per process and file version (an evaluation builds a policy per episode;
+    mtime and size in the key make an overwritten checkpoint load afresh)."""
+    try:
+        import stable_baselines3
+    except ImportError:
+        raise ValueError(
+            f"policy '{algo}:{path}' needs stable-baselines3: pip install 'pushbench[rl]'"
+        ) from None
+    cls: Callable[..., Any] = getattr(stable_baselines3, algo.upper())
+    try:
+        return cls.load(path, device="cpu")
+    except Exception as exc:  # SB3 raises zipfile, pickle, KeyError ... for a bad file
+        raise ValueError(
+            f"could not load a {algo.upper()} model from {path!r}: {type(exc).__name__}: {exc}"
+        ) from None
+
+
+class SB3Policy:
+    """An SB3 model behind the benchmark's ``predict`` (clipped to the action space).
+
+    The shapes are checked here because a checkpoint trained for another observation or
+    action mode would otherwise fail deep inside torch, or worse, run on a wrong layout.
+    """
+
+    detection = None  # SB3 agents act; they expose no detector
+
+    def __init__(self, model: Any, context: PolicyContext, name: str = "sb3") -> None:
+        n_obs = sum(context.observation_structure.values())
+        obs_shape = tuple(model.observation_space.shape)
+        act_shape = tuple(model.action_space.shape)
+        if obs_shape != (n_obs,):
+            raise ValueError(
+                f"policy {name!r} was trained on observations of shape {obs_shape}; this env "
+                f"gives {(n_obs,)} ({dict(context.observation_structure)})"
+            )
+        if act_shape != tuple(context.action_shape):
+            raise ValueError(
+                f"policy {name!r} was trained for actions of shape {act_shape}; this env "
+                f"takes {tuple(context.action_shape)} (action_mode {context.action_mode!r})"
+            )
+        self.model, self.context, self.name = model, context, name
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | bool | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        if episode_start is not None and not isinstance(episode_start, np.ndarray):
+            episode_start = np.array([bool(episode_start)])
+        action, state = self.model.predict(
+            observation, state=state, episode_start=episode_start, deterministic=deterministic
+        )
+        action = np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0)
+        return action.reshape(self.context.action_shape), state
+
+
+__all__ = ["POLICY_NAMES", "SB3Policy", "check_policy_name", "make_policy"]

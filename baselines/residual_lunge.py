@@ -1,0 +1,49 @@
+"""The lunge in ``joint_residual`` mode: the reflex runs the motion engine itself.
+
+The env adds the policy's offsets to its open-loop motion's joint targets. To step, the
+reflex keeps two copies of that open-loop engine in lockstep with the env's (same robot,
+same configuration, reset with the same motion and command, stepped once per action):
+``nominal`` mirrors what the env's engine commands, ``actual`` is the motion wanted, with
+the lunges in it. The action is ``(actual - nominal) / residual_scale``; offsets beyond the
+residual range are clipped by the action space and counted in ``clipped_steps``, so a run
+says when ``residual_scale`` was too small to express the lunge.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pushbench.baselines.policy_api import PolicyContext
+from pushbench.envs.motion_engine import MotionEngine
+from pushbench.envs.robots.kidsize import SPEC
+
+
+class ResidualLunge:
+    def __init__(self, context: PolicyContext, spec=SPEC) -> None:
+        if context.action_shape != (len(spec.all_joints()),):
+            raise ValueError(
+                f"joint_residual action shape {context.action_shape} does not match the "
+                f"{len(spec.all_joints())} joints of robot {spec.name!r}"
+            )
+        self.context = context
+        model = spec.load_model()
+        self.nominal = MotionEngine(model, spec, dt=context.control_dt)
+        self.actual = MotionEngine(model, spec, dt=context.control_dt)
+        self.reset()
+
+    def reset(self) -> None:
+        c = self.context
+        for engine in (self.nominal, self.actual):
+            engine.reset(c.motion, command=c.command, kick_leg=c.kick_leg)
+        self.clipped_steps = 0
+
+    def action(self, observation: np.ndarray, trigger: bool, dx: float, dy: float) -> np.ndarray:
+        """Offsets for the env's next step; starts a lunge in ``actual`` on ``trigger``."""
+        if trigger and self.actual.can_lunge:
+            self.actual.start_lunge(self.actual.choose_lunge_leg(dy), dx, dy)
+        elif trigger and self.actual.motion == "lunge":
+            self.actual.retarget_lunge(dx, dy)
+        offset = (self.actual.step() - self.nominal.step()) / self.context.residual_scale
+        if np.any(np.abs(offset) > 1.0):
+            self.clipped_steps += 1
+        return np.clip(offset, -1.0, 1.0).astype(np.float32)
