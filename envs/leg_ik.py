@@ -26,6 +26,8 @@ from pushbench.envs.robot_spec import RobotSpec
 _AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
 _EXPECTED_AXES = ("z", "x", "y", "y", "y", "x")
 _TOL = 1e-9
+_REACH_CLAMP = 0.999  # a clamped leg stops just short of straight (a singular knee)
+_LAST_CLAMPED = [False]
 Mat3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
 
@@ -214,9 +216,16 @@ def solve_leg_ik_tuple(
     r_foot: Mat3,
     *,
     check_limits: bool = True,
+    clamp: bool = False,
 ) -> tuple[float, ...]:
     """The IK on Python floats, returning a tuple: the motion engine's every-10-ms path,
-    where numpy's per-call overhead on 3-vectors would cost more than the arithmetic."""
+    where numpy's per-call overhead on 3-vectors would cost more than the arithmetic.
+
+    ``clamp=True`` is for reactive motions that must not stop mid-step (the lunge): a target
+    beyond the reach is pulled in along the hip-ankle line to the reach, and angles beyond
+    the joint ranges are set to the range ends, instead of raising; :func:`ik_clamped`
+    tells the caller it happened, so it is counted, never silent.
+    """
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r_foot
     a, b, h = geom.thigh, geom.shin, geom.sole_offset
     # Ankle point, then the vector from the ankle to the hip in the foot frame (Kajita's r).
@@ -225,6 +234,13 @@ def solve_leg_ik_tuple(
     ry = -(r01 * ax + r11 * ay + r21 * az)
     rz = -(r02 * ax + r12 * ay + r22 * az)
     dist = math.sqrt(rx * rx + ry * ry + rz * rz)
+    clamped = False
+    if clamp and dist > (a + b) * _REACH_CLAMP:
+        k = (a + b) * _REACH_CLAMP / dist
+        rx, ry, rz, dist, clamped = rx * k, ry * k, rz * k, (a + b) * _REACH_CLAMP, True
+    if clamp and dist < abs(a - b) + 2e-4:
+        k = (abs(a - b) + 2e-4) / max(dist, 1e-9)
+        rx, ry, rz, dist, clamped = rx * k, ry * k, rz * k, abs(a - b) + 2e-4, True
     if dist > a + b + _TOL:
         raise IKUnreachableError(
             f"{geom.side} foot target {np.round(p, 4).tolist()} needs hip-ankle distance "
@@ -264,11 +280,20 @@ def solve_leg_ik_tuple(
     if check_limits:
         lower, upper = geom.lower_list, geom.upper_list
         bad = [i for i in range(6) if q[i] < lower[i] - 1e-9 or q[i] > upper[i] + 1e-9]
-        if bad:
+        if bad and clamp:
+            q = tuple(min(upper[i], max(lower[i], q[i])) for i in range(6))
+            clamped = True
+        elif bad:
             msg = "; ".join(
                 f"joint {i} = {q[i]:.3f} rad outside [{lower[i]:.3f}, {upper[i]:.3f}]" for i in bad
             )
             raise IKUnreachableError(
                 f"{geom.side} foot target {np.round(p, 4).tolist()} needs {msg}"
             )
+    _LAST_CLAMPED[0] = clamped
     return q
+
+
+def ik_clamped() -> bool:
+    """Whether the last :func:`solve_leg_ik_tuple` call with ``clamp=True`` had to clamp."""
+    return _LAST_CLAMPED[0]

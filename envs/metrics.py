@@ -40,14 +40,18 @@ Fields the metrics read (the runner, :mod:`pushbench.baselines.evaluation`, writ
   ``[0, push start)`` of pushed episodes) and ``false_alarms_per_min_survived`` (onsets per
   minute of pushed episodes the robot survived, i.e. alarms that did not precede a fall).
 * **ROC**: scaling all the detector's bounds by ``s`` equals alarming when ``score > s``
-  (:class:`~pushbench.baselines.policy_api.DetectorOutput`). The record keeps the score's
-  *excursions* above ``EXCURSION_FLOOR`` (the smallest scale of the grid); at scale ``s``
-  an excursion whose peak exceeds ``s`` counts as one alarm. *Approximation*: an excursion
-  that crosses ``s`` several times (dipping between ``EXCURSION_FLOOR`` and ``s``) counts
-  once, so false alarms at ``s > EXCURSION_FLOOR`` are a lower bound (exact at the floor and
-  whenever the score is single-peaked within an excursion); a fall counts as detected at
-  ``s`` when an excursion peaks above ``s`` inside the alarm window. Both TPR and false
-  alarms are non-increasing in ``s`` by construction.
+  (:class:`~pushbench.baselines.policy_api.DetectorOutput`); the curve sweeps ``s`` over
+  ``ROC_SCALES``. The record keeps the score's *excursions*, maximal runs of
+  ``score > EXCURSION_FLOOR`` (the grid's smallest scale), with their peaks; at scale ``s``
+  every excursion whose peak exceeds ``s`` is one alarm, and a fall is detected at ``s``
+  when such a peak lies in its alarm window. This is exactly a detector with hysteresis
+  (fires when the score crosses ``s``, re-arms only once it drops below the floor) and an
+  *approximation* of the raw ``score > s`` detector, whose rising edges it undercounts when
+  the score dips between the floor and ``s`` and climbs again (it is exact at the floor and
+  whenever an excursion is single-peaked). The hysteresis is what makes the curve monotone
+  (TPR and false alarms non-increasing in ``s``), which raw rising-edge counts are not. The
+  headline ``tpr`` and ``false_alarms_per_min`` use the detector's own ``unstable`` onsets
+  (``alarm_onsets``), so they need not equal the ROC point at ``s = 1``.
 * **max impulse by direction**: from the suite's grid (tags ``direction_deg``, ``impulse``):
   the largest impulse such that it *and every smaller impulse* in that direction survived in
   all seeds and phases; 0.0 when the smallest tested impulse already fails. It is a grid
@@ -98,8 +102,13 @@ def first_alarm_in_window(record: Record) -> float | None:
     return None
 
 
+def alarms_at_scale(record: Record, scale: float) -> int:
+    """Alarms over the episode at bound scale ``scale``: excursions peaking above it."""
+    return sum(1 for ex in record.get("excursions", ()) if ex[2] > scale)
+
+
 def detected_at_scale(record: Record, scale: float) -> bool:
-    """An excursion peaking above ``scale`` inside the alarm window (ROC approximation)."""
+    """An excursion peaking above ``scale`` inside the alarm window (see the ROC)."""
     start, end = alarm_window(record)
     return any(
         peak > scale and start <= peak_t < end
@@ -210,26 +219,37 @@ def false_alarms_per_min_survived(records: Sequence[Record]) -> float | None:
 
 
 def roc(records: Sequence[Record], scales: Iterable[float] = ROC_SCALES) -> list[dict[str, Any]]:
-    """``[{scale, tpr, false_alarms_per_min}]`` over the bound scales (see module doc).
+    """``[{scale, tpr, false_alarms_per_min, false_alarms_per_min_pre_push}]`` over the
+    bound scales (see module doc). The pre-push rate counts excursions peaking before the
+    push in pushed episodes, so a push-only suite still has a false-alarm axis.
 
     Empty without a detector; a coordinate is None where its denominator is empty (no falls,
-    or no undisturbed motion).
+    no undisturbed motion, no pushes).
     """
     det = _detecting(records)
     if not det:
         return []
     fallen = [r for r in det if r["fell"]]
     und = _undisturbed(det)
-    minutes = sum(r["duration_s"] for r in und)
+    seconds = sum(r["duration_s"] for r in und)
+    pushed = [r for r in det if r.get("push_start_time") is not None]
+    pre_seconds = sum(float(r["push_start_time"]) for r in pushed)
     points = []
     for s in sorted(scales):
         hits = sum(1 for r in fallen if detected_at_scale(r, s))
-        alarms = sum(1 for r in und for ex in r.get("excursions", ()) if ex[2] > s)
+        alarms = sum(alarms_at_scale(r, s) for r in und)
+        pre = sum(
+            1
+            for r in pushed
+            for ex in r.get("excursions", ())
+            if ex[2] > s and ex[3] < r["push_start_time"]
+        )
         points.append(
             {
                 "scale": float(s),
                 "tpr": _ratio(hits, len(fallen)),
-                "false_alarms_per_min": _per_min(alarms, minutes),
+                "false_alarms_per_min": _per_min(alarms, seconds),
+                "false_alarms_per_min_pre_push": _per_min(pre, pre_seconds),
             }
         )
     return points
@@ -340,6 +360,7 @@ __all__ = [
     "EXCURSION_FLOOR",
     "ROC_SCALES",
     "alarm_window",
+    "alarms_at_scale",
     "detected_at_scale",
     "direction_key",
     "episodes",

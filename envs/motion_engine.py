@@ -15,7 +15,13 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pushbench.envs.leg_ik import IKUnreachableError, LegGeometry, euler_zyx, solve_leg_ik_tuple
+from pushbench.envs.leg_ik import (
+    IKUnreachableError,
+    LegGeometry,
+    euler_zyx,
+    ik_clamped,
+    solve_leg_ik_tuple,
+)
 from pushbench.envs.motion_config import CONTROL_DT, KickConfig, LungeConfig, WalkConfig
 from pushbench.envs.robot_spec import SIDES, RobotSpec, actuator_for_joint
 
@@ -129,6 +135,7 @@ class MotionEngine:
         # (roll, pitch) from the robot's own IMU filter, if the caller provides it each step:
         # the lunge keeps its flying foot level with it. None: feet level with the trunk.
         self.attitude_estimate: tuple[float, float] | None = None
+        self.ik_clamped_steps = 0  # lunge steps whose pose the IK had to clamp
         if motion == "walk":
             self.start_walking(command)
         elif motion == "kick":
@@ -276,6 +283,7 @@ class MotionEngine:
     # ------------------------------------------------------------------ stepping
     def step(self) -> np.ndarray:
         """Advance one control period and return the actuator targets (nu,)."""
+        lunging = self.motion == "lunge"  # its last (settle) step ends it: still clamp it
         if self.motion == "walk":
             feet, lean = self._walk_step()
         elif self.motion == "kick":
@@ -286,14 +294,21 @@ class MotionEngine:
             feet, lean = self._stand_feet(self.walk_config.leg_height), 0.0
         self.time += self.dt
         self._last_feet, self._last_lean = feet, lean
-        return self.ctrl_from_feet(feet, lean)
+        return self.ctrl_from_feet(feet, lean, clamp=lunging)
 
-    def ctrl_from_feet(self, feet: dict[str, FootTarget], lean: float = 0.0) -> np.ndarray:
-        """Joint targets that place both feet; ``lean`` pitches the trunk forward (rad)."""
+    def ctrl_from_feet(
+        self, feet: dict[str, FootTarget], lean: float = 0.0, clamp: bool = False
+    ) -> np.ndarray:
+        """Joint targets that place both feet; ``lean`` pitches the trunk forward (rad).
+
+        ``clamp`` (the lunge): a pose beyond the leg's reach or ranges is clamped, and
+        counted in ``ik_clamped_steps``, instead of raising mid-step.
+        """
         # Python floats throughout: it runs every 10 ms and numpy's per-call overhead on
         # 3-vectors would cost more than the arithmetic.
         cl, sl = math.cos(lean), math.sin(lean)
         q: list[float] = []
+        clamped_any = False
         for side in SIDES:
             f = feet[side]
             geom = self.legs[side]
@@ -309,7 +324,10 @@ class MotionEngine:
                     r1,
                     (sl * r0[0] + cl * r2[0], sl * r0[1] + cl * r2[1], sl * r0[2] + cl * r2[2]),
                 )
-            q.extend(solve_leg_ik_tuple(geom, sole, r_t))
+            q.extend(solve_leg_ik_tuple(geom, sole, r_t, clamp=clamp))
+            clamped_any = clamp and (ik_clamped() or clamped_any)
+        if clamped_any:
+            self.ik_clamped_steps += 1
         self._ctrl[self._both_legs_act] = q
         return self._ctrl.copy()
 

@@ -97,10 +97,10 @@ class PushRecoveryEnv(gym.Env):
 
     | term | value |
     |---|---|
-    | reward_alive | ``alive_reward`` per step while up |
+    | reward_alive | ``alive_reward`` per step while up (0 on the falling step) |
     | reward_upright | ``-upright_weight * (true_roll² + true_pitch²)`` (rad²) |
     | reward_effort | ``-effort_weight * mean(action²)`` |
-    | reward_fall | ``-fall_penalty`` on the step the robot falls, else 0 |
+    | reward_fall | ``-fall_penalty`` on the step the robot falls (or the physics diverges) |
 
     ## Episode end
 
@@ -136,6 +136,10 @@ class PushRecoveryEnv(gym.Env):
     | episode_horizon_s | 10.0 | s of disturbance schedule drawn at reset (≥ the time limit) |
     | render_mode | None | "rgb_array" or "human" |
     | width, height | 640, 480 | rendered image size (px) |
+    | robot | KIDSIZE | RobotSpec of the MJCF humanoid (pushbench.envs.robots.kidsize.SPEC) |
+    | walk_config | None | WalkConfig of the walk (None: defaults) |
+    | kick_config | None | KickConfig of the kick (None: defaults) |
+    | lunge_config | None | LungeConfig of the lunge executor (None: defaults) |
 
     ## Version history
 
@@ -360,7 +364,7 @@ class PushRecoveryEnv(gym.Env):
         terminated = diverged or cause is not None
         if cause is not None and not self._fallen:
             self._fallen, self._fall_time, self._fall_cause = True, float(self.data.time), cause
-        rewards = self._rewards(sample, action, fell=cause is not None)
+        rewards = self._rewards(sample, action, fell=terminated)
         obs = self._observation(sample, diverged)
         info = self._info(sample, diverged=diverged, rewards=rewards)
         if self.render_mode == "human":
@@ -461,7 +465,7 @@ class PushRecoveryEnv(gym.Env):
             "reward_alive": 0.0 if fell else self._alive_reward,
             "reward_upright": -self._upright_weight * tilt2,
             "reward_effort": -self._effort_weight * effort,
-            "reward_fall": -self._fall_penalty if fell else 0.0,
+            "reward_fall": -self._fall_penalty if fell else 0.0,  # a divergence counts as one
         }
 
     def _info(
@@ -474,7 +478,7 @@ class PushRecoveryEnv(gym.Env):
             "true_pitch": pitch,
             "true_roll_rate": roll_rate,
             "true_pitch_rate": pitch_rate,
-            "imu_counts": {"acc": imu.acc_counts, "gyro": imu.gyro_counts},  # fresh each step
+            "imu_counts": {"acc": imu.acc_counts.copy(), "gyro": imu.gyro_counts.copy()},
             "imu_dropped": imu.dropped,
             "disturbances": self.disturbances.events_so_far(),
             "fallen": self._fallen,
@@ -482,6 +486,7 @@ class PushRecoveryEnv(gym.Env):
             "fall_cause": self._fall_cause if self._fallen else None,
             "physics_diverged": diverged,
             "motion": self.sim.engine.motion,
+            "ik_clamped_steps": self.sim.engine.ik_clamped_steps,
             "gait_phase": self.sim.engine.phase,
             "time": float(self.data.time),
         }

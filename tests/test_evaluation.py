@@ -1,0 +1,236 @@
+"""The evaluation runner, registry and CLI on a tiny custom suite (a few 1 s episodes)."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from pushbench.baselines import evaluation
+from pushbench.baselines.evaluation import evaluate, read_jsonl, strip_timing
+from pushbench.baselines.policies import POLICY_NAMES, make_policy
+from pushbench.baselines.policy_api import PolicyContext
+
+SUITE = "tiny-eval-v0"
+PUBLIC_KEYS = (
+    "episodes",
+    "falls",
+    "survival_rate",
+    "tpr",
+    "false_alarms_per_min",
+    "lead_time_median_s",
+    "max_impulse_by_direction",
+)
+
+
+def _push(force: float, direction: float) -> dict[str, Any]:
+    return {"type": "push", "force": force, "duration": 0.1, "direction_deg": direction,
+            "start_time": 0.3}  # fmt: skip
+
+
+def write_suite(folder: Path) -> Path:
+    episodes = [
+        ("stand", [0, 0, 0], [], {}),
+        ("stand", [0, 0, 0], [_push(60.0, 0.0)], {"direction_deg": 0.0, "impulse": 6.0}),
+        ("walk", [0.1, 0, 0], [_push(5.0, 90.0)], {"direction_deg": 90.0, "impulse": 0.5}),
+    ]
+    data = {
+        "name": SUITE,
+        "version": 0,
+        "track": "both",
+        "split": "eval",
+        "description": "three 1 s test episodes",
+        "episode_duration_s": 1.0,
+        "episodes": [
+            {
+                "id": f"{SUITE}/{i}",
+                "motion": m,
+                "command": c,
+                "kick_leg": None,
+                "seed": 10 + i,
+                "disturbances": d,
+                "tags": t,
+            }
+            for i, (m, c, d, t) in enumerate(episodes)
+        ],
+    }
+    path = folder / f"{SUITE}.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="module")
+def suite_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return write_suite(tmp_path_factory.mktemp("suite"))
+
+
+@pytest.fixture(scope="module")
+def baseline(suite_file: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One workers=1 run that the other tests copy or compare against."""
+    out = tmp_path_factory.mktemp("run") / "no-reflex"
+    evaluate("no-reflex", str(suite_file), out, workers=1, progress=False)
+    return out
+
+
+def _summary(out: Path) -> dict[str, Any]:
+    return json.loads((out / "summary.json").read_text(encoding="utf-8"))
+
+
+def test_one_line_per_episode_and_public_summary_keys(baseline: Path) -> None:
+    """If this fails, a run does not leave one record per episode or the summary misses a
+    key that users' scripts and published results read (DESIGN.md, Public names)."""
+    lines = (baseline / "episodes.jsonl").read_text(encoding="utf-8").splitlines()
+    assert len(lines) == 3
+    records = [json.loads(line) for line in lines]
+    assert sorted(r["index"] for r in records) == [0, 1, 2]
+    summary = _summary(baseline)
+    for key in PUBLIC_KEYS:
+        assert key in summary, key
+    assert summary["episodes"] == 3 and summary["complete"]
+    assert summary["falls"] == 1  # the 6 N·s push fells the robot, the others do not
+    assert summary["tpr"] is None  # no-reflex has no detector
+    for name in ("summary.md", "summary.csv", "survival_polar.png"):
+        assert (baseline / name).is_file(), name
+    fallen = next(r for r in records if r["fell"])
+    assert fallen["push_impulse"] == pytest.approx(6.0) and fallen["fall_time"] > 0.3
+
+
+def test_resume_reruns_only_the_missing_episode(
+    baseline: Path, suite_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """If this fails, an interrupted run either repeats finished episodes (wasting hours on
+    a full suite) or loses/changes results when it is resumed."""
+    out = tmp_path / "run"
+    shutil.copytree(baseline, out)
+    path = out / "episodes.jsonl"
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    path.write_text("".join(lines[:-1]), encoding="utf-8")
+    dropped = json.loads(lines[-1])["id"]
+    ran: list[str] = []
+    real = evaluation.run_episode
+
+    def counting(task: evaluation.EpisodeTask) -> dict[str, Any]:
+        ran.append(task.episode_id)
+        return real(task)
+
+    monkeypatch.setattr(evaluation, "run_episode", counting)
+    evaluate("no-reflex", str(suite_file), out, workers=1, progress=False)
+    assert ran == [dropped]
+    assert _summary(out) == _summary(baseline)
+    assert len(read_jsonl(path)) == 3
+
+
+def test_a_corrupt_trailing_line_is_ignored_and_rewritten(
+    baseline: Path, suite_file: Path, tmp_path: Path
+) -> None:
+    """If this fails, a run killed mid-write leaves a folder that can never be resumed, or
+    the half line is glued to the next record and corrupts the file."""
+    out = tmp_path / "run"
+    shutil.copytree(baseline, out)
+    path = out / "episodes.jsonl"
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    path.write_text("".join(lines[:-1]) + lines[-1][: len(lines[-1]) // 2], encoding="utf-8")
+    evaluate("no-reflex", str(suite_file), out, workers=1, progress=False)
+    text = path.read_text(encoding="utf-8")
+    assert text.endswith("\n")
+    assert [json.loads(line)["id"] for line in text.splitlines()][-1] == json.loads(lines[-1])["id"]
+    assert len(text.splitlines()) == 3
+    assert _summary(out) == _summary(baseline)
+
+
+def test_a_folder_of_another_policy_is_refused(
+    baseline: Path, suite_file: Path, tmp_path: Path
+) -> None:
+    """If this fails, results of two policies (or tracks) mix in one episodes.jsonl and the
+    summary silently averages them."""
+    out = tmp_path / "run"
+    shutil.copytree(baseline, out)
+    path = out / "episodes.jsonl"
+    records = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
+    path.write_text(
+        "".join(json.dumps({**r, "policy": "paper-reflex"}) + "\n" for r in records[:1]),
+        encoding="utf-8",
+    )
+    with pytest.raises(ValueError, match=r"paper-reflex.*no-reflex"):
+        evaluate("no-reflex", str(suite_file), out, workers=1, progress=False)
+    shutil.copytree(baseline, tmp_path / "run2")
+    with pytest.raises(ValueError, match="track"):
+        evaluate("no-reflex", str(suite_file), tmp_path / "run2", detection=True, progress=False)
+
+
+def test_worker_count_does_not_change_the_records(
+    baseline: Path, suite_file: Path, tmp_path: Path
+) -> None:
+    """If this fails, episodes are not independent of the process that runs them (shared
+    state, unseeded randomness) and published numbers depend on --workers."""
+    out = tmp_path / "w2"
+    evaluate("no-reflex", str(suite_file), out, workers=2, progress=False)
+
+    def by_id(folder: Path) -> dict[str, dict[str, Any]]:
+        return {r["id"]: strip_timing(r) for r in read_jsonl(folder / "episodes.jsonl")}
+
+    assert by_id(out) == by_id(baseline)
+    assert _summary(out) == _summary(baseline)
+
+
+def test_bad_policy_names_are_explained(suite_file: Path, tmp_path: Path) -> None:
+    """If this fails, a typo or a missing checkpoint surfaces as a traceback deep in a
+    worker (or after hours of simulation) instead of an error naming the value."""
+    context = PolicyContext({"roll": 1}, "step", (3,))
+    with pytest.raises(ValueError, match=re.escape("/nonexistent.zip")):
+        make_policy("ppo:/nonexistent.zip", context)
+    with pytest.raises(ValueError, match="no-reflex"):
+        make_policy("paper_reflex", context)
+    assert "ppo:PATH" in POLICY_NAMES
+    bad = tmp_path / "bad.zip"
+    bad.write_bytes(b"not a zip")
+    pytest.importorskip("stable_baselines3")
+    with pytest.raises(ValueError, match=re.escape(str(bad))):
+        make_policy(f"sac:{bad}", context)
+    with pytest.raises(ValueError, match="nonexistent"):
+        evaluate("ppo:/nonexistent.zip", str(suite_file), tmp_path / "x", progress=False)
+
+
+def test_bisection_stays_in_range() -> None:
+    """If this fails, the bisection returns a value outside [lo, hi] or off its grid, so the
+    reported max impulse is not what was tested."""
+    value, trials = evaluation.bisect_impulse(
+        "no-reflex", "stand", 0.0, seed=0, hi=8.0, iters=1, push_at=0.2, episode_duration_s=1.0
+    )
+    assert value in (0.0, 4.0, 8.0)
+    assert trials[0] == (8.0, False)  # 8 N·s in 0.1 s fells the unprotected robot
+
+
+def test_cli_evaluate_end_to_end(suite_file: Path, tmp_path: Path, capsys: Any) -> None:
+    """If this fails, the public command line (`pushbench evaluate ...`) is broken or stops
+    writing the files the benchmark's users rely on."""
+    from pushbench.scripts.evaluate import main
+
+    out = tmp_path / "cli"
+    argv = ["--policy", "no-reflex", "--suite", str(suite_file), "--out", str(out)]
+    assert main([*argv, "--episodes", "2", "--no-progress"]) == 0
+    assert len(read_jsonl(out / "episodes.jsonl")) == 2
+    for name in ("summary.json", "summary.md", "summary.csv"):
+        assert (out / name).is_file()
+    assert "survival" in capsys.readouterr().out
+    assert main(["--policy", "nope", "--suite", str(suite_file), "--out", str(out)]) == 2
+    assert "paper-reflex" in capsys.readouterr().err
+    assert main(["--policy", "no-reflex", "--suite", "no-such-v0", "--out", str(out)]) == 2
+    assert "stand-push-v0" in capsys.readouterr().err
+    assert main([*argv, "--workers", "0"]) == 2
+    assert "--workers" in capsys.readouterr().err
+
+
+def test_cli_compare(baseline: Path, tmp_path: Path) -> None:
+    """If this fails, `pushbench compare` cannot put runs side by side."""
+    from pushbench.scripts.compare import main
+
+    assert main([str(baseline), str(baseline), "--out", str(tmp_path / "cmp")]) == 0
+    table = (tmp_path / "cmp" / "comparison.md").read_text(encoding="utf-8")
+    assert table.count("no-reflex") == 2
+    assert (tmp_path / "cmp" / "comparison_polar.png").is_file()
+    assert main([str(tmp_path), "--out", str(tmp_path / "cmp")]) == 2
