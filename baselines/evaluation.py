@@ -129,9 +129,18 @@ class _ScoreTrace:
             self._open = None
 
 
+def _t(seconds: Any) -> float:
+    """Simulated times to the microsecond: the clock is a sum of 2 ms substeps, so the raw
+    float carries 1e-16 noise that only bloats the records and the lead-time arithmetic."""
+    return round(float(seconds), 6)
+
+
 def _event_summary(event: Mapping[str, Any]) -> dict[str, Any]:
     keep = ("type", "start_time", "end_time", "direction_deg", "kind", "magnitude")
     out = {k: event[k] for k in keep if k in event}
+    for k in ("start_time", "end_time"):
+        if out.get(k) is not None:
+            out[k] = _t(out[k])
     if event.get("type") == "push":
         out["impulse"] = event.get("impulse")
     elif event.get("type") == "collision":
@@ -169,7 +178,7 @@ def simulate(spec: EpisodeSpec) -> dict[str, Any]:
         zero = np.zeros(env.action_space.shape, dtype=np.float32)
         trace = _ScoreTrace()
         state: Any = None
-        t_obs = float(info["time"])
+        t_obs = _t(info["time"])
         effort, lunges, lunging, steps = 0.0, 0, False, 0
         first = True
         while True:
@@ -182,11 +191,13 @@ def simulate(spec: EpisodeSpec) -> dict[str, Any]:
                 trace.add(t_obs, float(det.score), bool(det.unstable))
             obs, _r, terminated, truncated, info = env.step(zero if spec.detection else action)
             steps += 1
-            effort += float(np.dot(force, force)) * dt
+            power = float(np.dot(force, force))
+            if math.isfinite(power):  # a diverged step has NaN forces; it is flagged anyway
+                effort += power * dt
             now_lunging = info["motion"] == "lunge"
             lunges += now_lunging and not lunging
             lunging = now_lunging
-            t_obs = float(info["time"])
+            t_obs = _t(info["time"])
             if terminated or truncated:
                 break
         trace.close()
@@ -198,7 +209,7 @@ def simulate(spec: EpisodeSpec) -> dict[str, Any]:
     mech = _mechanical(events)
     first_push = mech[0] if mech else None
     scheduled_mech = sum(1 for e in spec.events if e.get("type") in ("push", "collision"))
-    fall_time = float(info["fall_time"]) if fell else None
+    fall_time = _t(info["fall_time"]) if fell else None
     return {
         "motion": spec.motion,
         "command": list(spec.command),
@@ -207,7 +218,8 @@ def simulate(spec: EpisodeSpec) -> dict[str, Any]:
         "fall_cause": info["fall_cause"],
         "physics_diverged": diverged,
         "survived": not fell and not diverged,
-        "duration_s": t_obs,
+        # From the step count: MuJoCo resets data.time when the physics diverges.
+        "duration_s": _t(steps * dt),
         "steps": steps,
         "final_motion": info["motion"],
         "mechanical_disturbances": scheduled_mech,
@@ -576,7 +588,7 @@ def fmt_value(v: Any) -> str:
     if isinstance(v, bool):
         return "yes" if v else "no"
     if isinstance(v, float):
-        return f"{v:.3g}"
+        return f"{v:.4g}"
     return str(v)
 
 

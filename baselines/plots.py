@@ -65,14 +65,28 @@ def survival_polar(curves: Mapping[str, Mapping[str, float]], path: Path, title:
     return path
 
 
+def roc_fa_key(points: Sequence[Mapping[str, Any]]) -> str | None:
+    """Which false-alarm rate the ROC can use: undisturbed motion if the suite has it, else
+    the pre-push part of pushed episodes; None when neither (or no falls) exists."""
+    for key in ("false_alarms_per_min", "false_alarms_per_min_pre_push"):
+        if any(p["tpr"] is not None and p.get(key) is not None for p in points):
+            return key
+    return None
+
+
 def roc_plot(rocs: Mapping[str, Sequence[Mapping[str, Any]]], path: Path) -> Path:
     """TPR vs false alarms per minute over the bound scale (one line per label)."""
     fig, ax = plt.subplots(figsize=(5.5, 4.0))
+    sources = set()
     for label, points in rocs.items():
+        key = roc_fa_key(points)
+        if key is None:
+            continue
+        sources.add(key)
         pts = [
-            (p["false_alarms_per_min"], p["tpr"], p["scale"])
+            (p[key], p["tpr"], p["scale"])
             for p in points
-            if p["tpr"] is not None and p["false_alarms_per_min"] is not None
+            if p["tpr"] is not None and p[key] is not None
         ]
         if not pts:
             continue
@@ -81,7 +95,8 @@ def roc_plot(rocs: Mapping[str, Sequence[Mapping[str, Any]]], path: Path) -> Pat
         for xi, yi, si in pts:
             if si == 1.0:
                 ax.annotate("s=1", (xi, yi), fontsize=7)
-    ax.set_xlabel("false alarms per minute (undisturbed)")
+    where = {"false_alarms_per_min": "undisturbed", "false_alarms_per_min_pre_push": "pre-push"}
+    ax.set_xlabel("false alarms per minute (" + ", ".join(sorted(where[k] for k in sources)) + ")")
     ax.set_ylabel("true-positive rate (falls alarmed)")
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)
@@ -118,7 +133,7 @@ def plot_summary(out: Path | str) -> list[Path]:
         curves[f"{_label(s)} bisection"] = s["max_impulse_bisection_by_direction"]
     if curves:
         written.append(survival_polar(curves, out / "survival_polar.png", s.get("suite", "")))
-    if any(p["tpr"] is not None and p["false_alarms_per_min"] is not None for p in s["roc"]):
+    if roc_fa_key(s["roc"]) is not None:
         written.append(roc_plot({_label(s): s["roc"]}, out / "roc.png"))
     if s.get("lead_time_s"):
         written.append(lead_time_histogram(s["lead_time_s"], out / "lead_time_hist.png", _label(s)))
@@ -168,6 +183,7 @@ __all__ = [
     "lead_time_histogram",
     "load_summary",
     "plot_summary",
+    "roc_fa_key",
     "roc_plot",
     "survival_polar",
 ]

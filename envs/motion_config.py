@@ -136,6 +136,8 @@ class LungeConfig:
     settle_time: float = 0.3
     refractory_time: float = 0.3
     max_offset: float = 0.1
+    hip_gain: float = 1.0  # rad of hip lean per rad of trunk pitch error (hold, step back)
+    max_hip_lean: float = 0.4  # rad
 
     def __post_init__(self) -> None:
         _check_positive(

@@ -233,6 +233,8 @@ class MotionEngine:
             lean=self._last_lean,
             resume=resume,
             attitude0=self.attitude_estimate,
+            direction=_unit(dx, dy),
+            unshift_y=toward_stance * cfg.shift,
         )
         self.motion = "lunge"
         return dx, dy
@@ -249,7 +251,14 @@ class MotionEngine:
         lg, cfg = self._lunge, self.lunge_config
         if lg is None or lg.t >= cfg.shift_time + 0.8 * cfg.swing_time:
             return None
-        lg.target, dx, dy = self._capped_target(lg.shifted, lg.leg, lg.stance, dx, dy)
+        # Keep the direction chosen at the trigger (where the push sends the robot) and re-aim
+        # only the length: the swing itself tilts the robot sideways, which must not steer
+        # the step.
+        ux, uy = lg.direction
+        length = max(0.0, dx * ux + dy * uy)
+        lg.target, dx, dy = self._capped_target(
+            lg.shifted, lg.leg, lg.stance, length * ux, length * uy
+        )
         return dx, dy
 
     def _capped_target(
@@ -458,13 +467,23 @@ class MotionEngine:
             lg.landed = foot
             feet[lg.leg] = foot
             return feet, lg.lean
-        t -= cfg.swing_time + cfg.hold_time
-        if t <= 0.0:
+        t -= cfg.swing_time
+        if t <= cfg.hold_time:
+            # Over the wide stance: the trunk moves to the middle of the two feet, then back
+            # over the stance foot for the step back (both feet move alike: nothing slides).
             feet[lg.leg] = dataclasses.replace(lg.landed)
-            return feet, lg.lean
+            u = t / cfg.hold_time
+            s = smoothstep(u / 0.4) if u < 0.5 else smoothstep((1.0 - u) / 0.4)
+            ddx = -0.5 * (lg.landed.x - lg.shifted[lg.leg].x) * s
+            ddy = -0.5 * (lg.landed.y - lg.shifted[lg.leg].y) * s + lg.unshift_y * s
+            for f in feet.values():
+                f.x += ddx
+                f.y += ddy
+            return feet, self._hip_strategy(lg.lean)
+        t -= cfg.hold_time
         if t <= cfg.return_time:
             feet[lg.leg] = _swing(lg.landed, lg.back, t / cfg.return_time, cfg.lift)
-            return feet, lg.lean
+            return feet, self._hip_strategy(lg.lean)
         t -= cfg.return_time
         neutral = self._stand_feet(self.walk_config.leg_height)
         s = smoothstep(t / cfg.settle_time)
@@ -476,6 +495,16 @@ class MotionEngine:
         if t >= cfg.settle_time:
             self._finish_lunge()
         return feet, lg.lean * (1.0 - s)
+
+    def _hip_strategy(self, lean: float) -> float:
+        """Trunk lean during the hold and the step back: bend at the hips against the trunk's
+        tilt from the onboard estimate (pitched back: lean forward), moving the upper body's
+        mass back over the feet. Without an estimate, the lean the lunge started with."""
+        lg, cfg = self._lunge, self.lunge_config
+        if self.attitude_estimate is None or lg is None or lg.attitude0 is None:
+            return lean
+        error = self.attitude_estimate[1] - lg.attitude0[1]
+        return lean - max(-cfg.max_hip_lean, min(cfg.max_hip_lean, cfg.hip_gain * error))
 
     def _finish_lunge(self) -> None:
         lg = self._lunge
@@ -507,8 +536,15 @@ class _Lunge:
     lean: float
     resume: tuple
     attitude0: tuple[float, float] | None = None
+    direction: tuple[float, float] = (0.0, 0.0)
+    unshift_y: float = 0.0  # moves the feet back under a centred trunk
     landed: FootTarget | None = None
     t: float = 0.0
+
+
+def _unit(dx: float, dy: float) -> tuple[float, float]:
+    n = math.hypot(dx, dy)
+    return (dx / n, dy / n) if n > 0 else (0.0, 0.0)
 
 
 def _lerp(a: FootTarget, b: FootTarget, s: float) -> FootTarget:

@@ -24,6 +24,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "pushbench.scripts.plot_fig2",
         "the paper's Fig. 2 from simulation (accelerometer/gyro vs filter)",
     ),
+    "evaluate": (
+        "pushbench.scripts.evaluate",
+        "run a policy over a suite: episodes.jsonl, summary (json/md/csv), plots",
+    ),
+    "compare": ("pushbench.scripts.compare", "compare evaluation folders: polar plot + table"),
 }
 
 

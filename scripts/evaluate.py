@@ -1,0 +1,86 @@
+"""``pushbench evaluate``: run a policy over a suite; write episodes.jsonl, summary and plots.
+
+Re-running with the same ``--out`` resumes: finished episodes are kept, only the missing
+ones run. A folder holding another policy, suite or track is refused.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from pushbench.baselines.policies import POLICY_NAMES, check_policy_name
+from pushbench.envs.suites import load_suite
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="pushbench evaluate", description=__doc__.split("\n")[0])
+    p.add_argument("--policy", required=True, help=f"one of {', '.join(POLICY_NAMES)}")
+    p.add_argument("--suite", required=True, help="a published suite name or a suite .json file")
+    p.add_argument("--out", required=True, type=Path, help="results folder (resumable)")
+    p.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
+    p.add_argument("--episodes", type=int, default=None, help="only the suite's first N episodes")
+    p.add_argument(
+        "--detection", action="store_true", help="detection track: no reaction, alarms scored"
+    )
+    p.add_argument(
+        "--bisect", action="store_true", help="add the 8-direction max-impulse bisection"
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse already printed why
+        return int(exc.code or 0)
+    if args.workers < 1:
+        parser.print_usage(sys.stderr)
+        print(f"pushbench evaluate: --workers must be >= 1, got {args.workers}", file=sys.stderr)
+        return 2
+    if args.episodes is not None and args.episodes < 1:
+        parser.print_usage(sys.stderr)
+        print(f"pushbench evaluate: --episodes must be >= 1, got {args.episodes}", file=sys.stderr)
+        return 2
+    if args.bisect and args.detection:
+        print(
+            "pushbench evaluate: --bisect is a recovery measure; drop --detection", file=sys.stderr
+        )
+        return 2
+    try:
+        check_policy_name(args.policy)
+        suite = load_suite(args.suite)
+    except ValueError as exc:
+        print(f"pushbench evaluate: {exc}", file=sys.stderr)
+        return 2
+
+    from pushbench.baselines.evaluation import evaluate
+
+    t0 = time.perf_counter()
+    try:
+        summary = evaluate(
+            args.policy,
+            suite,
+            args.out,
+            workers=args.workers,
+            episodes=args.episodes,
+            detection=args.detection,
+            progress=not args.no_progress,
+            bisect=args.bisect,
+        )
+    except ValueError as exc:
+        print(f"pushbench evaluate: {exc}", file=sys.stderr)
+        return 2
+    wall = time.perf_counter() - t0
+    print(summary.to_markdown())
+    print(f"wrote {args.out}/episodes.jsonl, summary.json, summary.md, summary.csv and plots")
+    print(f"wall time {wall:.1f} s ({args.workers} worker{'s' if args.workers > 1 else ''})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
