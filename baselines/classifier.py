@@ -84,10 +84,13 @@ class ClassifierParams:
     Angles in rad, rates in rad/s, so with α_Φ = 1 the measure L and its deviation D are in
     rad and every bound is in rad. The bounds below were **tuned on the training split only**
     (``train-push-v0`` and ``train-undisturbed-v0``, open loop, no reaction) with
-    ``python -m pushbench.scripts.tune_classifier --workers 2``: the largest detection rate
-    with < 0.2 false alarms per minute of undisturbed motion and a median lead time
-    (fall − first alarm) of at least 150 ms; the script prints the figures it achieved.
-    The evaluation suites were never looked at.
+    ``python -m pushbench.scripts.tune_classifier --workers 2`` (640 episodes, 41 min of
+    undisturbed motion; 6 min on 2 busy cores, 35 s from its cache): the largest detection
+    rate, then the longest median lead (fall − first alarm, ≥ 150 ms), with at most 0.1 false
+    alarms per minute of undisturbed motion (half the benchmark's 0.2, as a margin), keeping
+    the lateral bound above the sagittal ones. On that split: 100 % of the 388 falls detected,
+    median lead 200 ms, 0.074 false alarms/min. The evaluation suites were never looked at.
+    β is not tuned: it is fixed by the Fig. 3 requirement.
 
     Scaling every bound by ``s`` is the same as alarming at ``score > s`` (without memory),
     which is how the ROC sweeps the threshold.
@@ -95,7 +98,7 @@ class ClassifierParams:
 
     alpha_phi: tuple[float, float] = (1.0, 1.0)
     """α_Φ per axis (roll, pitch), dimensionless: the weight of the angle in L."""
-    alpha_omega: tuple[float, float] = (0.2, 0.2)
+    alpha_omega: tuple[float, float] = (0.2, 0.1)
     """α_ω per axis (roll, pitch) in s: the look-ahead of L (L ≈ Φ + α_ω·ω for α_Φ = 1);
     0.1-0.3 s is about the time a push leaves before the robot is past saving."""
     beta: float = 0.05
@@ -108,12 +111,12 @@ class ClassifierParams:
     """rad, per-axis bounds on D_pitch (forward: D_pitch > 0, backward: −D_pitch); ``inf`` =
     off. The defaults leave the axes to the vector bound, which already bounds each axis at
     its semi-axis and also catches diagonal falls."""
-    lateral_bound: float = 0.12
+    lateral_bound: float = 0.3597
     """rad, semi-axis of the vector bound sideways (on D_roll): higher than the sagittal ones
     because the robot tilts more slowly to its sides (§3.3)."""
-    forward_bound: float = 0.08
+    forward_bound: float = 0.2398
     """rad, semi-axis of the vector bound forward (D_pitch > 0)."""
-    backward_bound: float = 0.08
+    backward_bound: float = 0.2997
     """rad, semi-axis of the vector bound backward (D_pitch < 0)."""
     memory: bool = False
     """The §5.2 extension, off by default: "an unstable attitude should be rated more

@@ -22,18 +22,20 @@ class ThresholdParams:
     """Thresholds of :class:`ThresholdDetector` (rad, rad/s).
 
     Tuned on the training split only, with the same data and the same rule as
-    :class:`~pushbench.baselines.classifier.ClassifierParams` (< 0.2 false alarms per minute
+    :class:`~pushbench.baselines.classifier.ClassifierParams` (≤ 0.1 false alarms per minute
     of undisturbed motion, median lead ≥ 150 ms, most falls detected) by
     ``python -m pushbench.scripts.tune_classifier --workers 2``, so the comparison is fair.
+    On that split: 100 % of the 388 falls detected, median lead 270 ms, 0.074 false
+    alarms/min of undisturbed motion (1.5 alarms/min on pushed motion that did not fall).
     """
 
-    roll_angle: float = 0.35
+    roll_angle: float = 0.4607
     """Φ_th for roll, rad."""
-    roll_rate: float = 2.0
+    roll_rate: float = 1.8428
     """ω_th for roll, rad/s."""
-    pitch_angle: float = 0.35
+    pitch_angle: float = 0.4607
     """Φ_th for pitch, rad."""
-    pitch_rate: float = 2.0
+    pitch_rate: float = 3.6857
     """ω_th for pitch, rad/s."""
 
     def __post_init__(self) -> None:

@@ -6,6 +6,10 @@ import importlib
 import sys
 
 COMMANDS: dict[str, tuple[str, str]] = {
+    "reference": (
+        "pushbench.scripts.reference",
+        "the main job: paper reflex vs no reflex on the default suite, table + polar plot",
+    ),
     "demo": ("pushbench.scripts.demo", "scripted demo episode: stand, walk, turn, stop, kick"),
     "suites": (
         "pushbench.scripts.list_suites",
@@ -29,6 +33,16 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "run a policy over a suite: episodes.jsonl, summary (json/md/csv), plots",
     ),
     "compare": ("pushbench.scripts.compare", "compare evaluation folders: polar plot + table"),
+    "plot-fig3": ("pushbench.scripts.plot_fig3", "the paper's Fig. 3: adaptive neutral position"),
+    "plot-fig4": ("pushbench.scripts.plot_fig4", "the paper's Fig. 4: instability measures"),
+    "tune-classifier": (
+        "pushbench.scripts.tune_classifier",
+        "tune the classifier and threshold bounds on the training split",
+    ),
+    "bench-env": (
+        "pushbench.scripts.bench_env",
+        "env steps/s against bare mj_step on the same model (ratio)",
+    ),
 }
 
 
@@ -37,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     if not argv or argv[0] in ("-h", "--help"):
         print("usage: pushbench COMMAND [options]\n\ncommands:")
         for name, (_, help_text) in COMMANDS.items():
-            print(f"  {name:14s} {help_text}")
+            print(f"  {name:16s} {help_text}")
         return 0 if argv else 2
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:

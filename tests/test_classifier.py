@@ -67,10 +67,10 @@ def test_constant_offset_is_absorbed_in_half_a_second() -> None:
 
 
 def test_fast_change_alarms_slow_tilt_does_not() -> None:
-    """The same 0.3 rad forward tilt must alarm when it happens in 0.2 s (a push) and not
+    """The same 0.5 rad forward tilt must alarm when it happens in 0.2 s (a push) and not
     over 10 s (a held lean, the walking posture): otherwise the adaptive neutral or the rate
     term does not work as the paper's Fig. 4 describes."""
-    size = 0.3
+    size = 0.5
 
     def run(duration: float) -> bool:
         clf = InstabilityClassifier(ClassifierParams(), DT)

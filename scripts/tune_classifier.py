@@ -1,0 +1,450 @@
+"""Tune the instability classifier and the threshold detector on the training split only.
+
+Run: ``python -m pushbench.scripts.tune_classifier [--episodes N] [--workers 2]
+[--cache runs/tune_cache/]``.
+
+1. Detection-track rollouts (open loop: zero actions in ``action_mode="step"``, so no lunge
+   ever starts) of ``train-push-v0`` and ``train-undisturbed-v0`` — the training split; the
+   evaluation suites are never run here. Per step the filtered ``roll``, ``pitch``,
+   ``roll_rate``, ``pitch_rate`` are recorded with the env's fall label (``info["fallen"]``,
+   ``fall_time``) and the actual push start times, into a cache file so reruns are fast.
+2. A grid search, vectorised with numpy/scipy (the neutral is an ``lfilter``), over the
+   classifier's look-ahead α_ω per axis and the shape of its direction-dependent bound
+   (lateral : forward : backward), and over the threshold detector's rate/angle ratios; for
+   each shape the overall scale of the bounds is swept (scaling the bounds by s is alarming at
+   score > s). The chosen parameters are re-checked with the real, per-step Python detectors.
+
+Scoring rule (the benchmark's detection track):
+
+- an *alarm* is a rising edge of ``unstable``;
+- a fall is *detected* when an alarm is on at some step in its window, from the start of the
+  last push before the fall (or 1 s before the fall if nothing pushed it) up to the step
+  before ``fall_time``; its *lead time* is ``fall_time`` minus the first step of the window
+  on which the alarm is on;
+- *false alarms* are the alarms on undisturbed episodes, per minute of undisturbed motion,
+  except those in the 1 s before a fall of that episode (a genuine fall without a push).
+  Alarms after a push that did not make the robot fall are **not** counted as false: such a
+  push may well need a reaction; the script prints how many there were, per minute of pushed
+  motion outside fall windows, for information.
+
+Target: ≥ 90 % detected, median lead ≥ 150 ms, < 0.2 false alarms per minute. The search
+asks for fewer false alarms than that, ``--fa-target`` (default 0.1/min, half the limit), as a
+margin for episodes it has not seen; among the candidates meeting the lead and false-alarm
+constraints the highest detection rate wins (ties: longer median lead, then fewer false
+alarms). The script prints the chosen
+parameters as Python literals and the figures reached, and its run time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import itertools
+import json
+import math
+import os
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.signal import lfilter
+
+from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
+from pushbench.baselines.threshold_detector import ThresholdDetector, ThresholdParams
+
+SUITES: tuple[str, str] = ("train-push-v0", "train-undisturbed-v0")
+DT = 0.01
+NO_PUSH_WINDOW_S = 1.0
+FA_PER_MIN_MAX = 0.2
+LEAD_MEDIAN_MIN_S = 0.15
+TPR_TARGET = 0.9
+BETA = ClassifierParams().beta  # fixed by the Fig. 3 requirement, not tuned
+
+
+# ----------------------------------------------------------------------------- recording
+def _rollout(job: tuple[str, int]) -> dict:
+    """One open-loop episode: per-step filtered obs, times, pushes and the fall label."""
+    from pushbench.envs.push_env import PushRecoveryEnv
+    from pushbench.envs.suites import load_suite
+
+    suite_name, index = job
+    suite = load_suite(suite_name)
+    ep = suite.episodes[index]
+    env = PushRecoveryEnv(
+        motion=ep.motion,
+        command=ep.command,
+        kick_leg=ep.kick_leg or "left",
+        disturbances=list(ep.disturbances),
+        action_mode="step",
+        episode_horizon_s=suite.episode_duration_s,
+    )
+    obs, info = env.reset(seed=ep.seed)
+    zero = np.zeros(env.action_space.shape, dtype=np.float32)
+    n = round(suite.episode_duration_s / DT)
+    rows, times = [], []
+    for _ in range(n):
+        obs, _, terminated, truncated, info = env.step(zero)
+        rows.append(obs[:4].copy())
+        times.append(info["time"])
+        if terminated or truncated:
+            break
+    env.close()
+    pushes = [d["start_time"] for d in info["disturbances"] if d["type"] in ("push", "collision")]
+    return {
+        "suite": suite_name,
+        "id": ep.id,
+        "motion": ep.motion,
+        "obs": np.asarray(rows, dtype=np.float64),
+        "t": np.asarray(times, dtype=np.float64),
+        "fall_time": float(info["fall_time"]) if info["fallen"] else math.nan,
+        "diverged": bool(info["physics_diverged"]),
+        "pushes": pushes,
+    }
+
+
+@dataclass
+class Data:
+    """All recorded episodes, concatenated (``start[i]:stop[i]`` is episode ``i``)."""
+
+    obs: np.ndarray  # (N, 4): roll, pitch, roll_rate, pitch_rate
+    t: np.ndarray
+    start: np.ndarray
+    stop: np.ndarray
+    undisturbed: np.ndarray  # bool per episode
+    fall_time: np.ndarray  # nan = no fall
+    pushes: list[list[float]]
+    ids: list[str]
+    motions: list[str]
+
+
+def _jobs(episodes: int | None) -> list[tuple[str, int]]:
+    from pushbench.envs.suites import load_suite
+
+    jobs = []
+    for name in SUITES:
+        n = len(load_suite(name))
+        jobs += [(name, i) for i in range(n if episodes is None else min(n, episodes))]
+    return jobs
+
+
+def _cache_path(cache_dir: Path, jobs: list[tuple[str, int]]) -> Path:
+    from pushbench.envs.suites import content_hash, load_suite
+
+    key = json.dumps([[content_hash(load_suite(s)) for s in SUITES], jobs])
+    return cache_dir / f"rollouts_{hashlib.sha256(key.encode()).hexdigest()[:12]}.npz"
+
+
+def record(episodes: int | None, workers: int, cache_dir: Path) -> tuple[Data, float, bool]:
+    """The rollouts from the cache, or simulated (in ``workers`` processes) and cached."""
+    jobs = _jobs(episodes)
+    path = _cache_path(cache_dir, jobs)
+    t0 = time.perf_counter()
+    if path.exists():
+        z = np.load(path, allow_pickle=False)
+        meta = json.loads(str(z["meta"]))
+        data = Data(
+            z["obs"],
+            z["t"],
+            z["start"],
+            z["stop"],
+            z["undisturbed"],
+            z["fall_time"],
+            meta["pushes"],
+            meta["ids"],
+            meta["motions"],
+        )
+        return data, time.perf_counter() - t0, True
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            results = list(pool.map(_rollout, jobs, chunksize=4))
+    else:
+        results = [_rollout(j) for j in jobs]
+    lengths = np.array([len(r["t"]) for r in results])
+    stop = np.cumsum(lengths)
+    data = Data(
+        obs=np.concatenate([r["obs"] for r in results]),
+        t=np.concatenate([r["t"] for r in results]),
+        start=stop - lengths,
+        stop=stop,
+        undisturbed=np.array([r["suite"] == SUITES[1] for r in results]),
+        fall_time=np.array([r["fall_time"] for r in results]),
+        pushes=[r["pushes"] for r in results],
+        ids=[r["id"] for r in results],
+        motions=[r["motion"] for r in results],
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.npz")
+    meta = json.dumps({"pushes": data.pushes, "ids": data.ids, "motions": data.motions})
+    np.savez_compressed(
+        tmp,
+        obs=data.obs,
+        t=data.t,
+        start=data.start,
+        stop=data.stop,
+        undisturbed=data.undisturbed,
+        fall_time=data.fall_time,
+        meta=np.array(meta),
+    )
+    os.replace(tmp, path)
+    return data, time.perf_counter() - t0, False
+
+
+# ----------------------------------------------------------------------------- scoring
+@dataclass
+class Windows:
+    """Per falling episode the step range of its detection window; undisturbed masks."""
+
+    fall_eps: np.ndarray
+    w_start: np.ndarray  # global step index, inclusive
+    w_stop: np.ndarray  # exclusive (the step whose time is fall_time is excluded)
+    fall_time: np.ndarray
+    fa_mask: np.ndarray  # bool per step: counts for false alarms (undisturbed, not pre-fall)
+    fa_minutes: float
+    near_mask: np.ndarray  # pushed episodes outside fall windows (information only)
+    near_minutes: float
+
+
+def windows(data: Data) -> Windows:
+    fall_eps, w_start, w_stop, ft = [], [], [], []
+    fa_mask = np.zeros(len(data.t), dtype=bool)
+    near_mask = np.zeros(len(data.t), dtype=bool)
+    for i, (a, b) in enumerate(zip(data.start, data.stop, strict=True)):
+        t = data.t[a:b]
+        f = data.fall_time[i]
+        keep = np.ones(b - a, dtype=bool)
+        if math.isfinite(f):
+            before = [p for p in data.pushes[i] if p <= f]
+            ws = before[-1] if before else f - NO_PUSH_WINDOW_S
+            lo = a + int(np.searchsorted(t, ws - 1e-9))
+            hi = a + int(np.searchsorted(t, f - 1e-9))
+            if hi > lo:
+                fall_eps.append(i)
+                w_start.append(lo)
+                w_stop.append(hi)
+                ft.append(f)
+            keep &= t < ws
+        (fa_mask if data.undisturbed[i] else near_mask)[a:b] = keep
+    return Windows(
+        np.array(fall_eps, dtype=int),
+        np.array(w_start, dtype=int),
+        np.array(w_stop, dtype=int),
+        np.array(ft),
+        fa_mask,
+        fa_mask.sum() * DT / 60.0,
+        near_mask,
+        near_mask.sum() * DT / 60.0,
+    )
+
+
+def _rising_counts(score: np.ndarray, mask: np.ndarray, start: np.ndarray, ts: np.ndarray):
+    """Rising edges of ``score > t`` on masked steps, per threshold ``t`` in ``ts``.
+
+    The first step of each episode counts as a rising edge if it is already on (the
+    detector starts from "stable"); a masked-out step in between breaks nothing: an edge
+    counts where the step itself is masked in.
+    """
+    prev = np.empty_like(score)
+    prev[1:] = score[:-1]
+    prev[start] = -np.inf
+    # edge at step k for threshold t  <=>  prev[k] <= t < score[k]
+    lo, hi = prev[mask], score[mask]
+    sel = hi > lo
+    lo, hi = lo[sel], hi[sel]
+    # count of (lo <= t < hi) for each t: #(lo <= t) - #(hi <= t) over intervals lo < hi
+    lo_s, hi_s = np.sort(lo), np.sort(hi)
+    return np.searchsorted(lo_s, ts, side="right") - np.searchsorted(hi_s, ts, side="right")
+
+
+def evaluate_scores(
+    score: np.ndarray, data: Data, w: Windows, ts: np.ndarray, near: bool = True
+) -> dict:
+    """Detection rate, median lead and false alarms per minute for each threshold in ``ts``
+    (``near``: also the alarms on pushed motion outside fall windows, information only)."""
+    fa = _rising_counts(score, w.fa_mask, data.start, ts) / max(w.fa_minutes, 1e-9)
+    out = {"fa": fa}
+    if near:
+        out["near"] = _rising_counts(score, w.near_mask, data.start, ts) / max(w.near_minutes, 1e-9)
+    lead = np.full((len(w.fall_eps), len(ts)), np.nan)
+    for j, (lo, hi, f) in enumerate(zip(w.w_start, w.w_stop, w.fall_time, strict=True)):
+        cm = np.maximum.accumulate(score[lo:hi])
+        k = np.searchsorted(cm, ts, side="right")  # first index with cm > t
+        ok = k < hi - lo
+        lead[j, ok] = f - data.t[lo + k[ok]]
+    detected = np.isfinite(lead)
+    out["tpr"] = detected.mean(axis=0) if len(lead) else np.zeros(len(ts))
+    lead[:, ~detected.any(axis=0)] = 0.0  # no detection at all: lead 0 (and no warning)
+    out["lead"] = np.nanmedian(lead, axis=0) if len(lead) else np.zeros(len(ts))
+    return out
+
+
+def _hp(x: np.ndarray, data: Data, beta: float) -> np.ndarray:
+    """x minus its adaptive neutral (EMA with N_0 = 0), episode by episode."""
+    out = np.empty_like(x)
+    for a, b in zip(data.start, data.stop, strict=True):
+        out[a:b] = x[a:b] - lfilter([beta], [1.0, beta - 1.0], x[a:b])
+    return out
+
+
+def _pick(results: list[tuple[dict, dict]], fa_max: float) -> tuple[dict, dict, int, bool]:
+    """Best (params, metrics, index) by the rule in the module docstring."""
+    best, best_key, feasible_any = None, None, False
+    for params, m in results:
+        for i in range(len(m["tpr"])):
+            feasible = m["fa"][i] < fa_max and m["lead"][i] >= LEAD_MEDIAN_MIN_S
+            key = (feasible, m["tpr"][i], m["lead"][i], -m["fa"][i])
+            if best_key is None or key > best_key:
+                best, best_key = (params, m, i), key
+                feasible_any = feasible_any or feasible
+    assert best is not None
+    return best[0], best[1], best[2], bool(best_key[0])
+
+
+def tune_classifier(
+    data: Data, w: Windows, ts: np.ndarray, fa_max: float
+) -> tuple[ClassifierParams, dict]:
+    hp = [_hp(data.obs[:, k].copy(), data, BETA) for k in range(4)]
+    taus = (0.1, 0.15, 0.2, 0.25, 0.3)
+    lat_ratio = (1.0, 1.25, 1.5, 2.0, 2.5)
+    back_ratio = (0.75, 1.0, 1.25, 1.5)
+    results = []
+    for tau_r, tau_p in itertools.product(taus, taus):
+        d_r = hp[0] + tau_r * hp[2]
+        d_p = hp[1] + tau_p * hp[3]
+        for lr, br in itertools.product(lat_ratio, back_ratio):
+            sag = np.where(d_p >= 0.0, 1.0, br)
+            u = np.sqrt((d_r / lr) ** 2 + (d_p / sag) ** 2)  # score × forward_bound
+            m = evaluate_scores(u, data, w, ts, near=False)
+            results.append(({"tau": (tau_r, tau_p), "lat": lr, "back": br}, m))
+    # The paper's §3.3: a higher bound sideways than forward and backward. The search keeps
+    # to that and prints what it would pick without the restriction, for information.
+    free, fm, fi, _ = _pick(results, fa_max)
+    print(
+        f"classifier, unrestricted best: {free} at forward bound {ts[fi]:.4f} rad: "
+        + _fmt("", {k: float(v[fi]) for k, v in fm.items()})
+    )
+    paper = [(sh, m) for sh, m in results if sh["lat"] > max(1.0, sh["back"])]
+    shape, m, i, feasible = _pick(paper, fa_max)
+    fwd = float(ts[i])
+    params = ClassifierParams(
+        alpha_phi=(1.0, 1.0),
+        alpha_omega=shape["tau"],
+        beta=BETA,
+        lateral_bound=round(fwd * shape["lat"], 4),
+        forward_bound=round(fwd, 4),
+        backward_bound=round(fwd * shape["back"], 4),
+    )
+    return params, {k: float(v[i]) for k, v in m.items()} | {"feasible": feasible}
+
+
+def tune_threshold(
+    data: Data, w: Windows, ts: np.ndarray, fa_max: float
+) -> tuple[ThresholdParams, dict]:
+    a_r, a_p = np.abs(data.obs[:, 0]), np.abs(data.obs[:, 1])
+    w_r, w_p = np.abs(data.obs[:, 2]), np.abs(data.obs[:, 3])
+    rate_ratio = (2.0, 3.0, 4.0, 6.0, 8.0, 12.0)  # ω_th / Φ_th, 1/s
+    roll_ratio = (0.75, 1.0, 1.25, 1.5, 2.0)  # roll thresholds / pitch thresholds
+    results = []
+    for c_r, c_p, q in itertools.product(rate_ratio, rate_ratio, roll_ratio):
+        u = np.maximum((a_r + w_r / c_r) / q, a_p + w_p / c_p)  # score × pitch_angle
+        m = evaluate_scores(u, data, w, ts, near=False)
+        results.append(({"c_r": c_r, "c_p": c_p, "q": q}, m))
+    shape, m, i, feasible = _pick(results, fa_max)
+    t = float(ts[i])
+    params = ThresholdParams(
+        roll_angle=round(t * shape["q"], 4),
+        roll_rate=round(t * shape["q"] * shape["c_r"], 4),
+        pitch_angle=round(t, 4),
+        pitch_rate=round(t * shape["c_p"], 4),
+    )
+    return params, {k: float(v[i]) for k, v in m.items()} | {"feasible": feasible}
+
+
+def check_with_detector(detector_factory, data: Data, w: Windows) -> dict:
+    """The figures of a real per-step detector on the cached rollouts (the rule above)."""
+    score = np.empty(len(data.t))
+    for a, b in zip(data.start, data.stop, strict=True):
+        det = detector_factory()
+        for k in range(a, b):
+            r, p, rr, pr = data.obs[k].tolist()
+            score[k] = det.update(r, p, rr, pr).score
+    # unstable = score > 1: the threshold sweep at t = 1 (score scale of the real detector)
+    m = evaluate_scores(score, data, w, np.array([1.0]))
+    return {k: float(v[0]) for k, v in m.items()}
+
+
+def _fmt(name: str, m: dict) -> str:
+    near = (
+        ""
+        if "near" not in m
+        else f", {m['near']:.2f} alarms/min on pushed motion outside fall windows"
+    )
+    return (
+        f"{name}: detected {100 * m['tpr']:.1f} % of falls, median lead "
+        f"{1000 * m['lead']:.0f} ms, {m['fa']:.3f} false alarms/min undisturbed{near}"
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--episodes", type=int, default=None, help="first N episodes of each suite")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--cache", type=Path, default=Path("runs/tune_cache"), help="cache folder")
+    ap.add_argument(
+        "--fa-target",
+        type=float,
+        default=0.1,
+        help="false alarms/min allowed while tuning (default 0.1: half the benchmark's 0.2, "
+        "a margin for the unseen evaluation episodes)",
+    )
+    args = ap.parse_args(argv)
+    if args.episodes is not None and args.episodes < 1:
+        ap.error(f"--episodes must be >= 1, got {args.episodes}")
+    t0 = time.perf_counter()
+    data, t_rec, cached = record(args.episodes, max(1, args.workers), args.cache)
+    w = windows(data)
+    n_ud = int(data.undisturbed.sum())
+    print(
+        f"rollouts: {len(data.ids)} episodes ({len(data.ids) - n_ud} pushed, {n_ud} undisturbed),"
+        f" {len(data.t)} steps, {'from cache' if cached else 'simulated'} in {t_rec:.1f} s"
+    )
+    falls_ud = int(np.isfinite(data.fall_time[data.undisturbed]).sum())
+    print(
+        f"falls: {len(w.fall_eps)} with a detection window ({falls_ud} undisturbed); "
+        f"{w.fa_minutes:.1f} min undisturbed motion for false alarms"
+    )
+    ts = np.geomspace(0.01, 1.5, 400)
+    t1 = time.perf_counter()
+    cparams, cm = tune_classifier(data, w, ts, args.fa_target)
+    tparams, tm = tune_threshold(data, w, ts, args.fa_target)
+    print(f"grid search: {time.perf_counter() - t1:.1f} s")
+    c_check = check_with_detector(lambda: InstabilityClassifier(cparams, DT), data, w)
+    t_check = check_with_detector(lambda: ThresholdDetector(tparams, DT), data, w)
+    for name, p, m, chk in (
+        ("ClassifierParams", cparams, cm, c_check),
+        ("ThresholdParams", tparams, tm, t_check),
+    ):
+        print(f"\n{name}(**{asdict(p)!r})")
+        print(_fmt("  grid     ", m) + ("" if m["feasible"] else "  [constraints NOT met]"))
+        print(_fmt("  detector ", chk))
+        ok = chk["tpr"] >= TPR_TARGET and chk["lead"] >= LEAD_MEDIAN_MIN_S
+        ok = ok and chk["fa"] < FA_PER_MIN_MAX
+        print(f"  targets (>= 90 %, >= 150 ms, < 0.2/min): {'met' if ok else 'NOT met'}")
+    for name, p in (
+        ("default ClassifierParams", ClassifierParams()),
+        ("default ThresholdParams", ThresholdParams()),
+    ):
+        factory = (
+            (lambda p=p: InstabilityClassifier(p, DT))
+            if isinstance(p, ClassifierParams)
+            else (lambda p=p: ThresholdDetector(p, DT))
+        )
+        print(_fmt(f"\n{name}", check_with_detector(factory, data, w)))
+    print(f"\ntotal run time: {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
