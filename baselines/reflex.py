@@ -157,7 +157,7 @@ class ReflexPolicy:
             dx, dy = self.step_offset(roll, pitch, roll_rate, pitch_rate)
             self.last_step = (dx, dy)
         if self._residual is not None:
-            return self._residual.action(observation, trigger, dx, dy), state
+            return self._residual.action(trigger, dx, dy, (roll, pitch)), state
         action = np.zeros(self.context.action_shape, dtype=np.float32)
         if trigger:
             m = self.context.max_step_offset

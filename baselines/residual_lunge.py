@@ -37,8 +37,19 @@ class ResidualLunge:
             engine.reset(c.motion, command=c.command, kick_leg=c.kick_leg)
         self.clipped_steps = 0
 
-    def action(self, observation: np.ndarray, trigger: bool, dx: float, dy: float) -> np.ndarray:
-        """Offsets for the env's next step; starts a lunge in ``actual`` on ``trigger``."""
+    def action(
+        self,
+        trigger: bool,
+        dx: float,
+        dy: float,
+        attitude: tuple[float, float] | None = None,
+    ) -> np.ndarray:
+        """Offsets for the env's next step; starts a lunge in ``actual`` on ``trigger``.
+
+        ``attitude`` is the filtered (roll, pitch) of the observation: the same onboard
+        estimate the env hands its own lunge executor (flying foot level, hip strategy).
+        """
+        self.actual.attitude_estimate = attitude
         if trigger and self.actual.can_lunge:
             self.actual.start_lunge(self.actual.choose_lunge_leg(dy), dx, dy)
         elif trigger and self.actual.motion == "lunge":

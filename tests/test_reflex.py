@@ -1,0 +1,124 @@
+"""The reference policy's reflex: it steps on an alarm, in both action modes, the same way."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import pushbench  # noqa: F401  (registers the ids)
+from pushbench.baselines.policies import make_policy
+from pushbench.baselines.policy_api import DetectorOutput, PolicyContext
+from pushbench.baselines.reflex import ReflexParams, ReflexPolicy
+from pushbench.envs.disturbance_events import Push
+
+PUSH = Push(force=14.5, duration=0.1, direction_deg=180.0, start_time=1.0)
+
+
+class RateDetector:
+    """Alarms on the filtered rate alone: a detector under the test's control."""
+
+    def __init__(self, threshold: float = 1.0) -> None:
+        self.threshold = threshold
+
+    def reset(self) -> None:
+        pass
+
+    def update(self, roll: float, pitch: float, roll_rate: float, pitch_rate: float):
+        score = math.hypot(roll_rate, pitch_rate) / self.threshold
+        return DetectorOutput(score > 1.0, score, math.degrees(math.atan2(-roll_rate, pitch_rate)))
+
+
+def _rollout(env: gym.Env, policy: ReflexPolicy, steps: int) -> list[dict]:
+    obs, _ = env.reset(seed=4)
+    out = []
+    for _ in range(steps):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, _, info = env.step(action)
+        u = env.unwrapped
+        out.append(
+            {
+                "action": action,
+                "motion": info["motion"],
+                "ctrl": u.data.ctrl.copy(),
+                "right_sole": u.data.site_xpos[u.model.site("right_sole").id].copy(),
+            }
+        )
+        if terminated:
+            break
+    return out
+
+
+def test_capture_point_step_points_where_the_robot_falls() -> None:
+    """Nose down and pitching forward → step forward; left side up (falling right) → step
+    right; if this fails the reflex steps away from the fall."""
+    ctx = PolicyContext(
+        {"roll": 1, "pitch": 1, "roll_rate": 1, "pitch_rate": 1, "lunge_active": 1}, "step", (3,)
+    )
+    reflex = ReflexPolicy(ctx, detector=RateDetector())
+    dx, dy = reflex.step_offset(0.0, 0.1, 0.0, 1.0)
+    assert dx > 0.05 and dy == 0.0
+    dx, dy = reflex.step_offset(0.1, 0.0, 1.0, 0.0)
+    assert dy < -0.05 and dx == 0.0
+    # Capture point h·(θ + θ̇/ω0): the numbers, not just the signs.
+    h = ReflexParams().pendulum_height
+    assert reflex.step_offset(0.0, 0.05, 0.0, 0.5)[0] == pytest.approx(
+        h * (0.05 + 0.5 / math.sqrt(9.81 / h))
+    )
+
+
+def test_step_mode_lunges_backwards_after_a_backward_push() -> None:
+    """A backward push makes the detector fire and the env's lunge executor step: if this
+    fails the policy's step request does not reach the executor, or points the wrong way."""
+    env = gym.make("pushbench/Stand-v0", disturbances=[PUSH])
+    policy = ReflexPolicy(PolicyContext.from_env(env), detector=RateDetector())
+    trace = _rollout(env, policy, 160)
+    triggers = [t["action"] for t in trace if t["action"][0] > 0]
+    assert triggers, "the detector never fired"
+    assert triggers[0][1] < 0  # backwards
+    assert any(t["motion"] == "lunge" for t in trace)
+
+
+def test_no_alarm_no_step() -> None:
+    """Undisturbed standing with the paper's classifier: no alarm, no step request."""
+    env = gym.make("pushbench/Stand-v0", disturbances="none")
+    policy = make_policy("paper-reflex", PolicyContext.from_env(env))
+    trace = _rollout(env, policy, 300)
+    assert all(t["action"][0] <= 0 for t in trace)
+    assert all(t["motion"] == "stand" for t in trace)
+
+
+def test_detection_only_never_steps() -> None:
+    """react=False (the detection track) keeps the detector running and the robot alone."""
+    env = gym.make("pushbench/Stand-v0", disturbances=[PUSH])
+    policy = ReflexPolicy(PolicyContext.from_env(env), detector=RateDetector(), react=False)
+    trace = _rollout(env, policy, 160)
+    assert all(not np.any(t["action"]) for t in trace)
+    assert policy.detection is not None
+
+
+def test_joint_residual_mode_reproduces_the_step_mode_lunge() -> None:
+    """In joint_residual mode the reflex runs the lunge itself (a lockstep copy of the motion
+    engine) and sends the joint offsets; with a residual range wide enough not to clip, the
+    robot gets the step-mode lunge's joint targets (to float32 rounding) when the lunge
+    starts, and its stepping foot lands where the step-mode one does. If this fails the two
+    action modes do not run the same reflex. (Later on the two runs drift apart: float32
+    observations and a falling robot amplify 1e-8 differences.)"""
+    step_env = gym.make("pushbench/Stand-v0", disturbances=[PUSH])
+    res_env = gym.make(
+        "pushbench/Stand-v0", disturbances=[PUSH], action_mode="joint_residual", residual_scale=2.0
+    )
+    step_pol = ReflexPolicy(PolicyContext.from_env(step_env), detector=RateDetector())
+    res_pol = ReflexPolicy(PolicyContext.from_env(res_env), detector=RateDetector())
+    a = _rollout(step_env, step_pol, 150)
+    b = _rollout(res_env, res_pol, 150)
+    lunging = [i for i in range(min(len(a), len(b))) if a[i]["motion"] == "lunge"]
+    assert len(lunging) > 20, "the step-mode run never lunged"
+    assert res_pol._residual.clipped_steps == 0
+    start = lunging[0]
+    worst = max(float(np.abs(a[i]["ctrl"] - b[i]["ctrl"]).max()) for i in range(start, start + 4))
+    assert worst < 1e-3, worst
+    # Where the stepping (right) foot is at the end of the swing, in the world.
+    assert np.linalg.norm(a[start + 20]["right_sole"] - b[start + 20]["right_sole"]) < 0.015
