@@ -42,9 +42,14 @@ class WalkConfig:
     lean_per_vx: float = 0.13  # rad per m/s, extra lean in the walking direction
     start_cycles: float = 1.0  # cycles to ramp sway and lift in (and out when stopping)
     accel_limit: tuple[float, float, float] = (0.4, 0.3, 1.5)  # vx, vy (m/s^2), yaw (rad/s^2)
-    vx_range: tuple[float, float] = (-0.15, 0.25)  # m/s
+    vx_range: tuple[float, float] = (-0.15, 0.2)  # m/s
     vy_range: tuple[float, float] = (-0.08, 0.08)  # m/s
     yaw_rate_range: tuple[float, float] = (-0.8, 0.8)  # rad/s
+    # Combined commands: sum over axes of (component / its range end)^2 at most this. Each
+    # axis alone may reach its range end; fast forward walking with a sideways or turning
+    # part as well is where the open-loop gait stops being stable (measured on the training
+    # split: every undisturbed fall had vx >= 0.2 m/s plus a lateral or yaw command).
+    combined_limit: float = 1.5
 
     def __post_init__(self) -> None:
         _check_positive(self, "step_frequency", "leg_height", "start_cycles")
@@ -66,6 +71,7 @@ class WalkConfig:
 
     def check_command(self, vx: float, vy: float, yaw_rate: float) -> None:
         """Raise ``ValueError`` if a command is outside the engine's declared limits."""
+        load = 0.0
         for name, value, (low, high) in (
             ("vx", vx, self.vx_range),
             ("vy", vy, self.vy_range),
@@ -76,6 +82,13 @@ class WalkConfig:
                     f"walk command {name}={value!r} is outside the engine's limits "
                     f"[{low}, {high}] ({'rad/s' if name == 'yaw_rate' else 'm/s'})"
                 )
+            end = high if value > 0 else low
+            load += (value / end) ** 2 if end else 0.0
+        if load > self.combined_limit + 1e-9:
+            raise ValueError(
+                f"walk command ({vx!r}, {vy!r}, {yaw_rate!r}) combines too much: the sum of "
+                f"(component / limit)^2 is {load:.3f} > combined_limit {self.combined_limit}"
+            )
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from pushbench.envs.disturbance_events import Collision, Push, SensorFault, event_to_dict
+from pushbench.envs.motion_config import WalkConfig
 from pushbench.envs.suites import TRAIN_SEED_START, parse_suite
 
 SUITE_DIR = Path(__file__).resolve().parents[1] / "envs" / "suite_data"
@@ -328,13 +329,20 @@ class _Draw:
         return options[-1][0]
 
     def command(self) -> tuple[float, float, float]:
-        # The engine's declared limits (WalkConfig); the limits are whole mm/s, so rounding to
-        # the mm/s cannot leave them.
-        return (
-            round(self.uniform(-0.15, 0.25), 3),
-            round(self.uniform(-0.08, 0.08), 3),
-            round(self.uniform(-0.8, 0.8), 3),
-        )
+        """A command within the engine's declared limits (WalkConfig), rejection-sampled for
+        the combined limit; the range ends are whole mm/s, so rounding cannot leave them."""
+        walk = WalkConfig()
+        while True:
+            cmd = (
+                round(self.uniform(*walk.vx_range), 3),
+                round(self.uniform(*walk.vy_range), 3),
+                round(self.uniform(*walk.yaw_rate_range), 3),
+            )
+            try:
+                walk.check_command(*cmd)
+            except ValueError:
+                continue
+            return cmd
 
 
 def _random_motion(draw: _Draw) -> tuple[str, tuple[float, float, float], str | None]:

@@ -29,7 +29,12 @@ Step = tuple[np.ndarray, float, bool, bool, dict[str, Any]]
 # step-mode actions can crash the lunge's IK on some seeds; test_env.py's
 # test_random_actions_never_raise covers that, so the kick here uses joint residuals.)
 CONFIGS: dict[str, tuple[str, dict[str, Any]]] = {
-    "walk-default": ("pushbench/Walk-v0", {}),
+    # Default env, but the first random push early: random step requests topple the robot
+    # within a second or two, and the comparison must include disturbance records.
+    "walk-default-early-push": (
+        "pushbench/Walk-v0",
+        {"disturbances": RandomPushes(first_after=0.2)},
+    ),
     "stand-everything-random": (
         "pushbench/Stand-v0",
         {

@@ -38,10 +38,16 @@ def test_unknown_motion_is_rejected(engine):
 
 def test_command_beyond_limits_is_rejected(engine):
     """Commands outside the declared limits would make the IK fail mid-walk or the robot fall."""
-    with pytest.raises(ValueError, match=r"vx=0\.5.*\[-0\.15, 0\.25\]"):
+    with pytest.raises(ValueError, match=r"vx=0\.5.*\[-0\.15, 0\.2\]"):
         engine.start_walking((0.5, 0.0, 0.0))
     with pytest.raises(ValueError, match=r"yaw_rate=-2\.0"):
         engine.set_command(0.0, 0.0, -2.0)
+    # Each axis may reach its limit alone, not all together (fast walking plus turning is
+    # where the open-loop gait stops being stable).
+    engine.set_command(0.2, 0.0, 0.0)
+    engine.set_command(0.0, 0.08, 0.0)
+    with pytest.raises(ValueError, match="combined_limit"):
+        engine.set_command(0.2, 0.08, 0.0)
 
 
 def test_bad_configs_are_rejected():
@@ -133,8 +139,8 @@ def test_targets_never_jump(engine):
     """Command steps, the start and the stop must not make any joint target jump, nor its
     velocity (either would kick the robot over): the per-step change and its second difference
     stay within those of the steady gait at the most demanding command."""
-    steady = _target_history(engine, (0.25, 0.08, 0.8))[200:]
-    schedule = {150: (-0.15, 0.08, 0.0), 300: (0.0, -0.08, 0.8), 450: None}
+    steady = _target_history(engine, (0.2, 0.04, 0.4))[200:]
+    schedule = {150: (-0.15, 0.04, 0.0), 300: (0.0, -0.04, 0.4), 450: None}
     moving = _target_history(engine, (0.2, 0.0, 0.0), schedule)
     assert engine.motion == "stand"  # the stop finished within 4.5 s
     for order in (1, 2):
@@ -244,7 +250,7 @@ def test_lunge_places_the_foot_and_resumes_walking(engine):
         engine.step()
     assert engine.start_lunge("right", -0.05, -0.03) == (-0.05, -0.03)
     shifted = engine._lunge.shifted["right"]
-    for _ in range(round((cfg.shift_time + cfg.swing_time + 0.5 * cfg.hold_time) / CONTROL_DT)):
+    for _ in range(round((cfg.shift_time + cfg.swing_time) / CONTROL_DT)):
         ctrl = engine.step()
     lean = engine._lunge.lean
     p = rot_y(lean) @ (_sole(engine, ctrl, "right") + engine.legs["right"].hip_point)
@@ -253,7 +259,7 @@ def test_lunge_places_the_foot_and_resumes_walking(engine):
     while engine.motion == "lunge":
         engine.step()
         steps += 1
-    elapsed = steps + round((cfg.shift_time + cfg.swing_time + 0.5 * cfg.hold_time) / CONTROL_DT)
+    elapsed = steps + round((cfg.shift_time + cfg.swing_time) / CONTROL_DT)
     assert elapsed * CONTROL_DT == pytest.approx(cfg.duration, abs=1.5 * CONTROL_DT)
     assert engine.motion == "walk" and not engine.can_lunge
     np.testing.assert_allclose(engine._target_command, (0.1, 0.0, 0.0))

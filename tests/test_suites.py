@@ -41,8 +41,8 @@ PUBLISHED_HASHES = {
     "kick-push-v0": "4650349dbe6ab826392a3f0d800668e5af2f284549a04c3084b6a6b216a59ca7",
     "sensor-faults-v0": "18b381649e4dc4275d5c0af9264506b998b8e218eec3f2e13b9be6adfbf99891",
     "stand-push-v0": "f3ecab2ed7abf13d920eaec0e606d2525efc28d80873c9292caa34f7618b6f2c",
-    "train-push-v0": "7997e2c9544f1a14a2ef4db14f26f3255b6fd0ecb3ba7e4024220e7538692759",
-    "train-undisturbed-v0": "6a3bf27c76b42ab64423e73704292249d425eec0799b30ac8c5fa008ab3a3db2",
+    "train-push-v0": "cdeeda415c545ca3ba0e8f42dbbb738125905036dbbf963019401474aa5f9f06",
+    "train-undisturbed-v0": "979cfbc0adf9bfdb61cb51ab38be1cc4e7b0d1bfe178e9b4f88d04ed7291dd86",
     "walk-push-v0": "d18d604a2e95c2a56db5750c6872311b9131f2c91df44e4b82281abd93510d37",
     "walk-undisturbed-v0": "1a3e6abbb3b4217b7d9f388cf067b4fe0c6d82d29a6e67e3a0f17566308e4a60",
 }
