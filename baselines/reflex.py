@@ -140,7 +140,10 @@ class ReflexPolicy:
         s = self._slices
         roll, pitch = float(obs[s["roll"]][0]), float(obs[s["pitch"]][0])
         roll_rate, pitch_rate = float(obs[s["roll_rate"]][0]), float(obs[s["pitch_rate"]][0])
-        lunging = float(obs[s["lunge_active"]][0]) > 0.5
+        if self._residual is None:
+            lunging = float(obs[s["lunge_active"]][0]) > 0.5
+        else:  # the env's own engine never lunges in this mode: the reflex's copy does
+            lunging = self._residual.actual.motion == "lunge"
         if not self._started:
             self._neutral, self._started = [roll, pitch], True
         else:

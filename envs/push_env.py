@@ -65,6 +65,9 @@ class PushRecoveryEnv(gym.Env):
     | step | (3,) | 2 | step offset left (y, heading frame) / max_step_offset | [-1, 1] | m |
     | joint_residual | (20,) | 0-19 | actuator target offset / residual_scale | [-1, 1] | rad |
 
+    In ``joint_residual`` mode the offset target goes to the servo, which (like a real one)
+    holds it within its joint range: MuJoCo clamps ``ctrl`` to ``ctrlrange``.
+
     In ``step`` mode the stepping leg is the one on the side of the lateral offset (more than
     1 cm); for a purely sagittal step it is the leg now swinging when walking, else the right
     one (as in the paper's Fig. 5; ``MotionEngine.choose_lunge_leg``). The lunge runs in the
@@ -310,7 +313,7 @@ class PushRecoveryEnv(gym.Env):
         super().reset(seed=seed)
         rng = self.np_random
         # Independent streams for each consumer, all drawn from the episode's seed.
-        child = rng.spawn(4) if hasattr(rng, "spawn") else [rng] * 4
+        child = rng.spawn(4)
         action_latency, sensor_latency = self._randomizer.apply(
             child[0], self._domain_randomization
         )
@@ -331,7 +334,6 @@ class PushRecoveryEnv(gym.Env):
         self._action_delay = LatencyBuffer(action_latency, self.sim.engine.home_ctrl.copy())
         self._sensor_delay = LatencyBuffer(sensor_latency, None) if sensor_latency else None
         self._fallen = False
-        self._steps = 0
         sample = self._sense()
         return self._observation(sample), self._info(sample, diverged=False, rewards=None)
 
@@ -358,7 +360,6 @@ class PushRecoveryEnv(gym.Env):
             diverged = self.data.time <= t_before and _diverged(self.data)
         except mujoco.FatalError:
             diverged = True
-        self._steps += 1
         sample = self._sense(diverged)
         cause = None if diverged else self.sim.fall_cause()
         terminated = diverged or cause is not None
