@@ -2,7 +2,8 @@
 
 Run: ``python -m pushbench.scripts.bench_filters [--repeats R]``. Prints µs per ``update``
 call and per robot, and the per-robot cost ratio batched/scalar (how much batching saves
-when one process steps many simulated robots).
+when one process steps many simulated robots); and the scalar Python-int path
+``update_one`` that the env uses for its single robot.
 """
 
 from __future__ import annotations
@@ -43,12 +44,30 @@ def time_update(make: Callable[[int], object], n: int, repeats: int, steps: int 
     return best
 
 
+def time_update_one(gain: str, repeats: int, steps: int = 64) -> float:
+    """Seconds per :meth:`FixedPointKalmanFilter.update_one` (the env's N=1 path, Python
+    ints), same protocol as :func:`time_update`."""
+    rng = np.random.default_rng(0)
+    acc = rng.integers(0, 1024, size=(steps, 3)).tolist()
+    gyro = rng.integers(0, 1024, size=(steps, 3)).tolist()
+    update = FixedPointKalmanFilter(1, gain=gain).update_one  # type: ignore[arg-type]
+    for k in range(steps):
+        update(acc[k], gyro[k])
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for k in range(steps):
+            update(acc[k], gyro[k])
+        best = min(best, (time.perf_counter() - t0) / steps)
+    return best
+
+
 def main(argv: list[str] | None = None) -> None:
     """Print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=20, help="best of R timing runs")
     args = parser.parse_args(argv)
-    header = f"{'filter':<27}{'N':>6}{'µs/update':>12}{'µs/robot':>11}{'ratio vs N=1':>14}"
+    header = f"{'filter':<34}{'N':>6}{'µs/update':>12}{'µs/robot':>11}{'ratio vs N=1':>14}"
     print(header)
     print("-" * len(header))
     for name, make in FILTERS.items():
@@ -57,7 +76,10 @@ def main(argv: list[str] | None = None) -> None:
             t = time_update(make, n, args.repeats) * 1e6
             per = t / n
             scalar = per if scalar is None else scalar
-            print(f"{name:<27}{n:>6}{t:>12.1f}{per:>11.3f}{per / scalar:>14.4f}")
+            print(f"{name:<34}{n:>6}{t:>12.1f}{per:>11.3f}{per / scalar:>14.4f}")
+    for gain in ("paper", "integer"):
+        t = time_update_one(gain, args.repeats) * 1e6
+        print(f"{'fixed_point/' + gain + ' update_one':<34}{1:>6}{t:>12.1f}{t:>11.3f}{'':>14}")
 
 
 if __name__ == "__main__":
