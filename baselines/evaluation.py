@@ -356,24 +356,9 @@ def bisect_impulse(
     return lo, trials
 
 
-def largest_survivable_impulse(
-    policy: str,
-    motion: str,
-    direction_deg: float,
-    seed: int,
-    lo: float = 0.0,
-    hi: float = 8.0,
-    iters: int = 6,
-    push_at: float = 2.0,
-    duration: float = 0.1,
-    height: float = 0.08,
-    episode_duration_s: float = 5.0,
-    command: Sequence[float] | None = None,
-    kick_leg: str | None = None,
-    detection: bool = False,
-    env_kwargs: Mapping[str, Any] | None = None,
-) -> float:
-    """Largest push impulse (N·s) in ``direction_deg`` the policy survives, by bisection.
+def largest_survivable_impulse(*args: Any, **kwargs: Any) -> float:
+    """Largest push impulse (N·s) in ``direction_deg`` the policy survives, by bisection
+    (the arguments of :func:`bisect_impulse`, without its trial list).
 
     One seed, one push of ``duration`` s at ``push_at`` s, ``height`` m above the trunk
     origin. ``hi`` is tried first (returned if survived); then ``iters`` halvings of
@@ -383,11 +368,7 @@ def largest_survivable_impulse(
     why the grid metric :func:`~pushbench.envs.metrics.max_impulse_by_direction` is kept
     alongside it.
     """
-    value, _ = bisect_impulse(
-        policy, motion, direction_deg, seed, lo, hi, iters, push_at, duration, height,
-        episode_duration_s, command, kick_leg, detection, env_kwargs,
-    )  # fmt: skip
-    return value
+    return bisect_impulse(*args, **kwargs)[0]
 
 
 @dataclass(frozen=True)
