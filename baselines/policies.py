@@ -19,9 +19,19 @@ import numpy as np
 
 from pushbench.baselines.policy_api import NoReflexPolicy, Policy, PolicyContext
 
-POLICY_NAMES: tuple[str, ...] = ("no-reflex", "threshold", "paper-reflex", "ppo:PATH", "sac:PATH")
-"""What ``make_policy`` accepts (``PATH``: an SB3 ``.zip`` checkpoint)."""
-SB3_ALGOS: tuple[str, ...] = ("ppo", "sac")
+POLICY_NAMES: tuple[str, ...] = (
+    "no-reflex",
+    "threshold",
+    "paper-reflex",
+    "ppo:PATH",
+    "sac:PATH",
+    "td3:PATH",
+    "learned-detector:PATH",
+)
+"""What ``make_policy`` accepts (``PATH``: an SB3 ``.zip`` checkpoint, or for
+``learned-detector`` a :mod:`~pushbench.baselines.learned_detector` ``.npz``)."""
+LEARNED_DETECTOR_PREFIX = "learned-detector:"
+SB3_ALGOS: tuple[str, ...] = ("ppo", "sac", "td3")
 _REFLEX_DETECTORS: dict[str, str] = {"threshold": "threshold", "paper-reflex": "paper"}
 
 
@@ -53,6 +63,9 @@ def check_policy_name(name: str) -> None:
     """
     if name == "no-reflex" or name in _REFLEX_DETECTORS:
         return
+    if name.startswith(LEARNED_DETECTOR_PREFIX):
+        _learned_detector(name)
+        return
     sb3 = _split_sb3(name)
     if sb3 is None:
         raise _unknown(name)
@@ -73,6 +86,10 @@ def make_policy(name: str, context: PolicyContext) -> Policy:
                 f"policy {name!r} is not available yet: pushbench.baselines.reflex is missing"
             ) from None
         return ReflexPolicy(context, detector=_REFLEX_DETECTORS[name])
+    if name.startswith(LEARNED_DETECTOR_PREFIX):
+        from pushbench.baselines.reflex import ReflexPolicy
+
+        return ReflexPolicy(context, detector=_learned_detector(name))
     sb3 = _split_sb3(name)
     if sb3 is None:
         raise _unknown(name)
@@ -81,6 +98,17 @@ def make_policy(name: str, context: PolicyContext) -> Policy:
     stat = file.stat()
     model = _load_sb3(algo, os.fspath(file.resolve()), stat.st_mtime_ns, stat.st_size)
     return SB3Policy(model, context, name=name)
+
+
+def _learned_detector(name: str) -> Any:
+    """The paper's lunge reflex driven by a learned detector: a fresh one from the file
+    (missing or corrupt: ValueError naming it; the file is parsed once per process)."""
+    path = name[len(LEARNED_DETECTOR_PREFIX) :]
+    if not path:
+        raise ValueError(f"policy {name!r} names no file; use learned-detector:PATH/TO/file.npz")
+    from pushbench.baselines.learned_detector import LearnedDetector
+
+    return LearnedDetector.load(path)
 
 
 @functools.lru_cache(maxsize=8)

@@ -39,6 +39,18 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "pushbench.scripts.tune_classifier",
         "tune the classifier and threshold bounds on the training split",
     ),
+    "train": (
+        "pushbench.scripts.train",
+        "train an SB3 agent (ppo, sac, td3) with the zoo-style hyperparameter files",
+    ),
+    "train-detector": (
+        "pushbench.scripts.train_detector",
+        "fit the learned (logistic-regression) detector on the training split",
+    ),
+    "plot-learning-curve": (
+        "pushbench.scripts.plot_learning_curve",
+        "learning curve of training runs (evaluations.npz, monitor CSVs) to a PNG",
+    ),
     "bench-env": (
         "pushbench.scripts.bench_env",
         "env steps/s against bare mj_step on the same model (ratio)",

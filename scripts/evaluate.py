@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 from pushbench.baselines.policies import POLICY_NAMES, check_policy_name
+from pushbench.baselines.training import parse_key_values
 from pushbench.envs.suites import load_suite
 
 
@@ -27,6 +28,14 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--bisect", action="store_true", help="add the 8-direction max-impulse bisection"
+    )
+    p.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="extra env kwargs for every episode, e.g. action_mode=joint_residual "
+        "obs_mode=proprio (the policy's env; recorded in the summary)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
@@ -54,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         check_policy_name(args.policy)
         suite = load_suite(args.suite)
+        env_kwargs = parse_key_values(args.env_kwargs)
     except ValueError as exc:
         print(f"pushbench evaluate: {exc}", file=sys.stderr)
         return 2
@@ -71,6 +81,7 @@ def main(argv: list[str] | None = None) -> int:
             detection=args.detection,
             progress=not args.no_progress,
             bisect=args.bisect,
+            env_kwargs=env_kwargs,
         )
     except ValueError as exc:
         print(f"pushbench evaluate: {exc}", file=sys.stderr)

@@ -46,6 +46,8 @@ REQUIRED = (
     "pushbench/envs/robot_spec.py",
     "pushbench/envs/robots/kidsize.py",
     "pushbench/envs/suite_data/walk-push-v0.json",
+    "pushbench/baselines/hyperparams/ppo.yml",
+    "pushbench/baselines/checkpoints/learned_detector_v0.npz",
 )
 BUILD_TIMEOUT = 300  # s
 

@@ -1,0 +1,198 @@
+"""``pushbench plot-learning-curve RUN_DIR [RUN_DIR ...] --out FILE.png``: learning curves.
+
+Reads what ``pushbench train`` leaves in a run folder, with no TensorBoard needed:
+
+* ``evaluations.npz`` (SB3's EvalCallback): mean ± std episode reward of the fixed-seed
+  evaluation episodes at each evaluation, and their survival rate (``successes``: pushbench
+  sets ``is_success`` = no fall);
+* ``monitor/*.monitor.csv`` (SB3's Monitor, one per training env): the training episodes'
+  reward and survival, as a rolling mean over ``--window`` episodes, against the total
+  timesteps (the envs' episodes merged in wall-clock order).
+
+Two panels (reward, survival rate), one colour per run; solid = evaluation, thin = training.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Curves:
+    """A run's curves (arrays may be empty when the run has no such log)."""
+
+    label: str
+    eval_t: np.ndarray
+    eval_mean: np.ndarray
+    eval_std: np.ndarray
+    eval_survival: np.ndarray  # nan where no successes were logged
+    train_t: np.ndarray
+    train_reward: np.ndarray
+    train_survival: np.ndarray  # nan where the monitor has no is_success column
+
+
+def _label(run: Path) -> str:
+    cfg = run / "config.yml"
+    if cfg.is_file():
+        try:
+            import yaml
+
+            c = yaml.safe_load(cfg.read_text(encoding="utf-8")) or {}
+            mode = (c.get("env_kwargs") or {}).get("action_mode", "")
+            return f"{c.get('algo', '?')} {mode} seed {c.get('seed', '?')} ({run.name})"
+        except Exception:  # a label is not worth failing for
+            pass
+    return run.name
+
+
+def read_monitors(run: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(cumulative timesteps, episode reward, survived or nan) of the training episodes."""
+    rows: list[tuple[float, float, int, float]] = []
+    for path in sorted((run / "monitor").glob("*.monitor.csv")) + sorted(run.glob("*.monitor.csv")):
+        with path.open(encoding="utf-8") as f:
+            first = f.readline()
+            if not first.startswith("#"):
+                raise ValueError(f"{path}: not an SB3 monitor file (no '#' header line)")
+            start = float(json.loads(first[1:]).get("t_start", 0.0))
+            for rec in csv.DictReader(f):
+                try:
+                    ok = rec.get("is_success")
+                    surv = float(ok == "True") if ok not in (None, "") else np.nan
+                    rows.append((start + float(rec["t"]), float(rec["r"]), int(rec["l"]), surv))
+                except (KeyError, ValueError) as exc:
+                    raise ValueError(f"{path}: bad row {rec!r}: {exc}") from None
+    rows.sort()
+    if not rows:
+        return np.empty(0), np.empty(0), np.empty(0)
+    arr = np.array(rows, dtype=np.float64)
+    return np.cumsum(arr[:, 2]), arr[:, 1], arr[:, 3]
+
+
+def read_run(run: Path) -> Curves:
+    """The curves of one run folder, or a ValueError naming it when it holds no logs."""
+    if not run.is_dir():
+        raise ValueError(f"run folder {str(run)!r} does not exist")
+    ev = run / "evaluations.npz"
+    e_t = e_m = e_s = e_surv = np.empty(0)
+    if ev.is_file():
+        try:
+            with np.load(ev, allow_pickle=False) as z:
+                e_t = z["timesteps"].astype(np.float64)
+                res = z["results"].astype(np.float64)
+                succ = z["successes"] if "successes" in z.files else np.empty((0, 0))
+        except (OSError, ValueError, KeyError) as exc:
+            raise ValueError(f"{ev}: not an EvalCallback file: {exc}") from None
+        res = res.reshape(len(e_t), -1)
+        e_m, e_s = res.mean(axis=1), res.std(axis=1)
+        e_surv = (
+            succ.reshape(len(e_t), -1).astype(np.float64).mean(axis=1)
+            if succ.size and len(succ) == len(e_t)
+            else np.full(len(e_t), np.nan)
+        )
+    t_t, t_r, t_surv = read_monitors(run)
+    if not len(e_t) and not len(t_t):
+        raise ValueError(
+            f"run folder {str(run)!r} has no evaluations.npz and no finished episodes in "
+            "monitor/*.monitor.csv"
+        )
+    return Curves(_label(run), e_t, e_m, e_s, e_surv, t_t, t_r, t_surv)
+
+
+def _rolling(x: np.ndarray, window: int) -> np.ndarray:
+    """Trailing mean over up to ``window`` values (NaN-aware)."""
+    out = np.full(len(x), np.nan)
+    for i in range(len(x)):
+        seg = x[max(0, i - window + 1) : i + 1]
+        seg = seg[np.isfinite(seg)]
+        if len(seg):
+            out[i] = seg.mean()
+    return out
+
+
+def plot(curves: Sequence[Curves], out: Path, window: int = 20, title: str | None = None) -> Path:
+    """Write the two-panel PNG (Agg: no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_r, ax_s) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    for k, c in enumerate(curves):
+        color = f"C{k % 10}"
+        if len(c.train_t):
+            ax_r.plot(c.train_t, _rolling(c.train_reward, window), color=color, lw=0.8, alpha=0.6,
+                      label=f"{c.label}: training (mean of {window})")  # fmt: skip
+            if np.isfinite(c.train_survival).any():
+                ax_s.plot(c.train_t, _rolling(c.train_survival, window), color=color, lw=0.8,
+                          alpha=0.6, label=f"{c.label}: training")  # fmt: skip
+        if len(c.eval_t):
+            ax_r.plot(c.eval_t, c.eval_mean, color=color, lw=2, marker="o", ms=3,
+                      label=f"{c.label}: evaluation")  # fmt: skip
+            ax_r.fill_between(c.eval_t, c.eval_mean - c.eval_std, c.eval_mean + c.eval_std,
+                              color=color, alpha=0.15, lw=0)  # fmt: skip
+            if np.isfinite(c.eval_survival).any():
+                ax_s.plot(c.eval_t, c.eval_survival, color=color, lw=2, marker="o", ms=3,
+                          label=f"{c.label}: evaluation")  # fmt: skip
+    ax_r.set(xlabel="timesteps", ylabel="episode reward", title="reward")
+    ax_s.set(
+        xlabel="timesteps", ylabel="survival rate (no fall)", title="survival", ylim=(-0.03, 1.03)
+    )
+    for ax in (ax_r, ax_s):
+        ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="best")
+    fig.suptitle(title or "pushbench learning curve")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        prog="pushbench plot-learning-curve", description=__doc__.split("\n")[0]
+    )
+    p.add_argument("runs", nargs="+", type=Path, help="run folders (logs/<algo>/<env>_<n>)")
+    p.add_argument("--out", required=True, type=Path, help="PNG to write")
+    p.add_argument("--window", type=int, default=20, help="training episodes per rolling mean")
+    p.add_argument("--title", default=None)
+    try:
+        args = p.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    if args.window < 1:
+        print(
+            f"pushbench plot-learning-curve: --window must be >= 1, got {args.window}",
+            file=sys.stderr,
+        )
+        return 2
+    if args.out.suffix.lower() != ".png":
+        print(
+            f"pushbench plot-learning-curve: --out must end in .png, got {str(args.out)!r}",
+            file=sys.stderr,
+        )
+        return 2
+    try:
+        curves = [read_run(r) for r in args.runs]
+    except ValueError as exc:
+        print(f"pushbench plot-learning-curve: {exc}", file=sys.stderr)
+        return 2
+    plot(curves, args.out, args.window, args.title)
+    for c in curves:
+        last = f"{c.eval_mean[-1]:.1f}" if len(c.eval_t) else "–"
+        print(f"{c.label}: {len(c.eval_t)} evaluations (last mean reward {last}), "
+              f"{len(c.train_t)} training episodes")  # fmt: skip
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
