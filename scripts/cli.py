@@ -10,6 +10,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "pushbench.scripts.reference",
         "the main job: paper reflex vs no reflex on the default suite, table + polar plot",
     ),
+    "results": (
+        "pushbench.scripts.results",
+        "the results table (all policies, both tracks, same suites) into the README",
+    ),
     "demo": ("pushbench.scripts.demo", "scripted demo episode: stand, walk, turn, stop, kick"),
     "suites": (
         "pushbench.scripts.list_suites",
@@ -63,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     if not argv or argv[0] in ("-h", "--help"):
         print("usage: pushbench COMMAND [options]\n\ncommands:")
         for name, (_, help_text) in COMMANDS.items():
-            print(f"  {name:16s} {help_text}")
+            print(f"  {name:20s} {help_text}")
         return 0 if argv else 2
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:
