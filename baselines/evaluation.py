@@ -20,6 +20,7 @@ them by suite index. Metric definitions live in :mod:`pushbench.envs.metrics`.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import multiprocessing
@@ -53,7 +54,14 @@ TRACKS: tuple[str, ...] = ("recovery", "detection")
 EPISODES_FILE = "episodes.jsonl"
 BISECTION_FILE = "bisection.jsonl"
 BISECT_DIRECTIONS: tuple[float, ...] = tuple(45.0 * k for k in range(8))
-IDENTITY_KEYS: tuple[str, ...] = ("suite", "suite_hash", "policy", "track", "env_kwargs")
+IDENTITY_KEYS: tuple[str, ...] = (
+    "suite",
+    "suite_hash",
+    "policy",
+    "policy_sha256",
+    "track",
+    "env_kwargs",
+)
 """What makes two records part of the same experiment (resume refuses anything else)."""
 TIMING_KEYS: frozenset[str] = frozenset({"wall_time_s"})
 """Record fields that depend on the machine, not on the experiment."""
@@ -486,6 +494,20 @@ def _append(path: Path, record: Mapping[str, Any]) -> None:
         os.fsync(f.fileno())
 
 
+def policy_file_hash(policy: str) -> str | None:
+    """sha256 of the checkpoint a ``NAME:PATH`` policy loads (None for built-in policies):
+    a retrained file at the same path is another policy, and resuming must not mix them."""
+    _, sep, path = policy.partition(":")
+    if not sep:
+        return None
+    file = Path(path)
+    if not file.is_file() and Path(path + ".zip").is_file():
+        file = Path(path + ".zip")
+    if not file.is_file():
+        return None  # make_policy reports the missing file by name
+    return hashlib.sha256(file.read_bytes()).hexdigest()
+
+
 def _check_identity(path: Path, records: Iterable[Mapping[str, Any]], identity: Mapping) -> None:
     for rec in records:
         theirs = {k: rec.get(k) for k in IDENTITY_KEYS}
@@ -704,6 +726,7 @@ def evaluate(
         "suite": suite_obj.name,
         "suite_hash": content_hash(suite_obj),
         "policy": policy,
+        "policy_sha256": policy_file_hash(policy),
         "track": track,
         "env_kwargs": kwargs,
     }

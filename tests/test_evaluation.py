@@ -234,3 +234,17 @@ def test_cli_compare(baseline: Path, tmp_path: Path) -> None:
     assert table.count("no-reflex") == 2
     assert (tmp_path / "cmp" / "comparison_polar.png").is_file()
     assert main([str(tmp_path), "--out", str(tmp_path / "cmp")]) == 2
+
+
+def test_policy_file_hash_tells_retrained_checkpoints_apart(tmp_path) -> None:
+    """A checkpoint retrained at the same path is another policy: its records must not be
+    resumed into the old run (the runner refuses a folder whose identity differs)."""
+    from pushbench.baselines.evaluation import policy_file_hash
+
+    ckpt = tmp_path / "model.zip"
+    ckpt.write_bytes(b"first")
+    first = policy_file_hash(f"ppo:{ckpt}")
+    ckpt.write_bytes(b"second")
+    assert first is not None and policy_file_hash(f"ppo:{ckpt}") != first
+    assert policy_file_hash(f"ppo:{tmp_path / 'model'}") == policy_file_hash(f"ppo:{ckpt}")
+    assert policy_file_hash("paper-reflex") is None
