@@ -26,22 +26,26 @@ FILTERS: dict[str, Callable[[int], object]] = {
 }
 
 
+def _best_time(update: Callable[..., object], samples: list[tuple], repeats: int) -> float:
+    """Best-of-``repeats`` mean seconds per ``update(*sample)`` after one warm-up pass."""
+    for sample in samples:
+        update(*sample)
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for sample in samples:
+            update(*sample)
+        best = min(best, (time.perf_counter() - t0) / len(samples))
+    return best
+
+
 def time_update(make: Callable[[int], object], n: int, repeats: int, steps: int = 64) -> float:
-    """Best-of-``repeats`` mean seconds per update over ``steps`` pre-generated samples."""
+    """Seconds per batched ``update`` over ``steps`` pre-generated (N, 3) samples."""
     rng = np.random.default_rng(0)
     acc = rng.integers(0, 1024, size=(steps, n, 3), dtype=np.int32)
     gyro = rng.integers(0, 1024, size=(steps, n, 3), dtype=np.int32)
     filt = make(n)
-    update = filt.update  # type: ignore[attr-defined]
-    for k in range(steps):  # warm-up
-        update(acc[k], gyro[k])
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for k in range(steps):
-            update(acc[k], gyro[k])
-        best = min(best, (time.perf_counter() - t0) / steps)
-    return best
+    return _best_time(filt.update, list(zip(acc, gyro, strict=True)), repeats)  # type: ignore[attr-defined]
 
 
 def time_update_one(gain: str, repeats: int, steps: int = 64) -> float:
@@ -51,15 +55,7 @@ def time_update_one(gain: str, repeats: int, steps: int = 64) -> float:
     acc = rng.integers(0, 1024, size=(steps, 3)).tolist()
     gyro = rng.integers(0, 1024, size=(steps, 3)).tolist()
     update = FixedPointKalmanFilter(1, gain=gain).update_one  # type: ignore[arg-type]
-    for k in range(steps):
-        update(acc[k], gyro[k])
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for k in range(steps):
-            update(acc[k], gyro[k])
-        best = min(best, (time.perf_counter() - t0) / steps)
-    return best
+    return _best_time(update, list(zip(acc, gyro, strict=True)), repeats)
 
 
 def main(argv: list[str] | None = None) -> None:
