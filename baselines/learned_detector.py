@@ -61,6 +61,7 @@ from scipy.optimize import minimize
 from scipy.signal import lfilter
 from scipy.special import expit, log_expit
 
+from pushbench.baselines.classifier import fall_direction_deg
 from pushbench.baselines.policy_api import DetectorOutput
 
 FORMAT = "pushbench-learned-detector"
@@ -284,10 +285,7 @@ class LearnedDetector:
         m = buf.mean(axis=0)
         d_roll = m[0] + DIRECTION_LOOK_AHEAD_S * m[2]
         d_pitch = m[1] + DIRECTION_LOOK_AHEAD_S * m[3]
-        if d_roll == 0.0 and d_pitch == 0.0:
-            direction = math.nan
-        else:  # falling forward: d_pitch > 0; falling left: d_roll < 0 (classifier frame)
-            direction = math.degrees(math.atan2(-d_roll, d_pitch)) % 360.0
+        direction = fall_direction_deg(d_roll, d_pitch)  # the classifier's frame
         self.last = DetectorOutput(p > self.threshold, p / self.threshold, direction, p)
         return self.last
 

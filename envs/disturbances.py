@@ -34,10 +34,9 @@ from pushbench.envs.disturbance_events import (
     RandomPushes,
     SensorFault,
 )
-from pushbench.envs.domain_randomization import robot_bodies
 from pushbench.envs.imu import ImuModel
 from pushbench.envs.motion_config import CONTROL_DT
-from pushbench.envs.robot_spec import RobotSpec
+from pushbench.envs.robot_spec import RobotSpec, heading, subtree_bodies
 
 __all__ = [
     "FAULT_DURATION_RANGE",
@@ -130,11 +129,6 @@ def load_model_with_projectile(robot_spec: RobotSpec, radius: float = 0.05) -> m
     return model
 
 
-def _heading(xmat: np.ndarray) -> float:
-    """Yaw of a body (rad), as in HumanoidSim.trunk_heading_velocity."""
-    return math.atan2(float(xmat[3]), float(xmat[0]))
-
-
 # --------------------------------------------------------------------------- run records
 @dataclass
 class _PushRun:
@@ -222,7 +216,7 @@ class DisturbanceManager:
         self._period = n_sub * float(model.opt.timestep)
         self.imu = imu
         self._trunk = model.body(robot_spec.trunk_body).id
-        self._robot_bodies = np.array(robot_bodies(model, self._trunk))
+        self._robot_bodies = np.array(subtree_bodies(model, self._trunk))
         self._robot_geom = np.isin(model.geom_bodyid, self._robot_bodies)
         pid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, PROJECTILE_BODY)
         self._ball = int(pid)
@@ -374,7 +368,7 @@ class DisturbanceManager:
         return rec
 
     def _start_push(self, ev: Push, start: float) -> None:
-        yaw = _heading(self.data.xmat[self._trunk])
+        yaw = heading(self.data.xmat[self._trunk])
         psi = yaw + math.radians(ev.direction_deg)
         force = ev.force * np.array([math.cos(psi), math.sin(psi), 0.0])
         rec = self._new_record(
@@ -458,7 +452,7 @@ class DisturbanceManager:
         if self._ball_run is not None:  # one ball: a new throw ends the previous one
             self._finish_ball(t, measured=False)
         d = self.data
-        yaw = _heading(d.xmat[self._trunk])
+        yaw = heading(d.xmat[self._trunk])
         psi = yaw + math.radians(ev.direction_deg)
         u = np.array([math.cos(psi), math.sin(psi), 0.0])
         aim = d.xpos[self._trunk] + d.xmat[self._trunk].reshape(3, 3)[:, 2] * ev.height

@@ -16,8 +16,9 @@ import mujoco
 import numpy as np
 
 from pushbench.envs.disturbance_events import DomainRandomization
+from pushbench.envs.robot_spec import subtree_bodies
 
-__all__ = ["DomainRandomizer", "LatencyBuffer", "robot_bodies"]
+__all__ = ["DomainRandomizer", "LatencyBuffer"]
 
 # Model arrays DomainRandomizer writes directly ...
 _EDITED = ("body_mass", "body_inertia", "geom_friction", "actuator_gainprm", "actuator_biasprm")
@@ -43,17 +44,6 @@ _DERIVED = tuple(
     )
     if hasattr(mujoco.MjModel, name)
 )
-
-
-def robot_bodies(model: mujoco.MjModel, root: int) -> list[int]:
-    """Ids of body ``root`` and all its descendants (body ids are in tree order)."""
-    out = [root]
-    inside = {root}
-    for b in range(root + 1, model.nbody):
-        if int(model.body_parentid[b]) in inside:
-            out.append(b)
-            inside.add(b)
-    return out
 
 
 class DomainRandomizer:
@@ -87,7 +77,7 @@ class DomainRandomizer:
         trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, trunk_body)
         if trunk < 0:
             raise ValueError(f"trunk_body {trunk_body!r} is not a body of the model")
-        self._bodies = np.array(robot_bodies(model, trunk))
+        self._bodies = np.array(subtree_bodies(model, trunk))
         feet = []
         for name in foot_geoms:
             gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pushbench.envs.robot_spec import SIDES, RobotSpec
+from pushbench.envs.robot_spec import SIDES, RobotSpec, subtree_bodies
 
 
 @dataclass(frozen=True)
@@ -75,8 +75,7 @@ class FallDetector:
         self._trunk = model.body(spec.trunk_body).id
         self._cos_max_tilt = math.cos(self.criteria.max_tilt)
         ground = np.flatnonzero(model.geom_bodyid == 0)
-        robot_bodies = _subtree(model, self._trunk)
-        robot = np.flatnonzero(np.isin(model.geom_bodyid, robot_bodies))
+        robot = np.flatnonzero(np.isin(model.geom_bodyid, subtree_bodies(model, self._trunk)))
         feet = {model.geom(spec.legs[s].foot_geom).id for s in SIDES}
         ground_geom = np.zeros(model.ngeom, dtype=bool)
         ground_geom[ground] = True
@@ -111,12 +110,3 @@ class FallDetector:
                 g = g2 if self._ground[g1] else g1
                 return f"contact:{self._model.geom(int(g)).name}"
         return None
-
-
-def _subtree(model: mujoco.MjModel, root: int) -> list[int]:
-    """Body ids of ``root`` and all its descendants (parents precede children in MuJoCo)."""
-    inside = {root}
-    for b in range(root + 1, model.nbody):
-        if model.body_parentid[b] in inside:
-            inside.add(b)
-    return sorted(inside)

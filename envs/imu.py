@@ -663,23 +663,21 @@ def attitude_ground_truth(
     """
     if not 0 <= site_id < model.nsite:
         raise ValueError(f"site_id={site_id} is outside the allowed range [0, {model.nsite})")
-    r = data.site_xmat[site_id]  # row-major 3x3: r[6], r[7], r[8] is the third row
-    roll = math.atan2(r[7], r[8])
-    pitch = -math.asin(min(1.0, max(-1.0, r[6])))  # clamp: rounding can leave |r| > 1
     vel = np.empty(6)
     mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site_id, vel, 1)
-    return roll, pitch, float(vel[0]), float(vel[1])
+    return attitude_from_site(data.site_xmat[site_id], vel[:3])
 
 
 def attitude_from_site(
     site_xmat: ArrayLike, gyro_si: ArrayLike
 ) -> tuple[float, float, float, float]:
-    """:func:`attitude_ground_truth` from the site's ``xmat`` row and MuJoCo's (noise-free)
-    ``gyro`` sensor at that site, which is the same site-frame angular velocity; the env's
-    per-step path, without the ``mj_objectVelocity`` call. A test checks the two agree."""
-    r = site_xmat
+    """(roll, pitch, roll_rate, pitch_rate) from the site's row-major ``xmat`` (9,) and its
+    site-frame angular velocity: MuJoCo's noise-free ``gyro`` sensor in the env's per-step
+    path (no ``mj_objectVelocity`` call), ``mj_objectVelocity`` in
+    :func:`attitude_ground_truth`. ``tests/test_env.py`` checks that the two agree."""
+    r = site_xmat  # r[6], r[7], r[8] is the third row
     roll = math.atan2(r[7], r[8])
-    pitch = -math.asin(min(1.0, max(-1.0, r[6])))
+    pitch = -math.asin(min(1.0, max(-1.0, r[6])))  # clamp: rounding can leave |r| > 1
     return roll, pitch, float(gyro_si[0]), float(gyro_si[1])
 
 

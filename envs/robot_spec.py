@@ -8,7 +8,8 @@ writing one spec.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -145,6 +146,21 @@ def actuator_for_joint(model: mujoco.MjModel, joint: str) -> int:
         ):
             return a
     return -1
+
+
+def subtree_bodies(model: mujoco.MjModel, root: int) -> list[int]:
+    """Ids of body ``root`` and all its descendants (MuJoCo lists parents before children)."""
+    out, inside = [root], {root}
+    for b in range(root + 1, model.nbody):
+        if int(model.body_parentid[b]) in inside:
+            out.append(b)
+            inside.add(b)
+    return out
+
+
+def heading(xmat: Sequence[float]) -> float:
+    """Yaw (rad) of a body from its row-major ``xmat`` (9,): the heading frame's angle."""
+    return math.atan2(float(xmat[3]), float(xmat[0]))
 
 
 def asset_path(*parts: str) -> Path:

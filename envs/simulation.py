@@ -14,7 +14,7 @@ import numpy as np
 from pushbench.envs.falls import FallCriteria, FallDetector
 from pushbench.envs.motion_config import CONTROL_DT, KickConfig, LungeConfig, WalkConfig
 from pushbench.envs.motion_engine import MotionEngine
-from pushbench.envs.robot_spec import RobotSpec
+from pushbench.envs.robot_spec import RobotSpec, heading
 from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
 
 
@@ -92,10 +92,14 @@ class HumanoidSim:
         """Why the robot counts as fallen now, or None."""
         return self.fall_detector.check(self.data)
 
+    def trunk_heading(self) -> float:
+        """Trunk yaw (rad): the heading frame's angle in the world."""
+        return heading(self.data.xmat[self._trunk])
+
     def trunk_heading_velocity(self) -> tuple[float, float, float]:
         """Trunk velocity in its heading frame (forward, left, m/s) and yaw rate (rad/s)."""
         r = self.data.xmat[self._trunk].reshape(3, 3)
-        yaw = np.arctan2(r[1, 0], r[0, 0])
+        yaw = self.trunk_heading()
         c, s = np.cos(yaw), np.sin(yaw)
         v = self.data.qvel[:3]  # freejoint linear velocity, world frame
         w = self.data.qvel[3:6]  # freejoint angular velocity, body frame

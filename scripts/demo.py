@@ -55,13 +55,12 @@ def run_demo(seed: int = 0, duration: float = 26.0, verbose: bool = True) -> dic
         if cause:
             fell = (sim.time, cause)
             break
-    r = sim.data.xmat[sim.model.body(sim.spec.trunk_body).id].reshape(3, 3)
     summary = {
         "seed": seed,
         "simulated_s": round(sim.time, 2),
         "fell": fell,
         "displacement_m": np.round(sim.data.qpos[:2] - start_xy, 3).tolist(),
-        "heading_deg": round(float(np.degrees(np.arctan2(r[1, 0], r[0, 0]))), 1),
+        "heading_deg": round(float(np.degrees(sim.trunk_heading())), 1),
         "final_motion": engine.motion,
         "events": events,
     }

@@ -33,24 +33,28 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    from pushbench.scripts import compare, evaluate
+    from pushbench.baselines.evaluation import evaluate
+    from pushbench.scripts import compare
 
     t0 = time.perf_counter()
     runs = []
     for policy in POLICIES:
         run = args.out / policy
-        cmd = ["--policy", policy, "--suite", args.suite, "--out", str(run)]
-        cmd += ["--workers", str(args.workers)]
-        if args.episodes is not None:
-            cmd += ["--episodes", str(args.episodes)]
-        if not args.no_bisect:
-            cmd.append("--bisect")
-        if args.no_progress:
-            cmd.append("--no-progress")
         print(f"\n# {policy} on {args.suite}\n", flush=True)
-        status = evaluate.main(cmd)
-        if status:
-            return status
+        try:
+            summary = evaluate(
+                policy,
+                args.suite,
+                run,
+                workers=args.workers,
+                episodes=args.episodes,
+                bisect=not args.no_bisect,
+                progress=not args.no_progress,
+            )
+        except ValueError as exc:
+            print(f"pushbench reference: {exc}", file=sys.stderr)
+            return 2
+        print(summary.to_markdown())
         runs.append(str(run))
     print(f"\n# Comparison ({time.perf_counter() - t0:.0f} s)\n", flush=True)
     return compare.main([*runs, "--out", str(args.out)])

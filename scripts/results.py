@@ -53,17 +53,21 @@ def learned_detector() -> str | None:
 
 
 def _run(policy: str, suite: str, out: Path, workers: int, detection: bool, kwargs: dict) -> dict:
-    from pushbench.scripts import evaluate
+    """One resumable ``pushbench evaluate`` run (recovery runs add the bisection)."""
+    from pushbench.baselines.evaluation import evaluate
 
-    argv = ["--policy", policy, "--suite", suite, "--out", str(out), "--workers", str(workers)]
-    argv += ["--no-progress"]
-    argv += ["--detection"] if detection else ["--bisect"]
-    if kwargs:
-        argv += ["--env-kwargs", *(f"{k}={v!r}" for k, v in kwargs.items())]
-    status = evaluate.main(argv)
-    if status:
-        raise SystemExit(status)
-    return json.loads((out / "summary.json").read_text())
+    summary = evaluate(
+        policy,
+        suite,
+        out,
+        workers=workers,
+        detection=detection,
+        bisect=not detection,
+        progress=False,
+        env_kwargs=kwargs,
+    )
+    print(f"{policy} on {suite} ({'detection' if detection else 'recovery'}): {out}", flush=True)
+    return dict(summary.values)
 
 
 def _mean(values: dict | None) -> float | None:

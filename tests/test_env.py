@@ -582,3 +582,32 @@ def test_filtered_attitude_tracks_ground_truth(imu_filter: str) -> None:
     worst = np.degrees(np.max(np.abs(np.asarray(errors[50:])), axis=0))
     assert np.all(worst < 3.0), f"max |filtered - true| (roll, pitch) = {worst} deg"
     env.close()
+
+
+def test_info_ground_truth_is_mujocos_site_attitude() -> None:
+    """The env reads its ground-truth rates from MuJoCo's gyro sensor (cheap); they must be the
+    site's own angular velocity from ``mj_objectVelocity`` (``attitude_ground_truth``), on a
+    walking, pushed robot. A failure means info's truth is not MuJoCo's state."""
+    from pushbench.envs.disturbance_events import Push
+    from pushbench.envs.imu import attitude_ground_truth
+
+    env = gym.make(
+        "pushbench/Walk-v0", disturbances=[Push(force=10.0, duration=0.1, direction_deg=90.0)]
+    )
+    env.reset(seed=2)
+    u = env.unwrapped
+    site = u.model.site(u.sim.spec.imu_site).id
+    worst = 0.0
+    for _ in range(200):
+        _, _, terminated, _, info = env.step(np.zeros(3, dtype=np.float32))
+        truth = attitude_ground_truth(u.model, u.data, site)
+        got = (
+            info["true_roll"],
+            info["true_pitch"],
+            info["true_roll_rate"],
+            info["true_pitch_rate"],
+        )
+        worst = max(worst, max(abs(a - b) for a, b in zip(got, truth, strict=True)))
+        assert not terminated
+    assert worst < 1e-9
+    assert max(abs(info["true_roll_rate"]), abs(info["true_pitch_rate"])) > 0.0

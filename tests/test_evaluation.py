@@ -248,3 +248,35 @@ def test_policy_file_hash_tells_retrained_checkpoints_apart(tmp_path) -> None:
     assert first is not None and policy_file_hash(f"ppo:{ckpt}") != first
     assert policy_file_hash(f"ppo:{tmp_path / 'model'}") == policy_file_hash(f"ppo:{ckpt}")
     assert policy_file_hash("paper-reflex") is None
+
+
+def test_reference_main_job_writes_the_comparison(tmp_path) -> None:
+    """The README's main job (``pushbench reference``), cut to 2 episodes: both policies'
+    run folders and the comparison table and polar plot are written. A failure means the
+    quick start's first command is broken."""
+    from pushbench.scripts import reference
+
+    out = tmp_path / "ref"
+    assert (
+        reference.main(["--out", str(out), "--episodes", "2", "--no-bisect", "--no-progress"]) == 0
+    )
+    for policy in reference.POLICIES:
+        assert (out / policy / "summary.json").is_file()
+    table = (out / "comparison.md").read_text()
+    assert "no-reflex" in table and "paper-reflex" in table
+    assert (out / "comparison_polar.png").stat().st_size > 10_000
+
+
+def test_results_block_replaces_only_the_marked_readme_region(tmp_path) -> None:
+    """``pushbench results --readme`` must rewrite the marked block and nothing else, and
+    refuse a README without the markers (instead of appending somewhere)."""
+    from pushbench.scripts.results import BEGIN, END, update_readme
+
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{BEGIN}\nold\n{END}\noutro\n")
+    update_readme(readme, "| new |\n")
+    assert readme.read_text() == f"intro\n{BEGIN}\n| new |\n{END}\noutro\n"
+    bare = tmp_path / "BARE.md"
+    bare.write_text("no markers\n")
+    with pytest.raises(ValueError, match=r"BARE\.md"):
+        update_readme(bare, "x")
