@@ -106,9 +106,9 @@ def steady_state_gain(
 
         One iteration is the filter's own update: ``K = P⁻Hᵀ(HP⁻Hᵀ+R)⁻¹``, the Joseph-form
     a-posteriori ``P = (I-KH)P⁻(I-KH)ᵀ + KRKᵀ`` (stays symmetric PSD in floating point), then
-    ``P⁻ ← A P Aᵀ + Q``. It stops when the largest change is below ``tol`` relative to
-    ``max|P⁻|``; the error left is about ``tol / (1 - ρ²)`` with ρ the closed-loop spectral
-    radius (≈ 1e-11 relative for the defaults). ``P0`` defaults to the identity: the limit
+    ``P⁻ ← A P Aᵀ + Q``. It stops when the estimated error still left in every element,
+    ``change / (1 - q)`` with ``q`` the observed contraction ratio of successive changes, is
+    below ``tol`` relative to that element. ``P0`` defaults to the identity: the limit
     does not depend on it when the model is detectable, which the paper's "random P0" relies
     on. Raises ``ValueError`` naming the argument for malformed input or no convergence.
     """
@@ -137,19 +137,31 @@ def steady_state_gain(
     # Below ~32 ulp the change is rounding noise, not convergence progress.
     threshold = max(float(tol), 32 * np.finfo(np.float64).eps)
     diverged = ""
-    with np.errstate(over="ignore", invalid="ignore"):
+    prev_change = np.inf
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for it in range(1, int(max_iter) + 1):
             K = _gain(P, H, R)
             IKH = eye - K @ H
             P_post = IKH @ P @ IKH.T + K @ R @ K.T
             P_next = A @ P_post @ A.T + Q
             P_next = 0.5 * (P_next + P_next.T)
-            change = float(np.max(np.abs(P_next - P)))
+            delta = np.abs(P_next - P)
             P = P_next
             if not np.all(np.isfinite(P)):
                 diverged = f" (covariance diverged after {it} iterations)"
                 break
-            if change <= threshold * max(float(np.max(np.abs(P))), 1e-300):
+            # Relative per element, not to max|P|: a small element (P_ΦΦ next to a large
+            # P_ωω) sets a small gain entry that must be as accurate as the large ones.
+            floor = 32 * np.finfo(np.float64).eps * max(float(np.max(np.abs(P))), 1e-300)
+            change = float(np.max(delta / np.maximum(np.abs(P), floor)))
+            # The recursion contracts geometrically with ratio q ≈ ρ² near the fixed point,
+            # so the error still left is about change·q/(1-q), large when ρ is close to 1
+            # (slow filters: tiny Q_ΦΦ against a large R_ΦΦ).
+            q = change / prev_change if prev_change > 0 else 0.0
+            prev_change = change
+            # At the rounding floor the ratio is noise and more iterations cannot help.
+            at_floor = change <= 4 * np.finfo(np.float64).eps
+            if at_floor or (q < 1.0 and change / (1.0 - q) <= threshold):
                 return GainResult(K=_gain(P, H, R), P=P, iterations=it)
     raise ValueError(
         f"Riccati iteration did not converge within max_iter={max_iter} (tol={tol}){diverged}; "

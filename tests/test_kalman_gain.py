@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from pushbench.envs.kalman_gain import (
@@ -52,6 +52,11 @@ def test_riccati_gain_matches_scipy_dare(dt: float, Q: np.ndarray, R: np.ndarray
     r_phi=st.floats(-3, -1),
     r_omega=st.floats(-4, -2),
 )
+# The slowest corner of the box (tiny Q_ΦΦ, large R_ΦΦ: closed-loop ρ ≈ 0.9986); a stopping
+# rule relative to max|P| quit here with K_ΦΦ 2.5e-9 off.
+@example(q_phi=-7.0, q_omega=-1.0, r_phi=-1.0, r_omega=-3.0)
+@example(q_phi=-7.0, q_omega=-4.0, r_phi=-1.0, r_omega=-2.0)
+@example(q_phi=-3.0, q_omega=-1.0, r_phi=-3.0, r_omega=-4.0)
 def test_riccati_gain_matches_scipy_over_random_diagonal_covariances(
     q_phi: float, q_omega: float, r_phi: float, r_omega: float
 ) -> None:
