@@ -61,8 +61,10 @@ IDENTITY_KEYS: tuple[str, ...] = (
     "policy_sha256",
     "track",
     "env_kwargs",
+    "pushbench_version",
 )
-"""What makes two records part of the same experiment (resume refuses anything else)."""
+"""What makes two records part of the same experiment (resume refuses anything else): a
+results folder of another pushbench version is refused, not silently extended."""
 TIMING_KEYS: frozenset[str] = frozenset({"wall_time_s"})
 """Record fields that depend on the machine, not on the experiment."""
 _RESERVED_ENV_KWARGS = frozenset({"motion", "command", "kick_leg", "disturbances"})
@@ -729,6 +731,7 @@ def evaluate(
         "policy_sha256": policy_file_hash(policy),
         "track": track,
         "env_kwargs": kwargs,
+        "pushbench_version": pushbench.__version__,
     }
     selected = list(enumerate(suite_obj.episodes))[: episodes or len(suite_obj)]
     tasks = [

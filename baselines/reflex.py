@@ -29,16 +29,28 @@ G = 9.81
 
 @dataclass(frozen=True)
 class ReflexParams:
-    """Foot placement of the lunge (the paper's §4)."""
+    """Trigger and foot placement of the lunge (the paper's §4).
+
+    ``trigger_scale`` and ``step_gain`` were **tuned on the training split only** with
+    ``pushbench tune-reflex --trigger-scales 0.6 0.8 0.9 1.0`` (closed loop on the 255
+    walking episodes of ``train-push-v0`` and the 68 of ``train-undisturbed-v0``; 18 min on 2
+    cores): survival 0.314 against 0.294 without a reflex, where the plain alarm with the full
+    capture-point step (1.0, 1.0) reached 0.271. A full capture-point step makes the walking
+    lunge a velocity burst the gait cannot carry; earlier triggers (0.6, 0.8) survive about as
+    often but step 17 and 0.7 times a minute while nothing pushes the robot (and at 0.6 made
+    it fall), so the search admits only candidates with no undisturbed fall and at most 0.2
+    steps per minute. The detection track still reports the alarm at score 1.
+    """
 
     pendulum_height: float = 0.30  # m, trunk IMU / CoM height of the pendulum model
-    step_gain: float = 1.0  # x capture-point offset
+    step_gain: float = 0.15  # x capture-point offset
     min_step: float = 0.03  # m, never a step smaller than this once triggered
     neutral_time_constant: float = 0.5  # s, running mean of the held posture
     min_lateral: float = 0.015  # m, lateral part that picks the stepping leg
+    trigger_scale: float = 0.9  # step when the detector's score exceeds this (1: its alarm)
 
     def __post_init__(self) -> None:
-        for name in ("pendulum_height", "step_gain", "neutral_time_constant"):
+        for name in ("pendulum_height", "step_gain", "neutral_time_constant", "trigger_scale"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"ReflexParams.{name} must be > 0, got {v!r}")
@@ -154,7 +166,8 @@ class ReflexPolicy:
                 ]
         self.detection = self.detector.update(roll, pitch, roll_rate, pitch_rate)
         # While the lunge foot is in the air keep re-aiming it as the fall develops.
-        trigger = self.react and (self.detection.unstable or lunging)
+        stepping = self.detection.score > self.params.trigger_scale
+        trigger = self.react and (stepping or lunging)
         dx = dy = 0.0
         if trigger:
             dx, dy = self.step_offset(roll, pitch, roll_rate, pitch_rate)

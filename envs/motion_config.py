@@ -138,6 +138,13 @@ class LungeConfig:
     keeps the lean it had until the settle, so the trigger itself does not pitch it.
     ``max_offset`` caps the step (m), and the leg's reach caps it further; for
     ``refractory_time`` after the end no new lunge starts.
+
+    While walking, the lunge is built into the gait instead (``walk_window``): for that long
+    the gait runs at its command plus offset / (half a stance phase), not rate-limited, which
+    lands its footfalls the offset further and moves the stance foot under the trunk; the
+    walk then goes on at its own command. The burst is far beyond the walk's own velocity
+    limits (3 cm is 0.2 m/s): it is meant for a robot already falling that way, and an
+    unprovoked one of 5 cm or more can topple a robot walking undisturbed.
     """
 
     shift_time: float = 0.04
@@ -148,6 +155,7 @@ class LungeConfig:
     return_time: float = 0.25
     settle_time: float = 0.3
     refractory_time: float = 0.3
+    walk_window: float = 0.3  # s, length of a lunge built into the walking gait
     max_offset: float = 0.1
     hip_gain: float = 1.0  # rad of hip lean per rad of trunk pitch error (hold, step back)
     max_hip_lean: float = 0.4  # rad
@@ -162,6 +170,7 @@ class LungeConfig:
             "return_time",
             "settle_time",
             "max_offset",
+            "walk_window",
         )
         if not self.shift >= 0:
             raise ValueError(f"LungeConfig.shift must be >= 0 m, got {self.shift!r}")

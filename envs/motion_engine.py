@@ -132,6 +132,7 @@ class MotionEngine:
         self._last_lean = 0.0
         self._lunge: _Lunge | None = None
         self._refractory_until = -1.0
+        self._clamp_until = -1.0
         # (roll, pitch) from the robot's own IMU filter, if the caller provides it each step:
         # the lunge keeps its flying foot level with it. None: feet level with the trunk.
         self.attitude_estimate: tuple[float, float] | None = None
@@ -203,6 +204,8 @@ class MotionEngine:
         if not self.can_lunge:
             return None
         cfg = self.lunge_config
+        if self.motion == "walk" and self._amplitude >= 0.5:
+            return self._start_walking_lunge(leg, dx, dy)
         stance = "right" if leg == "left" else "left"
         ground = min(f.z for f in self._last_feet.values())
         toward_stance = 1.0 if stance == "left" else -1.0
@@ -239,6 +242,35 @@ class MotionEngine:
         self.motion = "lunge"
         return dx, dy
 
+    def _start_walking_lunge(self, leg: str, dx: float, dy: float) -> tuple[float, float]:
+        """While walking the gait already unloads one leg after the other, so the lunge is
+        built into it: for ``walk_window`` s the gait walks at its command plus
+        (dx, dy) / t_half (t_half: half a stance phase), which puts the footfalls in that
+        window (dx, dy) from where the gait would put them and moves the stance foot under
+        the trunk by as much; then the gait returns to its command without rate limit."""
+        norm = math.hypot(dx, dy)
+        cap = self.lunge_config.max_offset
+        if norm > cap:
+            dx, dy = dx * cap / norm, dy * cap / norm
+        feet = self._last_feet
+        self._lunge = _Lunge(
+            leg=leg,
+            stance="right" if leg == "left" else "left",
+            lift_from=dataclasses.replace(feet[leg]),
+            stance_from=dataclasses.replace(feet["right" if leg == "left" else "left"]),
+            shifted={},
+            target=dataclasses.replace(feet[leg]),
+            back=dataclasses.replace(feet[leg]),
+            lean=self._last_lean,
+            resume=("walk", tuple(self._target_command), self._walking_requested),
+            attitude0=self.attitude_estimate,
+            direction=_unit(dx, dy),
+            walking=True,
+            offset=(dx, dy),
+        )
+        self.motion = "lunge"
+        return dx, dy
+
     def retarget_lunge(self, dx: float, dy: float) -> tuple[float, float] | None:
         """Move the landing point of the running lunge while its foot is still in the air.
 
@@ -249,6 +281,13 @@ class MotionEngine:
         if not (math.isfinite(dx) and math.isfinite(dy)):
             raise ValueError(f"lunge offset must be finite, got ({dx!r}, {dy!r})")
         lg, cfg = self._lunge, self.lunge_config
+        if lg is not None and lg.walking:
+            if lg.t >= cfg.walk_window:
+                return None
+            ux, uy = lg.direction
+            length = min(cfg.max_offset, max(0.0, dx * ux + dy * uy))
+            lg.offset = (length * ux, length * uy)
+            return lg.offset
         if lg is None or lg.t >= cfg.shift_time + 0.8 * cfg.swing_time:
             return None
         # Keep the direction chosen at the trigger (where the push sends the robot) and re-aim
@@ -292,7 +331,9 @@ class MotionEngine:
     # ------------------------------------------------------------------ stepping
     def step(self) -> np.ndarray:
         """Advance one control period and return the actuator targets (nu,)."""
-        lunging = self.motion == "lunge"  # its last (settle) step ends it: still clamp it
+        # The lunge's last (settle) step ends it, and after a walking lunge the gait needs a
+        # cycle to bring the feet back: clamp those too.
+        lunging = self.motion == "lunge" or self.time < self._clamp_until
         if self.motion == "walk":
             feet, lean = self._walk_step()
         elif self.motion == "kick":
@@ -351,7 +392,10 @@ class MotionEngine:
     def _spread(self) -> float:
         return self.walk_config.foot_spread * self._amplitude
 
-    def _walk_step(self) -> tuple[dict[str, FootTarget], float]:
+    def _walk_step(
+        self, lunge_offset: tuple[float, float] | None = None
+    ) -> tuple[dict[str, FootTarget], float]:
+        """One period of the gait; ``lunge_offset`` (m): a walking lunge's extra step."""
         cfg = self.walk_config
         dt = self.dt
         # Rate-limit the command so feet never jump.
@@ -370,13 +414,19 @@ class MotionEngine:
                 self._amplitude = max(0.0, self._amplitude - ramp)
         prev_phase = self.phase
         self.phase = (self.phase + dt * cfg.step_frequency) % 1.0
+        half_stance = 0.5 * (1.0 - cfg.swing_fraction) * cfg.period
+        if lunge_offset is not None:  # not rate-limited, and not kept in self.command
+            cmd = [
+                cmd[0] + lunge_offset[0] / half_stance,
+                cmd[1] + lunge_offset[1] / half_stance,
+                cmd[2],
+            ]
         if self._amplitude == 0.0 and not self._walking_requested:
             if max(abs(v) for o in self._offsets.values() for v in o) < 1e-6:
                 self.motion = "stand"
                 self.phase = 0.0
                 return self._stand_feet(cfg.leg_height), 0.0
         feet = {}
-        half_stance = 0.5 * (1.0 - cfg.swing_fraction) * cfg.period
         sway = cfg.lateral_sway * self._amplitude * math.sin(2.0 * math.pi * self.phase)
         spread = self._spread()
         for side in SIDES:
@@ -447,6 +497,15 @@ class MotionEngine:
         assert lg is not None
         lg.t += self.dt
         t = lg.t
+        if lg.walking:
+            feet, lean = self._walk_step(lg.offset)
+            if t >= cfg.walk_window:
+                self._lunge = None
+                self._refractory_until = self.time + cfg.refractory_time
+                # The offset feet walk back under the trunk in the next steps: clamp those.
+                self._clamp_until = self.time + self.walk_config.period
+                self.motion = "walk"
+            return feet, lean
         if t <= cfg.shift_time:
             # Put both feet down and move the trunk over the stance foot (feet move the other
             # way in the trunk frame), unloading the leg that will step.
@@ -540,6 +599,8 @@ class _Lunge:
     unshift_y: float = 0.0  # moves the feet back under a centred trunk
     landed: FootTarget | None = None
     t: float = 0.0
+    walking: bool = False  # a lunge built into the walking gait
+    offset: tuple[float, float] = (0.0, 0.0)  # its extra step (m)
 
 
 def _unit(dx: float, dy: float) -> tuple[float, float]:

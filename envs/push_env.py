@@ -71,8 +71,12 @@ class PushRecoveryEnv(gym.Env):
     In ``step`` mode the stepping leg is the one on the side of the lateral offset (more than
     1 cm); for a purely sagittal step it is the leg now swinging when walking, else the right
     one (as in the paper's Fig. 5; ``MotionEngine.choose_lunge_leg``). The lunge runs in the
-    motion engine (weight shift, lift, move, place through the leg IK, hold, step back,
-    resume the motion).
+    motion engine. From standing or a kick: weight shift, lift, move, place through the leg
+    IK, hold, step back, resume the motion. While walking the gait already lifts one leg after
+    the other, so the lunge is built into it: for ``LungeConfig.walk_window`` the gait's
+    footfalls land the offset further (a velocity burst of offset / half a stance phase),
+    then the walk goes on at its command (``pushbench bench-lunge`` measures what the
+    executor can do with a perfectly timed trigger).
 
     ## Observation space
 

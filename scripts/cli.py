@@ -43,6 +43,14 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "pushbench.scripts.tune_classifier",
         "tune the classifier and threshold bounds on the training split",
     ),
+    "bench-lunge": (
+        "pushbench.scripts.bench_lunge",
+        "oracle benchmark: the lunge executor with a perfectly timed trigger",
+    ),
+    "tune-reflex": (
+        "pushbench.scripts.tune_reflex",
+        "tune the reflex's trigger and step size on the training split",
+    ),
     "train": (
         "pushbench.scripts.train",
         "train an SB3 agent (ppo, sac, td3) with the zoo-style hyperparameter files",

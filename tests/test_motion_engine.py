@@ -240,13 +240,13 @@ def test_lunge_offset_is_capped(engine):
     assert np.arctan2(dy, dx) == pytest.approx(np.arctan2(-0.4, -0.3))
 
 
-def test_lunge_places_the_foot_and_resumes_walking(engine):
-    """Through our FK: the stepping foot lands at the requested offset (relative to where it
-    was after the weight shift), then the engine resumes the walk it was doing, after a
-    refractory period."""
+def test_lunge_places_the_foot_and_stands_again(engine):
+    """Through our FK: from standing, the stepping foot lands at the requested offset
+    (relative to where it was after the weight shift), the lunge lasts its configured
+    duration, and the engine stands again, after a refractory period."""
     cfg = engine.lunge_config
-    engine.reset("walk", command=(0.1, 0.0, 0.0))
-    for _ in range(150):
+    engine.reset("stand")
+    for _ in range(20):
         engine.step()
     assert engine.start_lunge("right", -0.05, -0.03) == (-0.05, -0.03)
     shifted = engine._lunge.shifted["right"]
@@ -261,11 +261,70 @@ def test_lunge_places_the_foot_and_resumes_walking(engine):
         steps += 1
     elapsed = steps + round((cfg.shift_time + cfg.swing_time) / CONTROL_DT)
     assert elapsed * CONTROL_DT == pytest.approx(cfg.duration, abs=1.5 * CONTROL_DT)
-    assert engine.motion == "walk" and not engine.can_lunge
-    np.testing.assert_allclose(engine._target_command, (0.1, 0.0, 0.0))
+    assert engine.motion == "stand" and not engine.can_lunge
     for _ in range(round(cfg.refractory_time / CONTROL_DT) + 1):
         engine.step()
     assert engine.can_lunge
+
+
+def test_walking_lunge_is_a_gait_velocity_burst_then_the_walk_goes_on(model):
+    """While walking the lunge is built into the gait: for ``walk_window`` the feet move as
+    if the command were (dx, dy) / t_half faster (t_half = half a stance phase), so a stance
+    foot slides back under the trunk by exactly that much per step against a twin engine that
+    never lunged; then the walk resumes at its own command and gait phase. If this fails the
+    walking lunge stops the gait (the old lift-move-place lunge did) or leaks into the
+    command."""
+    cmd = (0.1, 0.0, 0.0)
+    a, b = MotionEngine(model, SPEC), MotionEngine(model, SPEC)
+    for e in (a, b):
+        e.reset("walk", command=cmd)
+        for _ in range(150):
+            e.step()
+    cfg, walk = b.lunge_config, b.walk_config
+    t_half = 0.5 * (1.0 - walk.swing_fraction) * walk.period
+    dx, dy = 0.04, -0.02
+    assert b.start_lunge(b.choose_lunge_leg(dy), dx, dy) == (dx, dy)
+    assert b.motion == "lunge"
+    window = round(cfg.walk_window / CONTROL_DT)
+    burst = np.array([dx, dy]) / t_half * CONTROL_DT  # extra stance slide per step
+    checked = 0
+    for _ in range(window):
+        before = {side: np.subtract(b._offsets[side][:2], a._offsets[side][:2]) for side in SIDES}
+        prev_phase = a.phase
+        a.step()
+        b.step()
+        assert b.phase == a.phase
+        for side in SIDES:
+            shift = 0.0 if side == "left" else 0.5
+            was, now = ((ph - shift) % 1.0 for ph in (prev_phase, a.phase))
+            if walk.swing_fraction <= was < now:  # in stance before and after this step
+                d = np.subtract(b._offsets[side][:2], a._offsets[side][:2])
+                np.testing.assert_allclose(d - before[side], -burst, atol=1e-12)
+                checked += 1
+    assert checked > window // 2  # a stance foot was compared on most steps
+    assert b.motion == "walk" and not b.can_lunge
+    np.testing.assert_allclose(b._target_command, cmd)
+    np.testing.assert_allclose(b.command, a.command)
+    for _ in range(round(cfg.refractory_time / CONTROL_DT) + 1):
+        b.step()
+    assert b.can_lunge
+
+
+@pytest.mark.parametrize(("offset"), [(0.03, 0.0), (-0.03, 0.0), (0.02, 0.02), (0.0, 0.03)])
+def test_physics_walking_lunge_undisturbed_keeps_walking(offset):
+    """An undisturbed walking lunge of the size the tuned reflex asks for (3 cm) is a stable
+    motion: the robot stays up and walks on. (Unprovoked bursts of 5 cm and more can topple
+    it: they are meant for a robot already falling that way.)"""
+    sim = HumanoidSim()
+    sim.reset(np.random.default_rng(1), motion="walk", command=(0.1, 0.0, 0.0))
+    for _ in range(150):
+        sim.step()
+    eng = sim.engine
+    assert eng.start_lunge(eng.choose_lunge_leg(offset[1]), *offset) is not None
+    for _ in range(300):
+        sim.step()
+        assert sim.fall_cause() is None
+    assert eng.motion == "walk"
 
 
 @pytest.mark.parametrize(("leg", "offset"), [("right", (-0.06, -0.02)), ("left", (0.0, 0.08))])

@@ -57,15 +57,18 @@ def test_capture_point_step_points_where_the_robot_falls() -> None:
     ctx = PolicyContext(
         {"roll": 1, "pitch": 1, "roll_rate": 1, "pitch_rate": 1, "lunge_active": 1}, "step", (3,)
     )
-    reflex = ReflexPolicy(ctx, detector=RateDetector())
+    reflex = ReflexPolicy(ctx, detector=RateDetector(), params=ReflexParams(step_gain=1.0))
     dx, dy = reflex.step_offset(0.0, 0.1, 0.0, 1.0)
     assert dx > 0.05 and dy == 0.0
     dx, dy = reflex.step_offset(0.1, 0.0, 1.0, 0.0)
     assert dy < -0.05 and dx == 0.0
-    # Capture point h·(θ + θ̇/ω0): the numbers, not just the signs.
+    # Capture point h·(θ + θ̇/ω0), times the step gain: the numbers, not just the signs.
     h = ReflexParams().pendulum_height
-    assert reflex.step_offset(0.0, 0.05, 0.0, 0.5)[0] == pytest.approx(
-        h * (0.05 + 0.5 / math.sqrt(9.81 / h))
+    cp = h * (0.05 + 0.5 / math.sqrt(9.81 / h))
+    assert reflex.step_offset(0.0, 0.05, 0.0, 0.5)[0] == pytest.approx(cp)
+    tuned = ReflexPolicy(ctx, detector=RateDetector())
+    assert tuned.step_offset(0.0, 0.05, 0.0, 0.5)[0] == pytest.approx(
+        max(ReflexParams().step_gain * cp, ReflexParams().min_step)
     )
 
 
@@ -79,6 +82,20 @@ def test_step_mode_lunges_backwards_after_a_backward_push() -> None:
     assert triggers, "the detector never fired"
     assert triggers[0][1] < 0  # backwards
     assert any(t["motion"] == "lunge" for t in trace)
+
+
+@pytest.mark.parametrize(("trigger_scale", "steps"), [(0.5, True), (1.0, False)])
+def test_reflex_steps_above_its_trigger_scale_not_only_on_alarms(trigger_scale, steps) -> None:
+    """``trigger_scale`` < 1 steps before the detector alarms (score in (scale, 1]); at 1 only
+    the alarm does. If this fails the tuned trigger of the reflex is not the one it uses."""
+    ctx = PolicyContext(
+        {"roll": 1, "pitch": 1, "roll_rate": 1, "pitch_rate": 1, "lunge_active": 1}, "step", (3,)
+    )
+    policy = ReflexPolicy(ctx, RateDetector(1.0), ReflexParams(trigger_scale=trigger_scale))
+    obs = np.array([0.0, 0.02, 0.0, 0.7, 0.0], dtype=np.float32)  # score 0.7: no alarm
+    action, _ = policy.predict(obs)
+    assert not policy.detection.unstable
+    assert (action[0] > 0) == steps
 
 
 def test_no_alarm_no_step() -> None:

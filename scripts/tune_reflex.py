@@ -1,0 +1,158 @@
+"""Tune the lunge reflex's trigger and step size on the training split only.
+
+Run: ``python -m pushbench.scripts.tune_reflex [--motion walk] [--episodes N]
+[--trigger-scales 0.6 0.8 0.9 1.0] [--step-gains 0.15 0.25 0.4] [--workers 2]``.
+
+The detector is fixed (tuned for detection by ``tune_classifier``); what is searched here is
+how the reflex uses it: ``trigger_scale`` (step when the detector's score exceeds it, below
+its alarm at 1) and ``step_gain`` (× the capture-point offset of the foot). Each candidate
+runs, in closed loop (``paper-reflex``, step mode), the episodes of one motion (walking by
+default: the gait-integrated lunge is where the step can act) of
+
+* ``train-push-v0``: scored by the fraction of episodes survived, against ``no-reflex`` on
+  the same episodes;
+* ``train-undisturbed-v0``: the reflex must not make undisturbed motion fall, and must not
+  step more than ``--max-lunges-per-min`` (default 0.2, the benchmark's false-alarm limit)
+  when nothing pushes the robot; a candidate that does is rejected whatever its survival.
+
+The best admissible candidate wins. The evaluation suites are never run here. Prints one
+line per candidate (survival; undisturbed falls and lunges per minute; wall time), the best,
+and the script's run time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import time
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+import numpy as np
+
+SUITE = "train-push-v0"
+UNDISTURBED = "train-undisturbed-v0"
+TRIGGER_SCALES = (0.6, 0.8, 0.9, 1.0)
+STEP_GAINS = (0.15, 0.25, 0.4)
+PLAIN = {"trigger_scale": 1.0, "step_gain": 1.0}  # the alarm and the full capture point
+
+
+def _episode(job: tuple[str, int, dict[str, float] | None]) -> tuple[bool, int]:
+    """One training episode in closed loop: (survived, lunges). ``None``: no reflex."""
+    from pushbench.baselines.evaluation import EpisodeSpec, make_env
+    from pushbench.baselines.policy_api import NoReflexPolicy, PolicyContext
+    from pushbench.baselines.reflex import ReflexParams, ReflexPolicy
+    from pushbench.envs.suites import load_suite
+
+    suite_name, index, params = job
+    suite = load_suite(suite_name)
+    ep = suite.episodes[index]
+    spec = EpisodeSpec(
+        motion=ep.motion,
+        command=ep.command,
+        kick_leg=ep.kick_leg,
+        seed=ep.seed,
+        events=tuple(ep.to_dict()["disturbances"]),
+        duration_s=suite.episode_duration_s,
+        policy="paper-reflex" if params is not None else "no-reflex",
+        detection=False,
+        env_kwargs={},
+    )
+    env = make_env(spec)
+    try:
+        context = PolicyContext.from_env(env)
+        policy: Any = (
+            NoReflexPolicy(context)
+            if params is None
+            else ReflexPolicy(context, "paper", ReflexParams(**params))
+        )
+        obs, info = env.reset(seed=spec.seed)
+        first, lunges, lunging = True, 0, False
+        while True:
+            action, _ = policy.predict(obs, episode_start=np.array([first]))
+            first = False
+            obs, _r, terminated, truncated, info = env.step(action)
+            now = info["motion"] == "lunge"
+            lunges += now and not lunging
+            lunging = now
+            if terminated or truncated:
+                break
+    finally:
+        env.close()
+    return not info["fallen"] and not info["physics_diverged"], lunges
+
+
+def _indices(suite_name: str, motion: str, n: int | None) -> list[int]:
+    from pushbench.envs.suites import load_suite
+
+    indices = [i for i, ep in enumerate(load_suite(suite_name).episodes) if ep.motion == motion]
+    return indices[:n] if n else indices
+
+
+def main(argv: list[str] | None = None) -> int:
+    from pushbench.envs.suites import load_suite
+
+    parser = argparse.ArgumentParser(prog="pushbench tune-reflex", description=__doc__)
+    parser.add_argument("--motion", default="walk", choices=("stand", "walk", "kick"))
+    parser.add_argument("--episodes", type=int, default=None, help="first N of each suite")
+    parser.add_argument("--max-lunges-per-min", type=float, default=0.2)
+    parser.add_argument("--trigger-scales", type=float, nargs="+", default=list(TRIGGER_SCALES))
+    parser.add_argument("--step-gains", type=float, nargs="+", default=list(STEP_GAINS))
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args(argv)
+    for name, values in (
+        ("--trigger-scales", args.trigger_scales),
+        ("--step-gains", args.step_gains),
+    ):
+        bad = [v for v in values if not (math.isfinite(v) and v > 0)]
+        if bad:
+            parser.error(f"{name} must all be > 0, got {bad}")
+    if args.workers < 1:
+        parser.error(f"--workers must be >= 1, got {args.workers}")
+    if args.episodes is not None and args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    if not args.max_lunges_per_min >= 0:
+        parser.error(f"--max-lunges-per-min must be >= 0, got {args.max_lunges_per_min}")
+    t0 = time.perf_counter()
+    pushed = _indices(SUITE, args.motion, args.episodes)
+    calm = _indices(UNDISTURBED, args.motion, args.episodes)
+    calm_min = len(calm) * load_suite(UNDISTURBED).episode_duration_s / 60.0
+    candidates: list[dict[str, float] | None] = [None, PLAIN] + [
+        {"trigger_scale": t, "step_gain": g}
+        for t, g in itertools.product(args.trigger_scales, args.step_gains)
+    ]
+    print(
+        f"{SUITE}: {len(pushed)} {args.motion} episodes; {UNDISTURBED}: {len(calm)} "
+        f"({calm_min:.1f} min); {len(candidates)} candidates"
+    )
+    results = []
+    with ProcessPoolExecutor(args.workers) as pool:
+        for params in candidates:
+            t = time.perf_counter()
+            out = list(pool.map(_episode, [(SUITE, i, params) for i in pushed], chunksize=4))
+            quiet = list(pool.map(_episode, [(UNDISTURBED, i, params) for i in calm], chunksize=2))
+            survival = float(np.mean([ok for ok, _ in out]))
+            falls = sum(not ok for ok, _ in quiet)
+            per_min = sum(n for _, n in quiet) / calm_min
+            admissible = params is None or (falls == 0 and per_min <= args.max_lunges_per_min)
+            results.append((survival, params, admissible))
+            name = "no-reflex" if params is None else f"paper-reflex {params}"
+            print(
+                f"  {name}: survival {survival:.3f}; undisturbed: {falls} falls, "
+                f"{per_min:.2f} lunges/min{'' if admissible else ' (rejected)'} "
+                f"({time.perf_counter() - t:.0f} s)",
+                flush=True,
+            )
+    ok = [r for r in results if r[1] is not None and r[2]]
+    if ok:
+        best = max(ok, key=lambda r: r[0])
+        print(f"best: {best[1]} survival {best[0]:.3f} (no-reflex {results[0][0]:.3f})")
+    else:
+        print("best: none admissible")
+    print(f"run time {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,64 @@
+"""The reflex's tuning and oracle commands run end to end and refuse bad arguments."""
+
+from __future__ import annotations
+
+import pytest
+
+from pushbench.scripts import bench_lunge, tune_reflex
+
+
+def test_bench_lunge_prints_both_columns_for_each_impulse(capsys: pytest.CaptureFixture) -> None:
+    """If this fails the oracle benchmark does not run the executor or mislabels its table."""
+    assert bench_lunge.main(["--motion", "walk", "--impulses", "0.5", "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "| impulse (N·s) | survived, no step | survived, oracle step |" in out
+    row = next(line for line in out.splitlines() if line.startswith("| 0.5 |"))
+    plain, oracle = (int(cell.split("/")[0]) for cell in row.strip("|").split("|")[1:3])
+    # A 0.5 N·s push is far below what the walking robot survives without any step.
+    assert plain == 8
+    assert 0 <= oracle <= 8
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--delay", "-0.1"], "--delay"),
+        (["--gain", "0"], "--gain"),
+        (["--impulses", "1", "-2"], "--impulses"),
+        (["--workers", "0"], "--workers"),
+    ],
+)
+def test_bench_lunge_rejects_bad_arguments(argv, message, capsys) -> None:
+    with pytest.raises(SystemExit):
+        bench_lunge.main(argv)
+    assert message in capsys.readouterr().err
+
+
+def test_tune_reflex_scores_every_candidate_against_no_reflex(capsys) -> None:
+    """On one pushed and one undisturbed training episode: one line per candidate (the
+    no-reflex reference, the plain alarm + full capture point, the grid), then the best
+    admissible one; if this fails the tuning command behind ReflexParams' defaults cannot be
+    rerun."""
+    argv = ["--episodes", "1", "--trigger-scales", "0.6", "--step-gains", "0.25"]
+    assert tune_reflex.main([*argv, "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    lines = [line.strip() for line in out.splitlines()]
+    assert any(line.startswith("no-reflex: survival") for line in lines)
+    for params in (tune_reflex.PLAIN, {"trigger_scale": 0.6, "step_gain": 0.25}):
+        assert any(line.startswith(f"paper-reflex {params}: survival") for line in lines)
+    assert all("lunges/min" in line for line in lines if line.startswith(("no-reflex", "paper")))
+    best = next(line for line in lines if line.startswith("best: "))
+    assert best == "best: none admissible" or "survival" in best
+
+
+def test_tune_reflex_rejects_bad_arguments(capsys) -> None:
+    for argv in (
+        ["--workers", "0"],
+        ["--episodes", "0"],
+        ["--max-lunges-per-min", "-1"],
+        ["--trigger-scales", "0"],
+        ["--step-gains", "nan"],
+    ):
+        with pytest.raises(SystemExit):
+            tune_reflex.main(argv)
+        assert argv[0] in capsys.readouterr().err
