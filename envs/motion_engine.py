@@ -130,7 +130,7 @@ class MotionEngine:
         self._kick_leg = "left"
         self._last_feet = self._stand_feet(self.walk_config.leg_height)
         self._last_lean = 0.0
-        self._lunge: _Lunge | None = None
+        self._lunge: _Lunge | _WalkingLunge | None = None
         self._refractory_until = -1.0
         self._clamp_until = -1.0
         # (roll, pitch) from the robot's own IMU filter, if the caller provides it each step:
@@ -205,7 +205,7 @@ class MotionEngine:
             return None
         cfg = self.lunge_config
         if self.motion == "walk" and self._amplitude >= 0.5:
-            return self._start_walking_lunge(leg, dx, dy)
+            return self._start_walking_lunge(dx, dy)
         stance = "right" if leg == "left" else "left"
         ground = min(f.z for f in self._last_feet.values())
         toward_stance = 1.0 if stance == "left" else -1.0
@@ -242,32 +242,18 @@ class MotionEngine:
         self.motion = "lunge"
         return dx, dy
 
-    def _start_walking_lunge(self, leg: str, dx: float, dy: float) -> tuple[float, float]:
+    def _start_walking_lunge(self, dx: float, dy: float) -> tuple[float, float]:
         """While walking the gait already unloads one leg after the other, so the lunge is
-        built into it: for ``walk_window`` s the gait walks at its command plus
-        (dx, dy) / t_half (t_half: half a stance phase), which puts the footfalls in that
-        window (dx, dy) from where the gait would put them and moves the stance foot under
-        the trunk by as much; then the gait returns to its command without rate limit."""
+        built into it (both legs step in turn: the requested leg does not matter): for
+        ``walk_window`` s the gait walks at its command plus (dx, dy) / t_half (t_half: half
+        a stance phase), which puts the footfalls in that window (dx, dy) from where the gait
+        would put them and moves the stance foot under the trunk by as much; then the gait
+        returns to its command without rate limit."""
         norm = math.hypot(dx, dy)
         cap = self.lunge_config.max_offset
         if norm > cap:
             dx, dy = dx * cap / norm, dy * cap / norm
-        feet = self._last_feet
-        self._lunge = _Lunge(
-            leg=leg,
-            stance="right" if leg == "left" else "left",
-            lift_from=dataclasses.replace(feet[leg]),
-            stance_from=dataclasses.replace(feet["right" if leg == "left" else "left"]),
-            shifted={},
-            target=dataclasses.replace(feet[leg]),
-            back=dataclasses.replace(feet[leg]),
-            lean=self._last_lean,
-            resume=("walk", tuple(self._target_command), self._walking_requested),
-            attitude0=self.attitude_estimate,
-            direction=_unit(dx, dy),
-            walking=True,
-            offset=(dx, dy),
-        )
+        self._lunge = _WalkingLunge(offset=(dx, dy), direction=_unit(dx, dy))
         self.motion = "lunge"
         return dx, dy
 
@@ -281,7 +267,7 @@ class MotionEngine:
         if not (math.isfinite(dx) and math.isfinite(dy)):
             raise ValueError(f"lunge offset must be finite, got ({dx!r}, {dy!r})")
         lg, cfg = self._lunge, self.lunge_config
-        if lg is not None and lg.walking:
+        if isinstance(lg, _WalkingLunge):
             if lg.t >= cfg.walk_window:
                 return None
             ux, uy = lg.direction
@@ -497,7 +483,7 @@ class MotionEngine:
         assert lg is not None
         lg.t += self.dt
         t = lg.t
-        if lg.walking:
+        if isinstance(lg, _WalkingLunge):
             feet, lean = self._walk_step(lg.offset)
             if t >= cfg.walk_window:
                 self._lunge = None
@@ -599,8 +585,15 @@ class _Lunge:
     unshift_y: float = 0.0  # moves the feet back under a centred trunk
     landed: FootTarget | None = None
     t: float = 0.0
-    walking: bool = False  # a lunge built into the walking gait
-    offset: tuple[float, float] = (0.0, 0.0)  # its extra step (m)
+
+
+@dataclass
+class _WalkingLunge:
+    """A lunge built into the walking gait: its extra step (m), its direction, its age (s)."""
+
+    offset: tuple[float, float]
+    direction: tuple[float, float]
+    t: float = 0.0
 
 
 def _unit(dx: float, dy: float) -> tuple[float, float]:
