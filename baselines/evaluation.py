@@ -176,12 +176,18 @@ def _resumed(motion: str, command: Sequence[float], final: str, survived: bool) 
     return final == "stand"
 
 
-def simulate(spec: EpisodeSpec) -> dict[str, Any]:
-    """Run one episode; return its outcome fields (no suite identity: see :func:`run_episode`)."""
+def simulate(
+    spec: EpisodeSpec, policy_factory: Callable[[PolicyContext], Any] | None = None
+) -> dict[str, Any]:
+    """Run one episode; return its outcome fields (no suite identity: see :func:`run_episode`).
+
+    ``policy_factory`` builds the policy from the env's context instead of ``spec.policy``'s
+    name (tuning scripts try parameters that no name stands for)."""
     t0 = time.perf_counter()
     env = make_env(spec)
     try:
-        policy = make_policy(spec.policy, PolicyContext.from_env(env))
+        context = PolicyContext.from_env(env)
+        policy = (policy_factory or (lambda c: make_policy(spec.policy, c)))(context)
         obs, info = env.reset(seed=spec.seed)
         dt = float(env.unwrapped.control_dt)
         force = env.unwrapped.data.actuator_force

@@ -27,7 +27,6 @@ import itertools
 import math
 import time
 from concurrent.futures import ProcessPoolExecutor
-from typing import Any
 
 import numpy as np
 
@@ -40,8 +39,7 @@ PLAIN = {"trigger_scale": 1.0, "step_gain": 1.0}  # the alarm and the full captu
 
 def _episode(job: tuple[str, int, dict[str, float] | None]) -> tuple[bool, int]:
     """One training episode in closed loop: (survived, lunges). ``None``: no reflex."""
-    from pushbench.baselines.evaluation import EpisodeSpec, make_env
-    from pushbench.baselines.policy_api import NoReflexPolicy, PolicyContext
+    from pushbench.baselines.evaluation import EpisodeSpec, simulate
     from pushbench.baselines.reflex import ReflexParams, ReflexPolicy
     from pushbench.envs.suites import load_suite
 
@@ -59,28 +57,12 @@ def _episode(job: tuple[str, int, dict[str, float] | None]) -> tuple[bool, int]:
         detection=False,
         env_kwargs={},
     )
-    env = make_env(spec)
-    try:
-        context = PolicyContext.from_env(env)
-        policy: Any = (
-            NoReflexPolicy(context)
-            if params is None
-            else ReflexPolicy(context, "paper", ReflexParams(**params))
-        )
-        obs, info = env.reset(seed=spec.seed)
-        first, lunges, lunging = True, 0, False
-        while True:
-            action, _ = policy.predict(obs, episode_start=np.array([first]))
-            first = False
-            obs, _r, terminated, truncated, info = env.step(action)
-            now = info["motion"] == "lunge"
-            lunges += now and not lunging
-            lunging = now
-            if terminated or truncated:
-                break
-    finally:
-        env.close()
-    return not info["fallen"] and not info["physics_diverged"], lunges
+    if params is None:
+        record = simulate(spec)
+    else:
+        reflex = ReflexParams(**params)
+        record = simulate(spec, lambda context: ReflexPolicy(context, "paper", reflex))
+    return bool(record["survived"]), int(record["lunges"])
 
 
 def _indices(suite_name: str, motion: str, n: int | None) -> list[int]:
