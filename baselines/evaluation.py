@@ -85,6 +85,29 @@ class EpisodeSpec:
     detection: bool = False
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
 
+    @classmethod
+    def from_suite(
+        cls,
+        suite: Suite,
+        index: int,
+        policy: str,
+        detection: bool = False,
+        env_kwargs: Mapping[str, Any] | None = None,
+    ) -> EpisodeSpec:
+        """Episode ``index`` of ``suite``, run by ``policy``, as the protocol fixes it."""
+        ep = suite.episodes[index]
+        return cls(
+            motion=ep.motion,
+            command=ep.command,
+            kick_leg=ep.kick_leg,
+            seed=ep.seed,
+            events=tuple(ep.to_dict()["disturbances"]),
+            duration_s=suite.episode_duration_s,
+            policy=policy,
+            detection=detection,
+            env_kwargs=dict(env_kwargs or {}),
+        )
+
 
 def make_env(spec: EpisodeSpec) -> gym.Env:
     """The env of one episode exactly as the protocol fixes it."""
@@ -283,7 +306,7 @@ def run_episode(task: EpisodeTask) -> dict[str, Any]:
 
 
 # ----------------------------------------------------------------------------- bisection
-def _push_spec(
+def push_spec(
     policy: str,
     motion: str,
     direction_deg: float,
@@ -298,6 +321,7 @@ def _push_spec(
     detection: bool,
     env_kwargs: Mapping[str, Any] | None,
 ) -> EpisodeSpec:
+    """One episode with a single push of ``impulse`` N·s (none at 0): the bisection's trial."""
     events: tuple[dict[str, Any], ...] = ()
     if impulse > 0.0:
         push = Push(
@@ -353,7 +377,7 @@ def bisect_impulse(
     trials: list[tuple[float, bool]] = []
 
     def ok(impulse: float) -> bool:
-        spec = _push_spec(
+        spec = push_spec(
             policy, motion, direction_deg, seed, impulse, push_at, duration, height,
             episode_duration_s, command, kick_leg, detection, env_kwargs,
         )  # fmt: skip
@@ -398,22 +422,9 @@ class BisectionTask:
 def run_bisection(task: BisectionTask) -> dict[str, Any]:
     """Top-level (spawn-safe) worker: one direction's bisection → its JSON record."""
     t0 = time.perf_counter()
-    c = dict(task.config)
+    c = dict(task.config)  # bisection_configs' keys are bisect_impulse's arguments
     value, trials = bisect_impulse(
-        task.identity["policy"],
-        c["motion"],
-        c["direction_deg"],
-        c["seed"],
-        lo=c["lo"],
-        hi=c["hi"],
-        iters=c["iters"],
-        push_at=c["push_at"],
-        duration=c["duration"],
-        height=c["height"],
-        episode_duration_s=c["episode_duration_s"],
-        command=c["command"],
-        kick_leg=c["kick_leg"],
-        env_kwargs=task.identity["env_kwargs"],
+        task.identity["policy"], **c, env_kwargs=task.identity["env_kwargs"]
     )
     return {
         **task.identity,
@@ -746,17 +757,7 @@ def evaluate(
             episode_id=ep.id,
             tags=dict(ep.tags),
             identity=identity,
-            spec=EpisodeSpec(
-                motion=ep.motion,
-                command=ep.command,
-                kick_leg=ep.kick_leg,
-                seed=ep.seed,
-                events=tuple(ep.to_dict()["disturbances"]),
-                duration_s=suite_obj.episode_duration_s,
-                policy=policy,
-                detection=detection,
-                env_kwargs=kwargs,
-            ),
+            spec=EpisodeSpec.from_suite(suite_obj, i, policy, detection, kwargs),
         )
         for i, ep in selected
     ]

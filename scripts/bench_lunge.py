@@ -18,6 +18,7 @@ import argparse
 import math
 import time
 from concurrent.futures import ProcessPoolExecutor
+from typing import Any
 
 import numpy as np
 
@@ -25,46 +26,48 @@ DIRECTIONS = tuple(range(0, 360, 45))
 PUSH_AT, PUSH_DURATION, PUSH_HEIGHT, EPISODE_S = 2.0, 0.1, 0.08, 5.0
 
 
+class _OracleStep:
+    """Sends one step request at a fixed time, whatever it observes (the oracle trigger)."""
+
+    def __init__(self, action: np.ndarray, at_s: float, dt: float) -> None:
+        self.action, self.at_s, self.dt, self.steps = action, at_s, dt, 0
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | bool | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        t = self.steps * self.dt  # the observation's time (reset at 0)
+        self.steps += 1
+        fire = self.at_s - 1e-9 <= t < self.at_s + self.dt - 1e-9
+        return (self.action if fire else np.zeros_like(self.action)), state
+
+
 def _episode(job: tuple[str, float, float, float | None, float]) -> bool:
     """One pushed episode, with the oracle step (``gain`` not None) or none; True: survived."""
-    import gymnasium as gym
-
-    import pushbench  # noqa: F401  (registers the ids)
-    from pushbench.baselines.evaluation import ENV_IDS
-    from pushbench.envs.disturbance_events import Push
+    from pushbench.baselines.evaluation import push_spec, simulate
+    from pushbench.baselines.policy_api import PolicyContext
 
     motion, direction, impulse, gain, delay = job
-    push = Push(
-        force=impulse / PUSH_DURATION,
-        duration=PUSH_DURATION,
-        direction_deg=direction,
-        start_time=PUSH_AT,
-        height=PUSH_HEIGHT,
-    )
-    env = gym.make(
-        ENV_IDS[motion],
-        max_episode_steps=round(EPISODE_S / 0.01),
-        disable_env_checker=True,
-        disturbances=[push],
-    )
-    try:
-        _, info = env.reset(seed=0)
-        reach = env.unwrapped.max_step_offset
-        step = np.zeros(3, dtype=np.float32)
-        if gain is not None:
-            length = min(reach, gain * impulse)
-            a = math.radians(direction)
-            step[:] = (1.0, length * math.cos(a) / reach, length * math.sin(a) / reach)
-        fired = gain is None
-        while True:
-            act = np.zeros(3, dtype=np.float32)
-            if not fired and float(info["time"]) >= PUSH_AT + delay - 1e-9:
-                act, fired = step, True
-            _, _, terminated, truncated, info = env.step(act)
-            if terminated or truncated:
-                return not info["fallen"] and not info["physics_diverged"]
-    finally:
-        env.close()
+    spec = push_spec(
+        "no-reflex", motion, direction, 0, impulse, PUSH_AT, PUSH_DURATION, PUSH_HEIGHT,
+        EPISODE_S, None, None, False, None,
+    )  # fmt: skip
+    if gain is None:
+        return bool(simulate(spec)["survived"])
+
+    def oracle(context: PolicyContext) -> _OracleStep:
+        reach = context.max_step_offset
+        length = min(reach, gain * impulse)
+        a = math.radians(direction)
+        step = np.array(
+            (1.0, length * math.cos(a) / reach, length * math.sin(a) / reach), dtype=np.float32
+        )
+        return _OracleStep(step, PUSH_AT + delay, context.control_dt)
+
+    return bool(simulate(spec, oracle)["survived"])
 
 
 def main(argv: list[str] | None = None) -> int:

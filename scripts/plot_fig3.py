@@ -22,8 +22,8 @@ matplotlib.use("Agg")  # headless: files only, never a window
 import matplotlib.pyplot as plt
 import numpy as np
 
-from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
-from pushbench.baselines.policy_api import PolicyContext
+from pushbench.baselines.classifier import ClassifierParams
+from pushbench.scripts.classifier_trace import classifier_trace
 
 DT = 0.01
 
@@ -39,29 +39,8 @@ def simulate(offset: float, duration: float, seed: int, imu_filter: str) -> dict
         imu_filter=imu_filter,
         imu_params=ImuParams(acc_offset_error_mps2=(offset, 0.0, 0.0)),
     )
-    sl = PolicyContext.from_env(env).slices()
-    clf = InstabilityClassifier(ClassifierParams(), DT)
-    obs, _ = env.reset(seed=seed)
-    zero = np.zeros(env.action_space.shape, dtype=np.float32)
-    rows = []
-    for _ in range(round(duration / DT)):
-        obs, _, terminated, _, info = env.step(zero)
-        clf.from_observation(obs, sl)
-        rows.append(
-            [
-                info["time"],
-                *clf.L,
-                *clf.neutral,
-                *clf.deviation,
-                info["true_roll"],
-                info["true_pitch"],
-            ]
-        )
-        if terminated:
-            break
-    env.close()
-    a = np.array(rows)
-    return {"t": a[:, 0], "L": a[:, 1:3], "N": a[:, 3:5], "D": a[:, 5:7], "truth": a[:, 7:9]}
+    trace, _ = classifier_trace(env, seed, duration)
+    return {k: trace[k] for k in ("t", "L", "N", "D", "truth")}
 
 
 def _settled(t: np.ndarray, x: np.ndarray, final: float) -> float:

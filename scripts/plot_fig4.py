@@ -24,8 +24,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import LineCollection
 
-from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
-from pushbench.baselines.policy_api import PolicyContext
+from pushbench.baselines.classifier import ClassifierParams
+from pushbench.scripts.classifier_trace import classifier_trace
 
 DT = 0.01
 COMMAND = (0.1, 0.0, 0.0)
@@ -40,38 +40,9 @@ def simulate(duration: float, seed: int) -> dict:
 
     pushes = [Push(force=f, duration=d, direction_deg=a, start_time=s) for f, d, a, s in PUSHES]
     env = PushRecoveryEnv(motion="walk", command=COMMAND, disturbances=pushes)
-    sl = PolicyContext.from_env(env).slices()
-    clf = InstabilityClassifier(ClassifierParams(), DT)
-    obs, _ = env.reset(seed=seed)
-    zero = np.zeros(env.action_space.shape, dtype=np.float32)
-    rows = []
-    for _ in range(round(duration / DT)):
-        obs, _, terminated, _, info = env.step(zero)
-        out = clf.from_observation(obs, sl)
-        rows.append(
-            [
-                info["time"],
-                float(obs[sl["roll"].start]),
-                float(obs[sl["pitch"].start]),
-                *clf.L,
-                *clf.neutral,
-                *clf.deviation,
-                float(out.unstable),
-                out.score,
-            ]
-        )
-        if terminated:
-            break
-    env.close()
-    a = np.array(rows)
+    trace, info = classifier_trace(env, seed, duration)
     return {
-        "t": a[:, 0],
-        "att": a[:, 1:3],
-        "L": a[:, 3:5],
-        "N": a[:, 5:7],
-        "D": a[:, 7:9],
-        "alarm": a[:, 9] > 0.5,
-        "score": a[:, 10],
+        **{k: trace[k] for k in ("t", "att", "L", "N", "D", "alarm", "score")},
         "fallen": bool(info["fallen"]),
         "pushes": [
             (d["start_time"], d["end_time"], d["direction_deg"], d["impulse"])

@@ -44,19 +44,8 @@ def _episode(job: tuple[str, int, dict[str, float] | None]) -> tuple[bool, int]:
     from pushbench.envs.suites import load_suite
 
     suite_name, index, params = job
-    suite = load_suite(suite_name)
-    ep = suite.episodes[index]
-    spec = EpisodeSpec(
-        motion=ep.motion,
-        command=ep.command,
-        kick_leg=ep.kick_leg,
-        seed=ep.seed,
-        events=tuple(ep.to_dict()["disturbances"]),
-        duration_s=suite.episode_duration_s,
-        policy="paper-reflex" if params is not None else "no-reflex",
-        detection=False,
-        env_kwargs={},
-    )
+    policy = "paper-reflex" if params is not None else "no-reflex"
+    spec = EpisodeSpec.from_suite(load_suite(suite_name), index, policy)
     if params is None:
         record = simulate(spec)
     else:
