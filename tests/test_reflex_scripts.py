@@ -14,9 +14,10 @@ def test_bench_lunge_prints_both_columns_for_each_impulse(capsys: pytest.Capture
     assert "| impulse (N·s) | survived, no step | survived, oracle step |" in out
     row = next(line for line in out.splitlines() if line.startswith("| 0.5 |"))
     plain, oracle = (int(cell.split("/")[0]) for cell in row.strip("|").split("|")[1:3])
-    # A 0.5 N·s push is far below what the walking robot survives without any step.
+    # A 0.5 N·s push is far below what the walking robot survives without any step, and the
+    # oracle's 1.5 cm walking lunge on top of it must not topple it either.
     assert plain == 8
-    assert 0 <= oracle <= 8
+    assert oracle == 8
 
 
 @pytest.mark.parametrize(
