@@ -20,6 +20,7 @@ them by suite index. Metric definitions live in :mod:`pushbench.envs.metrics`.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -38,7 +39,7 @@ import gymnasium as gym
 import numpy as np
 
 import pushbench
-from pushbench.baselines.policies import make_policy
+from pushbench.baselines.policies import make_policy, policy_env_kwargs
 from pushbench.baselines.policy_api import PolicyContext
 from pushbench.envs import metrics
 from pushbench.envs.disturbance_events import Push, event_from_dict, event_to_dict
@@ -111,7 +112,7 @@ class EpisodeSpec:
 
 def make_env(spec: EpisodeSpec) -> gym.Env:
     """The env of one episode exactly as the protocol fixes it."""
-    kwargs: dict[str, Any] = dict(spec.env_kwargs)
+    kwargs: dict[str, Any] = policy_env_kwargs(spec.policy, dict(spec.env_kwargs))
     kwargs["command"] = tuple(spec.command)
     if spec.kick_leg is not None:
         kwargs["kick_leg"] = spec.kick_leg
@@ -641,6 +642,11 @@ def summary_markdown(values: Mapping[str, Any]) -> str:
             lines.append("| grid | " + " | ".join(fmt_value(grid.get(d)) for d in dirs) + " |")
         if bis:
             lines.append("| bisection | " + " | ".join(fmt_value(bis.get(d)) for d in dirs) + " |")
+        bounds = values.get("capturability_bound_by_direction") or {}
+        for k, name in (("0", "0 steps"), ("1", "1 step"), ("2", "2 steps")):
+            if bounds:
+                cells = " | ".join(fmt_value((bounds.get(d) or {}).get(k)) for d in dirs)
+                lines.append(f"| bound, {name} | {cells} |")
     cells = values.get("survival_by_cell") or []
     if cells:
         imps = sorted({c["impulse"] for c in cells})
@@ -830,11 +836,43 @@ def evaluate(
         shared = {k: v for k, v in bis_configs[0].items() if k not in ("direction_deg", "seed")}
         seeds = {metrics.direction_key(c["direction_deg"]): c["seed"] for c in bis_configs}
         values["bisection"] = {**shared, "seeds": seeds}
+        values.update(capturability_summary(values["max_impulse_bisection_by_direction"]))
     write_summary_files(out, values)
     from pushbench.baselines.plots import plot_summary
 
     plot_summary(out)
     return Summary(values=values, out=out, records=tuple(records))
+
+
+@functools.lru_cache(maxsize=1)
+def _capturability() -> Any:
+    from pushbench.envs.capturability import model_capturability
+    from pushbench.envs.motion_config import WalkConfig
+    from pushbench.envs.robots.kidsize import SPEC
+
+    walk = WalkConfig()
+    # The fastest step the robot makes: one swing of its gait (the capture-step executor
+    # swings at once from standing, and while walking the swing is already under way).
+    return model_capturability(SPEC, step_time=walk.swing_fraction / walk.step_frequency)
+
+
+def capturability_summary(bisection: Mapping[str, float]) -> dict[str, Any]:
+    """The ceiling beside a run's bisection: ``capturability_bound_by_direction`` (direction
+    → {"0", "1", "2"} steps → N·s, :mod:`pushbench.envs.capturability`), its step time, and
+    the bisection values as fractions of the one-step bound (per direction and of the means)."""
+    cap = _capturability()
+    bounds = {d: cap.bound_by_direction[d] for d in bisection if d in cap.bound_by_direction}
+    frac = {d: bisection[d] / b["1"] for d, b in bounds.items()}
+    mean_bis = sum(bisection[d] for d in bounds) / len(bounds) if bounds else None
+    mean_one = sum(b["1"] for b in bounds.values()) / len(bounds) if bounds else None
+    return {
+        "capturability_bound_by_direction": bounds,
+        "capturability_step_time_s": cap.step_time,
+        "max_impulse_bisection_fraction_of_one_step_by_direction": frac,
+        "max_impulse_bisection_fraction_of_one_step": (
+            mean_bis / mean_one if mean_bis is not None and mean_one else None
+        ),
+    }
 
 
 def strip_timing(record: Mapping[str, Any]) -> dict[str, Any]:

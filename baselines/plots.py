@@ -47,12 +47,25 @@ def _curve(impulses: Mapping[str, float]) -> tuple[list[float], list[float]]:
     return theta + theta[:1], r + r[:1]
 
 
-def survival_polar(curves: Mapping[str, Mapping[str, float]], path: Path, title: str = "") -> Path:
-    """One closed curve per label: max survivable impulse (N·s) vs push direction (deg)."""
+def survival_polar(
+    curves: Mapping[str, Mapping[str, float]],
+    path: Path,
+    title: str = "",
+    bounds: Mapping[str, Mapping[str, float]] | None = None,
+) -> Path:
+    """One closed curve per label: max survivable impulse (N·s) vs push direction (deg);
+    ``bounds`` (``capturability_bound_by_direction``) adds the robot's 0/1/2-step
+    capturability bounds as grey rings: the ceiling the curves sit under."""
     fig = plt.figure(figsize=(5.5, 5.5))
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("N")  # 0° = forward, up
     ax.set_theta_direction(1)  # counter-clockwise: 90° = left
+    for k, style in (("0", ":"), ("1", "--"), ("2", "-.")):
+        ring = {d: b[k] for d, b in (bounds or {}).items() if k in b}
+        if ring:
+            theta, r = _curve(ring)
+            steps = "step" if k == "1" else "steps"
+            ax.plot(theta, r, style, color="0.55", lw=1.0, label=f"bound, {k} {steps}")
     for label, impulses in curves.items():
         if impulses:
             theta, r = _curve(impulses)
@@ -132,7 +145,14 @@ def plot_summary(out: Path | str) -> list[Path]:
     if s.get("max_impulse_bisection_by_direction"):
         curves[f"{_label(s)} bisection"] = s["max_impulse_bisection_by_direction"]
     if curves:
-        written.append(survival_polar(curves, out / "survival_polar.png", s.get("suite", "")))
+        written.append(
+            survival_polar(
+                curves,
+                out / "survival_polar.png",
+                s.get("suite", ""),
+                bounds=s.get("capturability_bound_by_direction"),
+            )
+        )
     if roc_fa_key(s["roc"]) is not None:
         written.append(roc_plot({_label(s): s["roc"]}, out / "roc.png"))
     if s.get("lead_time_s"):
@@ -174,7 +194,14 @@ def compare(run_dirs: Sequence[Path | str], out: Path | str) -> dict[str, Path]:
             curves[_label(s)] = imp
     files = {"csv": out / "comparison.csv", "md": out / "comparison.md"}
     if curves:
-        files["polar"] = survival_polar(curves, out / "comparison_polar.png", ", ".join(suites))
+        bounds = next(
+            (s["capturability_bound_by_direction"] for s in summaries
+             if s.get("capturability_bound_by_direction")),
+            None,
+        )  # fmt: skip
+        files["polar"] = survival_polar(
+            curves, out / "comparison_polar.png", ", ".join(suites), bounds=bounds
+        )
     return files
 
 

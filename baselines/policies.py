@@ -1,7 +1,9 @@
 """Policies by name: the one place that turns ``--policy NAME`` into a :class:`Policy`.
 
-Names are a public contract (DESIGN.md, "Public names"): ``no-reflex``, ``threshold``,
-``paper-reflex``, and ``ppo:PATH`` / ``sac:PATH`` for Stable-Baselines3 checkpoints. Heavy or
+Names are a public contract (the README's policy list): ``no-reflex``, ``threshold``,
+``paper-reflex`` (the paper's classifier driving the capture-step controller), ``paper-lunge``
+(the paper's literal one-shot lunge), and ``ppo:PATH`` / ``sac:PATH`` / ``td3:PATH`` for
+Stable-Baselines3 checkpoints. Heavy or
 optional modules (the reflex, SB3 and torch) are imported only when their name is asked for,
 so ``pushbench evaluate --policy no-reflex`` never pays for torch and a machine without the
 ``rl`` extra can still run the hand-made baselines.
@@ -23,6 +25,7 @@ POLICY_NAMES: tuple[str, ...] = (
     "no-reflex",
     "threshold",
     "paper-reflex",
+    "paper-lunge",
     "ppo:PATH",
     "sac:PATH",
     "td3:PATH",
@@ -32,7 +35,26 @@ POLICY_NAMES: tuple[str, ...] = (
 ``learned-detector`` a :mod:`~pushbench.baselines.learned_detector` ``.npz``)."""
 LEARNED_DETECTOR_PREFIX = "learned-detector:"
 SB3_ALGOS: tuple[str, ...] = ("ppo", "sac", "td3")
-_REFLEX_DETECTORS: dict[str, str] = {"threshold": "threshold", "paper-reflex": "paper"}
+_REFLEX_DETECTORS: dict[str, str] = {
+    "threshold": "threshold",
+    "paper-reflex": "paper",
+    "paper-lunge": "paper",
+}
+POLICY_ENV_KWARGS: dict[str, dict[str, Any]] = {"paper-lunge": {"step_executor": "lunge"}}
+"""Env settings a policy needs: ``paper-lunge`` is the paper's one-shot lunge executor."""
+
+
+def policy_env_kwargs(name: str, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """``env_kwargs`` with what policy ``name`` needs (``POLICY_ENV_KWARGS``) added; a
+    contradicting setting is a ``ValueError`` naming both."""
+    out = dict(env_kwargs or {})
+    for key, value in POLICY_ENV_KWARGS.get(name, {}).items():
+        if key in out and out[key] != value:
+            raise ValueError(
+                f"policy {name!r} needs env kwarg {key}={value!r}, got {key}={out[key]!r}"
+            )
+        out[key] = value
+    return out
 
 
 def _unknown(name: str) -> ValueError:
@@ -85,6 +107,15 @@ def make_policy(name: str, context: PolicyContext) -> Policy:
             raise ValueError(
                 f"policy {name!r} is not available yet: pushbench.baselines.reflex is missing"
             ) from None
+        if name == "paper-lunge":
+            from pushbench.baselines.reflex import PAPER_LUNGE_PARAMS
+
+            if context.step_executor != "lunge":
+                raise ValueError(
+                    "policy 'paper-lunge' needs the env's step_executor='lunge', got "
+                    f"{context.step_executor!r} (the runner sets it; see policy_env_kwargs)"
+                )
+            return ReflexPolicy(context, detector="paper", params=PAPER_LUNGE_PARAMS)
         return ReflexPolicy(context, detector=_REFLEX_DETECTORS[name])
     if name.startswith(LEARNED_DETECTOR_PREFIX):
         from pushbench.baselines.reflex import ReflexPolicy
@@ -171,4 +202,11 @@ class SB3Policy:
         return action.reshape(self.context.action_shape), state
 
 
-__all__ = ["POLICY_NAMES", "SB3Policy", "check_policy_name", "make_policy"]
+__all__ = [
+    "POLICY_ENV_KWARGS",
+    "POLICY_NAMES",
+    "SB3Policy",
+    "check_policy_name",
+    "make_policy",
+    "policy_env_kwargs",
+]

@@ -32,6 +32,7 @@ class PolicyContext:
     motion: str = "walk"
     command: tuple[float, float, float] = (0.0, 0.0, 0.0)
     kick_leg: str = "left"
+    step_executor: str = "capture"  # how the env carries out a step request (step mode)
 
     @classmethod
     def from_env(cls, env: Any) -> PolicyContext:
@@ -46,6 +47,7 @@ class PolicyContext:
             motion=u.motion,
             command=tuple(u.command),
             kick_leg=u.kick_leg,
+            step_executor=getattr(u, "step_executor", "capture"),
         )
 
     def slices(self) -> dict[str, slice]:

@@ -29,35 +29,52 @@ G = 9.81
 
 @dataclass(frozen=True)
 class ReflexParams:
-    """Trigger and foot placement of the lunge (the paper's §4).
+    """Trigger and foot placement of the recovery step.
 
-    ``trigger_scale`` and ``step_gain`` were **tuned on the training split only** with
-    ``pushbench tune-reflex --trigger-scales 0.6 0.8 0.9 1.0`` (closed loop on the 255
-    walking episodes of ``train-push-v0`` and the 68 of ``train-undisturbed-v0``; 18 min on 2
-    cores): survival 0.314 against 0.294 without a reflex, where the plain alarm with the full
-    capture-point step (1.0, 1.0) reached 0.271. A full capture-point step makes the walking
-    lunge a velocity burst the gait cannot carry; earlier triggers (0.6, 0.8) survive about as
-    often but step 17 and 0.7 times a minute while nothing pushes the robot (and at 0.6 made
-    it fall), so the search admits only candidates with no undisturbed fall and at most 0.2
-    steps per minute. The detection track still reports the alarm at score 1.
+    The step goes to the capture point: ``step_gain`` x ``h·(θ + θ̇/ω₀)`` (angles from the
+    held posture), predicted ``latency_s`` ahead along the pendulum's divergence
+    ``e^(ω₀·t)`` (the filter's lag plus the time the step takes to land). It is requested
+    once the detector's score exceeds ``trigger_scale`` and, while the robot is stepping,
+    for as long as the capture point is ``continue_offset`` m or more from where the gait
+    puts the feet (the step controller releases the recovery when requests stop).
     """
 
-    pendulum_height: float = 0.30  # m, trunk IMU / CoM height of the pendulum model
-    step_gain: float = 0.15  # x capture-point offset
+    pendulum_height: float = 0.27  # m, CoM height of the pendulum model (at ``home``)
+    step_gain: float = 1.0  # x capture-point offset
     min_step: float = 0.03  # m, never a step smaller than this once triggered
     neutral_time_constant: float = 0.5  # s, running mean of the held posture
     min_lateral: float = 0.015  # m, lateral part that picks the stepping leg
-    trigger_scale: float = 0.9  # step when the detector's score exceeds this (1: its alarm)
+    trigger_scale: float = 1.0  # step when the detector's score exceeds this (1: its alarm)
+    latency_s: float = 0.0  # s, capture point predicted this far ahead
+    continue_offset: float = 0.02  # m, keep requesting while stepping and ξ is this far out
+    capture_trigger: float = math.inf  # m, also step when the capture point is this far out
 
     def __post_init__(self) -> None:
         for name in ("pendulum_height", "step_gain", "neutral_time_constant", "trigger_scale"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"ReflexParams.{name} must be > 0, got {v!r}")
-        for name in ("min_step", "min_lateral"):
+        if not (self.capture_trigger > 0):
+            raise ValueError(
+                f"ReflexParams.capture_trigger must be > 0 m, got {self.capture_trigger!r}"
+            )
+        for name in ("min_step", "min_lateral", "latency_s", "continue_offset"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"ReflexParams.{name} must be >= 0, got {v!r}")
+
+
+PAPER_LUNGE_PARAMS = ReflexParams(
+    pendulum_height=0.30,
+    step_gain=0.15,
+    trigger_scale=0.9,
+    latency_s=0.0,
+    continue_offset=0.0,
+)
+"""The paper's literal one-shot lunge (``paper-lunge``, the env's ``step_executor="lunge"``):
+trigger 0.9 x the alarm and 0.15 x the capture point, tuned on the training split for that
+executor (``pushbench tune-reflex --executor lunge``; before the capture-step controller
+these were the reference defaults)."""
 
 
 DETECTORS = ("paper", "threshold")
@@ -118,6 +135,7 @@ class ReflexPolicy:
         self._started = False
         self.detection: DetectorOutput | None = None
         self.last_step: tuple[float, float] | None = None
+        self.capture_offset = 0.0
         if self._residual is not None:
             self._residual.reset()
 
@@ -129,9 +147,12 @@ class ReflexPolicy:
         h = p.pendulum_height
         w0 = math.sqrt(G / h)
         # Pitch > 0 is nose down (falling forward: step +x); roll > 0 lifts the left side
-        # (falling right: step -y).
-        dx = p.step_gain * h * ((pitch - self._neutral[1]) + pitch_rate / w0)
-        dy = -p.step_gain * h * ((roll - self._neutral[0]) + roll_rate / w0)
+        # (falling right: step -y). The capture point runs away as e^(w0 t) ahead.
+        k = h * math.exp(w0 * p.latency_s)
+        xi_x = k * ((pitch - self._neutral[1]) + pitch_rate / w0)
+        xi_y = -k * ((roll - self._neutral[0]) + roll_rate / w0)
+        self.capture_offset = math.hypot(xi_x, xi_y)  # m, the capture point's excursion
+        dx, dy = p.step_gain * xi_x, p.step_gain * xi_y
         norm = math.hypot(dx, dy)
         if 0.0 < norm < p.min_step:
             dx, dy = dx * p.min_step / norm, dy * p.min_step / norm
@@ -165,13 +186,21 @@ class ReflexPolicy:
                     n + a * (v - n) for n, v in zip(self._neutral, (roll, pitch), strict=True)
                 ]
         self.detection = self.detector.update(roll, pitch, roll_rate, pitch_rate)
-        # While the lunge foot is in the air keep re-aiming it as the fall develops.
-        stepping = self.detection.score > self.params.trigger_scale
-        trigger = self.react and (stepping or lunging)
-        dx = dy = 0.0
+        # While stepping keep re-aiming the step as the fall develops (the lunge's foot in
+        # the air; the capture steps for as long as the capture point is still out).
+        dx, dy = self.step_offset(roll, pitch, roll_rate, pitch_rate)
+        alarm = self.detection.score > self.params.trigger_scale
+        alarm = alarm or self.capture_offset > self.params.capture_trigger
+        trigger = False
+        if self.react and (alarm or lunging):
+            if self.context.step_executor == "lunge":
+                trigger = True
+            else:
+                trigger = alarm or self.capture_offset >= self.params.continue_offset
         if trigger:
-            dx, dy = self.step_offset(roll, pitch, roll_rate, pitch_rate)
             self.last_step = (dx, dy)
+        else:
+            dx = dy = 0.0
         if self._residual is not None:
             return self._residual.action(trigger, dx, dy, (roll, pitch)), state
         action = np.zeros(self.context.action_shape, dtype=np.float32)

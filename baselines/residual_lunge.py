@@ -27,8 +27,9 @@ class ResidualLunge:
             )
         self.context = context
         model = spec.load_model()
-        self.nominal = MotionEngine(model, spec, dt=context.control_dt)
-        self.actual = MotionEngine(model, spec, dt=context.control_dt)
+        kw = {"dt": context.control_dt, "step_executor": context.step_executor}
+        self.nominal = MotionEngine(model, spec, **kw)
+        self.actual = MotionEngine(model, spec, **kw)
         self.reset()
 
     def reset(self) -> None:
@@ -50,10 +51,8 @@ class ResidualLunge:
         estimate the env hands its own lunge executor (flying foot level, hip strategy).
         """
         self.actual.attitude_estimate = attitude
-        if trigger and self.actual.can_lunge:
-            self.actual.start_lunge(self.actual.choose_lunge_leg(dy), dx, dy)
-        elif trigger and self.actual.motion == "lunge":
-            self.actual.retarget_lunge(dx, dy)
+        if trigger:
+            self.actual.request_step(dx, dy)
         offset = (self.actual.step() - self.nominal.step()) / self.context.residual_scale
         if np.any(np.abs(offset) > 1.0):
             self.clipped_steps += 1

@@ -185,3 +185,79 @@ class LungeConfig:
         return (
             self.shift_time + self.swing_time + self.hold_time + self.return_time + self.settle_time
         )
+
+
+STEP_EXECUTORS: tuple[str, ...] = ("capture", "lunge")
+"""How the engine carries out a step request: ``"capture"`` (the gait's own swing step,
+re-aimed every period; from standing an immediate step) or ``"lunge"`` (the paper's literal
+one-shot lift–move–place lunge, :class:`LungeConfig`)."""
+
+
+@dataclass(frozen=True)
+class CaptureStepConfig:
+    """The capture-step controller: recovery steps are the gait's own swing steps.
+
+    Every control period a step request (dx, dy) re-aims the recovery: the footfalls land
+    (dx, dy) from where the gait would put them, and the part ``sweep`` of it (per axis) is
+    also swept by the stance foot, so the trunk keeps travelling over the new foot instead of
+    being stopped by a stiff, position-controlled leg (a swept step is a velocity burst of
+    offset / half a stance phase, like walking out of the push; ``sweep = 0`` only moves the
+    landing point). The direction is fixed by the first request and only the length is
+    re-aimed (the steps themselves tilt the robot sideways, which must not steer them).
+    Landing points are re-aimed until ``retarget_until`` of each swing, capped at
+    ``max_offset`` m and cut sideways so the soles stay ``min_width`` m apart (the legs never
+    cross). From standing or kicking the stepping starts at once with the leg on the
+    request's side (the kicking leg in a kick), no weight shift first. ``release_time`` s
+    after the last request, or once ``max_steps`` recovery steps have landed, the recovery
+    ends: the next swings land where the gait puts them, a robot that was standing puts its
+    feet down and re-centres its trunk over them (``settle_time``), and for
+    ``refractory_time`` no new recovery starts. ``cadence`` speeds the gait phase up while
+    recovering.
+
+    ``level_gain`` places the swing foot in the gravity-levelled frame: that part of the
+    trunk's tilt away from its held posture (the onboard estimate minus its running mean
+    over ``level_time_constant``) is rotated out of the swing foot's pose. A trunk pitched
+    by θ carries a foot held in the trunk frame ``leg_height·sin θ`` back (5 cm at 0.2 rad).
+    Off by default: with the oracle trigger of ``pushbench bench-lunge`` it saved fewer
+    walking pushes (19 of 40) than without it (21).
+    """
+
+    max_offset: float = 0.1  # m
+    min_width: float = 0.08  # m, sole centres sideways (the soles are 0.072 m wide)
+    sweep: tuple[float, float] = (1.0, 1.0)  # (x, y) part of the offset the stance sweeps
+    retarget_until: float = 0.8  # of the swing
+    cadence: float = 1.0
+    release_time: float = 0.3  # s
+    max_steps: int = 8  # recovery steps per recovery
+    refractory_time: float = 0.3  # s after a recovery before the next one can start
+    settle_time: float = 0.6  # s, a robot recovered from standing re-centres over its feet
+    min_lateral: float = 0.01  # m, a request's sideways part that picks the first leg
+    level_gain: float = 0.0  # of the trunk's tilt (onboard estimate) taken out of the swing foot
+    level_time_constant: float = 0.5  # s, running mean of the attitude the motion holds
+
+    def __post_init__(self) -> None:
+        _check_positive(self, "max_offset", "min_width", "cadence", "release_time")
+        _check_range(self, "retarget_until", 0.0, 1.0)
+        _check_range(self, "cadence", 0.5, 3.0)
+        _check_range(self, "level_gain", 0.0, 1.5)
+        if len(self.sweep) != 2:
+            raise ValueError(f"CaptureStepConfig.sweep must be (x, y), got {self.sweep!r}")
+        for v in self.sweep:
+            if not 0.0 <= v <= 1.0:
+                raise ValueError(
+                    f"CaptureStepConfig.sweep must be (x, y) in [0, 1], got {self.sweep!r}"
+                )
+        _check_positive(self, "level_time_constant")
+        if not (isinstance(self.max_steps, int) and self.max_steps >= 1):
+            raise ValueError(
+                f"CaptureStepConfig.max_steps must be an int >= 1, got {self.max_steps!r}"
+            )
+        _check_positive(self, "settle_time")
+        if not self.refractory_time >= 0:
+            raise ValueError(
+                f"CaptureStepConfig.refractory_time must be >= 0 s, got {self.refractory_time!r}"
+            )
+        if not self.min_lateral >= 0:
+            raise ValueError(
+                f"CaptureStepConfig.min_lateral must be >= 0 m, got {self.min_lateral!r}"
+            )

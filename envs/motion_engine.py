@@ -22,7 +22,14 @@ from pushbench.envs.leg_ik import (
     ik_clamped,
     solve_leg_ik_tuple,
 )
-from pushbench.envs.motion_config import CONTROL_DT, KickConfig, LungeConfig, WalkConfig
+from pushbench.envs.motion_config import (
+    CONTROL_DT,
+    STEP_EXECUTORS,
+    CaptureStepConfig,
+    KickConfig,
+    LungeConfig,
+    WalkConfig,
+)
 from pushbench.envs.robot_spec import SIDES, RobotSpec, actuator_for_joint
 
 MOTIONS: tuple[str, ...] = ("stand", "walk", "kick")
@@ -76,6 +83,8 @@ class MotionEngine:
         kick: KickConfig | None = None,
         dt: float = CONTROL_DT,
         lunge: LungeConfig | None = None,
+        capture: CaptureStepConfig | None = None,
+        step_executor: str = "capture",
     ) -> None:
         if not dt > 0:
             raise ValueError(f"dt must be > 0 s, got {dt!r}")
@@ -85,6 +94,12 @@ class MotionEngine:
         self.walk_config = walk or WalkConfig()
         self.kick_config = kick or KickConfig()
         self.lunge_config = lunge or LungeConfig()
+        self.capture_config = capture or CaptureStepConfig()
+        if step_executor not in STEP_EXECUTORS:
+            raise ValueError(
+                f"step_executor must be one of {STEP_EXECUTORS}, got {step_executor!r}"
+            )
+        self.step_executor = step_executor
         self.dt = dt
         self.n_substeps = round(dt / model.opt.timestep)
         if not math.isclose(self.n_substeps * model.opt.timestep, dt, rel_tol=1e-9):
@@ -133,6 +148,11 @@ class MotionEngine:
         self._lunge: _Lunge | _WalkingLunge | None = None
         self._refractory_until = -1.0
         self._clamp_until = -1.0
+        self._recovery: _Recovery | None = None
+        self._stepping_gait = False  # stepping started from standing or a kick (not walking)
+        self._settle: tuple[float, dict[str, list[float]]] | None = None  # (start, offsets)
+        self._swing_target: dict[str, tuple[float, float] | None] = dict.fromkeys(SIDES)
+        self._attitude_neutral: list[float] | None = None  # running mean of the estimate
         # (roll, pitch) from the robot's own IMU filter, if the caller provides it each step:
         # the lunge keeps its flying foot level with it. None: feet level with the trunk.
         self.attitude_estimate: tuple[float, float] | None = None
@@ -174,6 +194,127 @@ class MotionEngine:
     @property
     def kick_done(self) -> bool:
         return self.motion != "kick"
+
+    @property
+    def stepping(self) -> bool:
+        """True while a step request is being carried out: a lunge, a capture-step recovery,
+        or the steps in place that bring a robot recovered from standing back to a stand."""
+        return (
+            self.motion == "lunge"
+            or self._recovery is not None
+            or self._stepping_gait
+            or self._settle is not None
+        )
+
+    @property
+    def recovering(self) -> bool:
+        """True from a capture-step request until ``release_time`` after the last one."""
+        return self._recovery is not None
+
+    def request_step(self, dx: float, dy: float) -> None:
+        """A step request (m, heading frame: x forward, y left), as the step action makes it.
+
+        The configured executor carries it out: ``"capture"`` re-aims the gait's swing
+        steps (from standing or kicking it starts stepping at once, see
+        :class:`CaptureStepConfig`); ``"lunge"`` starts the paper's one-shot lunge, or
+        re-aims its foot while it is in the air. Send it every period for as long as the
+        step is wanted: a capture-step recovery ends ``release_time`` after the last one.
+        """
+        if not (math.isfinite(dx) and math.isfinite(dy)):
+            raise ValueError(f"step request must be finite, got ({dx!r}, {dy!r})")
+        if self.step_executor == "lunge":
+            if self.can_lunge:
+                self.start_lunge(self.choose_lunge_leg(dy), dx, dy)
+            elif self.motion == "lunge":
+                self.retarget_lunge(dx, dy)
+            return
+        cfg = self.capture_config
+        norm = math.hypot(dx, dy)
+        if norm > cfg.max_offset:
+            dx, dy = dx * cfg.max_offset / norm, dy * cfg.max_offset / norm
+        if self._recovery is None and self.time < self._refractory_until:
+            return
+        if self._recovery is None and (self.motion in ("stand", "kick") or self._settle):
+            self._start_stepping(dy)
+        if self._recovery is None:
+            self._recovery = _Recovery(
+                offset=(dx, dy), last_request=self.time, direction=_unit(dx, dy)
+            )
+        else:
+            # Re-aim the length only, along the direction of the first request: the steps
+            # themselves tilt the robot sideways, which must not steer them.
+            rec = self._recovery
+            rec.last_request = self.time
+            ux, uy = rec.direction
+            length = max(0.0, dx * ux + dy * uy)
+            rec.offset = (length * ux, length * uy)
+            rec.last_request = self.time
+
+    def _start_stepping(self, dy: float) -> None:
+        """Enter the gait from standing or a kick with a swing of the leg on the request's
+        side (the kicking leg during a kick: it is the unloaded one), from where the feet
+        are now, without a weight shift first."""
+        cfg = self.walk_config
+        if self.motion == "kick":
+            leg = self._kick_leg
+        elif abs(dy) > self.capture_config.min_lateral:
+            leg = "left" if dy > 0 else "right"
+        else:
+            leg = "right"  # the paper's Fig. 5
+        ground = min(f.z for f in self._last_feet.values())
+        spread = self._spread()
+        self._settle = None
+        for side in SIDES:
+            f = self._last_feet[side]
+            hx, hy, _ = self.legs[side].hip_tuple
+            ny = hy + (spread if side == "left" else -spread)
+            self._offsets[side] = [f.x - hx, f.y - ny, 0.0]
+            self._lift_offsets[side] = list(self._offsets[side])
+        # A foot already in the air (the kick) goes on from its height, not from the floor.
+        lifted = min(max(self._last_feet[leg].z - ground, 0.0), cfg.foot_lift)
+        s0 = math.acos(1.0 - 2.0 * lifted / cfg.foot_lift) / (2.0 * math.pi) if lifted else 0.0
+        start = (0.0 if leg == "left" else 0.5) + s0 * cfg.swing_fraction
+        # Just before ``start``: the next period's phase advance is the lift-off.
+        self.phase = (start - 1e-9) % 1.0
+        self._stepping_gait = True
+        self.motion = "walk"
+        self._walking_requested = False
+        self._stop_countdown = 0.0
+        self._target_command = [0.0, 0.0, 0.0]
+        self.command = [0.0, 0.0, 0.0]
+
+    def _track_attitude(self) -> None:
+        """Running mean of the onboard attitude estimate while not stepping: the posture the
+        motion holds, from which a recovery step's tilt is measured."""
+        est = self.attitude_estimate
+        if est is None:
+            return
+        if self._attitude_neutral is None:
+            self._attitude_neutral = [est[0], est[1]]
+        elif not self.stepping:
+            a = self.dt / self.capture_config.level_time_constant
+            n = self._attitude_neutral
+            n[0] += a * (est[0] - n[0])
+            n[1] += a * (est[1] - n[1])
+
+    def _tilt(self) -> tuple[float, float] | None:
+        """(roll, pitch) of the trunk away from its held posture, times ``level_gain``."""
+        est, n = self.attitude_estimate, self._attitude_neutral
+        g = self.capture_config.level_gain
+        if est is None or n is None or g == 0.0:
+            return None
+        return g * (est[0] - n[0]), g * (est[1] - n[1])
+
+    def _update_recovery(self) -> None:
+        rec, cfg = self._recovery, self.capture_config
+        if rec is None:
+            return
+        quiet = self.time - rec.last_request >= cfg.release_time
+        if not quiet and not (rec.landed >= cfg.max_steps):
+            return
+        self._recovery = None
+        self._clamp_until = self.time + self.walk_config.period
+        self._refractory_until = self.time + cfg.refractory_time
 
     @property
     def can_lunge(self) -> bool:
@@ -319,13 +460,17 @@ class MotionEngine:
         """Advance one control period and return the actuator targets (nu,)."""
         # The lunge's last (settle) step ends it, and after a walking lunge the gait needs a
         # cycle to bring the feet back: clamp those too.
-        lunging = self.motion == "lunge" or self.time < self._clamp_until
+        self._update_recovery()
+        self._track_attitude()
+        lunging = self.stepping or self.time < self._clamp_until
         if self.motion == "walk":
             feet, lean = self._walk_step()
         elif self.motion == "kick":
             feet, lean = self._kick_step()
         elif self.motion == "lunge":
             feet, lean = self._lunge_step()
+        elif self._settle is not None:
+            feet, lean = self._settle_feet(), 0.0
         else:
             feet, lean = self._stand_feet(self.walk_config.leg_height), 0.0
         self.time += self.dt
@@ -375,6 +520,20 @@ class MotionEngine:
             feet[side] = FootTarget(hip[0], hip[1] + sign * self._spread(), hip[2] - leg_height)
         return feet
 
+    def _settle_feet(self) -> dict[str, FootTarget]:
+        """Standing after a recovery: the feet from where the steps put them back to the
+        stand posture over ``settle_time`` (trunk-frame motion of both feet alike)."""
+        assert self._settle is not None
+        t0, offsets = self._settle
+        s = smoothstep((self.time - t0) / self.capture_config.settle_time)
+        feet = self._stand_feet(self.walk_config.leg_height)
+        for side in SIDES:
+            feet[side].x += offsets[side][0] * (1.0 - s)
+            feet[side].y += offsets[side][1] * (1.0 - s)
+        if s >= 1.0:
+            self._settle = None
+        return feet
+
     def _spread(self) -> float:
         return self.walk_config.foot_spread * self._amplitude
 
@@ -399,40 +558,75 @@ class MotionEngine:
             else:
                 self._amplitude = max(0.0, self._amplitude - ramp)
         prev_phase = self.phase
-        self.phase = (self.phase + dt * cfg.step_frequency) % 1.0
+        rec = self._recovery
+        rate = self.capture_config.cadence if rec is not None else 1.0
+        self.phase = (self.phase + dt * cfg.step_frequency * rate) % 1.0
         half_stance = 0.5 * (1.0 - cfg.swing_fraction) * cfg.period
+        sweep = self.capture_config.sweep
+        if rec is not None:
+            lunge_offset = (rec.offset[0] * sweep[0], rec.offset[1] * sweep[1])
         if lunge_offset is not None:  # not rate-limited, and not kept in self.command
             cmd = [
                 cmd[0] + lunge_offset[0] / half_stance,
                 cmd[1] + lunge_offset[1] / half_stance,
                 cmd[2],
             ]
-        if self._amplitude == 0.0 and not self._walking_requested:
+        if self._stepping_gait and rec is None:
+            # Recovered from standing: once no foot is in the air, stand where the feet are
+            # and re-centre the trunk over them (both feet move alike: nothing slides).
+            if all(
+                (self.phase - (0.0 if side == "left" else 0.5)) % 1.0 >= cfg.swing_fraction
+                for side in SIDES
+            ):
+                self._stepping_gait = False
+                self._settle = (self.time, {sd: list(o) for sd, o in self._offsets.items()})
+                for side in SIDES:
+                    self._offsets[side] = [0.0, 0.0, 0.0]
+                self.motion = "stand"
+                self.phase = 0.0
+                return self._settle_feet(), 0.0
+        if self._amplitude == 0.0 and not self._walking_requested and not self.stepping:
             if max(abs(v) for o in self._offsets.values() for v in o) < 1e-6:
                 self.motion = "stand"
                 self.phase = 0.0
                 return self._stand_feet(cfg.leg_height), 0.0
         feet = {}
+        swinging: list[str] = []
         sway = cfg.lateral_sway * self._amplitude * math.sin(2.0 * math.pi * self.phase)
         spread = self._spread()
+        # Recovery steps lift the foot fully even from standing or in a start transition.
+        lift_amp = 1.0 if rec is not None or self._stepping_gait else self._amplitude
         for side in SIDES:
             shift = 0.0 if side == "left" else 0.5
             leg_phase = (self.phase - shift) % 1.0
             prev_leg_phase = (prev_phase - shift) % 1.0
             o = self._offsets[side]  # x, y, yaw of the foot relative to its neutral place
             if leg_phase < cfg.swing_fraction:
+                swinging.append(side)
                 if prev_leg_phase >= cfg.swing_fraction or prev_leg_phase > leg_phase:
                     self._lift_offsets[side] = list(o)  # lift-off: remember where we left
+                    self._swing_target[side] = None
                 lift_o = self._lift_offsets[side]
                 s = leg_phase / cfg.swing_fraction
                 # Move horizontally while the foot is clear of the floor, not at lift-off/landing.
                 margin = cfg.swing_ground_margin
                 move = smoothstep((s - margin) / (1.0 - 2.0 * margin))
-                for k in range(3):  # land half a stance stride ahead of neutral
-                    o[k] = lift_o[k] + (cmd[k] * half_stance - lift_o[k]) * move
+                # Land half a stance stride ahead of neutral, plus a recovery step's offset.
+                target = [cmd[k] * half_stance for k in range(3)]
+                if rec is not None and s <= self.capture_config.retarget_until:
+                    rest = (rec.offset[0] * (1.0 - sweep[0]), rec.offset[1] * (1.0 - sweep[1]))
+                    self._swing_target[side] = self._landing_offset(side, rest, spread, target[1])
+                aim = self._swing_target[side]
+                if aim is not None:
+                    target[0] += aim[0]
+                    target[1] += aim[1]
+                for k in range(3):
+                    o[k] = lift_o[k] + (target[k] - lift_o[k]) * move
                 # (1 - cos) lifts and lands at zero vertical speed: no step in the knee's velocity.
-                lift = cfg.foot_lift * self._amplitude * 0.5 * (1.0 - math.cos(2.0 * math.pi * s))
+                lift = cfg.foot_lift * lift_amp * 0.5 * (1.0 - math.cos(2.0 * math.pi * s))
             else:
+                if rec is not None and prev_leg_phase < cfg.swing_fraction <= leg_phase:
+                    rec.landed += 1  # a recovery step has touched down
                 for k in range(3):  # stance feet move backwards at the body velocity
                     o[k] -= cmd[k] * dt
                 lift = 0.0
@@ -447,8 +641,46 @@ class MotionEngine:
                 z=hz - cfg.leg_height + lift,
                 yaw=o[2],
             )
+            if lift > 0.0 and (rec is not None or self._stepping_gait):
+                tilt = self._tilt()
+                if tilt is not None:
+                    feet[side] = _untilt(feet[side], *tilt)
+        if rec is not None or self._stepping_gait:
+            self._keep_feet_apart(feet, swinging)
         lean = (cfg.trunk_lean + cfg.lean_per_vx * cmd[0]) * self._amplitude
         return feet, lean
+
+    def _landing_offset(
+        self, side: str, offset: tuple[float, float], spread: float, base_y: float
+    ) -> tuple[float, float]:
+        """A recovery step's offset for the swinging ``side`` (landing at ``base_y`` + its
+        y without it), cut sideways so that its sole stays ``min_width`` from the other
+        (stance) foot: the legs never cross."""
+        dx, dy = offset
+        other = "right" if side == "left" else "left"
+        ny = {
+            sd: self.legs[sd].hip_tuple[1] + (spread if sd == "left" else -spread) for sd in SIDES
+        }
+        gap = self.capture_config.min_width - (ny["left"] - ny["right"])
+        other_y = self._offsets[other][1] - base_y
+        if side == "left":
+            dy = max(dy, other_y + gap)
+        else:
+            dy = min(dy, other_y - gap)
+        return dx, dy
+
+    def _keep_feet_apart(self, feet: dict[str, FootTarget], swinging: list[str]) -> None:
+        """Recovery steps sweep the stance foot sideways too: whenever that brings the soles
+        closer than ``min_width``, the swinging foot (both, half each, in double support)
+        moves out, in its target and in the gait's offsets (legs never cross or collide)."""
+        short = self.capture_config.min_width - (feet["left"].y - feet["right"].y)
+        if short <= 0.0:
+            return
+        movers = swinging or list(SIDES)
+        for side in movers:
+            shift = short / len(movers) * (1.0 if side == "left" else -1.0)
+            feet[side].y += shift
+            self._offsets[side][1] += shift
 
     def _kick_step(self) -> tuple[dict[str, FootTarget], float]:
         cfg = self.kick_config
@@ -588,6 +820,16 @@ class _Lunge:
 
 
 @dataclass
+class _Recovery:
+    """A capture-step recovery in progress: the latest requested offset (m) and when."""
+
+    offset: tuple[float, float]
+    last_request: float
+    direction: tuple[float, float] = (0.0, 0.0)
+    landed: int = 0  # recovery steps that have touched down
+
+
+@dataclass
 class _WalkingLunge:
     """A lunge built into the walking gait: its extra step (m), its direction, its age (s)."""
 
@@ -599,6 +841,24 @@ class _WalkingLunge:
 def _unit(dx: float, dy: float) -> tuple[float, float]:
     n = math.hypot(dx, dy)
     return (dx / n, dy / n) if n > 0 else (0.0, 0.0)
+
+
+def _untilt(f: FootTarget, roll: float, pitch: float) -> FootTarget:
+    """``f`` given in the gravity-levelled frame, expressed in a trunk frame tilted by
+    ``Ry(pitch) Rx(roll)`` from it (pitch > 0 nose down, roll > 0 left side up)."""
+    r = euler_zyx(0.0, pitch, roll)  # trunk -> level; its transpose maps level -> trunk
+    p = (f.x, f.y, f.z)
+    x, y, z = (sum(r[i][k] * p[i] for i in range(3)) for k in range(3))
+    rf = euler_zyx(f.yaw, f.pitch, f.roll)
+    m = [[sum(r[i][j] * rf[i][k] for i in range(3)) for k in range(3)] for j in range(3)]
+    return FootTarget(
+        x,
+        y,
+        z,
+        yaw=math.atan2(m[1][0], m[0][0]),
+        pitch=-math.asin(max(-1.0, min(1.0, m[2][0]))),
+        roll=math.atan2(m[2][1], m[2][2]),
+    )
 
 
 def _lerp(a: FootTarget, b: FootTarget, s: float) -> FootTarget:

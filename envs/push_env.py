@@ -29,7 +29,14 @@ from pushbench.envs.domain_randomization import DomainRandomizer, LatencyBuffer
 from pushbench.envs.falls import FallCriteria, add_ground_contact_sensors
 from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
 from pushbench.envs.imu import ImuModel, ImuParams, MujocoImuReader, attitude_from_site
-from pushbench.envs.motion_config import CONTROL_DT, KickConfig, LungeConfig, WalkConfig
+from pushbench.envs.motion_config import (
+    CONTROL_DT,
+    STEP_EXECUTORS,
+    CaptureStepConfig,
+    KickConfig,
+    LungeConfig,
+    WalkConfig,
+)
 from pushbench.envs.motion_engine import KICK_LEGS, MOTIONS
 from pushbench.envs.reference_filters import AccelerometerEstimator, FloatKalmanFilter
 from pushbench.envs.robot_spec import RobotSpec
@@ -60,7 +67,7 @@ class PushRecoveryEnv(gym.Env):
 
     | action_mode | shape | index | meaning | range | unit after scaling |
     |---|---|---|---|---|---|
-    | step | (3,) | 0 | trigger: > 0 starts a lunge, or re-aims its foot in flight | [-1, 1] | - |
+    | step | (3,) | 0 | trigger: > 0 requests a recovery step (send it every period) | [-1, 1] | - |
     | step | (3,) | 1 | step offset forward (x, heading frame) / max_step_offset | [-1, 1] | m |
     | step | (3,) | 2 | step offset left (y, heading frame) / max_step_offset | [-1, 1] | m |
     | joint_residual | (20,) | 0-19 | actuator target offset / residual_scale | [-1, 1] | rad |
@@ -68,15 +75,18 @@ class PushRecoveryEnv(gym.Env):
     In ``joint_residual`` mode the offset target goes to the servo, which (like a real one)
     holds it within its joint range: MuJoCo clamps ``ctrl`` to ``ctrlrange``.
 
-    In ``step`` mode the stepping leg is the one on the side of the lateral offset (more than
-    1 cm); for a purely sagittal step it is the leg now swinging when walking, else the right
-    one (as in the paper's Fig. 5; ``MotionEngine.choose_lunge_leg``). The lunge runs in the
-    motion engine. From standing or a kick: weight shift, lift, move, place through the leg
-    IK, hold, step back, resume the motion. While walking the gait already lifts one leg after
-    the other, so the lunge is built into it: for ``LungeConfig.walk_window`` the gait's
-    footfalls land the offset further (a velocity burst of offset / half a stance phase),
-    then the walk goes on at its command (``pushbench bench-lunge`` measures what the
-    executor can do with a perfectly timed trigger).
+    In ``step`` mode the motion engine carries the request out, as ``step_executor`` says:
+    ``"capture"`` (default, ``CaptureStepConfig``) or ``"lunge"`` (the paper's literal
+    one-shot lunge, ``LungeConfig``). Capture steps are the gait's own swing steps: they land the offset from where the gait
+    puts them, and the stance foot sweeps it too, for as long as requests come (the recovery
+    ends ``release_time`` after the last one); from standing or a kick the stepping starts at
+    once with the leg on the offset's side. The lunge, from standing or a kick, shifts the
+    weight, lifts, moves and places the foot, holds, steps back and resumes the motion; while
+    walking it is a velocity burst of ``walk_window``; a request while its foot is in the air
+    re-aims it.
+
+    ``pushbench bench-lunge --executor ...`` measures what either executor can do with a
+    perfectly timed trigger.
 
     ## Observation space
 
@@ -90,7 +100,7 @@ class PushRecoveryEnv(gym.Env):
     | minimal | pitch_rate | 1 | filtered pitch rate | rad/s |
     | minimal | gait_phase | 2 | sin and cos of 2π·phase (0 when not walking) | - |
     | minimal | command | 3 | walking command (vx, vy, yaw rate) being followed | m/s, rad/s |
-    | minimal | lunge_active | 1 | 1 while a lunge (step mode or reflex) runs, else 0 | - |
+    | minimal | lunge_active | 1 | 1 while a recovery step or lunge runs, else 0 | - |
     | proprio | joint_pos | 20 | actuated joint angles (spec order) | rad |
     | proprio | joint_vel | 20 | actuated joint velocities | rad/s |
 
@@ -147,6 +157,8 @@ class PushRecoveryEnv(gym.Env):
     | walk_config | None | WalkConfig of the walk (None: defaults) |
     | kick_config | None | KickConfig of the kick (None: defaults) |
     | lunge_config | None | LungeConfig of the lunge executor (None: defaults) |
+    | step_executor | "capture" | "capture" (capture steps) or "lunge" (the paper's lunge) |
+    | capture_config | None | CaptureStepConfig of the capture-step executor (None: defaults) |
 
     ## Version history
 
@@ -187,12 +199,15 @@ class PushRecoveryEnv(gym.Env):
         walk_config: WalkConfig | None = None,
         kick_config: KickConfig | None = None,
         lunge_config: LungeConfig | None = None,
+        step_executor: str = "capture",
+        capture_config: CaptureStepConfig | None = None,
     ) -> None:
         _choice("motion", motion, MOTIONS)
         _choice("kick_leg", kick_leg, KICK_LEGS)
         _choice("imu_filter", imu_filter, IMU_FILTERS)
         _choice("obs_mode", obs_mode, OBS_MODES)
         _choice("action_mode", action_mode, ACTION_MODES)
+        _choice("step_executor", step_executor, STEP_EXECUTORS)
         if render_mode is not None:
             _choice("render_mode", render_mode, RENDER_MODES)
         for name, value, low in (
@@ -246,6 +261,8 @@ class PushRecoveryEnv(gym.Env):
             falls=fall_criteria,
             lunge=lunge_config,
             model=model,
+            capture=capture_config,
+            step_executor=step_executor,
         )
         self.model, self.data = self.sim.model, self.sim.data
         self._nu = self.model.nu
@@ -287,6 +304,11 @@ class PushRecoveryEnv(gym.Env):
     def max_step_offset(self) -> float:
         """m of step offset at action +-1 (``step`` mode)."""
         return self._max_step_offset
+
+    @property
+    def step_executor(self) -> str:
+        """How a step request is carried out: ``"capture"`` or the paper's ``"lunge"``."""
+        return self.sim.engine.step_executor
 
     @property
     def residual_scale(self) -> float:
@@ -346,11 +368,8 @@ class PushRecoveryEnv(gym.Env):
         engine = self.sim.engine
         engine.attitude_estimate = self._attitude  # the onboard filter's, never ground truth
         if self._action_mode == "step" and action[0] > 0.0:
-            dx, dy = action[1] * self._max_step_offset, action[2] * self._max_step_offset
-            if engine.can_lunge:
-                engine.start_lunge(engine.choose_lunge_leg(dy), dx, dy)
-            elif engine.motion == "lunge":
-                engine.retarget_lunge(dx, dy)
+            m = self._max_step_offset
+            engine.request_step(action[1] * m, action[2] * m)
         self.disturbances.apply(self.data.time, engine.phase if engine.motion == "walk" else None)
         ctrl = engine.step()
         if self._action_mode == "joint_residual":
@@ -451,7 +470,7 @@ class PushRecoveryEnv(gym.Env):
         else:
             gait = [0.0, 0.0]
         values = [angle[0], angle[1], rate[0], rate[1], *gait, *engine.command]
-        values.append(1.0 if engine.motion == "lunge" else 0.0)
+        values.append(1.0 if engine.stepping else 0.0)
         if self._obs_mode == "minimal":
             return np.array(values, dtype=np.float32)
         return np.concatenate(
@@ -490,7 +509,7 @@ class PushRecoveryEnv(gym.Env):
             "fall_time": self._fall_time if self._fallen else None,
             "fall_cause": self._fall_cause if self._fallen else None,
             "physics_diverged": diverged,
-            "motion": self.sim.engine.motion,
+            "motion": "lunge" if self.sim.engine.stepping else self.sim.engine.motion,
             "ik_clamped_steps": self.sim.engine.ik_clamped_steps,
             "gait_phase": self.sim.engine.phase,
             "time": float(self.data.time),

@@ -12,7 +12,13 @@ import mujoco
 import numpy as np
 
 from pushbench.envs.falls import FallCriteria, FallDetector
-from pushbench.envs.motion_config import CONTROL_DT, KickConfig, LungeConfig, WalkConfig
+from pushbench.envs.motion_config import (
+    CONTROL_DT,
+    CaptureStepConfig,
+    KickConfig,
+    LungeConfig,
+    WalkConfig,
+)
 from pushbench.envs.motion_engine import MotionEngine
 from pushbench.envs.robot_spec import RobotSpec, heading
 from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
@@ -43,6 +49,8 @@ class HumanoidSim:
         control_dt: float = CONTROL_DT,
         lunge: LungeConfig | None = None,
         model: mujoco.MjModel | None = None,
+        capture: CaptureStepConfig | None = None,
+        step_executor: str = "capture",
     ) -> None:
         """``model`` overrides the spec's scene (e.g. one with a projectile added); it must
         still hold everything the spec names."""
@@ -50,7 +58,14 @@ class HumanoidSim:
         self.model = spec.load_model() if model is None else model
         self.data = mujoco.MjData(self.model)
         self.engine = MotionEngine(
-            self.model, spec, walk=walk, kick=kick, dt=control_dt, lunge=lunge
+            self.model,
+            spec,
+            walk=walk,
+            kick=kick,
+            dt=control_dt,
+            lunge=lunge,
+            capture=capture,
+            step_executor=step_executor,
         )
         self.fall_detector = FallDetector(self.model, spec, falls)
         self.n_substeps = self.engine.n_substeps

@@ -1,12 +1,13 @@
-"""What the lunge executor can do when the trigger is perfect: an oracle benchmark.
+"""What the step executor can do when the trigger is perfect: an oracle benchmark.
 
-Run: ``python -m pushbench.scripts.bench_lunge [--motion walk] [--delay 0.1] [--gain 0.03]
-[--impulses 0.75 1 1.25 1.5 2] [--workers 2]``.
+Run: ``python -m pushbench.scripts.bench_lunge [--motion walk] [--executor capture|lunge]
+[--delay 0.1] [--gain 0.03] [--impulses 0.75 1 1.25 1.5 2] [--workers 2]``.
 
 The detector is taken out of the loop: the step request is sent ``--delay`` s after the push
 starts (the median alarm latency of the paper's classifier after a push is about 0.1 s), in
 the push's direction, ``--gain`` m per N·s of the push's impulse long (the impulse is known
-to the oracle, capped by the executor's ``max_offset``). One push of 0.1 s, 8 cm above the
+to the oracle, capped by the executor's ``max_offset``), once (the capture-step executor then
+recovers for its ``release_time``; the lunge runs its course). One push of 0.1 s, 8 cm above the
 trunk origin, at 2.0 s, from 8 directions, seed 0, 5 s episodes. It prints, per impulse, the
 episodes survived of the 8 directions without a step and with the oracle step: the headroom
 a detector or a learned policy in ``action_mode="step"`` could reach through the executor.
@@ -45,15 +46,15 @@ class _OracleStep:
         return (self.action if fire else np.zeros_like(self.action)), state
 
 
-def _episode(job: tuple[str, float, float, float | None, float]) -> bool:
+def _episode(job: tuple[str, float, float, float | None, float, str]) -> bool:
     """One pushed episode, with the oracle step (``gain`` not None) or none; True: survived."""
     from pushbench.baselines.evaluation import push_spec, simulate
     from pushbench.baselines.policy_api import PolicyContext
 
-    motion, direction, impulse, gain, delay = job
+    motion, direction, impulse, gain, delay, executor = job
     spec = push_spec(
         "no-reflex", motion, direction, 0, impulse, PUSH_AT, PUSH_DURATION, PUSH_HEIGHT,
-        EPISODE_S, None, None, False, None,
+        EPISODE_S, None, None, False, {"step_executor": executor},
     )  # fmt: skip
     if gain is None:
         return bool(simulate(spec)["survived"])
@@ -73,6 +74,7 @@ def _episode(job: tuple[str, float, float, float | None, float]) -> bool:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="pushbench bench-lunge", description=__doc__)
     parser.add_argument("--motion", default="walk", choices=("stand", "walk", "kick"))
+    parser.add_argument("--executor", default="capture", choices=("capture", "lunge"))
     parser.add_argument("--delay", type=float, default=0.1, help="s after the push starts")
     parser.add_argument("--gain", type=float, default=0.03, help="m of step per N·s")
     parser.add_argument("--impulses", type=float, nargs="+", default=[0.75, 1.0, 1.25, 1.5, 2.0])
@@ -89,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--workers must be >= 1, got {args.workers}")
     t0 = time.perf_counter()
     jobs = [
-        (args.motion, d, i, g, args.delay)
+        (args.motion, d, i, g, args.delay, args.executor)
         for g in (None, args.gain)
         for i in args.impulses
         for d in DIRECTIONS
@@ -100,7 +102,8 @@ def main(argv: list[str] | None = None) -> int:
     half = len(args.impulses) * n
     print(
         f"{args.motion}: push at {PUSH_AT} s for {PUSH_DURATION} s from {n} directions; "
-        f"oracle step {args.delay} s after the push starts, {args.gain} m per N·s"
+        f"oracle step {args.delay} s after the push starts, {args.gain} m per N·s, "
+        f"executor {args.executor!r}"
     )
     print("| impulse (N·s) | survived, no step | survived, oracle step |")
     print("|---|---|---|")

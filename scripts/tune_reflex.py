@@ -1,13 +1,16 @@
-"""Tune the lunge reflex's trigger and step size on the training split only.
+"""Tune the reflex's trigger and step size on the training split only.
 
 Run: ``python -m pushbench.scripts.tune_reflex [--motion walk] [--episodes N]
-[--trigger-scales 0.6 0.8 0.9 1.0] [--step-gains 0.15 0.25 0.4] [--workers 2]``.
+[--executor capture|lunge] [--trigger-scales 0.9 1.0] [--step-gains 0.15 0.25]
+[--capture-triggers 0.05 0.06 0.08 inf] [--workers 2]``.
 
 The detector is fixed (tuned for detection by ``tune_classifier``); what is searched here is
 how the reflex uses it: ``trigger_scale`` (step when the detector's score exceeds it, below
-its alarm at 1) and ``step_gain`` (× the capture-point offset of the foot). Each candidate
-runs, in closed loop (``paper-reflex``, step mode), the episodes of one motion (walking by
-default: the gait-integrated lunge is where the step can act) of
+its alarm at 1), ``capture_trigger`` (also step when the capture-point estimate is that many
+m out; ``inf``: off) and ``step_gain`` (× the capture-point offset of the step). Each
+candidate runs, in closed loop (the paper classifier, step mode, the env's ``--executor``:
+the capture-step controller, or the paper's one-shot lunge), the episodes of one motion
+(walking by default) of
 
 * ``train-push-v0``: scored by the fraction of episodes survived, against ``no-reflex`` on
   the same episodes;
@@ -32,20 +35,23 @@ import numpy as np
 
 SUITE = "train-push-v0"
 UNDISTURBED = "train-undisturbed-v0"
-TRIGGER_SCALES = (0.6, 0.8, 0.9, 1.0)
-STEP_GAINS = (0.15, 0.25, 0.4)
+TRIGGER_SCALES = (0.9, 1.0)
+STEP_GAINS = (0.15, 0.25)
+CAPTURE_TRIGGERS = (0.05, 0.06, 0.08, math.inf)
 PLAIN = {"trigger_scale": 1.0, "step_gain": 1.0}  # the alarm and the full capture point
 
 
-def _episode(job: tuple[str, int, dict[str, float] | None]) -> tuple[bool, int]:
+def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, int]:
     """One training episode in closed loop: (survived, lunges). ``None``: no reflex."""
     from pushbench.baselines.evaluation import EpisodeSpec, simulate
     from pushbench.baselines.reflex import ReflexParams, ReflexPolicy
     from pushbench.envs.suites import load_suite
 
-    suite_name, index, params = job
+    suite_name, index, params, executor = job
     policy = "paper-reflex" if params is not None else "no-reflex"
-    spec = EpisodeSpec.from_suite(load_suite(suite_name), index, policy)
+    spec = EpisodeSpec.from_suite(
+        load_suite(suite_name), index, policy, env_kwargs={"step_executor": executor}
+    )
     if params is None:
         record = simulate(spec)
     else:
@@ -70,6 +76,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-lunges-per-min", type=float, default=0.2)
     parser.add_argument("--trigger-scales", type=float, nargs="+", default=list(TRIGGER_SCALES))
     parser.add_argument("--step-gains", type=float, nargs="+", default=list(STEP_GAINS))
+    parser.add_argument(
+        "--capture-triggers", type=float, nargs="+", default=list(CAPTURE_TRIGGERS),
+        help="m of capture-point excursion that also triggers a step (inf: off)",
+    )  # fmt: skip
+    parser.add_argument("--executor", default="capture", choices=("capture", "lunge"))
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     for name, values in (
@@ -79,6 +90,9 @@ def main(argv: list[str] | None = None) -> int:
         bad = [v for v in values if not (math.isfinite(v) and v > 0)]
         if bad:
             parser.error(f"{name} must all be > 0, got {bad}")
+    bad = [v for v in args.capture_triggers if not v > 0]
+    if bad:
+        parser.error(f"--capture-triggers must all be > 0 m (inf: off), got {bad}")
     if args.workers < 1:
         parser.error(f"--workers must be >= 1, got {args.workers}")
     if args.episodes is not None and args.episodes < 1:
@@ -90,19 +104,23 @@ def main(argv: list[str] | None = None) -> int:
     calm = _indices(UNDISTURBED, args.motion, args.episodes)
     calm_min = len(calm) * load_suite(UNDISTURBED).episode_duration_s / 60.0
     candidates: list[dict[str, float] | None] = [None, PLAIN] + [
-        {"trigger_scale": t, "step_gain": g}
-        for t, g in itertools.product(args.trigger_scales, args.step_gains)
+        {"trigger_scale": t, "step_gain": g, "capture_trigger": c}
+        for t, g, c in itertools.product(
+            args.trigger_scales, args.step_gains, args.capture_triggers
+        )
     ]
     print(
         f"{SUITE}: {len(pushed)} {args.motion} episodes; {UNDISTURBED}: {len(calm)} "
-        f"({calm_min:.1f} min); {len(candidates)} candidates"
+        f"({calm_min:.1f} min); {len(candidates)} candidates; executor {args.executor!r}"
     )
     results = []
     with ProcessPoolExecutor(args.workers) as pool:
         for params in candidates:
             t = time.perf_counter()
-            out = list(pool.map(_episode, [(SUITE, i, params) for i in pushed], chunksize=4))
-            quiet = list(pool.map(_episode, [(UNDISTURBED, i, params) for i in calm], chunksize=2))
+            jobs = [(SUITE, i, params, args.executor) for i in pushed]
+            out = list(pool.map(_episode, jobs, chunksize=4))
+            jobs = [(UNDISTURBED, i, params, args.executor) for i in calm]
+            quiet = list(pool.map(_episode, jobs, chunksize=2))
             survival = float(np.mean([ok for ok, _ in out]))
             falls = sum(not ok for ok, _ in quiet)
             per_min = sum(n for _, n in quiet) / calm_min

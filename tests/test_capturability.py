@@ -99,3 +99,20 @@ def test_model_bounds_read_the_robot() -> None:
         assert b["0"] < b["1"] < b["2"]
     # A step reaches about the leg's length scale, not millimetres and not a metre.
     assert all(0.05 < v < 0.25 for v in cap.reach_by_direction.values())
+
+
+def test_summary_reports_the_bound_beside_the_bisection() -> None:
+    """The keys the README and the polar rings read, and fractions that are what they say."""
+    from pushbench.baselines.evaluation import capturability_summary
+
+    bis = {f"{45 * k}": 1.0 + 0.1 * k for k in range(8)}
+    out = capturability_summary(bis)
+    bounds = out["capturability_bound_by_direction"]
+    assert set(bounds) == set(bis)
+    assert all(set(b) == {"0", "1", "2"} for b in bounds.values())
+    for d, f in out["max_impulse_bisection_fraction_of_one_step_by_direction"].items():
+        assert f == pytest.approx(bis[d] / bounds[d]["1"])
+    mean_bis = sum(bis.values()) / 8
+    mean_one = sum(b["1"] for b in bounds.values()) / 8
+    assert out["max_impulse_bisection_fraction_of_one_step"] == pytest.approx(mean_bis / mean_one)
+    assert 0.05 < out["capturability_step_time_s"] < 0.3

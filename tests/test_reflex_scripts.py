@@ -7,15 +7,20 @@ import pytest
 from pushbench.scripts import bench_lunge, tune_reflex
 
 
-def test_bench_lunge_prints_both_columns_for_each_impulse(capsys: pytest.CaptureFixture) -> None:
+@pytest.mark.parametrize("executor", ["capture", "lunge"])
+def test_bench_lunge_prints_both_columns_for_each_impulse(
+    executor: str, capsys: pytest.CaptureFixture
+) -> None:
     """If this fails the oracle benchmark does not run the executor or mislabels its table."""
-    assert bench_lunge.main(["--motion", "walk", "--impulses", "0.5", "--workers", "1"]) == 0
+    argv = ["--motion", "walk", "--impulses", "0.5", "--workers", "1", "--executor", executor]
+    assert bench_lunge.main(argv) == 0
     out = capsys.readouterr().out
+    assert f"executor {executor!r}" in out
     assert "| impulse (N·s) | survived, no step | survived, oracle step |" in out
     row = next(line for line in out.splitlines() if line.startswith("| 0.5 |"))
     plain, oracle = (int(cell.split("/")[0]) for cell in row.strip("|").split("|")[1:3])
     # A 0.5 N·s push is far below what the walking robot survives without any step, and the
-    # oracle's 1.5 cm walking lunge on top of it must not topple it either.
+    # oracle's 1.5 cm step on top of it must not topple it either.
     assert plain == 8
     assert oracle == 8
 
@@ -41,11 +46,13 @@ def test_tune_reflex_scores_every_candidate_against_no_reflex(capsys) -> None:
     admissible one; if this fails the tuning command behind ReflexParams' defaults cannot be
     rerun."""
     argv = ["--episodes", "1", "--trigger-scales", "0.6", "--step-gains", "0.25"]
+    argv += ["--capture-triggers", "0.06"]
     assert tune_reflex.main([*argv, "--workers", "1"]) == 0
     out = capsys.readouterr().out
     lines = [line.strip() for line in out.splitlines()]
     assert any(line.startswith("no-reflex: survival") for line in lines)
-    for params in (tune_reflex.PLAIN, {"trigger_scale": 0.6, "step_gain": 0.25}):
+    grid = {"trigger_scale": 0.6, "step_gain": 0.25, "capture_trigger": 0.06}
+    for params in (tune_reflex.PLAIN, grid):
         assert any(line.startswith(f"paper-reflex {params}: survival") for line in lines)
     assert all("lunges/min" in line for line in lines if line.startswith(("no-reflex", "paper")))
     best = next(line for line in lines if line.startswith("best: "))
@@ -59,6 +66,7 @@ def test_tune_reflex_rejects_bad_arguments(capsys) -> None:
         ["--max-lunges-per-min", "-1"],
         ["--trigger-scales", "0"],
         ["--step-gains", "nan"],
+        ["--capture-triggers", "0"],
     ):
         with pytest.raises(SystemExit):
             tune_reflex.main(argv)
