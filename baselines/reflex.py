@@ -47,6 +47,7 @@ class ReflexParams:
     trigger_scale: float = 1.0  # step when the detector's score exceeds this (1: its alarm)
     latency_s: float = 0.0  # s, capture point predicted this far ahead
     continue_offset: float = 0.02  # m, keep requesting while stepping and ξ is this far out
+    tilt_source: str = "filter"  # "filter": angle - its running mean; "gyro": leaky ∫rate
     capture_trigger: float = math.inf  # m, also step when the capture point is this far out
 
     def __post_init__(self) -> None:
@@ -54,6 +55,10 @@ class ReflexParams:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"ReflexParams.{name} must be > 0, got {v!r}")
+        if self.tilt_source not in ("filter", "gyro"):
+            raise ValueError(
+                f"ReflexParams.tilt_source must be 'filter' or 'gyro', got {self.tilt_source!r}"
+            )
         if not (self.capture_trigger > 0):
             raise ValueError(
                 f"ReflexParams.capture_trigger must be > 0 m, got {self.capture_trigger!r}"
@@ -132,6 +137,7 @@ class ReflexPolicy:
     def reset(self) -> None:
         self.detector.reset()
         self._neutral = [0.0, 0.0]
+        self._gyro_tilt = [0.0, 0.0]
         self._started = False
         self.detection: DetectorOutput | None = None
         self.last_step: tuple[float, float] | None = None
@@ -149,8 +155,12 @@ class ReflexPolicy:
         # Pitch > 0 is nose down (falling forward: step +x); roll > 0 lifts the left side
         # (falling right: step -y). The capture point runs away as e^(w0 t) ahead.
         k = h * math.exp(w0 * p.latency_s)
-        xi_x = k * ((pitch - self._neutral[1]) + pitch_rate / w0)
-        xi_y = -k * ((roll - self._neutral[0]) + roll_rate / w0)
+        if p.tilt_source == "gyro":
+            d_roll, d_pitch = self._gyro_tilt
+        else:
+            d_roll, d_pitch = roll - self._neutral[0], pitch - self._neutral[1]
+        xi_x = k * (d_pitch + pitch_rate / w0)
+        xi_y = -k * (d_roll + roll_rate / w0)
         self.capture_offset = math.hypot(xi_x, xi_y)  # m, the capture point's excursion
         dx, dy = p.step_gain * xi_x, p.step_gain * xi_y
         norm = math.hypot(dx, dy)
@@ -176,11 +186,16 @@ class ReflexPolicy:
         if self._residual is None:
             lunging = float(obs[s["lunge_active"]][0]) > 0.5
         else:  # the env's own engine never lunges in this mode: the reflex's copy does
-            lunging = self._residual.actual.motion == "lunge"
+            lunging = self._residual.actual.stepping
+        dt = self.context.control_dt
+        leak = dt / self.params.neutral_time_constant
+        g = self._gyro_tilt  # the filtered rates integrated, leaking to 0: no angle lag
+        g[0] += roll_rate * dt - leak * g[0]
+        g[1] += pitch_rate * dt - leak * g[1]
         if not self._started:
             self._neutral, self._started = [roll, pitch], True
         else:
-            a = self.context.control_dt / self.params.neutral_time_constant
+            a = leak
             if not lunging:
                 self._neutral = [
                     n + a * (v - n) for n, v in zip(self._neutral, (roll, pitch), strict=True)

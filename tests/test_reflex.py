@@ -139,3 +139,43 @@ def test_joint_residual_mode_reproduces_the_step_mode_lunge() -> None:
     assert worst < 1e-3, worst
     # Where the stepping (right) foot is at the end of the swing, in the world.
     assert np.linalg.norm(a[start + 20]["right_sole"] - b[start + 20]["right_sole"]) < 0.015
+
+
+def test_paper_lunge_runs_the_paper_executor_and_paper_reflex_the_capture_steps() -> None:
+    """The literal reading and the capture-step reading side by side: if this fails the two
+    policy names run the same executor and the benchmark compares nothing."""
+    from pushbench.baselines.evaluation import make_env, push_spec
+    from pushbench.baselines.policies import policy_env_kwargs
+    from pushbench.baselines.reflex import PAPER_LUNGE_PARAMS
+
+    for name, executor in (("paper-lunge", "lunge"), ("paper-reflex", "capture")):
+        spec = push_spec(name, "stand", 0.0, 0, 0.0, 1.0, 0.1, 0.08, 2.0, None, None, False, {})
+        env = make_env(spec)
+        assert env.unwrapped.step_executor == executor
+        policy = make_policy(name, PolicyContext.from_env(env))
+        if name == "paper-lunge":
+            assert policy.params == PAPER_LUNGE_PARAMS
+        env.close()
+    with pytest.raises(ValueError, match="step_executor"):
+        policy_env_kwargs("paper-lunge", {"step_executor": "capture"})
+    env = gym.make("pushbench/Stand-v0", disturbances="none")  # capture steps
+    with pytest.raises(ValueError, match="paper-lunge"):
+        make_policy("paper-lunge", PolicyContext.from_env(env))
+
+
+def test_gyro_tilt_follows_the_integrated_rate_and_leaks() -> None:
+    """``tilt_source="gyro"``: the tilt is the filtered rate integrated with a leak of
+    ``neutral_time_constant``, so a held rate gives rate·τ·(1 − e^(−t/τ)), not the lagging
+    filtered angle."""
+    ctx = PolicyContext(
+        {"roll": 1, "pitch": 1, "roll_rate": 1, "pitch_rate": 1, "lunge_active": 1}, "step", (3,)
+    )
+    p = ReflexParams(tilt_source="gyro", neutral_time_constant=0.5)
+    policy = ReflexPolicy(ctx, RateDetector(100.0), p)
+    obs = np.array([0.3, 0.3, 0.0, 0.4, 0.0], dtype=np.float32)  # the angle is ignored
+    for _ in range(100):
+        policy.predict(obs)
+    tau, t = 0.5, 1.0
+    expected = 0.4 * tau * (1.0 - math.exp(-t / tau))
+    assert policy._gyro_tilt[1] == pytest.approx(expected, rel=0.02)
+    assert policy._gyro_tilt[0] == pytest.approx(0.0)
