@@ -77,13 +77,13 @@ class PushRecoveryEnv(gym.Env):
 
     In ``step`` mode the motion engine carries the request out, as ``step_executor`` says:
     ``"capture"`` (default, ``CaptureStepConfig``) or ``"lunge"`` (the paper's literal
-    one-shot lunge, ``LungeConfig``). Capture steps are the gait's own swing steps: they land the offset from where the gait
-    puts them, and the stance foot sweeps it too, for as long as requests come (the recovery
-    ends ``release_time`` after the last one); from standing or a kick the stepping starts at
-    once with the leg on the offset's side. The lunge, from standing or a kick, shifts the
-    weight, lifts, moves and places the foot, holds, steps back and resumes the motion; while
-    walking it is a velocity burst of ``walk_window``; a request while its foot is in the air
-    re-aims it.
+    one-shot lunge, ``LungeConfig``). Capture steps are the gait's own swing steps: they
+    land the offset from where the gait puts them, and the stance foot sweeps it too, for as
+    long as requests come (the recovery ends ``release_time`` after the last one); from
+    standing or a kick the stepping starts at once with the leg on the offset's side. The
+    lunge, from standing or a kick, shifts the weight, lifts, moves and places the foot,
+    holds, steps back and resumes the motion; while walking it is a velocity burst of
+    ``walk_window``; a request while its foot is in the air re-aims it.
 
     ``pushbench bench-lunge --executor ...`` measures what either executor can do with a
     perfectly timed trigger.
