@@ -1,6 +1,6 @@
 """The benchmark runner: a policy over a suite, one JSON line per episode, then a summary.
 
-Protocol (DESIGN.md, "The benchmark protocol"): every suite episode is
+Protocol: every suite episode is
 ``gym.make("pushbench/<Motion>-v0", command=…, kick_leg=…, disturbances=<the episode's
 events>, max_episode_steps=round(duration / 10 ms))`` then ``reset(seed=episode.seed)`` and the
 policy stepped to the end. Two tracks:
@@ -15,7 +15,12 @@ fsync), so an interrupted run loses at most the episodes in flight; re-running w
 ``out`` resumes (episodes already there are skipped) and refuses a folder that holds another
 suite, policy, track or env configuration. Episodes are seeded and independent, so the
 records do not depend on the worker count or the order episodes finish in; the summary sorts
-them by suite index. Metric definitions live in :mod:`pushbench.envs.metrics`.
+them by suite index. Metric definitions live in :mod:`pushbench.envs.metrics` (and the
+README); the 95 % intervals and paired comparisons in :mod:`pushbench.baselines.confidence`.
+
+Ctrl-C (``KeyboardInterrupt``) stops the run cleanly: workers ignore SIGINT, the episodes
+already saved stay saved, and :class:`EvaluationInterrupted` says how many; rerunning the
+same call resumes.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import json
 import math
 import multiprocessing
 import os
+import signal
 import statistics
 import time
 from collections import Counter
@@ -38,7 +44,8 @@ import gymnasium as gym
 import numpy as np
 
 import pushbench
-from pushbench.baselines.policies import make_policy
+from pushbench.baselines import confidence
+from pushbench.baselines.policies import checkpoint_env_kwargs, make_policy
 from pushbench.baselines.policy_api import PolicyContext
 from pushbench.envs import metrics
 from pushbench.envs.disturbance_events import Push, event_from_dict, event_to_dict
@@ -54,7 +61,18 @@ TRACKS: tuple[str, ...] = ("recovery", "detection")
 EPISODES_FILE = "episodes.jsonl"
 BISECTION_FILE = "bisection.jsonl"
 BISECT_DIRECTIONS: tuple[float, ...] = tuple(45.0 * k for k in range(8))
+BISECT_SAMPLES = 4
+"""Bisections per direction (gait phases k / n while walking, each with its own seed)."""
+BISECT_REL_TOL = 0.02
+"""Bisection resolution: it stops once the bracket is within this fraction of the value."""
+BISECT_ABS_TOL = 0.01
+"""N·s: the bracket width at which a bisection stops when nothing is survived (value 0)."""
+RECORD_VERSION = 2
+"""What an episode or bisection record means. 2: records carry ``lunge_onsets``; a
+bisection record is one (direction, gait phase, seed) sample bisected to a relative
+resolution. A folder of another version is refused, not mixed."""
 IDENTITY_KEYS: tuple[str, ...] = (
+    "record_version",
     "suite",
     "suite_hash",
     "policy",
@@ -218,7 +236,8 @@ def simulate(
         trace = _ScoreTrace()
         state: Any = None
         t_obs = _t(info["time"])
-        effort, lunges, lunging, steps = 0.0, 0, False, 0
+        effort, lunging, steps = 0.0, False, 0
+        lunge_onsets: list[float] = []
         first = True
         while True:
             action, state = policy.predict(
@@ -234,7 +253,8 @@ def simulate(
             if math.isfinite(power):  # a diverged step has NaN forces; it is flagged anyway
                 effort += power * dt
             now_lunging = info["motion"] == "lunge"
-            lunges += now_lunging and not lunging
+            if now_lunging and not lunging:
+                lunge_onsets.append(_t(info["time"]))
             lunging = now_lunging
             t_obs = _t(info["time"])
             if terminated or truncated:
@@ -272,7 +292,8 @@ def simulate(
         "peak_score": trace.peak if trace.seen and math.isfinite(trace.peak) else None,
         "peak_score_time": trace.peak_time if trace.seen else None,
         "excursions": trace.excursions,
-        "lunges": int(lunges),
+        "lunges": len(lunge_onsets),
+        "lunge_onsets": lunge_onsets,
         "resumed_motion": _resumed(
             spec.motion, spec.command, info["motion"], not fell and not diverged
         ),
@@ -320,8 +341,12 @@ def push_spec(
     kick_leg: str | None,
     detection: bool,
     env_kwargs: Mapping[str, Any] | None,
+    push_phase: float | None = None,
 ) -> EpisodeSpec:
-    """One episode with a single push of ``impulse`` N·s (none at 0): the bisection's trial."""
+    """One episode with a single push of ``impulse`` N·s (none at 0): the bisection's trial.
+
+    The push starts at ``push_at`` s or, with ``push_phase``, at the first crossing of that
+    gait phase after ``push_at`` (walking), as the suites' pushes do."""
     events: tuple[dict[str, Any], ...] = ()
     if impulse > 0.0:
         push = Push(
@@ -329,6 +354,7 @@ def push_spec(
             duration=duration,
             direction_deg=direction_deg,
             start_time=push_at,
+            start_phase=push_phase,
             height=height,
         )
         events = (event_to_dict(push),)
@@ -354,8 +380,11 @@ def bisect_impulse(
     seed: int,
     lo: float = 0.0,
     hi: float = 8.0,
-    iters: int = 6,
+    rel_tol: float = BISECT_REL_TOL,
+    abs_tol: float = BISECT_ABS_TOL,
+    max_halvings: int = 30,
     push_at: float = 2.0,
+    push_phase: float | None = None,
     duration: float = 0.1,
     height: float = 0.08,
     episode_duration_s: float = 5.0,
@@ -367,8 +396,12 @@ def bisect_impulse(
     """:func:`largest_survivable_impulse` plus its trials ``[(impulse, survived)]``."""
     if not (0.0 <= lo < hi and math.isfinite(hi)):
         raise ValueError(f"bisection needs 0 <= lo < hi (finite), got lo={lo!r}, hi={hi!r}")
-    if not (isinstance(iters, int) and iters >= 1):
-        raise ValueError(f"iters must be an int >= 1, got {iters!r}")
+    if not (math.isfinite(rel_tol) and 0.0 < rel_tol < 1.0):
+        raise ValueError(f"rel_tol must be in (0, 1), got {rel_tol!r}")
+    if not (math.isfinite(abs_tol) and abs_tol > 0.0):
+        raise ValueError(f"abs_tol must be a finite number > 0 N·s, got {abs_tol!r}")
+    if not (isinstance(max_halvings, int) and max_halvings >= 1):
+        raise ValueError(f"max_halvings must be an int >= 1, got {max_halvings!r}")
     if not push_at + duration < episode_duration_s:
         raise ValueError(
             f"the push ({push_at} s + {duration} s) must end before the episode "
@@ -379,7 +412,7 @@ def bisect_impulse(
     def ok(impulse: float) -> bool:
         spec = push_spec(
             policy, motion, direction_deg, seed, impulse, push_at, duration, height,
-            episode_duration_s, command, kick_leg, detection, env_kwargs,
+            episode_duration_s, command, kick_leg, detection, env_kwargs, push_phase,
         )  # fmt: skip
         alive = bool(simulate(spec)["survived"])
         trials.append((impulse, alive))
@@ -387,7 +420,9 @@ def bisect_impulse(
 
     if ok(hi):
         return hi, trials
-    for _ in range(iters):
+    for _ in range(max_halvings):
+        if hi - lo <= max(rel_tol * lo, abs_tol):
+            break
         mid = 0.5 * (lo + hi)
         if ok(mid):
             lo = mid
@@ -400,35 +435,37 @@ def largest_survivable_impulse(*args: Any, **kwargs: Any) -> float:
     """Largest push impulse (N·s) in ``direction_deg`` the policy survives, by bisection
     (the arguments of :func:`bisect_impulse`, without its trial list).
 
-    One seed, one push of ``duration`` s at ``push_at`` s, ``height`` m above the trunk
-    origin. ``hi`` is tried first (returned if survived); then ``iters`` halvings of
-    ``[lo, hi]``, assuming ``lo`` survives (``lo=0`` is no push at all), so the answer is
-    within ``(hi - lo) / 2**iters`` of the threshold. Survival need not be monotone in the
-    impulse (a bigger push can land a lucky step): bisection finds *a* crossing, which is
+    One seed, one push of ``duration`` s at ``push_at`` s (or the first crossing of gait
+    phase ``push_phase`` after it), ``height`` m above the trunk origin. ``hi`` is tried
+    first (returned if survived); then ``[lo, hi]`` is halved, assuming ``lo`` survives
+    (``lo=0`` is no push at all), until the failed ``hi`` is within ``rel_tol`` of the
+    survived ``lo`` (``abs_tol`` N·s while nothing is survived), at most ``max_halvings``
+    times: the answer is within ``rel_tol`` of *a* threshold. Survival need not be monotone in
+    the impulse (a bigger push can land a lucky step): bisection finds *a* crossing, which is
     why the grid metric :func:`~pushbench.envs.metrics.max_impulse_by_direction` is kept
-    alongside it.
+    alongside it, and why the runner bisects several gait phases and seeds per direction.
     """
     return bisect_impulse(*args, **kwargs)[0]
 
 
 @dataclass(frozen=True)
 class BisectionTask:
-    """One direction's bisection (a pool job like an episode)."""
+    """One (direction, sample) bisection (a pool job like an episode)."""
 
     identity: Mapping[str, Any]
     config: Mapping[str, Any]
 
 
 def run_bisection(task: BisectionTask) -> dict[str, Any]:
-    """Top-level (spawn-safe) worker: one direction's bisection → its JSON record."""
+    """Top-level (spawn-safe) worker: one bisection → its JSON record."""
     t0 = time.perf_counter()
-    c = dict(task.config)  # bisection_configs' keys are bisect_impulse's arguments
+    c = {k: v for k, v in task.config.items() if k != "sample"}  # bisect_impulse's arguments
     value, trials = bisect_impulse(
         task.identity["policy"], **c, env_kwargs=task.identity["env_kwargs"]
     )
     return {
         **task.identity,
-        "config": c,
+        "config": dict(task.config),
         "max_impulse": value,
         "trials": [[imp, ok] for imp, ok in trials],
         "wall_time_s": time.perf_counter() - t0,
@@ -436,12 +473,21 @@ def run_bisection(task: BisectionTask) -> dict[str, Any]:
 
 
 def bisection_configs(
-    suite: Suite, lo: float = 0.0, hi: float = 8.0, iters: int = 6
+    suite: Suite,
+    lo: float = 0.0,
+    hi: float = 8.0,
+    samples: int = BISECT_SAMPLES,
+    rel_tol: float = BISECT_REL_TOL,
 ) -> list[dict[str, Any]]:
-    """The 8 directions' bisection settings, taken from the suite so they match its pushes:
-    its most common motion (and that motion's first command / kick leg), the median start,
-    duration and height of its pushes (2 s, 0.1 s, 8 cm without pushes), its episode length;
-    direction ``k`` uses seed ``k`` (fixed, so a rerun is the same experiment)."""
+    """The bisections' settings, ``samples`` per direction, taken from the suite so they match
+    its pushes: its most common motion (and that motion's first command / kick leg), the
+    median start, duration and height of its pushes (2 s, 0.1 s, 8 cm without pushes), its
+    episode length. Sample ``j`` of direction ``k`` has seed ``k * samples + j`` and, while
+    walking, pushes at the first crossing of gait phase ``j / samples`` after the start (the
+    stance foot differs between phases, so one phase alone would make a symmetric robot look
+    lopsided); the seeds and phases are fixed, so a rerun is the same experiment."""
+    if not (isinstance(samples, int) and samples >= 1):
+        raise ValueError(f"samples (bisections per direction) must be an int >= 1, got {samples!r}")
     motion = Counter(ep.motion for ep in suite).most_common(1)[0][0]
     first = next(ep for ep in suite if ep.motion == motion)
     pushes = [e for ep in suite for e in ep.disturbances if isinstance(e, Push)]
@@ -457,17 +503,61 @@ def bisection_configs(
             "command": list(first.command),
             "kick_leg": first.kick_leg,
             "direction_deg": d,
-            "seed": k,
+            "sample": j,
+            "seed": k * samples + j,
             "lo": float(lo),
             "hi": float(hi),
-            "iters": int(iters),
+            "rel_tol": float(rel_tol),
             "push_at": push_at,
+            "push_phase": round(j / samples, 6) if motion == "walk" else None,
             "duration": duration,
             "height": med([p.height for p in pushes], 0.08),
-            "episode_duration_s": max(suite.episode_duration_s, push_at + duration + 1.0),
+            # 1 s to fall after the push; a phase crossing waits up to a gait period (< 1 s)
+            "episode_duration_s": max(
+                suite.episode_duration_s, push_at + duration + (2.0 if motion == "walk" else 1.0)
+            ),
         }
         for k, d in enumerate(BISECT_DIRECTIONS)
+        for j in range(samples)
     ]
+
+
+def _bisection_key(config: Mapping[str, Any]) -> tuple[str, int]:
+    return metrics.direction_key(config["direction_deg"]), int(config["sample"])
+
+
+def bisection_values(
+    configs: Sequence[Mapping[str, Any]], done: Mapping[tuple[str, int], Mapping[str, Any]]
+) -> dict[str, Any]:
+    """The summary's bisection keys from the finished samples (configs in order)."""
+    samples: dict[str, list[float]] = {}
+    for c in configs:
+        d, j = _bisection_key(c)
+        samples.setdefault(d, []).append(float(done[(d, j)]["max_impulse"]))
+    per_dir = {d: float(np.mean(v)) for d, v in samples.items()}
+    shared = {
+        k: v
+        for k, v in configs[0].items()
+        if k not in ("direction_deg", "seed", "sample", "push_phase")
+    }
+    n = len(next(iter(samples.values())))
+    return {
+        "max_impulse_bisection_by_direction": per_dir,
+        "max_impulse_bisection_by_direction_ci95": {
+            d: confidence.mean_ci(v) for d, v in samples.items()
+        },
+        "max_impulse_bisection_samples": samples,
+        "max_impulse_bisection_mean": confidence.stratified_mean(samples),
+        "max_impulse_bisection_mean_ci95": confidence.stratified_mean_ci(samples),
+        "bisection": {
+            **shared,
+            "samples_per_direction": n,
+            "push_phases": [c["push_phase"] for c in configs[:n]],
+            "seeds": {
+                d: [c["seed"] for c in configs if _bisection_key(c)[0] == d] for d in samples
+            },
+        },
+    }
 
 
 # ----------------------------------------------------------------------------- results file
@@ -599,9 +689,39 @@ SCALAR_COLUMNS: tuple[tuple[str, str], ...] = (
     ("latency_median_s", "latency after push median (s)"),
     ("resume_rate", "resume rate"),
     ("lunges_per_episode", "lunges/episode"),
+    ("lunges_per_min_undisturbed", "lunges/min undisturbed"),
+    ("max_impulse_bisection_mean", "max impulse, bisection mean (N·s)"),
     ("mean_effort_per_s", "effort (N²m²)/s"),
     ("physics_diverged", "diverged"),
 )
+
+
+CI_KEYS: tuple[str, ...] = (
+    "survival_rate",
+    "tpr",
+    "false_alarms_per_min",
+    "lead_time_median_s",
+    "max_impulse_bisection_mean",
+)
+"""Headline figures that carry a ``<key>_ci95: [low, high]`` (None where undefined)."""
+
+
+def interval_values(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The 95 % intervals of the episode figures (:mod:`~pushbench.baselines.confidence`):
+    Wilson for survival and TPR, exact Poisson for the false-alarm count over the minutes
+    observed, the bootstrap for the median lead time."""
+    alive = sum(1 for r in records if metrics.survived(r))
+    hits, falls = metrics.detected_falls(records)
+    detecting = any(r.get("has_detector") for r in records)
+    alarms, seconds = metrics.false_alarm_count(records)
+    return {
+        "survival_rate_ci95": confidence.proportion_ci(alive, len(records)),
+        "tpr_ci95": confidence.proportion_ci(hits, falls) if detecting else None,
+        "false_alarms_per_min_ci95": (
+            confidence.poisson_rate_ci(alarms, seconds / 60.0) if detecting else None
+        ),
+        "lead_time_median_s_ci95": confidence.median_ci(metrics.lead_times(records)),
+    }
 
 
 def fmt_value(v: Any) -> str:
@@ -629,8 +749,11 @@ def summary_markdown(values: Mapping[str, Any]) -> str:
     lines = [f"# {values.get('policy')} on {values.get('suite')} ({values.get('track')} track)", ""]
     if not values.get("complete", True):
         lines += [f"**Incomplete**: {values['episodes']} of {values['episodes_requested']}.", ""]
-    lines += ["| metric | value |", "|---|---|"]
-    lines += [f"| {label} | {fmt_value(values.get(k))} |" for k, label in SCALAR_COLUMNS[3:]]
+    lines += ["| metric | value | 95 % interval |", "|---|---|---|"]
+    for k, label in SCALAR_COLUMNS[3:]:
+        ci = values.get(f"{k}_ci95")
+        ci_text = "–" if ci is None else f"[{fmt_value(ci[0])}, {fmt_value(ci[1])}]"
+        lines.append(f"| {label} | {fmt_value(values.get(k))} | {ci_text} |")
     grid = values.get("max_impulse_by_direction") or {}
     bis = values.get("max_impulse_bisection_by_direction") or {}
     dirs = sorted(set(grid) | set(bis), key=float)
@@ -640,7 +763,15 @@ def summary_markdown(values: Mapping[str, Any]) -> str:
         if grid:
             lines.append("| grid | " + " | ".join(fmt_value(grid.get(d)) for d in dirs) + " |")
         if bis:
-            lines.append("| bisection | " + " | ".join(fmt_value(bis.get(d)) for d in dirs) + " |")
+            lines.append(
+                "| bisection (mean) | " + " | ".join(fmt_value(bis.get(d)) for d in dirs) + " |"
+            )
+        samples = values.get("max_impulse_bisection_samples") or {}
+        phases = (values.get("bisection") or {}).get("push_phases") or []
+        for j in range(max((len(v) for v in samples.values()), default=0)):
+            name = f"phase {phases[j]:g}" if j < len(phases) and phases[j] is not None else j
+            cells_j = [samples[d][j] if d in samples else None for d in dirs]
+            lines.append(f"| sample {name} | " + " | ".join(map(fmt_value, cells_j)) + " |")
     cells = values.get("survival_by_cell") or []
     if cells:
         imps = sorted({c["impulse"] for c in cells})
@@ -687,13 +818,20 @@ def _canonical_kwargs(env_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
         ) from None
 
 
+def _ignore_sigint() -> None:
+    """Pool initializer: Ctrl-C is the parent's to handle (it reaches the whole process
+    group); a worker that died of it would print a traceback per process."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _pool_map(
     jobs: Sequence[tuple[Callable[[Any], dict[str, Any]], Any]],
     workers: int,
     on_result: Callable[[int, dict[str, Any]], None],
 ) -> None:
     """Run ``fn(arg)`` jobs in-process (workers=1) or in a spawn pool, reporting each result
-    as it arrives; the first failure cancels what has not started and is re-raised."""
+    as it arrives; the first failure (or Ctrl-C) cancels what has not started and is
+    re-raised once the running jobs have finished (their results are dropped)."""
     if not jobs:
         return
     if workers == 1:
@@ -701,15 +839,54 @@ def _pool_map(
             on_result(i, fn(arg))
         return
     ctx = multiprocessing.get_context("spawn")  # fork after MuJoCo/torch init is unsafe
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+    with ProcessPoolExecutor(
+        max_workers=min(workers, len(jobs)), mp_context=ctx, initializer=_ignore_sigint
+    ) as pool:
         futures: dict[Future, int] = {pool.submit(fn, arg): i for i, (fn, arg) in enumerate(jobs)}
         try:
             for fut in as_completed(futures):
                 on_result(futures[fut], fut.result())
         except BaseException:
-            for fut in futures:
-                fut.cancel()
+            pool.shutdown(wait=False, cancel_futures=True)
             raise
+
+
+class EvaluationInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`evaluate`: what is saved stays saved; rerun to resume. A
+    ``KeyboardInterrupt``, so nothing that catches ``Exception`` swallows it."""
+
+    def __init__(self, saved: int, total: int, out: Path) -> None:
+        self.saved, self.total, self.out = saved, total, out
+        super().__init__(
+            f"interrupted: {saved} of {total} episodes saved in {out}; "
+            "rerun the same command to resume"
+        )
+
+
+def prepare_out(out: Path | str) -> Path:
+    """``out`` as a folder this process can write into, created if missing; otherwise a
+    ValueError naming the path and the reason (an existing file, no permission …)."""
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"cannot use {os.fspath(path)!r} as the output folder: it is a file")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        where = f" ({exc.filename})" if exc.filename and exc.filename != os.fspath(path) else ""
+        raise ValueError(
+            f"cannot create the output folder {os.fspath(path)!r}: {reason}{where}"
+        ) from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise ValueError(f"cannot write into the output folder {os.fspath(path)!r}: no permission")
+    return path
+
+
+def resolve_env_kwargs(policy: str, env_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The env kwargs a run uses: the checkpoint's training record (the ``.json`` beside an
+    SB3 ``.zip``, or the run's ``config.yml``) names the env it was trained in; explicit
+    ``env_kwargs`` override it key by key."""
+    return {**checkpoint_env_kwargs(policy), **dict(env_kwargs or {})}
 
 
 def evaluate(
@@ -723,14 +900,18 @@ def evaluate(
     env_kwargs: Mapping[str, Any] | None = None,
     bisect: bool = False,
     bisect_range: tuple[float, float] = (0.0, 8.0),
-    bisect_iters: int = 6,
+    bisect_samples: int = BISECT_SAMPLES,
+    bisect_rel_tol: float = BISECT_REL_TOL,
 ) -> Summary:
     """Evaluate ``policy`` on ``suite`` (name, file path or :class:`Suite`) into ``out``.
 
     ``episodes`` runs only the suite's first N episodes (file order); ``detection`` selects
     the detection track (zero actions to the env, detector still run); ``bisect`` adds the
-    8-direction bisection (recovery track only). Writes ``episodes.jsonl`` (resumable),
-    ``summary.json/.md/.csv`` and the plots; returns the :class:`Summary`.
+    8-direction bisection (recovery track only), ``bisect_samples`` gait phases / seeds per
+    direction, each to a resolution of ``bisect_rel_tol`` of its value. ``env_kwargs``
+    default to the checkpoint's training record (:func:`resolve_env_kwargs`). Writes
+    ``episodes.jsonl`` (resumable), ``summary.json/.md/.csv`` and the plots; returns the
+    :class:`Summary`. Ctrl-C raises :class:`EvaluationInterrupted` (nothing saved is lost).
     """
     if not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers must be an int >= 1, got {workers!r}")
@@ -738,10 +919,13 @@ def evaluate(
         raise ValueError(f"episodes must be an int >= 1 or None, got {episodes!r}")
     if bisect and detection:
         raise ValueError("bisection measures recovery; it cannot run on the detection track")
+    if not (math.isfinite(bisect_rel_tol) and 0.0 < bisect_rel_tol < 1.0):
+        raise ValueError(f"bisect_rel_tol must be in (0, 1), got {bisect_rel_tol!r}")
     suite_obj = suite if isinstance(suite, Suite) else load_suite(suite)
-    kwargs = _canonical_kwargs(env_kwargs)
+    kwargs = _canonical_kwargs(resolve_env_kwargs(policy, env_kwargs))
     track = "detection" if detection else "recovery"
     identity = {
+        "record_version": RECORD_VERSION,
         "suite": suite_obj.name,
         "suite_hash": content_hash(suite_obj),
         "policy": policy,
@@ -761,6 +945,11 @@ def evaluate(
         )
         for i, ep in selected
     ]
+    bis_configs = (
+        bisection_configs(suite_obj, *bisect_range, bisect_samples, bisect_rel_tol)
+        if bisect
+        else []
+    )
     # Fail fast (before any pool or file) on a policy that cannot be built for this env.
     probe = make_env(tasks[0].spec)
     try:
@@ -768,8 +957,7 @@ def evaluate(
     finally:
         probe.close()
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_out(out)
     ep_path = out / EPISODES_FILE
     existing = read_jsonl(ep_path)
     _check_identity(ep_path, existing, identity)
@@ -777,26 +965,32 @@ def evaluate(
     todo = [t for t in tasks if t.episode_id not in done]
 
     bis_path = out / BISECTION_FILE
-    bis_configs = bisection_configs(suite_obj, *bisect_range, bisect_iters) if bisect else []
-    bis_done: dict[float, dict[str, Any]] = {}
+    bis_done: dict[tuple[str, int], dict[str, Any]] = {}
     if bisect:
         old = read_jsonl(bis_path)
         _check_identity(bis_path, old, identity)
         for rec in old:
             if rec.get("config") in bis_configs:
-                bis_done[rec["config"]["direction_deg"]] = rec
-    bis_todo = [c for c in bis_configs if c["direction_deg"] not in bis_done]
+                bis_done[_bisection_key(rec["config"])] = rec
+    bis_todo = [c for c in bis_configs if _bisection_key(c) not in bis_done]
 
     jobs: list[tuple[Callable[[Any], dict[str, Any]], Any]] = [(run_episode, t) for t in todo]
     jobs += [(run_bisection, BisectionTask(identity, c)) for c in bis_todo]
     from tqdm import tqdm
 
+    wanted = {t.episode_id for t in tasks}
+    n_total = len(tasks) + len(bis_configs)
+
+    def n_saved() -> int:
+        return sum(1 for i in done if i in wanted) + len(bis_done)
+
+    what = f"{len(tasks)} episodes" + (f" + {len(bis_configs)} bisections" if bisect else "")
     bar = tqdm(
-        total=len(tasks) + len(bis_configs),
-        initial=len(tasks) - len(todo) + len(bis_configs) - len(bis_todo),
+        total=n_total,
+        initial=n_saved(),
         disable=not progress,
-        desc=f"{policy} on {suite_obj.name}",
-        unit="ep",
+        desc=f"{policy} on {suite_obj.name} ({what})",
+        unit="run",
     )
 
     def on_result(i: int, rec: dict[str, Any]) -> None:
@@ -805,31 +999,29 @@ def evaluate(
             done[rec["id"]] = rec
         else:
             _append(bis_path, rec)
-            bis_done[rec["config"]["direction_deg"]] = rec
+            bis_done[_bisection_key(rec["config"])] = rec
         bar.update(1)
 
     try:
         _pool_map(jobs, workers, on_result)
+    except KeyboardInterrupt:
+        bar.close()
+        raise EvaluationInterrupted(n_saved(), n_total, out) from None
     finally:
         bar.close()
 
-    wanted = {t.episode_id for t in tasks}
     records = sorted((r for r in done.values() if r["id"] in wanted), key=lambda r: r["index"])
     values: dict[str, Any] = {
         **identity,
-        "pushbench_version": pushbench.__version__,
         "episodes_requested": len(tasks),
         "complete": len(records) == len(tasks),
         **metrics.summarize(records),
+        **interval_values(records),
+        "max_impulse_bisection_mean": None,
+        "max_impulse_bisection_mean_ci95": None,
     }
     if bisect:
-        values["max_impulse_bisection_by_direction"] = {
-            metrics.direction_key(c["direction_deg"]): bis_done[c["direction_deg"]]["max_impulse"]
-            for c in bis_configs
-        }
-        shared = {k: v for k, v in bis_configs[0].items() if k not in ("direction_deg", "seed")}
-        seeds = {metrics.direction_key(c["direction_deg"]): c["seed"] for c in bis_configs}
-        values["bisection"] = {**shared, "seeds": seeds}
+        values.update(bisection_values(bis_configs, bis_done))
     write_summary_files(out, values)
     from pushbench.baselines.plots import plot_summary
 
@@ -843,15 +1035,19 @@ def strip_timing(record: Mapping[str, Any]) -> dict[str, Any]:
 
 
 __all__ = [
+    "CI_KEYS",
     "ENV_IDS",
     "TRACKS",
     "EpisodeSpec",
+    "EvaluationInterrupted",
     "Summary",
     "bisect_impulse",
     "evaluate",
     "largest_survivable_impulse",
     "make_env",
+    "prepare_out",
     "read_jsonl",
+    "resolve_env_kwargs",
     "simulate",
     "strip_timing",
     "summary_markdown",

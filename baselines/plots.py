@@ -7,7 +7,9 @@ Survival polar plot convention: the angle is the push direction in the robot's h
 frame (where the robot is pushed *towards*), 0° = forward at the **top**, counter-clockwise
 (90° = pushed to its left, on the left, as seen from above with the robot facing up); the
 radius is the largest survivable impulse in N·s. Each curve is closed (the last direction
-joins the first).
+joins the first); a shaded band is its 95 % interval where the run has one (bisection means
+over gait phases). Dashed ``rings`` are reference bounds drawn the same way (e.g. a
+capturability bound per direction, when a summary carries one).
 """
 
 from __future__ import annotations
@@ -47,22 +49,58 @@ def _curve(impulses: Mapping[str, float]) -> tuple[list[float], list[float]]:
     return theta + theta[:1], r + r[:1]
 
 
-def survival_polar(curves: Mapping[str, Mapping[str, float]], path: Path, title: str = "") -> Path:
-    """One closed curve per label: max survivable impulse (N·s) vs push direction (deg)."""
-    fig = plt.figure(figsize=(5.5, 5.5))
+RING_KEYS: tuple[str, ...] = ("capturability_bound_by_direction",)
+"""Summary keys of per-direction reference bounds (N·s) drawn as dashed rings when present."""
+
+
+def survival_polar(
+    curves: Mapping[str, Mapping[str, float]],
+    path: Path,
+    title: str = "",
+    bands: Mapping[str, Mapping[str, Sequence[float] | None]] | None = None,
+    rings: Mapping[str, Mapping[str, float]] | None = None,
+) -> Path:
+    """One closed curve per label: max survivable impulse (N·s) vs push direction (deg);
+    ``bands[label]`` (direction → [low, high]) shades its interval, ``rings`` are dashed
+    reference curves."""
+    fig = plt.figure(figsize=(6.0, 6.4))
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("N")  # 0° = forward, up
     ax.set_theta_direction(1)  # counter-clockwise: 90° = left
     for label, impulses in curves.items():
-        if impulses:
-            theta, r = _curve(impulses)
-            ax.plot(theta, r, marker="o", label=label)
-    ax.set_title(title or "max survivable impulse (N·s) by push direction", fontsize=10)
-    ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.15), fontsize=8)
-    fig.tight_layout()
+        if not impulses:
+            continue
+        theta, r = _curve(impulses)
+        (line,) = ax.plot(theta, r, marker="o", label=label)
+        band = (bands or {}).get(label) or {}
+        if band and all(band.get(d) for d in impulses):
+            lo, hi = (
+                _curve({d: band[d][0] for d in impulses})[1],
+                _curve({d: band[d][1] for d in impulses})[1],
+            )
+            ax.fill_between(theta, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
+    for label, bound in (rings or {}).items():
+        if bound:
+            theta, r = _curve(bound)
+            ax.plot(theta, r, linestyle="--", color="0.4", linewidth=1.0, label=label)
+    # radial tick labels between spokes, not on the 0° (forward) one where curves start
+    ax.set_rlabel_position(22.5)
+    ax.tick_params(axis="y", labelsize=7)
+    ax.text(math.radians(22.5), ax.get_rmax() * 1.12, "N·s", fontsize=8, ha="center", va="center")
+    ax.set_title(title or "max survivable impulse (N·s) by push direction", fontsize=9, pad=14)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), fontsize=8, ncol=1)
+    fig.text(
+        0.5, 0.005, "radius: max survivable impulse (N·s); angle: push direction, 0° = forward, "
+        "90° = left", ha="center", fontsize=7,
+    )  # fmt: skip
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def _polar_title(s: Mapping[str, Any], what: str) -> str:
+    return f"{s.get('suite')}, {s.get('track')} track: {what}"
 
 
 def roc_fa_key(points: Sequence[Mapping[str, Any]]) -> str | None:
@@ -93,12 +131,20 @@ def roc_plot(rocs: Mapping[str, Sequence[Mapping[str, Any]]], path: Path) -> Pat
         x, y, _scales = zip(*pts, strict=True)
         ax.plot(x, y, marker=".", label=label)
         for xi, yi, si in pts:
-            if si == 1.0:
-                ax.annotate("s=1", (xi, yi), fontsize=7)
+            if si == 1.0:  # offset inwards so the label stays inside the axes
+                ax.annotate(
+                    "s=1",
+                    (xi, yi),
+                    xytext=(6, -10 if yi > 0.5 else 6),
+                    textcoords="offset points",
+                    fontsize=7,
+                    annotation_clip=False,
+                )
     where = {"false_alarms_per_min": "undisturbed", "false_alarms_per_min_pre_push": "pre-push"}
     ax.set_xlabel("false alarms per minute (" + ", ".join(sorted(where[k] for k in sources)) + ")")
     ax.set_ylabel("true-positive rate (falls alarmed)")
-    ax.set_ylim(-0.02, 1.02)
+    ax.set_ylim(-0.02, 1.08)
+    ax.margins(x=0.08)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -126,13 +172,18 @@ def plot_summary(out: Path | str) -> list[Path]:
     out = Path(out)
     s = load_summary(out)
     written = []
-    curves = {}
+    curves, bands = {}, {}
     if s.get("max_impulse_by_direction"):
-        curves[f"{_label(s)} grid"] = s["max_impulse_by_direction"]
+        curves[f"{s.get('policy')} grid"] = s["max_impulse_by_direction"]
     if s.get("max_impulse_bisection_by_direction"):
-        curves[f"{_label(s)} bisection"] = s["max_impulse_bisection_by_direction"]
+        key = f"{s.get('policy')} bisection mean, 95 % CI"
+        curves[key] = s["max_impulse_bisection_by_direction"]
+        bands[key] = s.get("max_impulse_bisection_by_direction_ci95") or {}
     if curves:
-        written.append(survival_polar(curves, out / "survival_polar.png", s.get("suite", "")))
+        title = _polar_title(s, "max survivable impulse, grid and bisection")
+        written.append(
+            survival_polar(curves, out / "survival_polar.png", title, bands, _rings([s]))
+        )
     if roc_fa_key(s["roc"]) is not None:
         written.append(roc_plot({_label(s): s["roc"]}, out / "roc.png"))
     if s.get("lead_time_s"):
@@ -167,15 +218,40 @@ def compare(run_dirs: Sequence[Path | str], out: Path | str) -> dict[str, Path]:
     md.append("|---" * len(columns) + "|")
     md += ["| " + " | ".join(fmt_value(row.get(c)) for c in columns) + " |" for row in rows]
     (out / "comparison.md").write_text("\n".join(md) + "\n", encoding="utf-8")
-    curves = {}
+    curves, bands, kinds = {}, {}, set()
     for s in summaries:
-        imp = s.get("max_impulse_bisection_by_direction") or s.get("max_impulse_by_direction")
+        bis = s.get("max_impulse_bisection_by_direction")
+        imp = bis or s.get("max_impulse_by_direction")
         if imp:
+            kinds.add("bisection means with 95 % CI" if bis else "grid values")
             curves[_label(s)] = imp
+            bands[_label(s)] = (
+                (s.get("max_impulse_bisection_by_direction_ci95") or {}) if bis else {}
+            )
     files = {"csv": out / "comparison.csv", "md": out / "comparison.md"}
     if curves:
-        files["polar"] = survival_polar(curves, out / "comparison_polar.png", ", ".join(suites))
+        title = _polar_title(
+            {
+                "suite": ", ".join(suites),
+                "track": "/".join(sorted({str(s.get("track")) for s in summaries})),
+            },
+            "max survivable impulse (" + ", ".join(sorted(kinds)) + ")",
+        )
+        files["polar"] = survival_polar(
+            curves, out / "comparison_polar.png", title, bands, _rings(summaries)
+        )
     return files
+
+
+def _rings(summaries: Sequence[Mapping[str, Any]]) -> dict[str, Mapping[str, float]]:
+    """The reference bounds (:data:`RING_KEYS`) the summaries carry, one ring per key."""
+    rings = {}
+    for key in RING_KEYS:
+        for s in summaries:
+            if s.get(key):
+                rings[key.replace("_by_direction", "").replace("_", " ")] = s[key]
+                break
+    return rings
 
 
 __all__ = [

@@ -1,6 +1,6 @@
 """Policies by name: the one place that turns ``--policy NAME`` into a :class:`Policy`.
 
-Names are a public contract (DESIGN.md, "Public names"): ``no-reflex``, ``threshold``,
+Names are a public contract: ``no-reflex``, ``threshold``,
 ``paper-reflex``, and ``ppo:PATH`` / ``sac:PATH`` for Stable-Baselines3 checkpoints. Heavy or
 optional modules (the reflex, SB3 and torch) are imported only when their name is asked for,
 so ``pushbench evaluate --policy no-reflex`` never pays for torch and a machine without the
@@ -10,6 +10,7 @@ so ``pushbench evaluate --policy no-reflex`` never pays for torch and a machine 
 from __future__ import annotations
 
 import functools
+import json
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -17,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from pushbench.baselines.extras import install_hint
 from pushbench.baselines.policy_api import NoReflexPolicy, Policy, PolicyContext
 
 POLICY_NAMES: tuple[str, ...] = (
@@ -54,6 +56,54 @@ def _checkpoint(name: str, path: Path) -> Path:
         if candidate.is_file():
             return candidate
     raise ValueError(f"policy {name!r}: checkpoint file {str(path)!r} does not exist")
+
+
+def training_record(name: str) -> tuple[Path, dict[str, Any]] | None:
+    """The training record of an SB3 checkpoint policy: the ``.json`` beside the ``.zip``
+    (shipped checkpoints) or the run folder's ``config.yml`` (``pushbench train``); None for
+    other policies, a missing checkpoint or no record. A record that cannot be read is a
+    ValueError naming it."""
+    sb3 = _split_sb3(name)
+    if sb3 is None:
+        return None
+    try:
+        file = _checkpoint(name, sb3[1])
+    except ValueError:
+        return None  # make_policy reports the missing file by name
+    for rec in (file.with_suffix(".json"), file.parent / "config.yml"):
+        if not rec.is_file():
+            continue
+        text = rec.read_text(encoding="utf-8")
+        load: Callable[[str], Any] = json.loads
+        if rec.suffix != ".json":
+            try:
+                import yaml
+            except ImportError:
+                raise ValueError(f"reading {rec} needs PyYAML: {install_hint('rl')}") from None
+            load = yaml.safe_load
+        try:
+            data = load(text)
+        except Exception as exc:  # json and yaml raise their own error types
+            raise ValueError(
+                f"policy {name!r}: training record {rec} is unreadable: {exc}"
+            ) from None
+        if not isinstance(data, dict):
+            raise ValueError(f"policy {name!r}: training record {rec} is not a mapping")
+        return rec, data
+    return None
+
+
+def checkpoint_env_kwargs(name: str) -> dict[str, Any]:
+    """The env kwargs an SB3 checkpoint was trained with (its :func:`training_record`'s
+    ``env_kwargs``; ``{}`` without one), the default env of its evaluation."""
+    found = training_record(name)
+    if found is None:
+        return {}
+    rec, data = found
+    kwargs = data.get("env_kwargs") or {}
+    if not isinstance(kwargs, dict):
+        raise ValueError(f"policy {name!r}: {rec} env_kwargs must be a mapping, got {kwargs!r}")
+    return dict(kwargs)
 
 
 def check_policy_name(name: str) -> None:
@@ -119,7 +169,7 @@ def _load_sb3(algo: str, path: str, _mtime_ns: int, _size: int) -> Any:
         import stable_baselines3
     except ImportError:
         raise ValueError(
-            f"policy '{algo}:{path}' needs stable-baselines3: pip install 'pushbench[rl]'"
+            f"policy '{algo}:{path}' needs stable-baselines3: {install_hint('rl')}"
         ) from None
     cls: Callable[..., Any] = getattr(stable_baselines3, algo.upper())
     try:
@@ -128,6 +178,33 @@ def _load_sb3(algo: str, path: str, _mtime_ns: int, _size: int) -> Any:
         raise ValueError(
             f"could not load a {algo.upper()} model from {path!r}: {type(exc).__name__}: {exc}"
         ) from None
+
+
+def _fitting_kwargs(name: str, obs_shape: tuple, act_shape: tuple) -> str:
+    """Which env kwargs would fit a checkpoint: its training record's, else the
+    ``obs_mode`` / ``action_mode`` pairs whose spaces have its shapes (tried on the env)."""
+    try:
+        kwargs = checkpoint_env_kwargs(name)
+    except ValueError:
+        kwargs = {}
+    if kwargs:
+        pairs = " ".join(f"{k}={v}" for k, v in kwargs.items())
+        return f"its training record names --env-kwargs {pairs}"
+    import gymnasium as gym
+
+    from pushbench.envs.push_env import ACTION_MODES, OBS_MODES
+
+    fits = []
+    for obs_mode in OBS_MODES:
+        for action_mode in ACTION_MODES:
+            env = gym.make("pushbench/Stand-v0", obs_mode=obs_mode, action_mode=action_mode)
+            try:
+                shapes = (env.observation_space.shape, env.action_space.shape)
+            finally:
+                env.close()
+            if shapes == (obs_shape, act_shape):
+                fits.append(f"--env-kwargs obs_mode={obs_mode} action_mode={action_mode}")
+    return "it would fit " + " or ".join(fits) if fits else "no obs_mode/action_mode fits it"
 
 
 class SB3Policy:
@@ -146,12 +223,14 @@ class SB3Policy:
         if obs_shape != (n_obs,):
             raise ValueError(
                 f"policy {name!r} was trained on observations of shape {obs_shape}; this env "
-                f"gives {(n_obs,)} ({dict(context.observation_structure)})"
+                f"gives {(n_obs,)} ({dict(context.observation_structure)}); "
+                + _fitting_kwargs(name, obs_shape, act_shape)
             )
         if act_shape != tuple(context.action_shape):
             raise ValueError(
                 f"policy {name!r} was trained for actions of shape {act_shape}; this env "
-                f"takes {tuple(context.action_shape)} (action_mode {context.action_mode!r})"
+                f"takes {tuple(context.action_shape)} (action_mode {context.action_mode!r}); "
+                + _fitting_kwargs(name, obs_shape, act_shape)
             )
         self.model, self.context, self.name = model, context, name
 
@@ -171,4 +250,11 @@ class SB3Policy:
         return action.reshape(self.context.action_shape), state
 
 
-__all__ = ["POLICY_NAMES", "SB3Policy", "check_policy_name", "make_policy"]
+__all__ = [
+    "POLICY_NAMES",
+    "SB3Policy",
+    "check_policy_name",
+    "checkpoint_env_kwargs",
+    "make_policy",
+    "training_record",
+]

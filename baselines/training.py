@@ -72,6 +72,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from pushbench.baselines.extras import install_hint
 from pushbench.envs.registration import ENV_SPECS
 from pushbench.envs.suites import MAX_SEED, TRAIN_SEED_START
 
@@ -128,7 +129,7 @@ def _yaml() -> Any:
         import yaml
     except ImportError:
         raise ValueError(
-            "training reads YAML hyperparameter files and needs PyYAML: pip install 'pushbench[rl]'"
+            f"training reads YAML hyperparameter files and needs PyYAML: {install_hint('rl')}"
         ) from None
     return yaml
 

@@ -20,6 +20,7 @@ Fields the metrics read (the runner, :mod:`pushbench.baselines.evaluation`, writ
 | ``alarm_onsets`` | s, rising edges of the detector's ``unstable`` flag |
 | ``excursions`` | ``[start, end, peak, peak_time]`` runs of ``score > EXCURSION_FLOOR`` |
 | ``lunges`` | rising edges of ``info["motion"] == "lunge"`` |
+| ``lunge_onsets`` | s, the times of those rising edges |
 | ``resumed_motion`` | the episode ended upright in its own motion, else False (None: n/a) |
 | ``effort`` | Σ actuator_force² · dt over the episode (N²·m²·s) |
 | ``tags`` | the suite's grid labels (``direction_deg``, ``impulse``, ``phase`` …) |
@@ -34,7 +35,7 @@ Fields the metrics read (the runner, :mod:`pushbench.baselines.evaluation`, writ
 * **latency after push**: first alarm onset at or after the push start − push start, over
   every pushed episode that alarmed (fallen or not): how fast the detector reacts.
 * **false alarms per minute** (``false_alarms_per_min``): alarm onsets per minute over the
-  episodes without pushes or collisions that did not fall (the design's "undisturbed
+  episodes without pushes or collisions that did not fall ("undisturbed
   motion"; sensor faults count as undisturbed — their alarms are false by construction).
   Two side rates are reported: ``false_alarms_per_min_pre_push`` (onsets per minute in
   ``[0, push start)`` of pushed episodes) and ``false_alarms_per_min_survived`` (onsets per
@@ -52,6 +53,10 @@ Fields the metrics read (the runner, :mod:`pushbench.baselines.evaluation`, writ
   (TPR and false alarms non-increasing in ``s``), which raw rising-edge counts are not. The
   headline ``tpr`` and ``false_alarms_per_min`` use the detector's own ``unstable`` onsets
   (``alarm_onsets``), so they need not equal the ROC point at ``s = 1``.
+* **lunges per minute undisturbed** (``lunges_per_min_undisturbed``): lunge onsets per
+  minute of motion no push or collision had yet disturbed: whole undisturbed episodes
+  (fallen or not) plus ``[0, push start)`` of pushed ones. A lunge there is a reflex fired
+  for nothing (the recovery track's false alarm).
 * **max impulse by direction**: from the suite's grid (tags ``direction_deg``, ``impulse``):
   the largest impulse such that it *and every smaller impulse* in that direction survived in
   all seeds and phases; 0.0 when the smallest tested impulse already fails. It is a grid
@@ -145,8 +150,7 @@ def _detecting(records: Sequence[Record]) -> list[Record]:
 # ----------------------------------------------------------------------- detection
 def tpr(records: Sequence[Record]) -> float | None:
     """Falls with an alarm in their window / falls (None without a detector or falls)."""
-    fallen = [r for r in _detecting(records) if r["fell"]]
-    return _ratio(sum(1 for r in fallen if first_alarm_in_window(r) is not None), len(fallen))
+    return _ratio(*detected_falls(records))
 
 
 def lead_times(records: Sequence[Record]) -> list[float]:
@@ -190,12 +194,40 @@ def _per_min(count: float, seconds: float) -> float | None:
     return None if seconds <= 0.0 else 60.0 * count / seconds
 
 
+def false_alarm_count(records: Sequence[Record]) -> tuple[int, float]:
+    """(alarm onsets, seconds) over the undisturbed motion :func:`false_alarms_per_min` uses."""
+    und = _undisturbed(records)
+    return sum(len(r.get("alarm_onsets", ())) for r in und), sum(r["duration_s"] for r in und)
+
+
 def false_alarms_per_min(records: Sequence[Record]) -> float | None:
     """Alarm onsets per minute of undisturbed motion (None when there is none)."""
-    und = _undisturbed(records)
-    return _per_min(
-        sum(len(r.get("alarm_onsets", ())) for r in und), sum(r["duration_s"] for r in und)
-    )
+    return _per_min(*false_alarm_count(records))
+
+
+def detected_falls(records: Sequence[Record]) -> tuple[int, int]:
+    """(falls with an alarm in their window, falls) of a detecting policy: :func:`tpr`'s ratio."""
+    fallen = [r for r in _detecting(records) if r["fell"]]
+    return sum(1 for r in fallen if first_alarm_in_window(r) is not None), len(fallen)
+
+
+def undisturbed_lunges(records: Sequence[Record]) -> tuple[int, float]:
+    """(lunge onsets, seconds) before any push or collision: undisturbed episodes whole,
+    pushed ones up to their push start (records without ``lunge_onsets``: not counted)."""
+    count, seconds = 0, 0.0
+    for r in records:
+        if "lunge_onsets" not in r:
+            continue
+        start = r.get("push_start_time")
+        end = float(r["duration_s"]) if start is None else float(start)
+        count += sum(1 for t in r["lunge_onsets"] if t < end)
+        seconds += end
+    return count, seconds
+
+
+def lunges_per_min_undisturbed(records: Sequence[Record]) -> float | None:
+    """Lunge onsets per minute of not-yet-disturbed motion (None without any)."""
+    return _per_min(*undisturbed_lunges(records))
 
 
 def false_alarms_per_min_pre_push(records: Sequence[Record]) -> float | None:
@@ -351,6 +383,7 @@ def summarize(records: Sequence[Record]) -> dict[str, Any]:
         "survival_by_cell": survival_by_cell(records),
         "resume_rate": resume_rate(records),
         "lunges_per_episode": _ratio(sum(r.get("lunges", 0) for r in records), len(records)),
+        "lunges_per_min_undisturbed": lunges_per_min_undisturbed(records),
         "mean_effort_per_s": mean_effort(records),
         "simulated_s": sum(r["duration_s"] for r in records),
     }
@@ -362,9 +395,11 @@ __all__ = [
     "alarm_window",
     "alarms_at_scale",
     "detected_at_scale",
+    "detected_falls",
     "direction_key",
     "episodes",
     "falls",
+    "false_alarm_count",
     "false_alarms_per_min",
     "false_alarms_per_min_pre_push",
     "false_alarms_per_min_survived",
@@ -373,6 +408,7 @@ __all__ = [
     "latency_median_s",
     "lead_time_median_s",
     "lead_times",
+    "lunges_per_min_undisturbed",
     "max_impulse_by_direction",
     "mean_effort",
     "resume_rate",
@@ -382,4 +418,5 @@ __all__ = [
     "survival_rate",
     "survived",
     "tpr",
+    "undisturbed_lunges",
 ]

@@ -11,7 +11,6 @@ disturbances and must not end within ``--steps`` (the robot walks undisturbed).
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import sys
 import time
@@ -21,6 +20,7 @@ import mujoco
 import numpy as np
 
 import pushbench  # noqa: F401  (registers the ids)
+from pushbench.scripts.cli_support import ArgumentParser
 
 TARGET_RATIO = 0.60
 
@@ -59,7 +59,7 @@ def measure(env_id: str, steps: int, rounds: int, **kwargs: object) -> tuple[flo
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="pushbench bench-env", description=__doc__.split("\n")[0])
+    parser = ArgumentParser(prog="pushbench bench-env", description=__doc__)
     parser.add_argument("--steps", type=int, default=2000, help="control periods per round")
     parser.add_argument("--rounds", type=int, default=5)
     args = parser.parse_args(argv)

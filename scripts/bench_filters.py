@@ -8,7 +8,6 @@ when one process steps many simulated robots); and the scalar Python-int path
 
 from __future__ import annotations
 
-import argparse
 import time
 from collections.abc import Callable
 
@@ -16,6 +15,7 @@ import numpy as np
 
 from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
 from pushbench.envs.reference_filters import FloatKalmanFilter
+from pushbench.scripts.cli_support import ArgumentParser
 
 BATCHES = (1, 64, 1024)
 FILTERS: dict[str, Callable[[int], object]] = {
@@ -60,7 +60,7 @@ def time_update_one(gain: str, repeats: int, steps: int = 64) -> float:
 
 def main(argv: list[str] | None = None) -> None:
     """Print the table."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(prog="pushbench bench-filters", description=__doc__)
     parser.add_argument("--repeats", type=int, default=20, help="best of R timing runs")
     args = parser.parse_args(argv)
     header = f"{'filter':<34}{'N':>6}{'µs/update':>12}{'µs/robot':>11}{'ratio vs N=1':>14}"

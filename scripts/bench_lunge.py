@@ -14,13 +14,14 @@ a detector or a learned policy in ``action_mode="step"`` could reach through the
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
+
+from pushbench.scripts.cli_support import ArgumentParser
 
 DIRECTIONS = tuple(range(0, 360, 45))
 PUSH_AT, PUSH_DURATION, PUSH_HEIGHT, EPISODE_S = 2.0, 0.1, 0.08, 5.0
@@ -71,7 +72,7 @@ def _episode(job: tuple[str, float, float, float | None, float]) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="pushbench bench-lunge", description=__doc__)
+    parser = ArgumentParser(prog="pushbench bench-lunge", description=__doc__)
     parser.add_argument("--motion", default="walk", choices=("stand", "walk", "kick"))
     parser.add_argument("--delay", type=float, default=0.1, help="s after the push starts")
     parser.add_argument("--gain", type=float, default=0.03, help="m of step per N·s")

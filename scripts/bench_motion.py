@@ -10,7 +10,6 @@ physics throughput of the model on one core. Exit status 1 if any row fails its 
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -21,6 +20,7 @@ import mujoco
 import numpy as np
 
 from pushbench.envs.simulation import HumanoidSim
+from pushbench.scripts.cli_support import ArgumentParser
 
 VELOCITY_TOLERANCE = 0.30
 SETTLE_S = 5.0  # velocity is averaged after the start transition and the command ramp
@@ -127,7 +127,7 @@ def _job(args: tuple[Scenario, int, float]) -> tuple[str, int, Outcome]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = ArgumentParser(prog="pushbench bench-motion", description=__doc__)
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--duration", type=float, default=60.0, help="seconds per episode")
     parser.add_argument("--workers", type=int, default=2)

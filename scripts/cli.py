@@ -71,9 +71,17 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Dispatch to a command. Ctrl-C anywhere exits 130 with one line (an evaluation says
+    how many episodes it saved); a command's ``SystemExit`` becomes its return code."""
     argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] in ("-V", "--version"):
+        from pushbench import __version__
+
+        print(f"pushbench {__version__}")
+        return 0
     if not argv or argv[0] in ("-h", "--help"):
-        print("usage: pushbench COMMAND [options]\n\ncommands:")
+        print("usage: pushbench COMMAND [options]   (pushbench COMMAND --help for its options)")
+        print("       pushbench --version\n\ncommands:")
         for name, (_, help_text) in COMMANDS.items():
             print(f"  {name:20s} {help_text}")
         return 0 if argv else 2
@@ -83,8 +91,20 @@ def main(argv: list[str] | None = None) -> int:
             f"pushbench: unknown command {name!r}; choose from {sorted(COMMANDS)}", file=sys.stderr
         )
         return 2
-    module = importlib.import_module(COMMANDS[name][0])
-    return int(module.main(rest) or 0)
+    from pushbench.scripts.cli_support import EXIT_INTERRUPTED
+
+    try:
+        module = importlib.import_module(COMMANDS[name][0])
+        return int(module.main(rest) or 0)
+    except SystemExit as exc:  # argparse's --help and usage errors
+        code = exc.code
+        return code if isinstance(code, int) else (0 if code is None else 1)
+    except KeyboardInterrupt as exc:
+        from pushbench.baselines.evaluation import EvaluationInterrupted
+
+        line = str(exc) if isinstance(exc, EvaluationInterrupted) else "interrupted"
+        print(f"pushbench {name}: {line}", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -1,16 +1,15 @@
 """A scripted demo episode: the robot stands, walks, turns, stops and kicks; prints what happened.
 
-Until the evaluation suites exist this is the quick start's main job. It uses only the motion
-engine (no disturbances, no reflex), so it shows the undisturbed robot the benchmark builds on.
+It uses only the motion engine (no disturbances, no reflex), so it shows the undisturbed robot
+the benchmark builds on. Exit code 1 if the robot fell.
 """
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from pushbench.envs.simulation import HumanoidSim
+from pushbench.scripts.cli_support import ArgumentParser
 
 # (start time s, action, argument)
 SCRIPT: tuple[tuple[float, str, object], ...] = (
@@ -75,9 +74,11 @@ def run_demo(seed: int = 0, duration: float = 26.0, verbose: bool = True) -> dic
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="pushbench demo", description=__doc__.split("\n")[0])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--duration", type=float, default=26.0)
+    parser = ArgumentParser(prog="pushbench demo", description=__doc__)
+    parser.add_argument("--seed", type=int, default=0, help="seed of the reset (sensor noise)")
+    parser.add_argument(
+        "--duration", type=float, default=26.0, help="simulated seconds (the script ends at 22 s)"
+    )
     args = parser.parse_args(argv)
     if args.duration <= 0:
         parser.error(f"--duration must be > 0 s, got {args.duration}")

@@ -1,12 +1,13 @@
 """``pushbench evaluate``: run a policy over a suite; write episodes.jsonl, summary and plots.
 
 Re-running with the same ``--out`` resumes: finished episodes are kept, only the missing
-ones run. A folder holding another policy, suite or track is refused.
+ones run (Ctrl-C is safe). A folder holding another policy, suite, track or record version
+is refused. An SB3 checkpoint is evaluated in the env its training record names (the
+``.json`` beside the ``.zip``, or the run's ``config.yml``); ``--env-kwargs`` override it.
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -14,10 +15,11 @@ from pathlib import Path
 from pushbench.baselines.policies import POLICY_NAMES, check_policy_name
 from pushbench.baselines.training import parse_key_values
 from pushbench.envs.suites import load_suite
+from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="pushbench evaluate", description=__doc__.split("\n")[0])
+def _parser() -> ArgumentParser:
+    p = ArgumentParser(prog="pushbench evaluate", description=__doc__)
     p.add_argument("--policy", required=True, help=f"one of {', '.join(POLICY_NAMES)}")
     p.add_argument("--suite", required=True, help="a published suite name or a suite .json file")
     p.add_argument("--out", required=True, type=Path, help="results folder (resumable)")
@@ -30,12 +32,24 @@ def _parser() -> argparse.ArgumentParser:
         "--bisect", action="store_true", help="add the 8-direction max-impulse bisection"
     )
     p.add_argument(
+        "--bisect-samples",
+        type=int,
+        default=4,
+        help="bisections per push direction (gait phases k/N, one seed each)",
+    )
+    p.add_argument(
+        "--bisect-rel-tol",
+        type=float,
+        default=0.02,
+        help="bisection resolution as a fraction of the value",
+    )
+    p.add_argument(
         "--env-kwargs",
         nargs="*",
         default=[],
         metavar="KEY=VALUE",
-        help="extra env kwargs for every episode, e.g. action_mode=joint_residual "
-        "obs_mode=proprio (the policy's env; recorded in the summary)",
+        help="env kwargs for every episode, e.g. action_mode=joint_residual obs_mode=proprio "
+        "(default: a checkpoint's training record; recorded in the summary)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
@@ -67,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"pushbench evaluate: {exc}", file=sys.stderr)
         return 2
+    if out_folder("pushbench evaluate", args.out) is None:
+        return 2
 
     from pushbench.baselines.evaluation import evaluate
 
@@ -82,12 +98,19 @@ def main(argv: list[str] | None = None) -> int:
             progress=not args.no_progress,
             bisect=args.bisect,
             env_kwargs=env_kwargs,
+            bisect_samples=args.bisect_samples,
+            bisect_rel_tol=args.bisect_rel_tol,
         )
     except ValueError as exc:
         print(f"pushbench evaluate: {exc}", file=sys.stderr)
         return 2
     wall = time.perf_counter() - t0
-    print(summary.to_markdown())
+    from pushbench.baselines.comparison import headline_rows, headline_text, load_run
+
+    if summary["track"] == "recovery":
+        print(headline_text(headline_rows([load_run(args.out)], baseline=None)))
+    else:
+        print(summary.to_markdown())
     print(f"wrote {args.out}/episodes.jsonl, summary.json, summary.md, summary.csv and plots")
     print(f"wall time {wall:.1f} s ({args.workers} worker{'s' if args.workers > 1 else ''})")
     return 0

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import argparse
-
 from pushbench.envs.suites import list_suites
+from pushbench.scripts.cli_support import ArgumentParser
 
 
 def main(argv: list[str] | None = None) -> int:
-    argparse.ArgumentParser(prog="pushbench suites", description=__doc__).parse_args(argv)
+    ArgumentParser(prog="pushbench suites", description=__doc__).parse_args(argv)
     print("| suite | split | track | episodes | episode s | description |")
     print("|---|---|---|---|---|---|")
     for s in list_suites():

@@ -14,7 +14,6 @@ whose output for an integer seed Python keeps stable across versions (unlike Num
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import random
@@ -26,6 +25,7 @@ from typing import Any
 from pushbench.envs.disturbance_events import Collision, Push, SensorFault, event_to_dict
 from pushbench.envs.motion_config import WalkConfig
 from pushbench.envs.suites import TRAIN_SEED_START, parse_suite
+from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
 SUITE_DIR = Path(__file__).resolve().parents[1] / "envs" / "suite_data"
 
@@ -469,10 +469,12 @@ def build_all() -> dict[str, str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="make_suites", description=__doc__.split("\n")[0])
+    parser = ArgumentParser(prog="make_suites", description=__doc__)
     parser.add_argument("--out", type=Path, default=SUITE_DIR, help="folder to write into")
     parser.add_argument("--check", action="store_true", help="only compare with the files in --out")
     args = parser.parse_args(argv)
+    if not args.check and out_folder("make_suites", args.out) is None:
+        return 2
     texts = build_all()
     bad = 0
     for name, text in texts.items():

@@ -10,7 +10,6 @@ the figure and the report describe the same run.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import matplotlib
@@ -19,6 +18,7 @@ matplotlib.use("Agg")  # headless: files only, never a window
 import matplotlib.pyplot as plt
 import numpy as np
 
+from pushbench.scripts.cli_support import ArgumentParser, out_folder
 from pushbench.scripts.sensor_chain_report import (
     ACC_ONLY,
     AXES,
@@ -99,13 +99,15 @@ def make_figure(out_dir: Path, duration: float = 12.0, seed: int = 0) -> list[Pa
 
 def main(argv: list[str] | None = None) -> int:
     """Write the figure and print its paths."""
-    parser = argparse.ArgumentParser(prog="pushbench plot-fig2", description=__doc__.split("\n")[0])
+    parser = ArgumentParser(prog="pushbench plot-fig2", description=__doc__)
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.add_argument("--duration", type=float, default=12.0, help="seconds of walking")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     if not args.duration > 0:
         parser.error(f"--duration must be > 0 s, got {args.duration}")
+    if out_folder("pushbench plot-fig2", args.out) is None:
+        return 2
     for path in make_figure(args.out, args.duration, args.seed):
         print(path)
     return 0

@@ -12,7 +12,6 @@ deviation (below 10 % of that offset).
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -24,6 +23,7 @@ import numpy as np
 
 from pushbench.baselines.classifier import ClassifierParams
 from pushbench.scripts.classifier_trace import classifier_trace
+from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
 DT = 0.01
 
@@ -147,7 +147,7 @@ def make_figure(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = ArgumentParser(prog="pushbench plot-fig3", description=__doc__)
     ap.add_argument("--out", type=Path, required=True, help="output folder")
     ap.add_argument("--offset", type=float, default=0.8, help="accelerometer x offset, m/s²")
     ap.add_argument("--duration", type=float, default=3.0, help="s")
@@ -155,6 +155,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if not args.duration > 1.0:
         ap.error(f"--duration must be > 1 s, got {args.duration}")
+    if out_folder("pushbench plot-fig3", args.out) is None:
+        return 2
     paths, res = make_figure(args.out, args.offset, args.duration, args.seed)
     for filt, label in FILTERS:
         st = res[filt]

@@ -12,7 +12,6 @@ bound of :class:`~pushbench.baselines.classifier.ClassifierParams` (wider sidewa
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -26,6 +25,7 @@ from matplotlib.collections import LineCollection
 
 from pushbench.baselines.classifier import ClassifierParams
 from pushbench.scripts.classifier_trace import classifier_trace
+from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
 DT = 0.01
 COMMAND = (0.1, 0.0, 0.0)
@@ -169,13 +169,15 @@ def _lead_over_attitude(rec: dict) -> dict[str, float]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = ArgumentParser(prog="pushbench plot-fig4", description=__doc__)
     ap.add_argument("--out", type=Path, required=True, help="output folder")
     ap.add_argument("--duration", type=float, default=9.0, help="s")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     if not args.duration > 1.0:
         ap.error(f"--duration must be > 1 s, got {args.duration}")
+    if out_folder("pushbench plot-fig4", args.out) is None:
+        return 2
     paths, summary = make_figure(args.out, args.duration, args.seed)
     print(
         f"fell: {summary['fallen']}; alarm steps: {summary['alarm_steps']}; max score "

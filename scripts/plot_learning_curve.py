@@ -14,7 +14,6 @@ Two panels (reward, survival rate), one colour per run; solid = evaluation, thin
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import sys
@@ -23,6 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from pushbench.scripts.cli_support import ArgumentParser, out_file
 
 
 @dataclass(frozen=True)
@@ -157,9 +158,7 @@ def plot(curves: Sequence[Curves], out: Path, window: int = 20, title: str | Non
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
-        prog="pushbench plot-learning-curve", description=__doc__.split("\n")[0]
-    )
+    p = ArgumentParser(prog="pushbench plot-learning-curve", description=__doc__)
     p.add_argument("runs", nargs="+", type=Path, help="run folders (logs/<algo>/<env>_<n>)")
     p.add_argument("--out", required=True, type=Path, help="PNG to write")
     p.add_argument("--window", type=int, default=20, help="training episodes per rolling mean")
@@ -179,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
             f"pushbench plot-learning-curve: --out must end in .png, got {str(args.out)!r}",
             file=sys.stderr,
         )
+        return 2
+    if out_file("pushbench plot-learning-curve", args.out) is None:
         return 2
     try:
         curves = [read_run(r) for r in args.runs]

@@ -16,7 +16,6 @@ always a command's output, never typed.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import re
@@ -25,12 +24,13 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from pushbench.baselines.evaluation import fmt_value
+from pushbench.scripts.cli_support import ArgumentParser, fail, out_folder
 
 RECOVERY_SUITE = "walk-push-v0"
 DETECTION_SUITES = ("walk-push-v0", "walk-undisturbed-v0")
 CHECKPOINTS = Path(str(resources.files("pushbench.baselines").joinpath("checkpoints")))
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
+PROG = "pushbench results"
 
 
 def shipped_agents() -> list[tuple[str, str, dict[str, Any]]]:
@@ -52,11 +52,22 @@ def learned_detector() -> str | None:
     return f"learned-detector:{path}" if path.is_file() else None
 
 
-def _run(policy: str, suite: str, out: Path, workers: int, detection: bool, kwargs: dict) -> dict:
+RECOVERY_POLICIES: tuple[tuple[str, str], ...] = (
+    ("no reflex", "no-reflex"),
+    ("threshold + lunge", "threshold"),
+    ("paper classifier + lunge", "paper-reflex"),
+)
+"""(label, policy) of the hand-made recovery rows, no reflex first (the paired baseline);
+the shipped SB3 agents follow. A new built-in policy is one more entry here."""
+
+
+def _run(
+    policy: str, suite: str, out: Path, workers: int, detection: bool, kwargs: dict | None
+) -> Path:
     """One resumable ``pushbench evaluate`` run (recovery runs add the bisection)."""
     from pushbench.baselines.evaluation import evaluate
 
-    summary = evaluate(
+    evaluate(
         policy,
         suite,
         out,
@@ -67,64 +78,67 @@ def _run(policy: str, suite: str, out: Path, workers: int, detection: bool, kwar
         env_kwargs=kwargs,
     )
     print(f"{policy} on {suite} ({'detection' if detection else 'recovery'}): {out}", flush=True)
-    return dict(summary.values)
+    return out
 
 
-def _mean(values: dict | None) -> float | None:
-    vals = [float(v) for v in (values or {}).values()]
-    return sum(vals) / len(vals) if vals else None
+def _tag(label: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", label)
 
 
-def build_tables(out: Path, workers: int) -> str:
-    recovery = [("no reflex", "no-reflex", {}), ("threshold + lunge", "threshold", {})]
-    recovery += [("paper classifier + lunge", "paper-reflex", {})]
-    recovery += [(label, name, kw) for label, name, kw in shipped_agents()]
-    rows = []
-    for label, name, kwargs in recovery:
-        folder = out / "recovery" / re.sub(r"[^A-Za-z0-9_.-]+", "_", label)
-        s = _run(name, RECOVERY_SUITE, folder, workers, detection=False, kwargs=kwargs)
-        rows.append((label, name, s))
-    base = _mean(rows[0][2].get("max_impulse_bisection_by_direction"))
-    lines = [
-        f"**Recovery track** (`{RECOVERY_SUITE}`, {rows[0][2]['episodes']} episodes; max "
-        "survivable impulse: mean over the 8 push directions, N·s)",
-        "",
-        "| policy | survival | max impulse, grid | max impulse, bisection | vs no reflex | "
-        "lunges/episode |",
-        "|---|---|---|---|---|---|",
+def build_tables(out: Path, workers: int) -> tuple[str, str]:
+    """(terminal text, Markdown) of the results: recovery headline and detection table."""
+    from pushbench.baselines import comparison as cmp
+
+    recovery = [(label, name, None) for label, name in RECOVERY_POLICIES]
+    # a checkpoint's env kwargs come from its training record (the runner reads it)
+    recovery += [(label, name, None) for label, name, _kw in shipped_agents()]
+    runs = [
+        cmp.load_run(_run(name, RECOVERY_SUITE, out / "recovery" / _tag(label), workers, False, kw))
+        for label, name, kw in recovery
     ]
-    for label, _, s in rows:
-        bis = _mean(s.get("max_impulse_bisection_by_direction"))
-        rel = f"{100 * (bis / base - 1):+.0f} %" if bis is not None and base else "–"
-        lines.append(
-            f"| {label} | {fmt_value(s.get('survival_rate'))} | "
-            f"{fmt_value(_mean(s.get('max_impulse_by_direction')))} | {fmt_value(bis)} | {rel} | "
-            f"{fmt_value(s.get('lunges_per_episode'))} |"
-        )
+    rows = cmp.headline_rows(runs, [label for label, _, _ in recovery])
     detectors = [("paper classifier", "paper-reflex"), ("threshold", "threshold")]
     if learned_detector():
         detectors.append(("learned (logistic regression)", learned_detector()))
-    lines += [
-        "",
-        "**Detection track** (reaction disabled; falls on `walk-push-v0`, false alarms on "
-        "`walk-undisturbed-v0`)",
-        "",
-        "| detector | falls detected | lead time median (s) | false alarms / min |",
-        "|---|---|---|---|",
-    ]
+    pushed, calm = [], []
     for label, name in detectors:
-        tag = re.sub(r"[^A-Za-z0-9_.-]+", "_", label)
-        pushed = _run(
-            name, DETECTION_SUITES[0], out / "detection" / f"{tag}-push", workers, True, {}
-        )
-        calm = _run(name, DETECTION_SUITES[1], out / "detection" / f"{tag}-calm", workers, True, {})
-        lines.append(
-            f"| {label} | {fmt_value(pushed.get('tpr'))} | "
-            f"{fmt_value(pushed.get('lead_time_median_s'))} | "
-            f"{fmt_value(calm.get('false_alarms_per_min'))} |"
-        )
-    lines += ["", f"Generated by `pushbench results --out {out}`; every number is a run's summary."]
-    return "\n".join(lines) + "\n"
+        folder = out / "detection" / _tag(label)
+        pushed.append(cmp.load_run(_run(name, DETECTION_SUITES[0], Path(f"{folder}-push"),
+                                         workers, True, {})).summary)  # fmt: skip
+        calm.append(cmp.load_run(_run(name, DETECTION_SUITES[1], Path(f"{folder}-calm"),
+                                       workers, True, {})).summary)  # fmt: skip
+    det_rows = cmp.detection_rows(pushed, calm, [label for label, _ in detectors])
+    s0 = runs[0].summary
+    bis = s0.get("bisection") or {}
+    rec_title = (
+        f"Recovery track ({RECOVERY_SUITE}, {s0['episodes']} episodes per policy; bisection: "
+        f"8 directions x {bis.get('samples_per_direction', '–')} gait phases, to "
+        f"{100 * bis.get('rel_tol', 0.02):g} % of the value)"
+    )
+    det_title = (
+        f"Detection track (reaction disabled; falls on {DETECTION_SUITES[0]}, false alarms on "
+        f"{DETECTION_SUITES[1]})"
+    )
+    sig = [
+        f"{r['policy']} ({r['vs'].rsplit(' ', 1)[-1]})"
+        for r in rows[1:]
+        if r["vs"].endswith(("better", "worse"))
+    ]
+    verdict = (
+        "Significant max-impulse differences to no reflex (95 % paired CI excludes 0): "
+        + (", ".join(sig) if sig else "none")
+        + "."
+    )
+    source = f"Generated by `pushbench results --out {out}`; every number is a run's summary."
+    text = "\n".join(
+        [rec_title, "", cmp.headline_text(rows), verdict, "", det_title, "",
+         cmp.text_table(cmp.DETECTION_HEADERS, det_rows)]
+    )  # fmt: skip
+    md = "\n".join(
+        [f"**{rec_title}**", "", cmp.headline_markdown(rows), verdict, "", f"**{det_title}**",
+         "", cmp.markdown_table(cmp.DETECTION_HEADERS, det_rows), source]
+    )  # fmt: skip
+    return text, md + "\n"
 
 
 def update_readme(readme: Path, table: str) -> None:
@@ -137,24 +151,29 @@ def update_readme(readme: Path, table: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="pushbench results", description=__doc__.split("\n")[0])
-    parser.add_argument("--out", type=Path, default=Path("runs/results"))
+    parser = ArgumentParser(prog=PROG, description=__doc__)
+    parser.add_argument("--out", type=Path, default=Path("runs/results"), help="results folder")
     parser.add_argument("--readme", type=Path, default=None, help="README to update in place")
-    parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    parser.add_argument(
+        "--workers", type=int, default=min(2, os.cpu_count() or 1), help="parallel processes"
+    )
+    args = parser.parse_args(argv)
+    if args.readme is not None and not args.readme.is_file():
+        return fail(PROG, f"--readme: {str(args.readme)!r} is not a file")
+    if out_folder(PROG, args.out) is None:
+        return 2
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    table = build_tables(args.out, args.workers)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "results.md").write_text(table, encoding="utf-8")
-    print(table)
+        text, md = build_tables(args.out, args.workers)
+    except ValueError as exc:
+        return fail(PROG, str(exc))
+    (args.out / "results.md").write_text(md, encoding="utf-8")
+    print(text)
+    print(f"wrote {args.out / 'results.md'}")
     if args.readme is not None:
         try:
-            update_readme(args.readme, table)
+            update_readme(args.readme, md)
         except ValueError as exc:
-            print(f"pushbench results: {exc}", file=sys.stderr)
-            return 2
+            return fail(PROG, str(exc))
         print(f"updated {args.readme}")
     return 0
 

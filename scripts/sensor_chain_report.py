@@ -24,7 +24,6 @@ Exit status 1 if a walking target of the issue fails for the first walking comma
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import math
 import time
@@ -44,6 +43,7 @@ from pushbench.envs.reference_filters import (
     GyroIntegrator,
 )
 from pushbench.envs.simulation import HumanoidSim
+from pushbench.scripts.cli_support import ArgumentParser
 
 WALK_COMMAND = (0.1, 0.0, 0.0)
 EXTRA_WALK_VX = (0.2,)
@@ -514,9 +514,7 @@ def format_miscalibration(res: MiscalibrationResult) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Print the report; exit status 1 if a walking target fails."""
-    parser = argparse.ArgumentParser(
-        prog="pushbench sensor-report", description=__doc__.splitlines()[0]
-    )
+    parser = ArgumentParser(prog="pushbench sensor-report", description=__doc__)
     parser.add_argument("--duration", type=float, default=60.0, help="seconds per run")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(

@@ -13,12 +13,13 @@ import argparse
 import sys
 
 from pushbench.envs.registration import ENV_SPECS
+from pushbench.scripts.cli_support import ArgumentParser
 
 ALGOS = ("ppo", "sac", "td3")
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="pushbench train", description=__doc__.split("\n")[0])
+    p = ArgumentParser(prog="pushbench train", description=__doc__)
     p.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
     p.add_argument("--env", default="pushbench/Walk-v0", help=f"one of {', '.join(ENV_SPECS)}")
     p.add_argument(
@@ -83,7 +84,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         from pushbench.baselines.training import parse_key_values, train
     except ImportError as exc:
-        return fail(f"training needs the rl extra (pip install 'pushbench[rl]'): {exc}")
+        from pushbench.baselines.extras import install_hint
+
+        return fail(f"training needs the rl extra ({install_hint('rl')}): {exc}")
     try:
         env_kwargs = parse_key_values(args.env_kwargs, "--env-kwargs")
         hyper = parse_key_values(args.hyperparams, "--hyperparams")

@@ -30,9 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
+from pushbench.scripts.cli_support import ArgumentParser, out_file
+
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="pushbench train-detector", description=__doc__.split("\n")[0])
+    p = ArgumentParser(prog="pushbench train-detector", description=__doc__)
     p.add_argument("--out", required=True, type=Path, help="detector file to write (.npz)")
     p.add_argument("--episodes", type=int, default=None, help="first N episodes of each suite")
     p.add_argument("--workers", type=int, default=2, help="processes for the rollouts (2)")
@@ -101,6 +103,8 @@ def main(argv: list[str] | None = None) -> int:
         return fail(f"--out must name a .npz file, got {str(args.out)!r}")
     if args.episodes is not None and args.episodes < 1:
         return fail(f"--episodes must be >= 1, got {args.episodes}")
+    if out_file("pushbench train-detector", args.out) is None:
+        return 2
     if args.workers < 1:
         return fail(f"--workers must be >= 1, got {args.workers}")
     if args.window < 1:

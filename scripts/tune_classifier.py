@@ -37,7 +37,6 @@ parameters as Python literals and the figures reached, and its run time.
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import itertools
 import json
@@ -54,6 +53,7 @@ from scipy.signal import lfilter
 
 from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
 from pushbench.baselines.threshold_detector import ThresholdDetector, ThresholdParams
+from pushbench.scripts.cli_support import ArgumentParser
 
 SUITES: tuple[str, str] = ("train-push-v0", "train-undisturbed-v0")
 DT = 0.01
@@ -388,7 +388,7 @@ def _fmt(name: str, m: dict) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = ArgumentParser(prog="pushbench tune-classifier", description=__doc__)
     ap.add_argument("--episodes", type=int, default=None, help="first N episodes of each suite")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--cache", type=Path, default=Path("runs/tune_cache"), help="cache folder")

@@ -22,13 +22,14 @@ and the script's run time.
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import math
 import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+
+from pushbench.scripts.cli_support import ArgumentParser
 
 SUITE = "train-push-v0"
 UNDISTURBED = "train-undisturbed-v0"
@@ -64,7 +65,7 @@ def _indices(suite_name: str, motion: str, n: int | None) -> list[int]:
 def main(argv: list[str] | None = None) -> int:
     from pushbench.envs.suites import load_suite
 
-    parser = argparse.ArgumentParser(prog="pushbench tune-reflex", description=__doc__)
+    parser = ArgumentParser(prog="pushbench tune-reflex", description=__doc__)
     parser.add_argument("--motion", default="walk", choices=("stand", "walk", "kick"))
     parser.add_argument("--episodes", type=int, default=None, help="first N of each suite")
     parser.add_argument("--max-lunges-per-min", type=float, default=0.2)

@@ -195,14 +195,33 @@ def test_bad_policy_names_are_explained(suite_file: Path, tmp_path: Path) -> Non
         evaluate("ppo:/nonexistent.zip", str(suite_file), tmp_path / "x", progress=False)
 
 
-def test_bisection_stays_in_range() -> None:
-    """If this fails, the bisection returns a value outside [lo, hi] or off its grid, so the
-    reported max impulse is not what was tested."""
+def test_bisection_stays_in_range_and_reaches_its_resolution() -> None:
+    """If this fails, the bisection returns a value it did not test, or stops coarser than
+    its relative resolution: the reported max impulse is not what was measured."""
     value, trials = evaluation.bisect_impulse(
-        "no-reflex", "stand", 0.0, seed=0, hi=8.0, iters=1, push_at=0.2, episode_duration_s=1.0
-    )
-    assert value in (0.0, 4.0, 8.0)
+        "no-reflex", "stand", 0.0, seed=0, hi=8.0, rel_tol=0.1, push_at=0.2,
+        episode_duration_s=1.0,
+    )  # fmt: skip
     assert trials[0] == (8.0, False)  # 8 N·s in 0.1 s fells the unprotected robot
+    survived = [imp for imp, ok in trials if ok]
+    failed = [imp for imp, ok in trials if not ok]
+    assert value == max(survived) and 0.0 < value < 8.0
+    above = min(f for f in failed if f > value)
+    assert above - value <= 0.1 * value  # the bracket closed to 10 % of the value
+    with pytest.raises(ValueError, match="rel_tol"):
+        evaluation.bisect_impulse("no-reflex", "stand", 0.0, seed=0, rel_tol=0.0)
+
+
+def test_bisection_configs_cover_gait_phases_with_distinct_seeds() -> None:
+    """If this fails, the bisection pushes every direction at one gait phase (the same
+    stance foot, so a symmetric robot looks lopsided) or reuses seeds across samples."""
+    from pushbench.envs.suites import load_suite
+
+    configs = evaluation.bisection_configs(load_suite("walk-push-v0"), samples=4)
+    assert len(configs) == 8 * 4
+    assert sorted({c["push_phase"] for c in configs}) == [0.0, 0.25, 0.5, 0.75]
+    assert len({c["seed"] for c in configs}) == len(configs)
+    assert all(c["rel_tol"] == evaluation.BISECT_REL_TOL <= 0.02 for c in configs)
 
 
 def test_cli_evaluate_end_to_end(suite_file: Path, tmp_path: Path, capsys: Any) -> None:
@@ -265,6 +284,9 @@ def test_reference_main_job_writes_the_comparison(tmp_path) -> None:
     table = (out / "comparison.md").read_text()
     assert "no-reflex" in table and "paper-reflex" in table
     assert (out / "comparison_polar.png").stat().st_size > 10_000
+    headline = (out / "headline.txt").read_text().splitlines()
+    assert headline[0].startswith("policy") and "vs no reflex" in headline[0]
+    assert max(len(line) for line in headline) <= 110
 
 
 def test_results_block_replaces_only_the_marked_readme_region(tmp_path) -> None:

@@ -1,0 +1,88 @@
+"""What every ``pushbench`` command shares: plain-text help, the ``--out`` check, exit codes.
+
+Docstrings are written for Sphinx-style readers (````code````, ``:func:`name```); ``--help``
+is read in a terminal, so the parser strips that markup. Exit codes: 0 success, 2 bad input
+(one line on stderr naming what and why, no traceback), 130 interrupted by Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+from pathlib import Path
+
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+_ROLE = re.compile(r":(?:py:)?(?:func|class|mod|meth|attr|data|obj|exc|const):`~?([^`]+)`")
+_LITERAL = re.compile(r"``([^`]+)``")
+
+
+def plain(text: str) -> str:
+    """``text`` without reStructuredText inline markup: ````x```` → x, ``:func:`~a.b``` → b."""
+    text = _ROLE.sub(lambda m: m.group(1).rsplit(".", 1)[-1], text)
+    return _LITERAL.sub(r"\1", text)
+
+
+def summary(doc: str | None) -> str | None:
+    """A docstring's first paragraph, as plain one-line text (the parser's description)."""
+    if not doc:
+        return None
+    first = doc.strip().split("\n\n", 1)[0]
+    return plain(" ".join(line.strip() for line in first.splitlines()))
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with plain-text help (no reST markup) and every option's default shown."""
+
+    def __init__(self, prog: str, description: str | None = None, **kwargs: object) -> None:
+        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        super().__init__(prog=prog, description=summary(description), **kwargs)  # type: ignore[arg-type]
+
+    def format_help(self) -> str:
+        return plain(super().format_help())
+
+    def format_usage(self) -> str:
+        return plain(super().format_usage())
+
+
+def fail(prog: str, message: str) -> int:
+    """One line on stderr, exit code 2."""
+    print(f"{prog}: {message}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def out_folder(prog: str, out: Path) -> Path | None:
+    """``--out`` as a writable folder (created), or None after one line saying why not."""
+    from pushbench.baselines.evaluation import prepare_out
+
+    try:
+        return prepare_out(out)
+    except ValueError as exc:
+        fail(prog, f"--out: {exc}")
+        return None
+
+
+def out_file(prog: str, out: Path) -> Path | None:
+    """``--out`` as a file that can be written (its folder created), or None after one line
+    saying why not."""
+    if out.is_dir():
+        fail(prog, f"--out: {os.fspath(out)!r} is a folder; name a file")
+        return None
+    if out_folder(prog, out.parent if out.parent != Path("") else Path(".")) is None:
+        return None
+    return out
+
+
+__all__ = [
+    "EXIT_INTERRUPTED",
+    "EXIT_USAGE",
+    "ArgumentParser",
+    "fail",
+    "out_file",
+    "out_folder",
+    "plain",
+    "summary",
+]
