@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
         "--workers", type=int, default=min(2, os.cpu_count() or 1), help="parallel processes"
     )
     parser.add_argument(
-        "--episodes", type=int, default=None, help="only the first N episodes (default: all)"
+        "--episodes", type=int, default=None, help="only the first N episodes (None: all)"
     )
     parser.add_argument("--no-bisect", action="store_true", help="skip the max-impulse bisection")
     parser.add_argument(

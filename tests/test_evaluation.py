@@ -302,3 +302,27 @@ def test_results_block_replaces_only_the_marked_readme_region(tmp_path) -> None:
     bare.write_text("no markers\n")
     with pytest.raises(ValueError, match=r"BARE\.md"):
         update_readme(bare, "x")
+
+
+def test_summary_carries_intervals_and_the_bisection_mean(suite_file: Path, tmp_path) -> None:
+    """If this fails, a headline figure of summary.json comes without its 95 % interval, the
+    bisection mean is not the mean over directions of the per-direction means, or the
+    per-direction samples are lost."""
+    s = evaluate(
+        "no-reflex", str(suite_file), tmp_path / "bis", progress=False, bisect=True,
+        bisect_range=(0.0, 2.0), bisect_samples=2, bisect_rel_tol=0.25,
+    ).values  # fmt: skip
+    for key in evaluation.CI_KEYS:
+        assert f"{key}_ci95" in s, key
+    low, high = s["survival_rate_ci95"]
+    assert low < s["survival_rate"] < high
+    assert s["tpr_ci95"] is None and s["false_alarms_per_min_ci95"] is None  # no detector
+    samples = s["max_impulse_bisection_samples"]
+    assert sorted(samples, key=float) == [f"{45 * k}" for k in range(8)]
+    assert all(len(v) == 2 for v in samples.values())
+    per_dir = {d: sum(v) / 2 for d, v in samples.items()}
+    assert s["max_impulse_bisection_by_direction"] == pytest.approx(per_dir)
+    assert s["max_impulse_bisection_mean"] == pytest.approx(sum(per_dir.values()) / 8)
+    ci = s["max_impulse_bisection_mean_ci95"]
+    assert ci[0] <= s["max_impulse_bisection_mean"] <= ci[1]
+    assert len(read_jsonl(tmp_path / "bis" / "bisection.jsonl")) == 16
