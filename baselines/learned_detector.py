@@ -29,10 +29,8 @@ small. The alarm threshold on ``p`` is then chosen on the same split against the
 the classifier was tuned to: the most falls detected with fewer than ``fa_target`` false
 alarms per minute of undisturbed motion and a median lead of at least 150 ms, taking the
 middle (in log-odds) of the band of thresholds that do so, for margin on both sides
-(:func:`choose_threshold`). A fall counts as
-detected when an alarm *onset* lies in ``[last push start, fall)`` (``[fall − 1 s, fall)``
-without a push); false alarms are onsets on undisturbed episodes outside the 1 s before a
-fall of that episode.
+(:func:`choose_threshold`). Falls, lead times and false alarms are
+scored by the benchmark's own rule (:mod:`pushbench.envs.detection_scoring`).
 
 Output: ``score = p / threshold`` (so ``score > 1`` alarms and the runner's ROC sweeps the
 threshold), ``direction_deg`` from the window's mean deviation of ``L = angle + 0.1 s ·
@@ -63,6 +61,7 @@ from scipy.special import expit, log_expit
 
 from pushbench.baselines.classifier import fall_direction_deg
 from pushbench.baselines.policy_api import DetectorOutput
+from pushbench.envs import detection_scoring
 
 FORMAT = "pushbench-learned-detector"
 FORMAT_VERSION = 1
@@ -70,8 +69,6 @@ CHANNELS: tuple[str, ...] = ("roll", "pitch", "roll_rate", "pitch_rate")
 N_CHANNELS = len(CHANNELS)
 N_EXTRA = 4  # angle², rate², roll·roll_rate, pitch·pitch_rate at the newest step
 DIRECTION_LOOK_AHEAD_S = 0.1
-NO_PUSH_WINDOW_S = 1.0
-"""A fall without a push is detected by an alarm in the second before it (tune_classifier)."""
 MIN_LEAD_S = 0.15
 """The benchmark's median-lead target (tune_classifier's): time left for a lunge."""
 _ARRAYS: tuple[str, ...] = (
@@ -454,56 +451,28 @@ def labels(ep: DetectorEpisode, horizon_s: float) -> np.ndarray:
     return ((ep.t >= ep.fall_time - horizon_s) & (ep.t < ep.fall_time)).astype(np.float64)
 
 
-def _window(ep: DetectorEpisode) -> tuple[int, int]:
-    """Step range ``[lo, hi)`` in which an alarm onset detects this episode's fall."""
-    before = [p for p in ep.pushes if p <= ep.fall_time]
-    start = before[-1] if before else ep.fall_time - NO_PUSH_WINDOW_S
-    lo = int(np.searchsorted(ep.t, start - 1e-9))
-    hi = int(np.searchsorted(ep.t, ep.fall_time - 1e-9))
-    return lo, hi
-
-
 def detection_figures(
     probs: Sequence[np.ndarray], episodes: Sequence[DetectorEpisode], thresholds: np.ndarray
 ) -> dict[str, np.ndarray]:
-    """TPR, median lead (s) and false alarms/min for each threshold (the module's rule).
-
-    An alarm onset at step ``k`` for threshold ``t`` is ``p[k-1] <= t < p[k]`` (``p[-1] =
-    -inf``: the detector starts stable), so it is the interval ``[p[k-1], p[k])`` of
-    thresholds; counting intervals that contain ``t`` vectorises the sweep.
-    """
-    ts = np.asarray(thresholds, dtype=np.float64)
-    n_fa = np.zeros(len(ts))
-    fa_minutes = 0.0
-    leads: list[np.ndarray] = []
-    for p, ep in zip(probs, episodes, strict=True):
-        prev = np.concatenate([[-np.inf], p[:-1]])
-        if ep.undisturbed:
-            keep = np.ones(len(p), dtype=bool)
-            if ep.fell:
-                keep &= ep.t < ep.fall_time - NO_PUSH_WINDOW_S
-            lo_s, hi_s = np.sort(prev[keep & (p > prev)]), np.sort(p[keep & (p > prev)])
-            n_fa += np.searchsorted(lo_s, ts, side="right") - np.searchsorted(hi_s, ts, "right")
-            fa_minutes += keep.sum() * _dt(ep) / 60.0
-        if ep.fell:
-            lo, hi = _window(ep)
-            lead = np.full(len(ts), np.nan)
-            if hi > lo:
-                a, b = prev[lo:hi, None], p[lo:hi, None]
-                onset = (a <= ts[None, :]) & (ts[None, :] < b)  # (steps, thresholds)
-                any_on = onset.any(axis=0)
-                first = onset.argmax(axis=0)
-                lead[any_on] = ep.fall_time - ep.t[lo + first[any_on]]
-            leads.append(lead)
-    lead_arr = np.array(leads).reshape(len(leads), len(ts))
-    detected = np.isfinite(lead_arr)
-    tpr = detected.mean(axis=0) if len(leads) else np.zeros(len(ts))
-    med = np.full(len(ts), np.nan)
-    for j in range(len(ts)):
-        if detected[:, j].any():
-            med[j] = float(np.median(lead_arr[detected[:, j], j]))
-    fa = n_fa / fa_minutes if fa_minutes > 0 else np.zeros(len(ts))
-    return {"tpr": tpr, "lead": med, "fa": fa, "falls": np.full(len(ts), len(leads))}
+    """TPR, median lead (s) and false alarms/min for each threshold, by the benchmark's rule
+    (:func:`pushbench.envs.detection_scoring.threshold_sweep` over the episodes laid end to
+    end; an onset at threshold ``t`` is ``p[k-1] <= t < p[k]``, the detector starting
+    stable)."""
+    lengths = np.array([len(p) for p in probs], dtype=int)
+    stop = np.cumsum(lengths)
+    start = stop - lengths
+    t = np.concatenate([ep.t for ep in episodes]) if episodes else np.zeros(0)
+    w = detection_scoring.windows(
+        t,
+        start,
+        stop,
+        np.array([ep.fall_time for ep in episodes], dtype=np.float64),
+        [ep.pushes for ep in episodes],
+        np.array([ep.undisturbed for ep in episodes], dtype=bool),
+        _dt(episodes[0]) if episodes else 0.01,
+    )
+    score = np.concatenate(probs) if probs else np.zeros(0)
+    return detection_scoring.threshold_sweep(score, t, w, np.asarray(thresholds, np.float64))
 
 
 def _dt(ep: DetectorEpisode) -> float:

@@ -27,6 +27,10 @@ Fields the metrics read (the runner, :mod:`pushbench.baselines.evaluation`, writ
 
 ## Definitions
 
+The detection rule (alarm window, what counts as a false alarm) is
+:mod:`pushbench.envs.detection_scoring`, shared with the tuning commands and the learned
+detector; the definitions below restate it for the records.
+
 * **survived**: not fallen and the physics did not diverge.
 * **alarm window**: ``[push_start_time, fall_time)`` in an episode with a push or collision
   (an alarm before the push cannot have predicted it), ``[0, fall_time)`` without one.
@@ -72,6 +76,8 @@ from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
+from pushbench.envs import detection_scoring
+
 Record = Mapping[str, Any]
 
 ROC_SCALES: tuple[float, ...] = tuple(round(2.0 ** (k / 4.0), 6) for k in range(-8, 9))
@@ -92,10 +98,12 @@ def is_pushed(record: Record) -> bool:
 
 
 def alarm_window(record: Record) -> tuple[float, float]:
-    """``[start, end)`` in which an alarm counts as predicting this episode's fall."""
-    start = record.get("push_start_time")
-    end = record["fall_time"] if record["fell"] else record["duration_s"]
-    return (0.0 if start is None else float(start)), float(end)
+    """``[start, end)`` in which an alarm counts as predicting this episode's fall (the rule
+    of :mod:`~pushbench.envs.detection_scoring`)."""
+    fall = record["fall_time"] if record["fell"] else None
+    return detection_scoring.alarm_window(
+        record.get("push_start_time"), fall, float(record["duration_s"])
+    )
 
 
 def first_alarm_in_window(record: Record) -> float | None:
@@ -187,7 +195,11 @@ def latency_median_s(records: Sequence[Record]) -> float | None:
 
 
 def _undisturbed(records: Sequence[Record]) -> list[Record]:
-    return [r for r in _detecting(records) if not is_pushed(r) and not r["fell"]]
+    return [
+        r
+        for r in _detecting(records)
+        if detection_scoring.counts_for_false_alarms(not is_pushed(r), r["fell"])
+    ]
 
 
 def _per_min(count: float, seconds: float) -> float | None:

@@ -14,18 +14,12 @@ Run: ``python -m pushbench.scripts.tune_classifier [--episodes N] [--workers 2]
    each shape the overall scale of the bounds is swept (scaling the bounds by s is alarming at
    score > s). The chosen parameters are re-checked with the real, per-step Python detectors.
 
-Scoring rule (the benchmark's detection track):
-
-- an *alarm* is a rising edge of ``unstable``;
-- a fall is *detected* when an alarm is on at some step in its window, from the start of the
-  last push before the fall (or 1 s before the fall if nothing pushed it) up to the step
-  before ``fall_time``; its *lead time* is ``fall_time`` minus the first step of the window
-  on which the alarm is on;
-- *false alarms* are the alarms on undisturbed episodes, per minute of undisturbed motion,
-  except those in the 1 s before a fall of that episode (a genuine fall without a push).
-  Alarms after a push that did not make the robot fall are **not** counted as false: such a
-  push may well need a reaction; the script prints how many there were, per minute of pushed
-  motion outside fall windows, for information.
+Scoring rule: the benchmark's own, :mod:`pushbench.envs.detection_scoring` (an alarm is an
+onset of ``unstable``; a fall is detected by an onset in ``[first push, fall)``, ``[0, fall)``
+without a push; false alarms are the onsets of undisturbed episodes that did not fall, per
+minute). Onsets after a push that did not make the robot fall are **not** false alarms:
+such a push may well need a reaction; the script prints how many there were, per minute of
+pushed motion outside fall windows, for information.
 
 Target: ≥ 90 % detected, median lead ≥ 150 ms, < 0.2 false alarms per minute. The search
 asks for fewer false alarms than that, ``--fa-target`` (default 0.1/min, half the limit), as a
@@ -53,11 +47,11 @@ from scipy.signal import lfilter
 
 from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
 from pushbench.baselines.threshold_detector import ThresholdDetector, ThresholdParams
+from pushbench.envs import detection_scoring
 from pushbench.scripts.cli_support import ArgumentParser
 
 SUITES: tuple[str, str] = ("train-push-v0", "train-undisturbed-v0")
 DT = 0.01
-NO_PUSH_WINDOW_S = 1.0
 FA_PER_MIN_MAX = 0.2
 LEAD_MEDIAN_MIN_S = 0.15
 TPR_TARGET = 0.9
@@ -195,88 +189,47 @@ def record(episodes: int | None, workers: int, cache_dir: Path) -> tuple[Data, f
 # ----------------------------------------------------------------------------- scoring
 @dataclass
 class Windows:
-    """Per falling episode the step range of its detection window; undisturbed masks."""
+    """The benchmark's rule on the recorded steps, plus the information-only mask."""
 
-    fall_eps: np.ndarray
-    w_start: np.ndarray  # global step index, inclusive
-    w_stop: np.ndarray  # exclusive (the step whose time is fall_time is excluded)
-    fall_time: np.ndarray
-    fa_mask: np.ndarray  # bool per step: counts for false alarms (undisturbed, not pre-fall)
-    fa_minutes: float
+    rule: detection_scoring.Windows
     near_mask: np.ndarray  # pushed episodes outside fall windows (information only)
     near_minutes: float
 
+    @property
+    def fall_eps(self) -> np.ndarray:
+        return self.rule.fall_eps
+
+    @property
+    def fa_minutes(self) -> float:
+        return self.rule.fa_minutes
+
 
 def windows(data: Data) -> Windows:
-    fall_eps, w_start, w_stop, ft = [], [], [], []
-    fa_mask = np.zeros(len(data.t), dtype=bool)
-    near_mask = np.zeros(len(data.t), dtype=bool)
-    for i, (a, b) in enumerate(zip(data.start, data.stop, strict=True)):
-        t = data.t[a:b]
-        f = data.fall_time[i]
-        keep = np.ones(b - a, dtype=bool)
-        if math.isfinite(f):
-            before = [p for p in data.pushes[i] if p <= f]
-            ws = before[-1] if before else f - NO_PUSH_WINDOW_S
-            lo = a + int(np.searchsorted(t, ws - 1e-9))
-            hi = a + int(np.searchsorted(t, f - 1e-9))
-            if hi > lo:
-                fall_eps.append(i)
-                w_start.append(lo)
-                w_stop.append(hi)
-                ft.append(f)
-            keep &= t < ws
-        (fa_mask if data.undisturbed[i] else near_mask)[a:b] = keep
-    return Windows(
-        np.array(fall_eps, dtype=int),
-        np.array(w_start, dtype=int),
-        np.array(w_stop, dtype=int),
-        np.array(ft),
-        fa_mask,
-        fa_mask.sum() * DT / 60.0,
-        near_mask,
-        near_mask.sum() * DT / 60.0,
+    """:func:`pushbench.envs.detection_scoring.windows` of the rollouts, and the steps of
+    pushed episodes outside their fall window (alarms there are reported, not scored)."""
+    rule = detection_scoring.windows(
+        data.t, data.start, data.stop, data.fall_time, data.pushes, data.undisturbed, DT
     )
-
-
-def _rising_counts(score: np.ndarray, mask: np.ndarray, start: np.ndarray, ts: np.ndarray):
-    """Rising edges of ``score > t`` on masked steps, per threshold ``t`` in ``ts``.
-
-    The first step of each episode counts as a rising edge if it is already on (the
-    detector starts from "stable"); a masked-out step in between breaks nothing: an edge
-    counts where the step itself is masked in.
-    """
-    prev = np.empty_like(score)
-    prev[1:] = score[:-1]
-    prev[start] = -np.inf
-    # edge at step k for threshold t  <=>  prev[k] <= t < score[k]
-    lo, hi = prev[mask], score[mask]
-    sel = hi > lo
-    lo, hi = lo[sel], hi[sel]
-    # count of (lo <= t < hi) for each t: #(lo <= t) - #(hi <= t) over intervals lo < hi
-    lo_s, hi_s = np.sort(lo), np.sort(hi)
-    return np.searchsorted(lo_s, ts, side="right") - np.searchsorted(hi_s, ts, side="right")
+    near = np.zeros(len(data.t), dtype=bool)
+    for i, (a, b) in enumerate(zip(data.start, data.stop, strict=True)):
+        if not data.undisturbed[i]:
+            near[a:b] = True
+    for lo, hi in zip(rule.w_start, rule.w_stop, strict=True):
+        near[lo:hi] = False
+    return Windows(rule, near, near.sum() * DT / 60.0)
 
 
 def evaluate_scores(
     score: np.ndarray, data: Data, w: Windows, ts: np.ndarray, near: bool = True
 ) -> dict:
-    """Detection rate, median lead and false alarms per minute for each threshold in ``ts``
-    (``near``: also the alarms on pushed motion outside fall windows, information only)."""
-    fa = _rising_counts(score, w.fa_mask, data.start, ts) / max(w.fa_minutes, 1e-9)
-    out = {"fa": fa}
+    """Detection rate, median lead and false alarms per minute for each threshold in ``ts``,
+    by the benchmark's rule (``near``: also the onsets on pushed motion outside fall
+    windows, information only). A threshold that detects nothing has lead 0 (no warning)."""
+    out = detection_scoring.threshold_sweep(score, data.t, w.rule, ts)
+    out["lead"] = np.nan_to_num(out["lead"], nan=0.0)
     if near:
-        out["near"] = _rising_counts(score, w.near_mask, data.start, ts) / max(w.near_minutes, 1e-9)
-    lead = np.full((len(w.fall_eps), len(ts)), np.nan)
-    for j, (lo, hi, f) in enumerate(zip(w.w_start, w.w_stop, w.fall_time, strict=True)):
-        cm = np.maximum.accumulate(score[lo:hi])
-        k = np.searchsorted(cm, ts, side="right")  # first index with cm > t
-        ok = k < hi - lo
-        lead[j, ok] = f - data.t[lo + k[ok]]
-    detected = np.isfinite(lead)
-    out["tpr"] = detected.mean(axis=0) if len(lead) else np.zeros(len(ts))
-    lead[:, ~detected.any(axis=0)] = 0.0  # no detection at all: lead 0 (and no warning)
-    out["lead"] = np.nanmedian(lead, axis=0) if len(lead) else np.zeros(len(ts))
+        counts = detection_scoring.onset_counts(score, w.near_mask, data.start, ts)
+        out["near"] = counts / max(w.near_minutes, 1e-9)
     return out
 
 

@@ -1,0 +1,128 @@
+"""One scoring rule: the benchmark, the tuning command and the learned detector agree.
+
+The same per-step scores are scored three ways: as the runner's records by
+``envs.metrics`` (what the benchmark reports), by ``tune-classifier``'s vectorised sweep and
+by the learned detector's threshold figures. The episodes are built to hit every clause of
+the rule: an alarm before the push (not a detection), a fall without a push (window from
+0), an undisturbed fall (its alarms are not false alarms), a survived push with alarms (not
+false alarms), and a genuine false alarm.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pushbench.baselines.learned_detector import DetectorEpisode, detection_figures
+from pushbench.envs import detection_scoring, metrics
+from pushbench.scripts import tune_classifier
+
+DT = 0.01
+
+
+def _episodes() -> list[dict]:
+    """(score per step, fall time or nan, push starts, undisturbed) per episode."""
+    out = []
+
+    def ep(n, spikes, fall=math.nan, pushes=(), undisturbed=False):
+        t = DT * np.arange(1, n + 1)
+        score = np.full(n, 0.2)
+        for a, b in spikes:
+            score[(t >= a - 1e-9) & (t < b - 1e-9)] = 1.5
+        out.append({"t": t, "score": score, "fall": fall, "pushes": tuple(pushes),
+                    "undisturbed": undisturbed})  # fmt: skip
+
+    ep(300, [(0.5, 0.6), (1.4, 1.6)], fall=3.0, pushes=[1.0])  # pre-push alarm, lead 1.6 s
+    ep(300, [(0.5, 0.7)], fall=3.0, pushes=[1.0])  # only a pre-push alarm: missed
+    ep(250, [(2.2, 2.5)], fall=2.5, undisturbed=True)  # undisturbed fall: window [0, fall)
+    ep(400, [(2.0, 2.2)], pushes=[1.5])  # survived push: alarms not false
+    ep(600, [(1.0, 1.1), (4.0, 4.1)], undisturbed=True)  # two false alarms in 6 s
+    ep(600, [], undisturbed=True)
+    return out
+
+
+def _records(eps: list[dict]) -> list[dict]:
+    recs = []
+    for e in eps:
+        on = e["score"] > 1.0
+        prev = np.concatenate([[False], on[:-1]])
+        onsets = [float(x) for x in e["t"][on & ~prev]]
+        fell = math.isfinite(e["fall"])
+        recs.append(
+            {
+                "fell": fell,
+                "fall_time": e["fall"] if fell else None,
+                "physics_diverged": False,
+                "duration_s": float(len(e["t"]) * DT),
+                "mechanical_disturbances": len(e["pushes"]),
+                "push_start_time": min(e["pushes"]) if e["pushes"] else None,
+                "has_detector": True,
+                "alarm_onsets": onsets,
+                "excursions": [],
+                "tags": {},
+            }
+        )
+    return recs
+
+
+def test_benchmark_tuning_and_learned_detector_score_alike() -> None:
+    """If this fails, a detector is tuned (or its threshold chosen) on a rule the benchmark
+    does not score: the three scorers must give the same TPR, median lead and false-alarm
+    rate on the same scores."""
+    eps = _episodes()
+    recs = _records(eps)
+    bench = {
+        "tpr": metrics.tpr(recs),
+        "lead": metrics.lead_time_median_s(recs),
+        "fa": metrics.false_alarms_per_min(recs),
+    }
+    # by hand from the rule: falls 0 (lead 3.0 - 1.4) and 2 (lead 2.5 - 2.2) detected, 1 not
+    assert bench["tpr"] == pytest.approx(2 / 3)
+    assert bench["lead"] == pytest.approx(np.median([1.6, 0.3]))
+    assert bench["fa"] == pytest.approx(2 / (12.0 / 60.0))  # 2 onsets in 6 s + 6 s
+
+    lengths = np.array([len(e["t"]) for e in eps])
+    stop = np.cumsum(lengths)
+    data = tune_classifier.Data(
+        obs=np.zeros((int(stop[-1]), 4)),
+        t=np.concatenate([e["t"] for e in eps]),
+        start=stop - lengths,
+        stop=stop,
+        undisturbed=np.array([e["undisturbed"] for e in eps]),
+        fall_time=np.array([e["fall"] for e in eps]),
+        pushes=[list(e["pushes"]) for e in eps],
+        ids=[str(i) for i in range(len(eps))],
+        motions=["walk"] * len(eps),
+    )
+    score = np.concatenate([e["score"] for e in eps])
+    tuned = tune_classifier.evaluate_scores(
+        score, data, tune_classifier.windows(data), np.array([1.0])
+    )
+    learned = detection_figures(
+        [e["score"] for e in eps],
+        [
+            DetectorEpisode(
+                np.zeros((len(e["t"]), 4)), e["t"], e["fall"], e["pushes"], e["undisturbed"]
+            )
+            for e in eps
+        ],
+        np.array([1.0]),
+    )
+    for figures in (tuned, learned):
+        got = {k: float(figures[k][0]) for k in ("tpr", "lead", "fa")}
+        assert got == pytest.approx(bench)
+    # the survived push's alarms are reported apart, not as false alarms
+    assert tuned["near"][0] > 0
+
+
+def test_window_and_false_alarm_clauses() -> None:
+    """If this fails, the rule's clauses changed: the window starts at the first push (0
+    without one) and ends at the fall; only undisturbed episodes that stayed up count for
+    false alarms."""
+    assert detection_scoring.alarm_window(1.2, 3.0, 8.0) == (1.2, 3.0)
+    assert detection_scoring.alarm_window(None, None, 8.0) == (0.0, 8.0)
+    assert detection_scoring.counts_for_false_alarms(True, False)
+    assert not detection_scoring.counts_for_false_alarms(True, True)
+    assert not detection_scoring.counts_for_false_alarms(False, False)
