@@ -226,3 +226,27 @@ def test_missing_extra_hint_fits_checkout_and_wheel(monkeypatch: pytest.MonkeyPa
     with pytest.raises(ValueError, match=re.escape("pip install 'pushbench[rl]'")):
         policies.make_policy(f"ppo:{ckpt}", PolicyContext({"roll": 1}, "step", (3,)))
     policies._load_sb3.cache_clear()
+
+
+def test_readme_commands_run_in_order() -> None:
+    """If this fails, a README `pushbench compare` reads a folder no command above it
+    writes, or pairs runs of different suites or tracks (the new user's first compare
+    fails or compares nothing comparable)."""
+    import shlex
+
+    readme = (Path(pushbench.__file__).resolve().parent / "README.md").read_text()
+    written: dict[str, tuple[str, bool]] = {}
+    compares = 0
+    for line in readme.splitlines():
+        if not line.startswith("pushbench "):
+            continue
+        words = shlex.split(line.split("#")[0])
+        if words[1] == "evaluate":
+            suite = words[words.index("--suite") + 1]
+            written[words[words.index("--out") + 1]] = (suite, "--detection" in words)
+        elif words[1] == "compare":
+            compares += 1
+            runs = words[2 : words.index("--out")]
+            assert all(r in written for r in runs), (runs, sorted(written))
+            assert len({written[r] for r in runs}) == 1, [written[r] for r in runs]
+    assert compares >= 1

@@ -82,7 +82,7 @@ def _summary(out: Path) -> dict[str, Any]:
 
 def test_one_line_per_episode_and_public_summary_keys(baseline: Path) -> None:
     """If this fails, a run does not leave one record per episode or the summary misses a
-    key that users' scripts and published results read (DESIGN.md, Public names)."""
+    key that users' scripts and published results read."""
     lines = (baseline / "episodes.jsonl").read_text(encoding="utf-8").splitlines()
     assert len(lines) == 3
     records = [json.loads(line) for line in lines]

@@ -1,6 +1,6 @@
 """The project builds into a wheel that carries the robot's assets and only the package.
 
-The design requires both an editable install and a wheel install to work with the MJCF
+The project requires both an editable install and a wheel install to work with the MJCF
 inside the package. The explicit ``packages`` list and ``package-dir = {"pushbench" = "."}``
 in pyproject.toml make that easy to break (a new subpackage left off the list, the assets'
 package data pattern not matching), so the wheel is built and inspected here.
@@ -36,7 +36,7 @@ NOT_SOURCE = (
     "logs",
     "*.mp4",
 )
-# Folders of the source tree that are subpackages of ``pushbench`` (the design's layout).
+# Folders of the source tree that are subpackages of ``pushbench`` (the project layout).
 SUBPACKAGES = ("envs", "baselines", "assets", "scripts", "tests")
 REQUIRED = (
     "pushbench/__init__.py",

@@ -1,4 +1,4 @@
-"""The kid-size humanoid's MJCF against the numbers the design asks of it.
+"""The kid-size humanoid's MJCF against the numbers the benchmark asks of it.
 
 Each test's docstring says what would be wrong with the robot (or the spec) if it failed: the
 reflex, the IK and the benchmark's numbers are only comparable to the paper's when the model
