@@ -141,6 +141,34 @@ def paired_lines(result: Mapping[str, Any]) -> list[str]:
     return out
 
 
+def iqm_over_seeds(
+    summaries: Sequence[Mapping[str, Any]], key: str = "max_impulse_bisection_by_direction"
+) -> dict[str, Any]:
+    """One learned agent trained with several seeds (one run each, same suite): the IQM of
+    ``key`` over the runs with its stratified bootstrap interval, rliable's aggregate.
+
+    A per-direction mapping makes each direction a task (the runs are resampled within each
+    direction); a scalar key (e.g. ``survival_rate``) is a single task."""
+    if len(summaries) < 2:
+        raise ValueError(f"an aggregate over seeds needs >= 2 runs, got {len(summaries)}")
+    suites = {s.get("suite_hash") for s in summaries}
+    if len(suites) > 1:
+        raise ValueError(
+            f"runs of different suites cannot be aggregated: {sorted(map(str, suites))}"
+        )
+    values = [s.get(key) for s in summaries]
+    if any(v is None for v in values):
+        raise ValueError(f"{key!r} is missing from some of the runs")
+    if isinstance(values[0], Mapping):
+        tasks = sorted(values[0], key=float)
+        if any(sorted(v, key=float) != tasks for v in values):
+            raise ValueError(f"{key!r} has different directions in different runs")
+        matrix = [[float(v[t]) for t in tasks] for v in values]
+    else:
+        matrix = [[float(v)] for v in values]
+    return {"key": key, **confidence.iqm_ci(matrix)}
+
+
 # ----------------------------------------------------------------------------- headline
 def headline_rows(
     runs: Sequence[Run], labels: Sequence[str] | None = None, baseline: int | None = 0
@@ -244,6 +272,7 @@ __all__ = [
     "headline_markdown",
     "headline_rows",
     "headline_text",
+    "iqm_over_seeds",
     "load_run",
     "markdown_table",
     "paired",

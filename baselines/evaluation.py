@@ -737,6 +737,9 @@ def fmt_value(v: Any) -> str:
 def table_row(values: Mapping[str, Any]) -> dict[str, Any]:
     """A summary as one flat row (scalars + ``max_impulse_<dir>``): the CSV/compare format."""
     row = {key: values.get(key) for key, _ in SCALAR_COLUMNS}
+    for key in CI_KEYS:
+        ci = values.get(f"{key}_ci95")
+        row[f"{key}_ci95_low"], row[f"{key}_ci95_high"] = ci if ci else (None, None)
     for d, imp in values.get("max_impulse_by_direction", {}).items():
         row[f"max_impulse_{d}"] = imp
     for d, imp in (values.get("max_impulse_bisection_by_direction") or {}).items():

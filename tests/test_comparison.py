@@ -155,3 +155,23 @@ def test_cli_compare_writes_paired_results(runs: dict[str, Path], tmp_path: Path
     paired: list[dict[str, Any]] = json.loads((out / "paired.json").read_text())
     assert paired[0]["survival_rate"]["verdict"] == "worse"
     assert (out / "comparison_polar.png").is_file()
+
+
+def test_iqm_over_training_seeds(runs: dict[str, Path]) -> None:
+    """If this fails, learned agents trained with several seeds are not aggregated the
+    rliable way (IQM over runs x directions, stratified interval), or runs of different
+    suites are mixed."""
+    s = json.loads((runs["no-reflex"] / "summary.json").read_text())
+    seeds = []
+    for k in range(4):  # four "seeds": the same agent shifted by k/10 N·s
+        per_dir = {d: v + k / 10 for d, v in s["max_impulse_bisection_by_direction"].items()}
+        seeds.append({**s, "max_impulse_bisection_by_direction": per_dir})
+    res = comparison.iqm_over_seeds(seeds)
+    from scipy.stats import trim_mean
+
+    flat = [v for x in seeds for v in x["max_impulse_bisection_by_direction"].values()]
+    assert res["iqm"] == pytest.approx(trim_mean(flat, 0.25)) and res["runs"] == 4
+    assert res["ci95"][0] <= res["iqm"] <= res["ci95"][1]
+    assert comparison.iqm_over_seeds(seeds, "survival_rate")["iqm"] == s["survival_rate"]
+    with pytest.raises(ValueError, match="different suites"):
+        comparison.iqm_over_seeds([s, {**s, "suite_hash": "x"}])
