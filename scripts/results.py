@@ -62,7 +62,7 @@ the shipped SB3 agents follow. A new built-in policy is one more entry here."""
 
 
 def _run(
-    policy: str, suite: str, out: Path, workers: int, detection: bool, kwargs: dict | None
+    policy: str, suite: str, out: Path, workers: int, detection: bool, options: dict[str, Any]
 ) -> Path:
     """One resumable ``pushbench evaluate`` run (recovery runs add the bisection)."""
     from pushbench.baselines.evaluation import evaluate
@@ -75,7 +75,8 @@ def _run(
         detection=detection,
         bisect=not detection,
         progress=False,
-        env_kwargs=kwargs,
+        episodes=options.get("episodes"),
+        **({} if detection else options.get("bisect", {})),
     )
     print(f"{policy} on {suite} ({'detection' if detection else 'recovery'}): {out}", flush=True)
     return out
@@ -85,18 +86,22 @@ def _tag(label: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", label)
 
 
-def build_tables(out: Path, workers: int) -> tuple[str, str]:
-    """(terminal text, Markdown) of the results: recovery headline and detection table."""
+def build_tables(out: Path, workers: int, options: dict[str, Any] | None = None) -> tuple[str, str]:
+    """(terminal text, Markdown) of the results: recovery headline and detection table.
+
+    ``options``: ``episodes`` (first N of each suite) and ``bisect`` (``bisect_samples``,
+    ``bisect_rel_tol`` of :func:`~pushbench.baselines.evaluation.evaluate`)."""
+    options = options or {}
     from pushbench.baselines import comparison as cmp
 
-    recovery = [(label, name, None) for label, name in RECOVERY_POLICIES]
+    recovery = list(RECOVERY_POLICIES)
     # a checkpoint's env kwargs come from its training record (the runner reads it)
-    recovery += [(label, name, None) for label, name, _kw in shipped_agents()]
-    runs = [
-        cmp.load_run(_run(name, RECOVERY_SUITE, out / "recovery" / _tag(label), workers, False, kw))
-        for label, name, kw in recovery
-    ]
-    rows = cmp.headline_rows(runs, [label for label, _, _ in recovery])
+    recovery += [(label, name) for label, name, _kw in shipped_agents()]
+    runs = []
+    for label, name in recovery:
+        folder = out / "recovery" / _tag(label)
+        runs.append(cmp.load_run(_run(name, RECOVERY_SUITE, folder, workers, False, options)))
+    rows = cmp.headline_rows(runs, [label for label, _ in recovery])
     detectors = [("paper classifier", "paper-reflex"), ("threshold", "threshold")]
     if learned_detector():
         detectors.append(("learned (logistic regression)", learned_detector()))
@@ -104,9 +109,9 @@ def build_tables(out: Path, workers: int) -> tuple[str, str]:
     for label, name in detectors:
         folder = out / "detection" / _tag(label)
         pushed.append(cmp.load_run(_run(name, DETECTION_SUITES[0], Path(f"{folder}-push"),
-                                         workers, True, {})).summary)  # fmt: skip
+                                         workers, True, options)).summary)  # fmt: skip
         calm.append(cmp.load_run(_run(name, DETECTION_SUITES[1], Path(f"{folder}-calm"),
-                                       workers, True, {})).summary)  # fmt: skip
+                                       workers, True, options)).summary)  # fmt: skip
     det_rows = cmp.detection_rows(pushed, calm, [label for label, _ in detectors])
     s0 = runs[0].summary
     bis = s0.get("bisection") or {}
@@ -157,13 +162,29 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--workers", type=int, default=min(2, os.cpu_count() or 1), help="parallel processes"
     )
+    parser.add_argument(
+        "--episodes", type=int, default=None, help="only the first N episodes of each suite"
+    )
+    parser.add_argument(
+        "--bisect-samples", type=int, default=4, help="bisections per push direction"
+    )
+    parser.add_argument(
+        "--bisect-rel-tol", type=float, default=0.02, help="bisection resolution (fraction)"
+    )
     args = parser.parse_args(argv)
     if args.readme is not None and not args.readme.is_file():
         return fail(PROG, f"--readme: {str(args.readme)!r} is not a file")
     if out_folder(PROG, args.out) is None:
         return 2
     try:
-        text, md = build_tables(args.out, args.workers)
+        options = {
+            "episodes": args.episodes,
+            "bisect": {
+                "bisect_samples": args.bisect_samples,
+                "bisect_rel_tol": args.bisect_rel_tol,
+            },
+        }
+        text, md = build_tables(args.out, args.workers, options)
     except ValueError as exc:
         return fail(PROG, str(exc))
     (args.out / "results.md").write_text(md, encoding="utf-8")

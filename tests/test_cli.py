@@ -250,3 +250,43 @@ def test_readme_commands_run_in_order() -> None:
             assert all(r in written for r in runs), (runs, sorted(written))
             assert len({written[r] for r in runs}) == 1, [written[r] for r in runs]
     assert compares >= 1
+
+
+def test_results_block_uses_the_headline_table(
+    suite_file: Path, tmp_path: Path, capsys: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """If this fails, `pushbench results` (cut here to a tiny suite, two policies and one
+    bisection per direction) no longer writes the README block in the headline table's
+    format, prints wider than a terminal, or Ctrl-C in it is not the one-line exit 130."""
+    from pushbench.scripts import results
+
+    monkeypatch.setattr(results, "RECOVERY_SUITE", str(suite_file))
+    monkeypatch.setattr(results, "DETECTION_SUITES", (str(suite_file), str(suite_file)))
+    monkeypatch.setattr(
+        results, "RECOVERY_POLICIES", (("no reflex", "no-reflex"), ("paper", "paper-reflex"))
+    )
+    monkeypatch.setattr(results, "shipped_agents", lambda: [])
+    monkeypatch.setattr(results, "learned_detector", lambda: None)
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{results.BEGIN}\nold\n{results.END}\n")
+    out = tmp_path / "res"
+    argv = ["results", "--out", str(out), "--readme", str(readme), "--bisect-samples", "1"]
+    argv += ["--bisect-rel-tol", "0.5", "--workers", "1"]
+
+    def interrupt(task: Any) -> Any:
+        raise KeyboardInterrupt
+
+    real = evaluation.run_episode
+    monkeypatch.setattr(evaluation, "run_episode", interrupt)
+    assert main(argv) == 130
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "interrupted: 0 of 11 episodes saved" in err
+    monkeypatch.setattr(evaluation, "run_episode", real)
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    table = printed[printed.index("policy") : printed.index("Significant")]
+    assert max(len(line) for line in table.splitlines()) <= 110
+    block = readme.read_text().split(results.BEGIN)[1].split(results.END)[0]
+    assert "| policy | survival [95 % CI] | max impulse N·s [CI] | vs no reflex N·s [CI] |" in block
+    assert "Significant max-impulse differences to no reflex" in block
+    assert "| detector | falls detected [95 % CI] |" in block
