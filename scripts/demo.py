@@ -75,7 +75,7 @@ def run_demo(seed: int = 0, duration: float = 26.0, verbose: bool = True) -> dic
 
 def main(argv: list[str] | None = None) -> int:
     parser = ArgumentParser(prog="pushbench demo", description=__doc__)
-    parser.add_argument("--seed", type=int, default=0, help="seed of the reset (sensor noise)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the reset")
     parser.add_argument(
         "--duration", type=float, default=26.0, help="simulated seconds (the script ends at 22 s)"
     )

@@ -326,3 +326,18 @@ def test_summary_carries_intervals_and_the_bisection_mean(suite_file: Path, tmp_
     ci = s["max_impulse_bisection_mean_ci95"]
     assert ci[0] <= s["max_impulse_bisection_mean"] <= ci[1]
     assert len(read_jsonl(tmp_path / "bis" / "bisection.jsonl")) == 16
+
+
+def test_a_folder_of_an_older_record_version_is_refused(
+    baseline: Path, suite_file: Path, tmp_path: Path
+) -> None:
+    """If this fails, records written under another episode definition (no lunge onsets,
+    single-phase bisection) are resumed into a new run and silently mixed with it."""
+    out = tmp_path / "old"
+    shutil.copytree(baseline, out)
+    path = out / "episodes.jsonl"
+    records = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
+    old = [{k: v for k, v in r.items() if k != "record_version"} for r in records[:2]]
+    path.write_text("".join(json.dumps(r) + "\n" for r in old), encoding="utf-8")
+    with pytest.raises(ValueError, match=r"record_version: folder has None, this run 2"):
+        evaluate("no-reflex", str(suite_file), out, workers=1, progress=False)
