@@ -145,8 +145,9 @@ def threshold_sweep(
         lead[j, hit] = f - t[lo + first[hit]]
     detected = np.isfinite(lead)
     med = np.full(len(ts), np.nan)
-    for k in np.flatnonzero(detected.any(axis=0)):
-        med[k] = float(np.median(lead[detected[:, k], k]))
+    cols = detected.any(axis=0)
+    if cols.any():  # the median over the detected falls (NaN: not detected)
+        med[cols] = np.nanmedian(lead[:, cols], axis=0)
     return {
         "tpr": detected.mean(axis=0) if len(lead) else np.zeros(len(ts)),
         "lead": med,
