@@ -858,10 +858,13 @@ class EvaluationInterrupted(KeyboardInterrupt):
     """Ctrl-C during :func:`evaluate`: what is saved stays saved; rerun to resume. A
     ``KeyboardInterrupt``, so nothing that catches ``Exception`` swallows it."""
 
-    def __init__(self, saved: int, total: int, out: Path) -> None:
-        self.saved, self.total, self.out = saved, total, out
+    def __init__(
+        self, saved: int, total: int, out: Path, bisections: tuple[int, int] = (0, 0)
+    ) -> None:
+        self.saved, self.total, self.out, self.bisections = saved, total, out, bisections
+        extra = f" (and {bisections[0]} of {bisections[1]} bisections)" if bisections[1] else ""
         super().__init__(
-            f"interrupted: {saved} of {total} episodes saved in {out}; "
+            f"interrupted: {saved} of {total} episodes{extra} saved in {out}; "
             "rerun the same command to resume"
         )
 
@@ -987,6 +990,9 @@ def evaluate(
     def n_saved() -> int:
         return sum(1 for i in done if i in wanted) + len(bis_done)
 
+    def n_episodes_saved() -> int:
+        return sum(1 for i in done if i in wanted)
+
     what = f"{len(tasks)} episodes" + (f" + {len(bis_configs)} bisections" if bisect else "")
     bar = tqdm(
         total=n_total,
@@ -1009,7 +1015,9 @@ def evaluate(
         _pool_map(jobs, workers, on_result)
     except KeyboardInterrupt:
         bar.close()
-        raise EvaluationInterrupted(n_saved(), n_total, out) from None
+        raise EvaluationInterrupted(
+            n_episodes_saved(), len(tasks), out, (len(bis_done), len(bis_configs))
+        ) from None
     finally:
         bar.close()
 

@@ -280,7 +280,8 @@ def test_results_block_uses_the_headline_table(
     monkeypatch.setattr(evaluation, "run_episode", interrupt)
     assert main(argv) == 130
     err = capsys.readouterr().err
-    assert "Traceback" not in err and "interrupted: 0 of 11 episodes saved" in err
+    assert "Traceback" not in err
+    assert "interrupted: 0 of 3 episodes (and 0 of 8 bisections) saved" in err
     monkeypatch.setattr(evaluation, "run_episode", real)
     assert main(argv) == 0
     printed = capsys.readouterr().out
