@@ -19,7 +19,7 @@ import pushbench
 from pushbench.baselines import evaluation
 from pushbench.baselines.evaluation import read_jsonl, strip_timing
 from pushbench.scripts.cli import COMMANDS, main
-from tests.test_evaluation import write_suite
+from pushbench.tests.test_evaluation import write_suite
 
 REST_MARKUP = re.compile(r"``|:(func|class|mod|meth|attr|data|obj|exc):`")
 
