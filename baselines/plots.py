@@ -144,7 +144,9 @@ def roc_plot(rocs: Mapping[str, Sequence[Mapping[str, Any]]], path: Path) -> Pat
     ax.set_xlabel("false alarms per minute (" + ", ".join(sorted(where[k] for k in sources)) + ")")
     ax.set_ylabel("true-positive rate (falls alarmed)")
     ax.set_ylim(-0.02, 1.08)
-    ax.margins(x=0.08)
+    # rates are >= 0: no negative axis even when every point is at 0 alarms/min
+    right = max([line.get_xdata().max() for line in ax.get_lines()] + [0.1])
+    ax.set_xlim(-0.04 * right, 1.1 * right)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
