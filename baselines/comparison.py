@@ -31,7 +31,7 @@ HEADLINE_LEGEND: tuple[str, str] = (
     "survival: share of episodes survived; max impulse: bisection mean over 8 push directions "
     "x gait phases",
     "[ ]: 95 % CI; vs no reflex: paired max-impulse difference (no diff.: CI holds 0); "
-    "lunges/min: before the push",
+    "lunges/min: pre-push",
 )
 """The two legend lines printed under the headline table (each at most ``WIDTH`` wide)."""
 
@@ -211,14 +211,26 @@ HEADERS = {
 }
 
 
-def headline_text(rows: Sequence[Mapping[str, str]]) -> str:
-    """The terminal table: aligned columns, then the two legend lines."""
-    return text_table(HEADERS, rows) + "\n".join(HEADLINE_LEGEND) + "\n"
+def _headers(versus: str) -> tuple[dict[str, str], tuple[str, ...]]:
+    """The headline's column titles and legend, the paired baseline named ``versus``."""
+    if versus == "no reflex":
+        return HEADERS, HEADLINE_LEGEND
+    versus = versus[:16]  # the legend line stays within WIDTH
+    vs = {**HEADERS, "vs": f"vs {versus} N·s [CI]"}
+    return vs, (HEADLINE_LEGEND[0], HEADLINE_LEGEND[1].replace("vs no reflex", f"vs {versus}"))
 
 
-def headline_markdown(rows: Sequence[Mapping[str, str]]) -> str:
+def headline_text(rows: Sequence[Mapping[str, str]], versus: str = "no reflex") -> str:
+    """The terminal table: aligned columns, then the two legend lines (``versus``: the
+    baseline run the ``vs`` column is paired with)."""
+    headers, legend = _headers(versus)
+    return text_table(headers, rows) + "\n".join(legend) + "\n"
+
+
+def headline_markdown(rows: Sequence[Mapping[str, str]], versus: str = "no reflex") -> str:
     """The same table in Markdown (the README's results block), legend below it."""
-    return markdown_table(HEADERS, rows) + "\n" + "".join(f"{x}.\n" for x in HEADLINE_LEGEND)
+    headers, legend = _headers(versus)
+    return markdown_table(headers, rows) + "\n" + "".join(f"{x}.\n" for x in legend)
 
 
 DETECTION_HEADERS = {

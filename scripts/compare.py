@@ -42,7 +42,8 @@ def main(argv: list[str] | None = None) -> int:
     if out_folder(PROG, args.out) is None:
         return 2
     files = compare(args.runs, args.out)
-    table = headline_text(headline_rows(runs))
+    first = runs[0].label
+    table = headline_text(headline_rows(runs), "no reflex" if first == "no-reflex" else first)
     (args.out / "headline.txt").write_text(table, encoding="utf-8")
     (args.out / "paired.json").write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
     print(table)

@@ -175,3 +175,12 @@ def test_iqm_over_training_seeds(runs: dict[str, Path]) -> None:
     assert comparison.iqm_over_seeds(seeds, "survival_rate")["iqm"] == s["survival_rate"]
     with pytest.raises(ValueError, match="different suites"):
         comparison.iqm_over_seeds([s, {**s, "suite_hash": "x"}])
+
+
+def test_headline_names_another_baseline(runs: dict[str, Path]) -> None:
+    """If this fails, `compare B A` labels its paired column 'vs no reflex' although A is
+    not no reflex, or a long baseline name pushes the legend past the terminal width."""
+    loaded = [comparison.load_run(runs[k]) for k in ("faller", "no-reflex")]
+    text = comparison.headline_text(comparison.headline_rows(loaded), "a-very-long-policy-name")
+    assert "vs no reflex" not in text and "vs a-very-long-pol" in text
+    assert max(len(line) for line in text.splitlines()) <= comparison.WIDTH
