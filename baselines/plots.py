@@ -8,8 +8,9 @@ frame (where the robot is pushed *towards*), 0° = forward at the **top**, count
 (90° = pushed to its left, on the left, as seen from above with the robot facing up); the
 radius is the largest survivable impulse in N·s. Each curve is closed (the last direction
 joins the first); a shaded band is its 95 % interval where the run has one (bisection means
-over gait phases). Dashed ``rings`` are reference bounds drawn the same way (e.g. a
-capturability bound per direction, when a summary carries one).
+over gait phases). Grey rings are the robot's 0/1/2-step capturability bounds
+(``capturability_bound_by_direction``: direction → {"0", "1", "2"} steps → N·s) when a
+summary carries them: the ceiling the curves sit under.
 """
 
 from __future__ import annotations
@@ -49,20 +50,16 @@ def _curve(impulses: Mapping[str, float]) -> tuple[list[float], list[float]]:
     return theta + theta[:1], r + r[:1]
 
 
-RING_KEYS: tuple[str, ...] = ("capturability_bound_by_direction",)
-"""Summary keys of per-direction reference bounds (N·s) drawn as dashed rings when present."""
-
-
 def survival_polar(
     curves: Mapping[str, Mapping[str, float]],
     path: Path,
     title: str = "",
     bands: Mapping[str, Mapping[str, Sequence[float] | None]] | None = None,
-    rings: Mapping[str, Mapping[str, float]] | None = None,
+    bounds: Mapping[str, Mapping[str, float]] | None = None,
 ) -> Path:
     """One closed curve per label: max survivable impulse (N·s) vs push direction (deg);
-    ``bands[label]`` (direction → [low, high]) shades its interval, ``rings`` are dashed
-    reference curves."""
+    ``bands[label]`` (direction → [low, high]) shades its interval; ``bounds``
+    (``capturability_bound_by_direction``) adds the 0/1/2-step bounds as grey rings."""
     fig = plt.figure(figsize=(6.0, 6.4))
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("N")  # 0° = forward, up
@@ -79,10 +76,12 @@ def survival_polar(
                 _curve({d: band[d][1] for d in impulses})[1],
             )
             ax.fill_between(theta, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
-    for label, bound in (rings or {}).items():
-        if bound:
-            theta, r = _curve(bound)
-            ax.plot(theta, r, linestyle="--", color="0.4", linewidth=1.0, label=label)
+    for k, style in (("0", ":"), ("1", "--"), ("2", "-.")):
+        ring = {d: b[k] for d, b in (bounds or {}).items() if k in b}
+        if ring:
+            theta, r = _curve(ring)
+            steps = "step" if k == "1" else "steps"
+            ax.plot(theta, r, style, color="0.55", lw=1.0, label=f"bound, {k} {steps}")
     # radial tick labels between spokes, not on the 0° (forward) one where curves start
     ax.set_rlabel_position(22.5)
     ax.tick_params(axis="y", labelsize=7)
@@ -184,7 +183,7 @@ def plot_summary(out: Path | str) -> list[Path]:
     if curves:
         title = _polar_title(s, "max survivable impulse, grid and bisection")
         written.append(
-            survival_polar(curves, out / "survival_polar.png", title, bands, _rings([s]))
+            survival_polar(curves, out / "survival_polar.png", title, bands, _bounds([s]))
         )
     if roc_fa_key(s["roc"]) is not None:
         written.append(roc_plot({_label(s): s["roc"]}, out / "roc.png"))
@@ -240,20 +239,18 @@ def compare(run_dirs: Sequence[Path | str], out: Path | str) -> dict[str, Path]:
             "max survivable impulse (" + ", ".join(sorted(kinds)) + ")",
         )
         files["polar"] = survival_polar(
-            curves, out / "comparison_polar.png", title, bands, _rings(summaries)
+            curves, out / "comparison_polar.png", title, bands, _bounds(summaries)
         )
     return files
 
 
-def _rings(summaries: Sequence[Mapping[str, Any]]) -> dict[str, Mapping[str, float]]:
-    """The reference bounds (:data:`RING_KEYS`) the summaries carry, one ring per key."""
-    rings = {}
-    for key in RING_KEYS:
-        for s in summaries:
-            if s.get(key):
-                rings[key.replace("_by_direction", "").replace("_", " ")] = s[key]
-                break
-    return rings
+def _bounds(summaries: Sequence[Mapping[str, Any]]) -> Mapping[str, Mapping[str, float]] | None:
+    """The first capturability bounds the summaries carry (None: none does)."""
+    return next(
+        (s["capturability_bound_by_direction"] for s in summaries
+         if s.get("capturability_bound_by_direction")),
+        None,
+    )  # fmt: skip
 
 
 __all__ = [
