@@ -7,7 +7,10 @@ Survival polar plot convention: the angle is the push direction in the robot's h
 frame (where the robot is pushed *towards*), 0° = forward at the **top**, counter-clockwise
 (90° = pushed to its left, on the left, as seen from above with the robot facing up); the
 radius is the largest survivable impulse in N·s. Each curve is closed (the last direction
-joins the first).
+joins the first); a shaded band is its 95 % interval where the run has one (bisection means
+over gait phases). Grey rings are the robot's 0/1/2-step capturability bounds
+(``capturability_bound_by_direction``: direction → {"0", "1", "2"} steps → N·s) when a
+summary carries them: the ceiling the curves sit under.
 """
 
 from __future__ import annotations
@@ -51,31 +54,52 @@ def survival_polar(
     curves: Mapping[str, Mapping[str, float]],
     path: Path,
     title: str = "",
+    bands: Mapping[str, Mapping[str, Sequence[float] | None]] | None = None,
     bounds: Mapping[str, Mapping[str, float]] | None = None,
 ) -> Path:
     """One closed curve per label: max survivable impulse (N·s) vs push direction (deg);
-    ``bounds`` (``capturability_bound_by_direction``) adds the robot's 0/1/2-step
-    capturability bounds as grey rings: the ceiling the curves sit under."""
-    fig = plt.figure(figsize=(5.5, 5.5))
+    ``bands[label]`` (direction → [low, high]) shades its interval; ``bounds``
+    (``capturability_bound_by_direction``) adds the 0/1/2-step bounds as grey rings."""
+    fig = plt.figure(figsize=(6.0, 6.4))
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("N")  # 0° = forward, up
     ax.set_theta_direction(1)  # counter-clockwise: 90° = left
+    for label, impulses in curves.items():
+        if not impulses:
+            continue
+        theta, r = _curve(impulses)
+        (line,) = ax.plot(theta, r, marker="o", label=label)
+        band = (bands or {}).get(label) or {}
+        if band and all(band.get(d) for d in impulses):
+            lo, hi = (
+                _curve({d: band[d][0] for d in impulses})[1],
+                _curve({d: band[d][1] for d in impulses})[1],
+            )
+            ax.fill_between(theta, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
     for k, style in (("0", ":"), ("1", "--"), ("2", "-.")):
         ring = {d: b[k] for d, b in (bounds or {}).items() if k in b}
         if ring:
             theta, r = _curve(ring)
             steps = "step" if k == "1" else "steps"
             ax.plot(theta, r, style, color="0.55", lw=1.0, label=f"bound, {k} {steps}")
-    for label, impulses in curves.items():
-        if impulses:
-            theta, r = _curve(impulses)
-            ax.plot(theta, r, marker="o", label=label)
-    ax.set_title(title or "max survivable impulse (N·s) by push direction", fontsize=10)
-    ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.15), fontsize=8)
-    fig.tight_layout()
+    # radial tick labels between spokes, not on the 0° (forward) one where curves start
+    ax.set_rlabel_position(22.5)
+    ax.tick_params(axis="y", labelsize=7)
+    ax.text(math.radians(22.5), ax.get_rmax() * 1.12, "N·s", fontsize=8, ha="center", va="center")
+    ax.set_title(title or "max survivable impulse (N·s) by push direction", fontsize=9, pad=14)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), fontsize=8, ncol=1)
+    fig.text(
+        0.5, 0.005, "radius: max survivable impulse (N·s); angle: push direction, 0° = forward, "
+        "90° = left", ha="center", fontsize=7,
+    )  # fmt: skip
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def _polar_title(s: Mapping[str, Any], what: str) -> str:
+    return f"{s.get('suite')}, {s.get('track')} track: {what}"
 
 
 def roc_fa_key(points: Sequence[Mapping[str, Any]]) -> str | None:
@@ -106,12 +130,22 @@ def roc_plot(rocs: Mapping[str, Sequence[Mapping[str, Any]]], path: Path) -> Pat
         x, y, _scales = zip(*pts, strict=True)
         ax.plot(x, y, marker=".", label=label)
         for xi, yi, si in pts:
-            if si == 1.0:
-                ax.annotate("s=1", (xi, yi), fontsize=7)
+            if si == 1.0:  # offset inwards so the label stays inside the axes
+                ax.annotate(
+                    "s=1",
+                    (xi, yi),
+                    xytext=(6, -10 if yi > 0.5 else 6),
+                    textcoords="offset points",
+                    fontsize=7,
+                    annotation_clip=False,
+                )
     where = {"false_alarms_per_min": "undisturbed", "false_alarms_per_min_pre_push": "pre-push"}
     ax.set_xlabel("false alarms per minute (" + ", ".join(sorted(where[k] for k in sources)) + ")")
     ax.set_ylabel("true-positive rate (falls alarmed)")
-    ax.set_ylim(-0.02, 1.02)
+    ax.set_ylim(-0.02, 1.08)
+    # rates are >= 0: no negative axis even when every point is at 0 alarms/min
+    right = max([line.get_xdata().max() for line in ax.get_lines()] + [0.1])
+    ax.set_xlim(-0.04 * right, 1.1 * right)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -139,19 +173,17 @@ def plot_summary(out: Path | str) -> list[Path]:
     out = Path(out)
     s = load_summary(out)
     written = []
-    curves = {}
+    curves, bands = {}, {}
     if s.get("max_impulse_by_direction"):
-        curves[f"{_label(s)} grid"] = s["max_impulse_by_direction"]
+        curves[f"{s.get('policy')} grid"] = s["max_impulse_by_direction"]
     if s.get("max_impulse_bisection_by_direction"):
-        curves[f"{_label(s)} bisection"] = s["max_impulse_bisection_by_direction"]
+        key = f"{s.get('policy')} bisection mean, 95 % CI"
+        curves[key] = s["max_impulse_bisection_by_direction"]
+        bands[key] = s.get("max_impulse_bisection_by_direction_ci95") or {}
     if curves:
+        title = _polar_title(s, "max survivable impulse, grid and bisection")
         written.append(
-            survival_polar(
-                curves,
-                out / "survival_polar.png",
-                s.get("suite", ""),
-                bounds=s.get("capturability_bound_by_direction"),
-            )
+            survival_polar(curves, out / "survival_polar.png", title, bands, _bounds([s]))
         )
     if roc_fa_key(s["roc"]) is not None:
         written.append(roc_plot({_label(s): s["roc"]}, out / "roc.png"))
@@ -187,22 +219,38 @@ def compare(run_dirs: Sequence[Path | str], out: Path | str) -> dict[str, Path]:
     md.append("|---" * len(columns) + "|")
     md += ["| " + " | ".join(fmt_value(row.get(c)) for c in columns) + " |" for row in rows]
     (out / "comparison.md").write_text("\n".join(md) + "\n", encoding="utf-8")
-    curves = {}
+    curves, bands, kinds = {}, {}, set()
     for s in summaries:
-        imp = s.get("max_impulse_bisection_by_direction") or s.get("max_impulse_by_direction")
+        bis = s.get("max_impulse_bisection_by_direction")
+        imp = bis or s.get("max_impulse_by_direction")
         if imp:
+            kinds.add("bisection means with 95 % CI" if bis else "grid values")
             curves[_label(s)] = imp
+            bands[_label(s)] = (
+                (s.get("max_impulse_bisection_by_direction_ci95") or {}) if bis else {}
+            )
     files = {"csv": out / "comparison.csv", "md": out / "comparison.md"}
     if curves:
-        bounds = next(
-            (s["capturability_bound_by_direction"] for s in summaries
-             if s.get("capturability_bound_by_direction")),
-            None,
-        )  # fmt: skip
+        title = _polar_title(
+            {
+                "suite": ", ".join(suites),
+                "track": "/".join(sorted({str(s.get("track")) for s in summaries})),
+            },
+            "max survivable impulse (" + ", ".join(sorted(kinds)) + ")",
+        )
         files["polar"] = survival_polar(
-            curves, out / "comparison_polar.png", ", ".join(suites), bounds=bounds
+            curves, out / "comparison_polar.png", title, bands, _bounds(summaries)
         )
     return files
+
+
+def _bounds(summaries: Sequence[Mapping[str, Any]]) -> Mapping[str, Mapping[str, float]] | None:
+    """The first capturability bounds the summaries carry (None: none does)."""
+    return next(
+        (s["capturability_bound_by_direction"] for s in summaries
+         if s.get("capturability_bound_by_direction")),
+        None,
+    )  # fmt: skip
 
 
 __all__ = [

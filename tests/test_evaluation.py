@@ -82,7 +82,7 @@ def _summary(out: Path) -> dict[str, Any]:
 
 def test_one_line_per_episode_and_public_summary_keys(baseline: Path) -> None:
     """If this fails, a run does not leave one record per episode or the summary misses a
-    key that users' scripts and published results read (DESIGN.md, Public names)."""
+    key that users' scripts and published results read."""
     lines = (baseline / "episodes.jsonl").read_text(encoding="utf-8").splitlines()
     assert len(lines) == 3
     records = [json.loads(line) for line in lines]
@@ -195,14 +195,33 @@ def test_bad_policy_names_are_explained(suite_file: Path, tmp_path: Path) -> Non
         evaluate("ppo:/nonexistent.zip", str(suite_file), tmp_path / "x", progress=False)
 
 
-def test_bisection_stays_in_range() -> None:
-    """If this fails, the bisection returns a value outside [lo, hi] or off its grid, so the
-    reported max impulse is not what was tested."""
+def test_bisection_stays_in_range_and_reaches_its_resolution() -> None:
+    """If this fails, the bisection returns a value it did not test, or stops coarser than
+    its relative resolution: the reported max impulse is not what was measured."""
     value, trials = evaluation.bisect_impulse(
-        "no-reflex", "stand", 0.0, seed=0, hi=8.0, iters=1, push_at=0.2, episode_duration_s=1.0
-    )
-    assert value in (0.0, 4.0, 8.0)
+        "no-reflex", "stand", 0.0, seed=0, hi=8.0, rel_tol=0.1, push_at=0.2,
+        episode_duration_s=1.0,
+    )  # fmt: skip
     assert trials[0] == (8.0, False)  # 8 N·s in 0.1 s fells the unprotected robot
+    survived = [imp for imp, ok in trials if ok]
+    failed = [imp for imp, ok in trials if not ok]
+    assert value == max(survived) and 0.0 < value < 8.0
+    above = min(f for f in failed if f > value)
+    assert above - value <= 0.1 * value  # the bracket closed to 10 % of the value
+    with pytest.raises(ValueError, match="rel_tol"):
+        evaluation.bisect_impulse("no-reflex", "stand", 0.0, seed=0, rel_tol=0.0)
+
+
+def test_bisection_configs_cover_gait_phases_with_distinct_seeds() -> None:
+    """If this fails, the bisection pushes every direction at one gait phase (the same
+    stance foot, so a symmetric robot looks lopsided) or reuses seeds across samples."""
+    from pushbench.envs.suites import load_suite
+
+    configs = evaluation.bisection_configs(load_suite("walk-push-v0"), samples=4)
+    assert len(configs) == 8 * 4
+    assert sorted({c["push_phase"] for c in configs}) == [0.0, 0.25, 0.5, 0.75]
+    assert len({c["seed"] for c in configs}) == len(configs)
+    assert all(c["rel_tol"] == evaluation.BISECT_REL_TOL <= 0.02 for c in configs)
 
 
 def test_cli_evaluate_end_to_end(suite_file: Path, tmp_path: Path, capsys: Any) -> None:
@@ -265,6 +284,9 @@ def test_reference_main_job_writes_the_comparison(tmp_path) -> None:
     table = (out / "comparison.md").read_text()
     assert "no-reflex" in table and "paper-reflex" in table
     assert (out / "comparison_polar.png").stat().st_size > 10_000
+    headline = (out / "headline.txt").read_text().splitlines()
+    assert headline[0].startswith("policy") and "vs no reflex" in headline[0]
+    assert max(len(line) for line in headline) <= 110
 
 
 def test_results_block_replaces_only_the_marked_readme_region(tmp_path) -> None:
@@ -280,3 +302,42 @@ def test_results_block_replaces_only_the_marked_readme_region(tmp_path) -> None:
     bare.write_text("no markers\n")
     with pytest.raises(ValueError, match=r"BARE\.md"):
         update_readme(bare, "x")
+
+
+def test_summary_carries_intervals_and_the_bisection_mean(suite_file: Path, tmp_path) -> None:
+    """If this fails, a headline figure of summary.json comes without its 95 % interval, the
+    bisection mean is not the mean over directions of the per-direction means, or the
+    per-direction samples are lost."""
+    s = evaluate(
+        "no-reflex", str(suite_file), tmp_path / "bis", progress=False, bisect=True,
+        bisect_range=(0.0, 2.0), bisect_samples=2, bisect_rel_tol=0.25,
+    ).values  # fmt: skip
+    for key in evaluation.CI_KEYS:
+        assert f"{key}_ci95" in s, key
+    low, high = s["survival_rate_ci95"]
+    assert low < s["survival_rate"] < high
+    assert s["tpr_ci95"] is None and s["false_alarms_per_min_ci95"] is None  # no detector
+    samples = s["max_impulse_bisection_samples"]
+    assert sorted(samples, key=float) == [f"{45 * k}" for k in range(8)]
+    assert all(len(v) == 2 for v in samples.values())
+    per_dir = {d: sum(v) / 2 for d, v in samples.items()}
+    assert s["max_impulse_bisection_by_direction"] == pytest.approx(per_dir)
+    assert s["max_impulse_bisection_mean"] == pytest.approx(sum(per_dir.values()) / 8)
+    ci = s["max_impulse_bisection_mean_ci95"]
+    assert ci[0] <= s["max_impulse_bisection_mean"] <= ci[1]
+    assert len(read_jsonl(tmp_path / "bis" / "bisection.jsonl")) == 16
+
+
+def test_a_folder_of_an_older_record_version_is_refused(
+    baseline: Path, suite_file: Path, tmp_path: Path
+) -> None:
+    """If this fails, records written under another episode definition (no lunge onsets,
+    single-phase bisection) are resumed into a new run and silently mixed with it."""
+    out = tmp_path / "old"
+    shutil.copytree(baseline, out)
+    path = out / "episodes.jsonl"
+    records = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
+    old = [{k: v for k, v in r.items() if k != "record_version"} for r in records[:2]]
+    path.write_text("".join(json.dumps(r) + "\n" for r in old), encoding="utf-8")
+    with pytest.raises(ValueError, match=r"record_version: folder has None, this run 2"):
+        evaluate("no-reflex", str(suite_file), out, workers=1, progress=False)
