@@ -40,15 +40,15 @@ class ReflexParams:
     """
 
     pendulum_height: float = 0.27  # m, CoM height of the pendulum model (at ``home``)
-    step_gain: float = 1.0  # x capture-point offset
+    step_gain: float = 0.15  # x capture-point offset
     min_step: float = 0.03  # m, never a step smaller than this once triggered
     neutral_time_constant: float = 0.5  # s, running mean of the held posture
     min_lateral: float = 0.015  # m, lateral part that picks the stepping leg
-    trigger_scale: float = 1.0  # step when the detector's score exceeds this (1: its alarm)
+    trigger_scale: float = 0.9  # step when the detector's score exceeds this (1: its alarm)
     latency_s: float = 0.0  # s, capture point predicted this far ahead
     continue_offset: float = 0.02  # m, keep requesting while stepping and ξ is this far out
     tilt_source: str = "filter"  # "filter": angle - its running mean; "gyro": leaky ∫rate
-    capture_trigger: float = math.inf  # m, also step when the capture point is this far out
+    capture_trigger: float = 0.06  # m, also step when the capture point is this far out
 
     def __post_init__(self) -> None:
         for name in ("pendulum_height", "step_gain", "neutral_time_constant", "trigger_scale"):

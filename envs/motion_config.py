@@ -232,7 +232,7 @@ class CaptureStepConfig:
     refractory_time: float = 0.3  # s after a recovery before the next one can start
     settle_time: float = 0.6  # s, a robot recovered from standing re-centres over its feet
     min_lateral: float = 0.01  # m, a request's sideways part that picks the first leg
-    level_gain: float = 0.0  # of the trunk's tilt (onboard estimate) taken out of the swing foot
+    level_gain: float = 0.5  # of the trunk's tilt (onboard estimate) taken out of the swing foot
     level_time_constant: float = 0.5  # s, running mean of the attitude the motion holds
 
     def __post_init__(self) -> None:

@@ -2,12 +2,14 @@
 
 Run: ``python -m pushbench.scripts.tune_reflex [--motion walk] [--episodes N]
 [--executor capture|lunge] [--trigger-scales 0.9 1.0] [--step-gains 0.15 0.25]
-[--capture-triggers 0.05 0.06 0.08 inf] [--workers 2]``.
+[--capture-triggers 0.05 0.06 0.08 inf] [--level-gains 0.3 0.5 0.7] [--workers 2]``.
 
 The detector is fixed (tuned for detection by ``tune_classifier``); what is searched here is
 how the reflex uses it: ``trigger_scale`` (step when the detector's score exceeds it, below
 its alarm at 1), ``capture_trigger`` (also step when the capture-point estimate is that many
-m out; ``inf``: off) and ``step_gain`` (× the capture-point offset of the step). Each
+m out; ``inf``: off), ``step_gain`` (× the capture-point offset of the step) and, for the
+capture-step executor, its ``level_gain`` (the swing foot levelled against the trunk's
+tilt). Each
 candidate runs, in closed loop (the paper classifier, step mode, the env's ``--executor``:
 the capture-step controller, or the paper's one-shot lunge), the episodes of one motion
 (walking by default) of
@@ -29,6 +31,7 @@ import itertools
 import math
 import time
 from concurrent.futures import ProcessPoolExecutor
+from typing import Any
 
 import numpy as np
 
@@ -39,6 +42,7 @@ UNDISTURBED = "train-undisturbed-v0"
 TRIGGER_SCALES = (0.9, 1.0)
 STEP_GAINS = (0.15, 0.25)
 CAPTURE_TRIGGERS = (0.05, 0.06, 0.08, math.inf)
+LEVEL_GAINS = (0.3, 0.5, 0.7)
 PLAIN = {"trigger_scale": 1.0, "step_gain": 1.0}  # the alarm and the full capture point
 
 
@@ -46,13 +50,17 @@ def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, 
     """One training episode in closed loop: (survived, lunges). ``None``: no reflex."""
     from pushbench.baselines.evaluation import EpisodeSpec, simulate
     from pushbench.baselines.reflex import ReflexParams, ReflexPolicy
+    from pushbench.envs.motion_config import CaptureStepConfig
     from pushbench.envs.suites import load_suite
 
     suite_name, index, params, executor = job
     policy = "paper-reflex" if params is not None else "no-reflex"
-    spec = EpisodeSpec.from_suite(
-        load_suite(suite_name), index, policy, env_kwargs={"step_executor": executor}
-    )
+    params = dict(params) if params is not None else None
+    env_kwargs: dict[str, Any] = {"step_executor": executor}
+    level = params.pop("level_gain", None) if params is not None else None
+    if level is not None:  # the capture-step executor's swing-foot levelling (env side)
+        env_kwargs["capture_config"] = CaptureStepConfig(level_gain=level)
+    spec = EpisodeSpec.from_suite(load_suite(suite_name), index, policy, env_kwargs=env_kwargs)
     if params is None:
         record = simulate(spec)
     else:
@@ -82,6 +90,10 @@ def main(argv: list[str] | None = None) -> int:
         help="m of capture-point excursion that also triggers a step (inf: off)",
     )  # fmt: skip
     parser.add_argument("--executor", default="capture", choices=("capture", "lunge"))
+    parser.add_argument(
+        "--level-gains", type=float, nargs="+", default=list(LEVEL_GAINS),
+        help="CaptureStepConfig.level_gain values (capture executor)",
+    )  # fmt: skip
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     for name, values in (
@@ -91,6 +103,9 @@ def main(argv: list[str] | None = None) -> int:
         bad = [v for v in values if not (math.isfinite(v) and v > 0)]
         if bad:
             parser.error(f"{name} must all be > 0, got {bad}")
+    bad = [v for v in args.level_gains if not 0.0 <= v <= 1.5]
+    if bad:
+        parser.error(f"--level-gains must all be in [0, 1.5], got {bad}")
     bad = [v for v in args.capture_triggers if not v > 0]
     if bad:
         parser.error(f"--capture-triggers must all be > 0 m (inf: off), got {bad}")
@@ -104,10 +119,12 @@ def main(argv: list[str] | None = None) -> int:
     pushed = _indices(SUITE, args.motion, args.episodes)
     calm = _indices(UNDISTURBED, args.motion, args.episodes)
     calm_min = len(calm) * load_suite(UNDISTURBED).episode_duration_s / 60.0
+    levels = args.level_gains if args.executor == "capture" else [None]
     candidates: list[dict[str, float] | None] = [None, PLAIN] + [
         {"trigger_scale": t, "step_gain": g, "capture_trigger": c}
-        for t, g, c in itertools.product(
-            args.trigger_scales, args.step_gains, args.capture_triggers
+        | ({} if lv is None else {"level_gain": lv})
+        for t, g, c, lv in itertools.product(
+            args.trigger_scales, args.step_gains, args.capture_triggers, levels
         )
     ]
     print(

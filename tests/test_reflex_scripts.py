@@ -46,12 +46,12 @@ def test_tune_reflex_scores_every_candidate_against_no_reflex(capsys) -> None:
     admissible one; if this fails the tuning command behind ReflexParams' defaults cannot be
     rerun."""
     argv = ["--episodes", "1", "--trigger-scales", "0.6", "--step-gains", "0.25"]
-    argv += ["--capture-triggers", "0.06"]
+    argv += ["--capture-triggers", "0.06", "--level-gains", "0.5"]
     assert tune_reflex.main([*argv, "--workers", "1"]) == 0
     out = capsys.readouterr().out
     lines = [line.strip() for line in out.splitlines()]
     assert any(line.startswith("no-reflex: survival") for line in lines)
-    grid = {"trigger_scale": 0.6, "step_gain": 0.25, "capture_trigger": 0.06}
+    grid = {"trigger_scale": 0.6, "step_gain": 0.25, "capture_trigger": 0.06, "level_gain": 0.5}
     for params in (tune_reflex.PLAIN, grid):
         assert any(line.startswith(f"paper-reflex {params}: survival") for line in lines)
     assert all("lunges/min" in line for line in lines if line.startswith(("no-reflex", "paper")))
@@ -67,6 +67,7 @@ def test_tune_reflex_rejects_bad_arguments(capsys) -> None:
         ["--trigger-scales", "0"],
         ["--step-gains", "nan"],
         ["--capture-triggers", "0"],
+        ["--level-gains", "-1"],
     ):
         with pytest.raises(SystemExit):
             tune_reflex.main(argv)
