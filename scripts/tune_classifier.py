@@ -131,9 +131,12 @@ def _jobs(episodes: int | None) -> list[tuple[str, int]]:
 
 
 def _cache_path(cache_dir: Path, jobs: list[tuple[str, int]]) -> Path:
+    from pushbench.envs.fixed_point_filter import gain_for
     from pushbench.envs.suites import content_hash, load_suite
 
-    key = json.dumps([[content_hash(load_suite(s)) for s in SUITES], jobs])
+    # The cached observations are the filter's output: a new default Q/R is a new cache.
+    gain = gain_for(DT, None, None).tolist()
+    key = json.dumps([[content_hash(load_suite(s)) for s in SUITES], jobs, gain])
     return cache_dir / f"rollouts_{hashlib.sha256(key.encode()).hexdigest()[:12]}.npz"
 
 
