@@ -155,6 +155,12 @@ class ImuParams:
     """Analog clip of the gyro in rad/s; ``None`` = only the ADC range (±5.76 rad/s ≈
     ±330 °/s, about the ADXRS300's ±300 °/s rating) limits."""
 
+    # -- sampling of the signal -------------------------------------------------------------
+    acc_period_mean: bool = True
+    """The board reports the accelerometer's *mean* over each sample period (ADC oversampled
+    and averaged), as :meth:`MujocoImuReader.read_period_mean` computes it; ``False`` samples
+    MuJoCo's instantaneous value once per period, which aliases foot impacts (see there)."""
+
     # -- transport -------------------------------------------------------------------------
     drop_probability: float = 0.0
     """Probability that a sample is lost (bus error, missed ADC interrupt); a dropped sample
@@ -195,6 +201,8 @@ class ImuParams:
             value = getattr(self, name)
             if value is not None:
                 self._check(name, value, positive=True, allowed="None or (0, inf)")
+        if not isinstance(self.acc_period_mean, bool):
+            raise _range_error("acc_period_mean", self.acc_period_mean, "True or False")
         p = self.drop_probability
         if not _is_real(p) or not 0.0 <= p <= 1.0:
             raise _range_error("drop_probability", p, "[0, 1]")
@@ -598,6 +606,10 @@ class MujocoImuReader:
             )
         self.site_id: int = int(site_id)
         self.site_name: str = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, site_id)
+        self._model = model
+        self._gravity = np.array(model.opt.gravity, dtype=np.float64)
+        self._vel6 = np.empty(6)
+        self._window_start: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     @classmethod
     def from_spec(cls, model: mujoco.MjModel, spec: Any) -> MujocoImuReader:
@@ -626,6 +638,51 @@ class MujocoImuReader:
         if model.sensor_objtype[sid] != mujoco.mjtObj.mjOBJ_SITE or model.sensor_dim[sid] != 3:
             raise ValueError(f"sensor {name!r} must be a 3-axis sensor attached to a site")
         return int(model.sensor_adr[sid])
+
+    def _site_state(self, data: mujoco.MjData) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """World linear velocity of the site and its orientation (3×3); after ``mj_step``
+        both describe the start of the last substep, like the sensors, so successive windows
+        are exactly one control period long."""
+        mujoco.mj_objectVelocity(
+            self._model, data, mujoco.mjtObj.mjOBJ_SITE, self.site_id, self._vel6, 0
+        )
+        R = data.site_xmat[self.site_id].reshape(3, 3).copy()
+        return self._vel6[3:].copy(), R
+
+    def start_period(self, data: mujoco.MjData) -> None:
+        """Open the first averaging window of :meth:`read_period_mean` (call after reset)."""
+        self._window_start = self._site_state(data)
+
+    def read_period_mean(
+        self, data: mujoco.MjData, period: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(specific force averaged over the last ``period`` s, gyro now), site frame.
+
+        A board that oversamples its ADC and averages (or an integrating sensor) reports the
+        *mean* specific force of the sample period, not its value at one instant. MuJoCo's
+        ``accelerometer`` is instantaneous: a foot impact spread over one 2 ms substep reads
+        as several g in that substep and nothing in the next, so sampling it once per 10 ms
+        keeps or misses the impact by chance of phase — and the gait's phase is locked to
+        the control step, so the misses do not average out: on the walking kid-size robot the
+        instantaneous reading's accelerometer pitch is +0.5° off the truth on average, the
+        period mean −0.17° (the part that is physics: trunk acceleration correlated with
+        tilt). The mean world acceleration over the window is exactly the change of the
+        site's velocity divided by the period; it is rotated into the site frame with the
+        mean of the window's start and end orientations (the trunk turns ≲ 1° in 10 ms).
+        The gyro is MuJoCo's instantaneous reading (its period mean differs by < 0.01 °/s on
+        average while walking). Call :meth:`start_period` at reset, then this once per
+        control period.
+        """
+        if self._window_start is None:
+            raise ValueError("read_period_mean needs start_period(data) after each reset")
+        if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
+            raise ValueError(f"period={period!r} must be a finite number of seconds > 0")
+        v0, R0 = self._window_start
+        v1, R1 = self._window_start = self._site_state(data)
+        force_world = (v1 - v0) / period - self._gravity
+        acc = 0.5 * (R0 + R1).T @ force_world
+        g = self._gyro_adr
+        return acc, data.sensordata[g : g + 3].copy()
 
     def read(self, data: mujoco.MjData) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(specific force m/s², body rates rad/s), both in the site frame, as copies.

@@ -329,6 +329,7 @@ class PushRecoveryEnv(gym.Env):
             noise=self._reset_noise,
         )
         self._imu.reset(child[2])
+        self._imu_reader.start_period(self.data)
         if isinstance(self._schedule, RandomPushes):
             events = draw_schedule(self._schedule, self._episode_horizon_s, child[3])
         else:
@@ -420,12 +421,18 @@ class PushRecoveryEnv(gym.Env):
             1, calibration=self._calibration, dt=CONTROL_DT, rate_source="gyro"
         )
 
+    def _read_imu(self) -> tuple[np.ndarray, np.ndarray]:
+        """The sensor values the board digitises this step (period mean or instantaneous)."""
+        if self._imu_params.acc_period_mean:
+            return self._imu_reader.read_period_mean(self.data, self.sim.control_dt)
+        return self._imu_reader.read(self.data)
+
     def _sense(self, diverged: bool = False) -> dict[str, Any]:
         """IMU sample (counts), the filter's estimate and MuJoCo's ground truth, this step."""
         if diverged:  # NaN physics: the step reports it; feed the sensor a resting reading
             acc_si, gyro_si = np.array([0.0, 0.0, 9.81]), np.zeros(3)
         else:
-            acc_si, gyro_si = self._imu_reader.read(self.data)
+            acc_si, gyro_si = self._read_imu()
         sample = self._imu.sample(acc_si, gyro_si)
         if self._sensor_delay is not None:
             sample = self._sensor_delay.push(sample) or sample

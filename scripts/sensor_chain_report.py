@@ -118,6 +118,7 @@ def record(
     sim = HumanoidSim()
     sim.reset(np.random.default_rng([seed, 1]), motion=motion, command=command)
     reader = MujocoImuReader.from_spec(sim.model, sim.spec)
+    reader.start_period(sim.data)
     imus = [ImuModel(p, np.random.default_rng(seed)) for p in units]
     realised = [(imu.acc_offset_error_mps2, imu.gyro_bias_radps) for imu in imus]
     truth0 = attitude_ground_truth(sim.model, sim.data, reader.site_id)
@@ -131,9 +132,11 @@ def record(
     k = 0
     for k in range(n):
         sim.step()
-        a_si, g_si = reader.read(sim.data)
+        # Each unit reads as its board does (period mean or instantaneous accelerometer).
+        a_mean, g_si = reader.read_period_mean(sim.data, sim.control_dt)
+        a_now, _ = reader.read(sim.data)
         for j, imu in enumerate(imus):
-            sample = imu.sample(a_si, g_si)
+            sample = imu.sample(a_mean if imu.params.acc_period_mean else a_now, g_si)
             acc[j, k], gyro[j, k] = sample.acc_counts, sample.gyro_counts
         truth[k] = attitude_ground_truth(sim.model, sim.data, reader.site_id)
         t[k] = sim.time - substep  # the instant the sensors describe

@@ -116,13 +116,14 @@ def record_episode(job: tuple[str, int, str]) -> Episode:
     )
     reader = MujocoImuReader.from_spec(env.model, env.sim.spec)
     _, info = env.reset(seed=ep.seed)
+    reader.start_period(env.data)  # in step with the env's own reader
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
     t, acc, gyro, truth = [], [], [], []
     for _ in range(round(suite.episode_duration_s / env.control_dt)):
         _, _, terminated, truncated, info = env.step(zero)
         if info["physics_diverged"]:
             break
-        a, w = reader.read(env.data)  # what the env's IMU digitised this step
+        a, w = reader.read_period_mean(env.data, env.control_dt)  # what the env's IMU read
         t.append(info["time"])
         acc.append(a)
         gyro.append(w)
@@ -152,7 +153,8 @@ def _cache_path(cache_dir: Path, jobs: list[tuple[str, int, str]]) -> Path:
     from pushbench.envs.suites import content_hash, load_suite
 
     suites = (UNDISTURBED_SUITE, PUSH_SUITE)
-    key = json.dumps([[content_hash(load_suite(s)) for s in suites], jobs])
+    # The recording holds the period-mean accelerometer (ImuParams.acc_period_mean).
+    key = json.dumps([[content_hash(load_suite(s)) for s in suites], jobs, "period-mean"])
     return cache_dir / f"filter_truth_{hashlib.sha256(key.encode()).hexdigest()[:12]}.npz"
 
 

@@ -507,3 +507,47 @@ def test_faults_share_the_healthy_noise_stream() -> None:
     np.testing.assert_array_equal(a[kept, :3], b[kept, :3])  # accelerometer untouched
     np.testing.assert_array_equal(a[kept, 4:6], b[kept, 4:6])  # gyro y, z untouched
     assert (b[kept, 3] > a[kept, 3]).mean() > 0.9  # gyro x shifted by ≈ 18 counts
+
+
+def test_period_mean_is_the_mean_of_the_instantaneous_accelerometer(box) -> None:
+    """If this fails the board's period-mean accelerometer is not the average of MuJoCo's
+    instantaneous accelerometer over the sample period (velocity change over the window,
+    gravity, rotation into the site frame): a spinning box pushed by a constant world force,
+    compared over the second 10 ms window with the mean of the ten 1 ms sensor readings."""
+    model, data = box
+    _pose(model, data, _quat_zyx(0.4, 0.2, -0.3), omega_body=np.array([0.6, -0.4, 0.8]))
+    body = model.body("box").id
+    reader = MujocoImuReader(model, accelerometer="imu_acc", gyro="imu_gyro", site="imu")
+    reader.start_period(data)
+    data.xfrc_applied[body, :3] = [3.0, -2.0, 5.0]  # N on a 1 kg box: 3, -2, 5 m/s²
+    period = 10 * model.opt.timestep
+    site = model.site("imu").id
+    mujoco.mj_step(model, data, nstep=10)
+    reader.read_period_mean(data, period)  # first window (from the reset state) discarded
+    # After mj_step the sensors, like the window's ends, describe the start of the last
+    # substep: this window runs from the start of step 10 to the start of step 20, and its
+    # accelerations are the readings after steps 10, 11, ..., 19 (Euler: Δv = h Σ a).
+    R0 = data.site_xmat[site].reshape(3, 3).copy()
+    world = [R0 @ reader.read(data)[0]]  # each reading rotated by its own orientation
+    for _ in range(10):
+        mujoco.mj_step(model, data)
+        world.append(data.site_xmat[site].reshape(3, 3) @ reader.read(data)[0])
+    acc, gyro = reader.read_period_mean(data, period)
+    M = 0.5 * (R0 + data.site_xmat[site].reshape(3, 3))
+    np.testing.assert_allclose(M @ acc, np.mean(world[:10], axis=0), atol=1e-3)
+    # ... which is F/m + g ẑ (gravcomp holds the box up against gravity).
+    np.testing.assert_allclose(M @ acc, [3.0, -2.0, 5.0 + G], atol=1e-3)
+    np.testing.assert_array_equal(gyro, reader.read(data)[1])
+
+
+def test_period_mean_needs_a_started_window_and_a_positive_period(box) -> None:
+    model, data = box
+    _pose(model, data, _quat_zyx(0.0, 0.0, 0.0))
+    reader = MujocoImuReader(model, accelerometer="imu_acc", gyro="imu_gyro")
+    with pytest.raises(ValueError, match="start_period"):
+        reader.read_period_mean(data, 0.01)
+    reader.start_period(data)
+    with pytest.raises(ValueError, match="period=0"):
+        reader.read_period_mean(data, 0)
+    with pytest.raises(ValueError, match="acc_period_mean"):
+        ImuParams(acc_period_mean=1)  # type: ignore[arg-type]
