@@ -39,6 +39,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "compare": ("pushbench.scripts.compare", "compare evaluation folders: polar plot + table"),
     "plot-fig3": ("pushbench.scripts.plot_fig3", "the paper's Fig. 3: adaptive neutral position"),
     "plot-fig4": ("pushbench.scripts.plot_fig4", "the paper's Fig. 4: instability measures"),
+    "tune-filter": (
+        "pushbench.scripts.tune_filter",
+        "tune the Kalman filter's Q and R against MuJoCo's truth on the training split",
+    ),
     "tune-classifier": (
         "pushbench.scripts.tune_classifier",
         "tune the classifier and threshold bounds on the training split",

@@ -1,11 +1,14 @@
 """The paper's Fig. 3 from simulation: the adaptive neutral absorbs a miscalibrated accelerometer.
 
-Run: ``python -m pushbench.scripts.plot_fig3 --out DIR [--offset 0.8] [--duration 3] [--seed 0]``.
+Run: ``pushbench plot-fig3 --out DIR [--offset 0.8] [--duration 5] [--seed 0] [--warmup 5]``.
 The standing robot (no pushes) carries an accelerometer whose x axis reads ``--offset`` m/s²
-too high, so the filtered pitch settles at a wrong angle (≈ −asin(offset/g)). The figure
-shows the instability measure L and its adaptive neutral N_L per axis over the first seconds,
-and the deviation L − N_L that the classifier bounds: the neutral takes the wrong angle as
-the new upright within about half a second, as the paper states. The script prints the
+too high, so the filtered pitch settles at a wrong angle (≈ −asin(offset/g)). As in the
+paper, the classifier starts (N_L,0 = 0) with the filter already running (``--warmup`` s
+after reset). The figure shows the instability measure L and its adaptive neutral N_L over
+the first seconds, and the deviation L − N_L that the classifier bounds: the neutral takes
+the wrong angle as the new upright within about half a second, as the paper states. A third
+curve starts filter and classifier together (no warm-up): then the offset reaches L only
+through the filter's accelerometer time constant, which adds to β's. The script prints the
 measured settling time of the neutral (to within 10 % of the final offset) and of the
 deviation (below 10 % of that offset).
 """
@@ -26,10 +29,18 @@ from pushbench.baselines.classifier import ClassifierParams
 from pushbench.scripts.classifier_trace import classifier_trace
 
 DT = 0.01
+# The paper's Fig. 3 starts the neutral at N_L,0 = 0 with the filter already running: a robot
+# switched on, its filter settled on the miscalibrated reading, then the classifier started.
+# Started together from zero, the offset reaches L only through the filter's accelerometer
+# time constant (δt/K11 ≈ 1 s), which then adds to β's (the "cold start" curve).
+WARMUP_S = 5.0
 
 
-def simulate(offset: float, duration: float, seed: int, imu_filter: str) -> dict[str, np.ndarray]:
-    """Stand ``duration`` s with the accelerometer x offset; L, N_L, D and truth per step (rad)."""
+def simulate(
+    offset: float, duration: float, seed: int, imu_filter: str, warmup: float = 0.0
+) -> dict[str, np.ndarray]:
+    """Stand ``duration`` s with the accelerometer x offset; L, N_L, D and truth per step (rad),
+    the classifier started after ``warmup`` s of filtering (see ``classifier_trace``)."""
     from pushbench.envs.imu import ImuParams
     from pushbench.envs.push_env import PushRecoveryEnv
 
@@ -39,7 +50,7 @@ def simulate(offset: float, duration: float, seed: int, imu_filter: str) -> dict
         imu_filter=imu_filter,
         imu_params=ImuParams(acc_offset_error_mps2=(offset, 0.0, 0.0)),
     )
-    trace, _ = classifier_trace(env, seed, duration)
+    trace, _ = classifier_trace(env, seed, duration, warmup)
     return {k: trace[k] for k in ("t", "L", "N", "D", "truth")}
 
 
@@ -48,11 +59,13 @@ def _settled(t: np.ndarray, x: np.ndarray, final: float) -> float:
     return _below(t, np.abs(x - final), 0.1 * abs(final))
 
 
-def offset_response(offset: float, duration: float, seed: int, imu_filter: str) -> dict:
+def offset_response(
+    offset: float, duration: float, seed: int, imu_filter: str, warmup: float = 0.0
+) -> dict:
     """The offset's own effect: the run with the offset minus the same-seed run without it
     (same noise, same motion), so the settling times are not blurred by sensor noise."""
-    rec = simulate(offset, duration, seed, imu_filter)
-    ref = simulate(0.0, duration, seed, imu_filter)
+    rec = simulate(offset, duration, seed, imu_filter, warmup)
+    ref = simulate(0.0, duration, seed, imu_filter, warmup)
     n = min(len(rec["t"]), len(ref["t"]))
     t = rec["t"][:n]
     dl = rec["L"][:n, 1] - ref["L"][:n, 1]
@@ -84,10 +97,19 @@ FILTERS = (
 )
 
 
+COLD = "fixed_point, cold start"
+
+
 def make_figure(
-    out_dir: Path, offset: float = 0.8, duration: float = 3.0, seed: int = 0
+    out_dir: Path,
+    offset: float = 0.8,
+    duration: float = 5.0,
+    seed: int = 0,
+    warmup: float = WARMUP_S,
 ) -> tuple[list[Path], dict[str, dict]]:
-    res = {f: offset_response(offset, duration, seed, f) for f, _ in FILTERS}
+    res = {f: offset_response(offset, duration, seed, f, warmup) for f, _ in FILTERS}
+    # The same filter without the warm-up: the offset reaches L only through the filter.
+    res[COLD] = offset_response(offset, duration, seed, "fixed_point", 0.0)
     deg = np.degrees
     beta = ClassifierParams().beta
     fig, axes = plt.subplots(3, 1, figsize=(9.5, 9), sharex=True, constrained_layout=True)
@@ -115,9 +137,13 @@ def make_figure(
         ax.grid(alpha=0.3)
         ax.legend(loc="upper right", fontsize=8.5)
     ax = axes[2]
-    for (filt, label), color in zip(FILTERS, ("tab:blue", "tab:purple"), strict=True):
+    curves = (*FILTERS, (COLD, "the fixed-point filter, classifier and filter started together"))
+    for (filt, label), color in zip(curves, ("tab:blue", "tab:purple", "tab:green"), strict=True):
         r = res[filt]
-        ax.plot(r["t"], deg(r["dL"] - r["dN"]), color=color, lw=1.4, label=f"{label}")
+        ts = r["neutral_settling_s"]
+        ax.plot(
+            r["t"], deg(r["dL"] - r["dN"]), color=color, lw=1.4, label=f"{label}, N_L {ts:.2f} s"
+        )
     band = 0.1 * abs(deg(res["fixed_point"]["final_offset_rad"]))
     ax.axhspan(-band, band, color="tab:orange", alpha=0.18, label="±10 % of the offset")
     ax.set_ylabel("deviation L − N_L (deg)")
@@ -132,7 +158,7 @@ def make_figure(
     fig.suptitle(
         f"Fig. 3 from simulation: standing robot, accelerometer x axis {offset:g} m/s² off\n"
         f"the adaptive neutral (β = {beta:g}, time constant {DT / beta:.2f} s) takes the wrong "
-        "angle as the new upright",
+        f"angle as the new upright; classifier started after {warmup:g} s of filtering",
         fontsize=11,
     )
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -150,13 +176,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, required=True, help="output folder")
     ap.add_argument("--offset", type=float, default=0.8, help="accelerometer x offset, m/s²")
-    ap.add_argument("--duration", type=float, default=3.0, help="s")
+    ap.add_argument("--duration", type=float, default=5.0, help="s")
+    ap.add_argument(
+        "--warmup",
+        type=float,
+        default=WARMUP_S,
+        help="s of filtering before the classifier starts (the filter on since power-up)",
+    )
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     if not args.duration > 1.0:
         ap.error(f"--duration must be > 1 s, got {args.duration}")
-    paths, res = make_figure(args.out, args.offset, args.duration, args.seed)
-    for filt, label in FILTERS:
+    if not args.warmup >= 0:
+        ap.error(f"--warmup must be >= 0 s, got {args.warmup}")
+    paths, res = make_figure(args.out, args.offset, args.duration, args.seed, args.warmup)
+    for filt, label in (*FILTERS, (COLD, "the fixed-point filter, cold start (no warm-up)")):
         st = res[filt]
         print(
             f"{label}: offset in L_pitch {np.degrees(st['final_offset_rad']):.2f} deg; L within "

@@ -50,9 +50,9 @@ EXTRA_WALK_VX = (0.2,)
 MISCALIBRATED_OFFSET_MPS2 = (0.5, -0.5, 0.0)
 GYRO_WINDOWS_S = ((0.0, 10.0), (10.0, 30.0), (30.0, 60.0))
 # Standing statistics skip the filters' convergence from the zero start onto the unit's
-# biased reading: the accelerometer time constant is δt/K11 ≈ 0.5 s, so after 3 s less than
-# e^-6 (0.25 %) of the initial error is left.
-SETTLE_S = 3.0
+# biased reading: after six accelerometer time constants δt/K11 (≈ 1 s each for the default
+# gain) less than e^-6 (0.25 %) of the initial error is left.
+SETTLE_S = round(6.0 * DEFAULT_DT / gain_for(DEFAULT_DT, None, None)[0, 0], 1)
 AXES = ("roll", "pitch")
 
 # The issue's targets for walking.
