@@ -17,14 +17,15 @@ Scale factors (the paper's accuracy/overflow compromise)
 * ``f_ω = 2^s`` × gyro sensitivity, i.e. ``(f_ω z_ω)`` is the raw gyro count shifted left by
   ``s = state_shift`` bits — the free choice. The state unit is ``S = f_ω·f_dt``. Accuracy
   wants ``s`` large: every correction ``K11·y_Φ`` rounds to 0 while ``|y_Φ| < 1/(2 K11)``
-  ≈ 25 counts, a dead band of ±25/S that the state can stall in, ±0.16° at ``s = 0`` (the
+  ≈ 48 counts, a dead band of ±48/S that the state can stall in, ±0.31° at ``s = 0`` (the
   paper's literal form). Overflow wants ``s`` small: every intermediate grows as ``2^s``, and
   for the integer gain the product ``K·y`` must fit int32, so gain bits ``b`` and state bits
   trade one for one (``b + s = 14`` here). Default ``s = 4``: dead band and worst-case
-  rounding error 0.01° and 0.02° (``S`` ≈ 142 232 counts per rad), worst case 2.2e6 for the
+  rounding error 0.02° and 0.04° (``S`` ≈ 142 232 counts per rad), worst case 2.6e6 for the
   paper form (a thousandth of int32) and ``b = 10`` for the integer gain (``K11`` quantised
-  by 1.6 %, a 1.6 % change of the ≈ 0.5 s accelerometer time constant; the ≈ 1e-4 cross
-  gains quantise to 0, which changes the angle by far less than one sensor count).
+  by 2.5 %, a 2.5 % change of the ≈ 0.95 s accelerometer time constant; the ≈ 1e-7 cross
+  gains quantise to 0 and K22 = 1 − 1e-5 to 1, which changes the angle by far less than one
+  sensor count).
 * The only real constants are ``c = f_ω f_dt / f_a`` ≈ 1528 (accelerometer count → state
   unit) and ``K``. ``gain="paper"`` keeps both real as the paper does ("partially ∈ ℝ due to
   K"): ``c·Δacc`` and ``K11·y_Φ + K12·y_ω`` are formed in float64 and rounded to the nearest
@@ -46,9 +47,9 @@ integer filter is the linear system ``x⁺ = F x + u`` with ``F = (I − K)A`` a
 ``ρ(F) < 1``, so for *every* input sequence and every step
 ``|x_k| ≤ Σ_j |F^j| ū + sup_j ‖F^j‖∞ · |x_0|`` with ``|x_0| ≤ S·π/2`` (``reset``) — the ℓ1
 norm of the impulse response, computed at construction with a rigorous geometric tail
-(:func:`closed_loop_sums`). Defaults: ``|Φ-state| ≤ 1.4e6``, ``|ω-state| ≤ 1.05e6``, prior
-1.4e6, innovations ≤ 2.2e6 and 1.9e6, corrections ≤ 1.9e6; integer-gain accumulators
-``|K_q,i1 y_Φ| + |K_q,i2 y_ω| + 2^(b-1) ≤ 1.9e9`` and ``Δacc·c_q + 2^(bc-1) ≤ 1.6e9`` — all
+(:func:`closed_loop_sums`). Defaults: ``|Φ-state| ≤ 1.8e6``, ``|ω-state| ≤ 1.04e6``, prior
+1.8e6, innovations ≤ 2.6e6 and 1.9e6, corrections ≤ 1.9e6; integer-gain accumulators
+``|K_q,i1 y_Φ| + |K_q,i2 y_ω| + 2^(b-1) ≤ 1.91e9`` and ``Δacc·c_q + 2^(bc-1) ≤ 1.6e9`` — all
 below ``2³¹ − 1`` ≈ 2.1e9 (at ``s = 0`` a Q15 gain would reach 3.8e9, hence the rule). The
 filter computes every bound (:attr:`FixedPointKalmanFilter.worst_case`) and refuses to
 construct if any exceeds int32, so int32 arithmetic can never wrap on validated input;

@@ -73,6 +73,13 @@ def scenario_signals(n_steps: int = 1500, seed: int = 0) -> tuple[np.ndarray, np
     """Three robots: ±15° sway (roll 1 Hz, pitch 0.7 Hz) with vibration noise; ±15° steps
     every 2 s; a mix of both. Returns counts (T, 3, 3)."""
     rng = np.random.default_rng(seed)
+    roll, pitch, rroll, rpitch = scenario_attitude(n_steps)
+    noise = rng.normal(0, 0.5, size=roll.shape)
+    return counts(roll, pitch, rroll, rpitch, acc_noise=noise)
+
+
+def scenario_attitude(n_steps: int = 1500) -> tuple[np.ndarray, ...]:
+    """The true roll, pitch and their rates (T, 3) of :func:`scenario_signals`' robots."""
     t = np.arange(n_steps) * DT
     r1, rr1 = sway(t, 15, 1.0)
     p1, pr1 = sway(t, 15, 0.7, 1.0)
@@ -82,8 +89,7 @@ def scenario_signals(n_steps: int = 1500, seed: int = 0) -> tuple[np.ndarray, np
     pitch = np.stack([p1, -step, 0.5 * p1 - 0.5 * step], axis=1)
     rroll = np.stack([rr1, zeros, 0.5 * rr1], axis=1)
     rpitch = np.stack([pr1, zeros, 0.5 * pr1], axis=1)
-    noise = rng.normal(0, 0.5, size=roll.shape)
-    return counts(roll, pitch, rroll, rpitch, acc_noise=noise)
+    return roll, pitch, rroll, rpitch
 
 
 # --------------------------------------------------------------------------- accuracy
@@ -119,6 +125,12 @@ def test_integer_filter_tracks_exact_arcsin_float_filter_within_half_degree(gain
     acc, gyro = scenario_signals()
     fx = FixedPointKalmanFilter(3, gain=gain)  # type: ignore[arg-type]
     ref = FloatKalmanFilter(3, linearize=False)
+    # Both start at the true attitude: from 0 the start-up transient (time constant ≈ 1 s)
+    # would carry the estimate beyond ±20°, outside the interval the claim is about.
+    roll, pitch, _, _ = scenario_attitude()
+    start = np.stack([roll[0], pitch[0]], axis=1)
+    fx.reset(start)
+    ref.reset(start)
     a_int, _ = run(fx, acc, gyro)
     a_ref, _ = run(ref, acc, gyro)
     assert np.max(np.abs(a_ref)) < math.radians(20)

@@ -163,9 +163,10 @@ def test_cache_round_trip_keeps_every_field(tmp_path) -> None:
 def test_recorded_episode_digitises_to_the_envs_kind_of_counts_and_truth() -> None:
     """If this fails the recording is not the env's: the SI values read after each step must
     give the env's own truth at rest (upright, zero rates) and pushes must be found."""
-    jobs = tune_filter.select_jobs(walk=0, stand=0, kick=0, push=1)
-    assert jobs == [("train-push-v0", 0, "push")]
-    ep = tune_filter.record_episode(jobs[0])
+    jobs = tune_filter.select_jobs(walk=0, stand=0, kick=0, push=5)
+    assert jobs == [("train-push-v0", i, "push") for i in range(5)]
+    ep = tune_filter.record_episode(jobs[4])  # one the robot survives (0 falls at 1.7 s)
+    assert math.isnan(ep.fall_time)
     assert ep.pushes and all(0 < p < 10 for p in ep.pushes)
     assert ep.acc_si.shape == (len(ep.t), 3) and ep.truth.shape == (len(ep.t), 4)
     # Before the first push the specific force is about gravity along the trunk's z axis.
