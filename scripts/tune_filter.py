@@ -22,8 +22,8 @@ The paper determines Q and R "experimentally" (§2.3); this is that experiment.
    alike so that calm walking does not set the filter alone. Only ratios of Q and R change
    the gain, so R_ωω stays at the gyro's noise and the three others are searched
    (log-scale). A candidate whose filtered rate lags the truth during pushes by more than the
-   current defaults' lag (+ ``--lag-slack-ms``) is rejected: a filter that smooths the angle
-   but delays the fall signal is worse for this benchmark.
+   current defaults' lag (+ ``--lag-slack-ms``) is penalised out (10° of RMSE per ms): a
+   filter that smooths the angle but delays the fall signal is worse for this benchmark.
 4. **Check** the chosen Q and R with the real integer filter (``gain="paper"``, the env's)
    on the same counts, and print the block to paste into ``envs/kalman_gain.py`` with the
    figures before (current defaults) and after.
@@ -38,7 +38,7 @@ import math
 import os
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -59,7 +59,10 @@ MAX_ANGLE_RAD = math.radians(20.0)  # the paper: only [-20°, 20°] matters for 
 SKIP_S = 0.5  # the first half second is the filter's start from 0, not its accuracy
 PUSH_WINDOW_S = 0.5  # rate lag: from each push's start for this long
 MAX_LAG_STEPS = 10
-LOG_SPAN = 3.0  # decades searched either side of the current defaults
+# The search box, log10 of (Q_ΦΦ rad², Q_ωω (rad/s)², R_ΦΦ rad²), fixed so that a rerun from
+# the pasted defaults searches the same box. Q_ωω = 40 already gives K22 = 1 − 1e-5 (the rate
+# is the gyro's): larger values cannot change the filter.
+LOG_BOUNDS: tuple[tuple[float, float], ...] = ((-10.0, -2.0), (-4.0, math.log10(40.0)), (-5.0, 1.0))
 
 
 # ----------------------------------------------------------------------------- recording
@@ -449,13 +452,13 @@ def optimise(
     maxiter: int = 40,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
     """Q, R (2×2 diagonal) minimising :func:`score`'s RMSE over ``axes``, the push rate lag at
-    most ``max_lag_ms``: differential evolution over log10(Q_ΦΦ, Q_ωω, R_ΦΦ) within
-    ±``LOG_SPAN`` decades of (Q0, R0), R_ωω = R0's (only ratios set K), then Nelder–Mead.
+    most ``max_lag_ms``: differential evolution over log10(Q_ΦΦ, Q_ωω, R_ΦΦ) in
+    :data:`LOG_BOUNDS` from (Q0, R0), R_ωω = R0's (only ratios set K), then Nelder–Mead.
     Returns (Q, R, objective evaluations)."""
-    x0 = np.log10([Q0[0, 0], Q0[1, 1], R0[0, 0]])
-    r_rate = float(R0[1, 1])
-    bounds = [(v - LOG_SPAN, v + LOG_SPAN) for v in x0]
+    bounds = list(LOG_BOUNDS)
     lo, hi = np.array(bounds).T
+    x0 = np.clip(np.log10([Q0[0, 0], Q0[1, 1], R0[0, 0]]), lo, hi)
+    r_rate = float(R0[1, 1])
     calls = 0
     lagged = math.isfinite(max_lag_ms)
 
@@ -510,6 +513,16 @@ CALIBRATED_IMU = ImuParams(
     gyro_bias_std_radps=0.0,
     gyro_scale_error_std=0.0,
 )
+CHECK_UNITS: tuple[tuple[str, ImuParams], ...] = (
+    ("default IMU", ImuParams()),
+    ("calibrated IMU", CALIBRATED_IMU),
+    ("calibrated IMU, instantaneous acc", replace(CALIBRATED_IMU, acc_period_mean=False)),
+)
+# The defaults before this tuning existed (hand-picked), for the before/after figures.
+HAND_PICKED: tuple[NDArray[np.float64], NDArray[np.float64]] = (
+    np.diag([1.0e-5, 4.0e-2]),
+    np.diag([2.5e-2, 4.0e-4]),
+)
 CHECK_RUNS: tuple[tuple[str, str, tuple[float, float, float]], ...] = (
     ("walk 0.1 m/s", "walk", (0.1, 0.0, 0.0)),
     ("walk 0.2 m/s", "walk", (0.2, 0.0, 0.0)),
@@ -525,18 +538,23 @@ def accuracy_check(
     skip_s: float = 2.0,
 ) -> list[dict]:
     """Not used for tuning: the integer filter (env's form) on fresh simulations (``seeds``,
-    the sensor report's recording), default IMU and calibrated IMU (per-unit calibration
-    residuals off, noise and drift on), RMSE of roll and pitch together and mean error per
-    axis over ``t >= skip_s``. One row per run, unit and candidate (Q, R)."""
+    the sensor report's recording) read by the units of :data:`CHECK_UNITS` (calibrated:
+    per-unit calibration residuals off, noise and drift on). Per row (run, seed, unit,
+    candidate Q/R): RMSE of roll and pitch together and mean error per axis over
+    ``t >= skip_s``, and the RMSE once the unit's accelerometer offset angle — a tilt no
+    filter can tell from a real one — is taken off the error."""
     from pushbench.scripts.sensor_chain_report import record as record_run
 
     cal = ImuParams().nominal_calibration()
+    names, params = zip(*CHECK_UNITS, strict=True)
     rows = []
     for label, motion, command in CHECK_RUNS:
         for seed in seeds:
-            rec = record_run(duration, seed, motion, command, units=(ImuParams(), CALIBRATED_IMU))
+            rec = record_run(duration, seed, motion, command, units=params)
             keep = rec.t >= skip_s
-            for unit_name, unit in zip(("default IMU", "calibrated IMU"), rec.units, strict=True):
+            for unit_name, unit in zip(names, rec.units, strict=True):
+                off = unit.acc_offset_mps2
+                offset_deg = np.degrees([math.asin(off[1] / cal.g), -math.asin(off[0] / cal.g)])
                 for name, (Q, R) in candidates.items():
                     f = FixedPointKalmanFilter(1, cal, Q=Q, R=R)
                     angle = np.array(
@@ -553,6 +571,7 @@ def accuracy_check(
                             "unit": unit_name,
                             "filter": name,
                             "rmse": float(np.sqrt(np.mean(e**2))),
+                            "rmse_no_offset": float(np.sqrt(np.mean((e - offset_deg) ** 2))),
                             "mean": e.mean(axis=0).tolist(),
                             "fell": rec.fell is not None,
                         }
@@ -588,11 +607,11 @@ def format_scores(rows: dict[str, Score]) -> str:
 
 def format_check(rows: list[dict]) -> str:
     """Mean over seeds per run, unit and filter."""
-    keys = sorted({(r["run"], r["unit"], r["filter"]) for r in rows}, key=lambda k: (k[0], k[1]))
+    keys = list(dict.fromkeys((r["run"], r["unit"], r["filter"]) for r in rows))
     lines = [
         "| run | IMU | filter | RMSE roll+pitch (°, mean over seeds) | per seed | "
-        "mean err roll / pitch (°) | fell |",
-        "|---|---|---|---:|---|---|---|",
+        "mean err roll / pitch (°) | RMSE without the unit's acc offset (°) | fell |",
+        "|---|---|---|---:|---|---|---:|---|",
     ]
     for run, unit, filt in keys:
         sel = [r for r in rows if (r["run"], r["unit"], r["filter"]) == (run, unit, filt)]
@@ -601,7 +620,8 @@ def format_check(rows: list[dict]) -> str:
         lines.append(
             f"| {run} | {unit} | {filt} | {np.mean(rm):.3f} | "
             + " / ".join(f"{v:.2f}" for v in rm)
-            + f" | {me[0]:+.3f} / {me[1]:+.3f} | {sum(r['fell'] for r in sel)} |"
+            + f" | {me[0]:+.3f} / {me[1]:+.3f} "
+            f"| {np.mean([r['rmse_no_offset'] for r in sel]):.3f} | {sum(r['fell'] for r in sel)} |"
         )
     return "\n".join(lines)
 
@@ -720,7 +740,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"DEFAULT_Q: NDArray[np.float64] = {_fmt_matrix(Q)}")
     print(f"DEFAULT_R: NDArray[np.float64] = {_fmt_matrix(R)}\n")
     if args.check_seeds:
-        cands = {"current defaults": (DEFAULT_Q, DEFAULT_R), "tuned": (Q, R)}
+        cands = {
+            "hand-picked (before tuning)": HAND_PICKED,
+            "current defaults": (DEFAULT_Q, DEFAULT_R),
+            "tuned now": (Q, R),
+        }
         rows_c = accuracy_check(cands, args.check_seeds, args.check_duration)
         print(
             f"Held-out check (not used for tuning): integer filter, seeds {args.check_seeds}, "
