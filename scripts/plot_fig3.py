@@ -112,7 +112,7 @@ def make_figure(
     res[COLD] = offset_response(offset, duration, seed, "fixed_point", 0.0)
     deg = np.degrees
     beta = ClassifierParams().beta
-    fig, axes = plt.subplots(3, 1, figsize=(9.5, 9), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(3, 1, figsize=(10.5, 9.5), sharex=True, constrained_layout=True)
     for ax, (filt, label) in zip(axes[:2], FILTERS, strict=True):
         r = res[filt]
         rec = r["rec"]
@@ -152,13 +152,13 @@ def make_figure(
         fontsize=10,
         loc="left",
     )
-    ax.set_xlabel("time after reset (s)")
+    ax.set_xlabel("time after the classifier's start (s)")
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right", fontsize=8.5)
     fig.suptitle(
         f"Fig. 3 from simulation: standing robot, accelerometer x axis {offset:g} m/s² off\n"
-        f"the adaptive neutral (β = {beta:g}, time constant {DT / beta:.2f} s) takes the wrong "
-        f"angle as the new upright; classifier started after {warmup:g} s of filtering",
+        f"the adaptive neutral (β = {beta:g}, τ = {DT / beta:.2f} s) takes the wrong angle as "
+        f"the new upright\n(classifier started after {warmup:g} s of filtering, as in the paper)",
         fontsize=11,
     )
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -506,6 +506,34 @@ def neutral_settle_s(
     return settle(angle), settle(N)
 
 
+# ----------------------------------------------------------------------------- detection
+def detection_figures(episodes: Sequence[Episode], outputs: Outputs) -> dict[str, float]:
+    """The default classifier (paper §3) on filter outputs of the recorded training episodes,
+    scored by ``tune-classifier``'s own rule: share of falls detected, median lead, false
+    alarms per minute of undisturbed motion. The recording is open loop, so every filter
+    sees the same falls; this tells whether the classifier's bounds still fit a new filter
+    without looking at any evaluation suite."""
+    from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
+    from pushbench.scripts import tune_classifier as tc
+
+    lengths = np.array([len(e.t) for e in episodes])
+    stop = np.cumsum(lengths)
+    data = tc.Data(
+        obs=np.concatenate([np.hstack([a, r]) for a, r in outputs]),
+        t=np.concatenate([e.t for e in episodes]),
+        start=stop - lengths,
+        stop=stop,
+        undisturbed=np.array([e.group != "push" for e in episodes]),
+        fall_time=np.array([e.fall_time for e in episodes]),
+        pushes=[list(e.pushes) for e in episodes],
+        ids=[e.id for e in episodes],
+        motions=[e.group for e in episodes],
+    )
+    return tc.check_with_detector(
+        lambda: InstabilityClassifier(ClassifierParams(), DEFAULT_DT), data, tc.windows(data)
+    )
+
+
 # ----------------------------------------------------------------------------- held-out check
 CALIBRATED_IMU = ImuParams(
     acc_offset_error_std_mps2=0.0,
@@ -709,16 +737,28 @@ def main(argv: list[str] | None = None) -> int:
         per_axis = [optimise(data, axes=(ax,), max_lag_ms=max_lag, seed=args.seed) for ax in (0, 1)]
         Ks = [attitude_gain(DEFAULT_DT, q, r).K for q, r, _ in per_axis]
         rows["tuned per axis (linear)"] = score(data, Ks)
-    rows["current defaults (integer filter)"] = score_outputs(
-        data, integer_outputs(data, DEFAULT_Q, DEFAULT_R)
-    )
-    rows["tuned (integer filter)"] = score_outputs(data, integer_outputs(data, Q, R))
+    int_outputs = {
+        "hand-picked (before tuning)": integer_outputs(data, *HAND_PICKED),
+        "current defaults": integer_outputs(data, DEFAULT_Q, DEFAULT_R),
+        "tuned": integer_outputs(data, Q, R),
+    }
+    for name, out in int_outputs.items():
+        rows[f"{name} (integer filter)"] = score_outputs(data, out)
     print(
         f"Optimiser: differential evolution + Nelder–Mead, {calls} evaluations in {t_opt:.1f} s; "
         f"push rate lag limit {max_lag:.2f} ms (current {base.rate_lag_ms:.2f} ms + "
         f"{args.lag_slack_ms:g}).\n"
     )
     print(format_scores(rows), "\n")
+    print("Detection on the same training episodes, default classifier bounds (tune-classifier's")
+    print("scoring rule; the recording is open loop, so every filter sees the same falls):\n")
+    for name, out in int_outputs.items():
+        m = detection_figures(episodes, out)
+        print(
+            f"- {name}: {100 * m['tpr']:.1f} % of falls detected, median lead "
+            f"{1000 * m['lead']:.0f} ms, {m['fa']:.3f} false alarms/min undisturbed"
+        )
+    print()
     if per_axis is not None:
         for ax, (q, r, _) in zip(("roll", "pitch"), per_axis, strict=True):
             print(f"per axis, {ax}: Q = {_fmt_matrix(q)}, R = {_fmt_matrix(r)}")
