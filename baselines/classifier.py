@@ -90,7 +90,10 @@ class ClassifierParams:
     alarms per minute of undisturbed motion (half the benchmark's 0.2, as a margin), keeping
     the lateral bound above the sagittal ones. On that split: 100 % of the 388 falls detected,
     median lead 200 ms, 0.074 false alarms/min. The evaluation suites were never looked at.
-    β is not tuned: it is fixed by the Fig. 3 requirement.
+    β is not tuned: it is fixed by the Fig. 3 requirement. The bounds were kept when the
+    filter's Q and R were tuned (``pushbench tune-filter``): on the training episodes that
+    command records, this classifier detects every fall with the same median lead (180 ms)
+    and no false alarm with the hand-picked and with the tuned filter.
 
     Scaling every bound by ``s`` is the same as alarming at ``score > s`` (without memory),
     which is how the ROC sweeps the threshold.

@@ -12,8 +12,10 @@ Sensor convention (shared with ``envs/imu_calibration.py``, which the filters de
     count = round(zero + sensitivity * ((1 + scale_error) * value + offset + bias + noise))
 
 saturated to ``[0, adc_max]``, returned as int32. ``value`` is MuJoCo's ``accelerometer``
-(specific force in the site frame, (0, 0, +g) at rest upright) or ``gyro`` (body rates in
-the site frame). With the ZYX (yaw-pitch-roll) convention used by
+(specific force in the site frame, (0, 0, +g) at rest upright) — by default its mean over the
+sample period, as a board that averages its oversampled ADC reports it
+(:meth:`MujocoImuReader.read_period_mean`, ``ImuParams.acc_period_mean``) — or ``gyro`` (body
+rates in the site frame). With the ZYX (yaw-pitch-roll) convention used by
 :func:`attitude_ground_truth`, a static tilt gives ``f_x = -g sin(pitch)`` and
 ``f_y = g cos(pitch) sin(roll)`` (so ``f_y = g sin(roll)`` for a pure roll), which is the
 paper's ``Φ_x = arcsin(g_y / g)``, ``Φ_y = arcsin(g_x / g)`` up to the sign of the pitch axis.
