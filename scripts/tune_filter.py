@@ -792,7 +792,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         print(format_check(rows_c), "\n")
     if args.plot is not None:
-        print(plot(args.plot, data, {"current defaults": K0, "tuned": K}))
+        K_hand = attitude_gain(DEFAULT_DT, *HAND_PICKED).K
+        print(plot(args.plot, data, {"hand-picked (before tuning)": K_hand, "tuned": K}))
     print(f"(tune-filter took {time.perf_counter() - t0:.1f} s)")
     return 0
 
