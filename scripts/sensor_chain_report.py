@@ -50,9 +50,9 @@ EXTRA_WALK_VX = (0.2,)
 MISCALIBRATED_OFFSET_MPS2 = (0.5, -0.5, 0.0)
 GYRO_WINDOWS_S = ((0.0, 10.0), (10.0, 30.0), (30.0, 60.0))
 # Standing statistics skip the filters' convergence from the zero start onto the unit's
-# biased reading: the accelerometer time constant is δt/K11 ≈ 0.5 s, so after 3 s less than
-# e^-6 (0.25 %) of the initial error is left.
-SETTLE_S = 3.0
+# biased reading: after six accelerometer time constants δt/K11 (≈ 1 s each for the default
+# gain) less than e^-6 (0.25 %) of the initial error is left.
+SETTLE_S = round(6.0 * DEFAULT_DT / gain_for(DEFAULT_DT, None, None)[0, 0], 1)
 AXES = ("roll", "pitch")
 
 # The issue's targets for walking.
@@ -118,6 +118,7 @@ def record(
     sim = HumanoidSim()
     sim.reset(np.random.default_rng([seed, 1]), motion=motion, command=command)
     reader = MujocoImuReader.from_spec(sim.model, sim.spec)
+    reader.start_period(sim.data)
     imus = [ImuModel(p, np.random.default_rng(seed)) for p in units]
     realised = [(imu.acc_offset_error_mps2, imu.gyro_bias_radps) for imu in imus]
     truth0 = attitude_ground_truth(sim.model, sim.data, reader.site_id)
@@ -131,9 +132,11 @@ def record(
     k = 0
     for k in range(n):
         sim.step()
-        a_si, g_si = reader.read(sim.data)
+        # Each unit reads as its board does (period mean or instantaneous accelerometer).
+        a_mean, g_si = reader.read_period_mean(sim.data, sim.control_dt)
+        a_now, _ = reader.read(sim.data)
         for j, imu in enumerate(imus):
-            sample = imu.sample(a_si, g_si)
+            sample = imu.sample(a_mean if imu.params.acc_period_mean else a_now, g_si)
             acc[j, k], gyro[j, k] = sample.acc_counts, sample.gyro_counts
         truth[k] = attitude_ground_truth(sim.model, sim.data, reader.site_id)
         t[k] = sim.time - substep  # the instant the sensors describe
