@@ -244,7 +244,6 @@ class MotionEngine:
             # Re-aim the length only, along the direction of the first request: the steps
             # themselves tilt the robot sideways, which must not steer them.
             rec = self._recovery
-            rec.last_request = self.time
             ux, uy = rec.direction
             length = max(0.0, dx * ux + dy * uy)
             rec.offset = (length * ux, length * uy)

@@ -147,3 +147,28 @@ def test_physics_unprovoked_capture_steps_do_not_topple_the_robot(motion, dx, dy
         assert not terminated, f"fell at {info['time']:.2f} s"
     assert info["motion"] == motion  # back to the motion it was doing
     env.close()
+
+
+def test_untilt_expresses_a_level_frame_pose_in_the_tilted_trunk_frame() -> None:
+    """Against scipy's rotations: the trunk tilted by Ry(pitch)·Rx(roll) maps the returned
+    pose back onto the level-frame one (position and orientation). A foot right below the
+    hip at L, trunk pitched nose down by θ, sits L·sin θ forward in the trunk frame: without
+    it, a pitched trunk would put the swing foot that much behind where it is aimed."""
+    from scipy.spatial.transform import Rotation
+
+    from pushbench.envs.motion_engine import FootTarget, _untilt
+
+    L, theta = 0.25, 0.2
+    f = _untilt(FootTarget(0.0, 0.0, -L), 0.0, theta)
+    assert (f.x, f.y, f.z) == pytest.approx((L * math.sin(theta), 0.0, -L * math.cos(theta)))
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        roll, pitch = rng.uniform(-0.4, 0.4, 2)
+        level = FootTarget(*rng.uniform(-0.3, 0.3, 3), *rng.uniform(-0.3, 0.3, 3))
+        trunk = _untilt(level, roll, pitch)
+        tilt = Rotation.from_euler("ZYX", [0.0, pitch, roll])
+        back = tilt.apply([trunk.x, trunk.y, trunk.z])
+        assert back == pytest.approx([level.x, level.y, level.z], abs=1e-12)
+        r_trunk = Rotation.from_euler("ZYX", [trunk.yaw, trunk.pitch, trunk.roll])
+        r_level = Rotation.from_euler("ZYX", [level.yaw, level.pitch, level.roll])
+        assert (tilt * r_trunk).as_matrix() == pytest.approx(r_level.as_matrix(), abs=1e-12)
