@@ -462,6 +462,17 @@ class FixedPointKalmanFilter:
         return out
 
     @property
+    def integer_constants(self) -> dict[str, int]:
+        """The integer constants of the update (``gain="integer"`` only): ``fdt``,
+        ``half_fdt``, ``omega_scale``, ``c_q``, ``half_c``, ``bc``, ``b``, ``half_b`` and the
+        quantised gain ``k00`` … ``k11``; with the calibration's zeros they are everything
+        an integer-only implementation of :meth:`update` needs (the C export bakes them in).
+        """
+        if self._gain_form != "integer":
+            raise ValueError("integer_constants needs gain='integer' (the paper form has real K)")
+        return dict(self._py_consts)
+
+    @property
     def state_scale(self) -> float:
         """State counts per rad (angle) and per rad/s (rate): ``S = f_ω·f_dt``."""
         return self._S
@@ -510,6 +521,18 @@ class FixedPointKalmanFilter:
     ) -> tuple[tuple[float, float], tuple[float, float]]:
         """:meth:`update` for ``batch_size == 1`` on Python ints: ((roll, pitch), rates).
 
+        The estimate in SI units; :meth:`update_one_raw` is the same step returning the raw
+        integer state (what a microcontroller, or the exported C module, keeps)."""
+        phi_new, omega_new = self.update_one_raw(acc_counts, gyro_counts)
+        S = self._S
+        return (phi_new[0] / S, phi_new[1] / S), (omega_new[0] / S, omega_new[1] / S)
+
+    def update_one_raw(
+        self, acc_counts: Sequence[int], gyro_counts: Sequence[int]
+    ) -> tuple[list[int], list[int]]:
+        """One step for ``batch_size == 1`` on Python ints: the new raw state
+        ``([f_ω f_dt Φ_roll, Φ_pitch], [f_ω f_dt ω_roll, ω_pitch])`` in state counts.
+
         The env calls this every 10 ms; numpy's per-call overhead on 2-element arrays costs
         ~10x the arithmetic. Same operations in the same order as :meth:`_step` (floor
         division, round-half-even, arithmetic shifts), on exact integers; the overflow proof
@@ -557,8 +580,7 @@ class FixedPointKalmanFilter:
         self._phi_py, self._omega_py = phi_new, omega_new
         self._phi = np.array([phi_new], dtype=np.int32)
         self._omega = np.array([omega_new], dtype=np.int32)
-        S = self._S
-        return (phi_new[0] / S, phi_new[1] / S), (omega_new[0] / S, omega_new[1] / S)
+        return phi_new, omega_new
 
     # ------------------------------------------------------------------ arithmetic
     def _record(self, name: str, value: NDArray[Any]) -> None:
