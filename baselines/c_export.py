@@ -46,12 +46,12 @@ from pushbench.baselines.integer_classifier import (
     LEAK_BITS,
     MEM_GAIN_BITS,
     NEUTRAL_BITS,
+    OUTPUT_FIELDS,
     RATIO_BITS,
     RECIP_SHIFT,
     IntegerDetector,
 )
 from pushbench.envs.imu_calibration import ImuCalibration
-from pushbench.envs.kalman_gain import DEFAULT_DT, DEFAULT_Q, DEFAULT_R
 
 __all__ = [
     "CFLAGS",
@@ -72,24 +72,6 @@ FORMAT_VERSION = 1
 HEADER_NAME = "pushbench_detector.h"
 SOURCE_NAME = "pushbench_detector.c"
 CFLAGS: tuple[str, ...] = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-O2")
-# One line of ``driver replay`` output, in this order (all integers).
-OUTPUT_FIELDS: tuple[str, ...] = (
-    "status",
-    "phi_roll",
-    "phi_pitch",
-    "omega_roll",
-    "omega_pitch",
-    "L_roll",
-    "L_pitch",
-    "neutral_roll",
-    "neutral_pitch",
-    "D_roll",
-    "D_pitch",
-    "unstable",
-    "direction_cdeg",
-    "score",
-    "intensity",
-)
 _FILTER_KEYS = frozenset({"dt", "Q", "R", "state_shift", "calibration"})
 _CAL_KEYS = frozenset(f.name for f in fields(ImuCalibration))
 _CLF_KEYS = frozenset(f.name for f in fields(ClassifierParams))
@@ -494,9 +476,11 @@ pushbench_output pushbench_update(pushbench_state *s, const pushbench_counts *in
                              ALPHA_BITS);
     for (i = 0; i < 2; ++i) {
         int64_t diff = (int64_t)o.L[i] * NEUTRAL_ONE - s->neutral[i];
-        s->neutral[i] += (int32_t)fshr64(BETA_Q * diff + (INT64_C(1) << (BETA_BITS - 1)), BETA_BITS);
+        int64_t step = fshr64(BETA_Q * diff + (INT64_C(1) << (BETA_BITS - 1)), BETA_BITS);
+        s->neutral[i] += (int32_t)step;
         o.neutral[i] = s->neutral[i];
-        o.deviation[i] = o.L[i] - fshr32(s->neutral[i] + (INT32_C(1) << (NEUTRAL_BITS - 1)), NEUTRAL_BITS);
+        o.deviation[i] =
+            o.L[i] - fshr32(s->neutral[i] + (INT32_C(1) << (NEUTRAL_BITS - 1)), NEUTRAL_BITS);
     }
 
     r_lat = ratio(o.deviation[0], M_LAT);
@@ -510,7 +494,8 @@ pushbench_output pushbench_update(pushbench_state *s, const pushbench_counts *in
 #if MEMORY
     {
         int64_t excess = intensity > FRACTION_Q ? intensity - FRACTION_Q : 0;
-        s->memory = fshr64(LEAK_Q * s->memory + (INT64_C(1) << (LEAK_BITS - 1)), LEAK_BITS) + excess;
+        s->memory =
+            fshr64(LEAK_Q * s->memory + (INT64_C(1) << (LEAK_BITS - 1)), LEAK_BITS) + excess;
         score += fshr64(GAIN_Q * s->memory + (INT64_C(1) << (MEM_GAIN_BITS - 1)), MEM_GAIN_BITS);
     }
 #endif
@@ -743,33 +728,3 @@ def replay_c(driver: str | os.PathLike[str], counts: NDArray[np.integer]) -> NDA
     )
     out = np.array(res.stdout.split(), dtype=np.int64)
     return out.reshape(-1, len(OUTPUT_FIELDS))
-
-
-def python_outputs(det: IntegerDetector, counts: NDArray[np.integer]) -> NDArray[np.int64]:
-    """The Python integer path on (n, 6) counts, as :func:`replay_c` lays its output out
-    (status 1 and zeros for a sample outside the ADC range, state unchanged, as the C)."""
-    det.reset()
-    rows = []
-    zeros = [0] * (len(OUTPUT_FIELDS) - 1)
-    for row in np.asarray(counts).tolist():
-        try:
-            s = det.update(row[:3], row[3:])
-        except ValueError:
-            rows.append([1, *zeros])
-            continue
-        v = s.verdict
-        rows.append(
-            [
-                0,
-                *s.phi,
-                *s.omega,
-                *v.L,
-                *v.neutral,
-                *v.deviation,
-                int(v.unstable),
-                v.direction_cdeg,
-                v.score,
-                v.intensity,
-            ]
-        )
-    return np.array(rows, dtype=np.int64)

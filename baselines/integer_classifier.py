@@ -40,6 +40,9 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
 from pushbench.baselines.classifier import PAPER_DT, ClassifierParams
 from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
 
@@ -49,6 +52,7 @@ __all__ = [
     "INT32_MAX",
     "INT64_MAX",
     "NEUTRAL_BITS",
+    "OUTPUT_FIELDS",
     "RATIO_BITS",
     "RATIO_ONE",
     "DetectorSample",
@@ -77,6 +81,25 @@ CORDIC_INPUT_SHIFT = 16  # D is shifted up so that small vectors keep their angl
 CORDIC_ATAN_UDEG: tuple[int, ...] = tuple(
     round(math.degrees(math.atan(2.0**-i)) * 1e6) for i in range(CORDIC_ITERATIONS)
 )
+# One row of :meth:`IntegerDetector.replay` (and of the C driver's replay), all integers.
+OUTPUT_FIELDS: tuple[str, ...] = (
+    "status",
+    "phi_roll",
+    "phi_pitch",
+    "omega_roll",
+    "omega_pitch",
+    "L_roll",
+    "L_pitch",
+    "neutral_roll",
+    "neutral_pitch",
+    "D_roll",
+    "D_pitch",
+    "unstable",
+    "direction_cdeg",
+    "score",
+    "intensity",
+)
+STATUS_OK, STATUS_RANGE = 0, 1
 _UDEG_PER_CDEG = 10_000
 _FULL_TURN_CDEG = 36_000
 
@@ -312,7 +335,8 @@ class IntegerDetector:
 
     def __init__(self, params: ClassifierParams | None = None, **filter_kwargs: object) -> None:
         if "gain" in filter_kwargs and filter_kwargs["gain"] != "integer":
-            raise ValueError(f"gain={filter_kwargs['gain']!r}: the integer detector needs 'integer'")
+            gain = filter_kwargs["gain"]
+            raise ValueError(f"gain={gain!r}: the integer detector needs gain='integer'")
         filter_kwargs["gain"] = "integer"
         self.filter = FixedPointKalmanFilter(1, **filter_kwargs)  # type: ignore[arg-type]
         wc = self.filter.worst_case
@@ -335,3 +359,37 @@ class IntegerDetector:
         phi, omega = self.filter.update_one_raw(acc_counts, gyro_counts)
         verdict = self.classifier.update(phi, omega)
         return DetectorSample((phi[0], phi[1]), (omega[0], omega[1]), verdict)
+
+    def replay(self, counts: ArrayLike) -> NDArray[np.int64]:
+        """From :meth:`reset`, every row of (n, 6) counts (acc xyz, gyro xyz): an (n, 15)
+        int64 array in :data:`OUTPUT_FIELDS` order. A row outside the ADC range gets
+        status 1 and zeros and leaves the state unchanged (as the C ``update``)."""
+        arr = np.asarray(counts)
+        if arr.ndim != 2 or arr.shape[1] != 6 or arr.dtype.kind not in "iu":
+            raise ValueError(f"counts must be an (n, 6) integer array, got {arr.shape} {arr.dtype}")
+        self.reset()
+        rows = []
+        rejected = [STATUS_RANGE] + [0] * (len(OUTPUT_FIELDS) - 1)
+        update = self.update
+        for row in arr.tolist():
+            try:
+                s = update(row[:3], row[3:])
+            except ValueError:
+                rows.append(rejected)
+                continue
+            v = s.verdict
+            rows.append(
+                [
+                    STATUS_OK,
+                    *s.phi,
+                    *s.omega,
+                    *v.L,
+                    *v.neutral,
+                    *v.deviation,
+                    int(v.unstable),
+                    v.direction_cdeg,
+                    v.score,
+                    v.intensity,
+                ]
+            )
+        return np.array(rows, dtype=np.int64).reshape(len(rows), len(OUTPUT_FIELDS))

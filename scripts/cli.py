@@ -63,6 +63,26 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "pushbench.scripts.plot_learning_curve",
         "learning curve of training runs (evaluations.npz, monitor CSVs) to a PNG",
     ),
+    "export-c": (
+        "pushbench.scripts.export_c",
+        "write the integer filter + classifier as a C99 module (parameters' hash inside)",
+    ),
+    "detect": (
+        "pushbench.scripts.detect",
+        "replay an IMU log CSV through filter + classifier: detections.csv + Fig. 4 plot",
+    ),
+    "record-log": (
+        "pushbench.scripts.record_log",
+        "record a suite episode's IMU counts as a log CSV (the format detect reads)",
+    ),
+    "bench-detector": (
+        "pushbench.scripts.bench_detector",
+        "ns per update of the exported C detector against the Python update_one",
+    ),
+    "classifier-agreement": (
+        "pushbench.scripts.classifier_agreement",
+        "how often the float and the integer classifiers disagree on suites",
+    ),
     "bench-env": (
         "pushbench.scripts.bench_env",
         "env steps/s against bare mj_step on the same model (ratio)",

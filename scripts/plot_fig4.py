@@ -64,7 +64,35 @@ def bound_curve(p: ClassifierParams, n: int = 361) -> np.ndarray:
 
 def make_figure(out_dir: Path, duration: float = 9.0, seed: int = 0) -> tuple[list[Path], dict]:
     rec = simulate(duration, seed)
-    p = ClassifierParams()
+    fig = draw_instability_figure(
+        rec,
+        ClassifierParams(),
+        f"Fig. 4 from simulation: walking at {COMMAND[0]:g} m/s from standing, two light pushes "
+        f"(no reaction){', FELL' if rec['fallen'] else ''}",
+        "time (s): walking starts at 0",
+    )
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [out_dir / "fig4_instability_measures.png", out_dir / "fig4_instability_measures.pdf"]
+    for path in paths:
+        fig.savefig(path, dpi=130)
+    plt.close(fig)
+    lead = _lead_over_attitude(rec)
+    summary = {
+        "fallen": rec["fallen"],
+        "alarm_steps": int(rec["alarm"].sum()),
+        "max_score": float(rec["score"].max()),
+        "L_lead_s": lead,
+    }
+    return paths, summary
+
+
+def draw_instability_figure(
+    rec: dict, p: ClassifierParams, title: str, xlabel: str = "time (s)"
+) -> plt.Figure:
+    """The Fig. 4 layout for a record of ``t`` (s), ``att``, ``L``, ``N``, ``D`` ((n, 2) rad),
+    ``alarm`` (n,) and optional ``pushes`` ((start, end, direction deg, impulse) tuples):
+    L against the attitude per axis on the left, the bird's-eye deviation inside the
+    direction-dependent bound of ``p`` on the right. Shared by ``plot-fig4`` and ``detect``."""
     t, deg = rec["t"], np.degrees
     fig = plt.figure(figsize=(14, 6.8), constrained_layout=True)
     grid = fig.add_gridspec(2, 2, width_ratios=(1.6, 1.0))
@@ -74,7 +102,7 @@ def make_figure(out_dir: Path, duration: float = 9.0, seed: int = 0) -> tuple[li
         ax.plot(t, deg(rec["att"][:, k]), color="black", lw=1.0, label=f"filtered {name}")
         ax.plot(t, deg(rec["L"][:, k]), color="tab:blue", lw=1.3, label=f"L_{name}")
         ax.plot(t, deg(rec["N"][:, k]), color="tab:red", lw=1.0, ls="--", label="neutral N_L")
-        for s, e, d, imp in rec["pushes"]:
+        for s, e, d, imp in rec.get("pushes", ()):
             ax.axvspan(s, e if e is not None else s + 0.1, color="tab:orange", alpha=0.35)
             if k == 0:
                 ax.text(
@@ -98,7 +126,7 @@ def make_figure(out_dir: Path, duration: float = 9.0, seed: int = 0) -> tuple[li
         ax.set_ylabel(f"{name} (deg)")
         ax.grid(alpha=0.3)
         ax.legend(loc="lower left", fontsize=8.5, ncol=4)
-    ax_p.set_xlabel("time (s): walking starts at 0")
+    ax_p.set_xlabel(xlabel)
     ax_r.set_title(
         "instability measures L = Φ + α_ω·ω against the filtered attitude", fontsize=10, loc="left"
     )
@@ -135,24 +163,8 @@ def make_figure(out_dir: Path, duration: float = 9.0, seed: int = 0) -> tuple[li
     ax_b.set_title("bird's-eye view: deviation from the neutral", fontsize=10, loc="left")
     ax_b.legend(loc="lower left", fontsize=8.5)
     ax_b.grid(alpha=0.3)
-    fig.suptitle(
-        f"Fig. 4 from simulation: walking at {COMMAND[0]:g} m/s from standing, two light pushes "
-        f"(no reaction){', FELL' if rec['fallen'] else ''}",
-        fontsize=11,
-    )
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = [out_dir / "fig4_instability_measures.png", out_dir / "fig4_instability_measures.pdf"]
-    for path in paths:
-        fig.savefig(path, dpi=130)
-    plt.close(fig)
-    lead = _lead_over_attitude(rec)
-    summary = {
-        "fallen": rec["fallen"],
-        "alarm_steps": int(rec["alarm"].sum()),
-        "max_score": float(rec["score"].max()),
-        "L_lead_s": lead,
-    }
-    return paths, summary
+    fig.suptitle(title, fontsize=11)
+    return fig
 
 
 def _lead_over_attitude(rec: dict) -> dict[str, float]:

@@ -48,6 +48,7 @@ REQUIRED = (
     "pushbench/envs/suite_data/walk-push-v0.json",
     "pushbench/baselines/hyperparams/ppo.yml",
     "pushbench/baselines/checkpoints/learned_detector_v0.npz",
+    "pushbench/baselines/sample_logs/walk-push-v0_0014.csv",
 )
 BUILD_TIMEOUT = 300  # s
 

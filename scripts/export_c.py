@@ -1,0 +1,35 @@
+"""Write the integer filter + classifier as a C99 module (``pushbench_detector.h`` / ``.c``).
+
+Run: ``pushbench export-c --out DIR [--params FILE]``. Without ``--params`` the module has
+the package's current defaults (filter Q/R, calibration, tuned classifier bounds), read
+from the Python objects; the parameters file format is
+:func:`pushbench.baselines.c_export.load_params`'s. The same parameters give the same files;
+both carry the parameters' SHA-256, printed here.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+
+from pushbench.baselines.c_export import export_c
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", type=Path, required=True, help="output folder")
+    ap.add_argument("--params", type=Path, default=None, help="parameters JSON")
+    args = ap.parse_args(argv)
+    try:
+        paths, digest = export_c(args.out, args.params)
+    except ValueError as exc:
+        ap.error(str(exc))
+    print(f"params sha256 {digest}")
+    for p in paths:
+        print(p)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
