@@ -158,7 +158,8 @@ def test_c_equals_python_integer_path_bit_for_bit(stress_log: ImuLog, driver: Pa
 def test_out_of_range_counts_are_refused_and_leave_the_state(driver: Path) -> None:
     """The overflow proof holds only inside the ADC range: C and Python refuse the rest."""
     counts = np.array(
-        [[512, 512, 600, 512, 512, 512], [512, 1024, 600, 512, 512, 512], [-1, 512, 600] + [512] * 3]
+        [[512, 512, 600, 512, 512, 512], [512, 1024, 600, 512, 512, 512]]
+        + [[-1, 512, 600, 512, 512, 512]]
         + [[500, 530, 600, 520, 505, 512]] * 3
     )
     det = build_detector()
