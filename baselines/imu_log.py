@@ -186,7 +186,8 @@ def read_log(
                 ]
                 if missing:
                     raise ValueError(
-                        f"{where} line {line}: header {header} lacks the columns {missing}"
+                        f"{where} line {line}: header {header} lacks the columns "
+                        + ", ".join(missing)
                     )
                 idx = [header.index(cmap[k]) for k in LOG_COLUMNS]
                 used = set(idx)
