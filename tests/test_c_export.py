@@ -247,3 +247,30 @@ def test_state_struct_and_object_size(tmp_path: Path) -> None:
     assert int(out.stdout) == 4 * 6 + 8
     assert "-Werror" in CFLAGS and "-std=c99" in CFLAGS
     assert (tmp_path / "build" / "pushbench_detector.o").stat().st_size > 0
+
+
+@needs_cc
+def test_bench_detector_prints_both_paths_from_one_run(capsys: pytest.CaptureFixture[str]) -> None:
+    from pushbench.scripts.bench_detector import main
+
+    assert main(["--c-updates", "20000", "--py-updates", "200"]) == 0
+    out = capsys.readouterr().out
+    assert "C pushbench_update" in out and "Python update_one, gain='paper'" in out
+    assert "sizeof(pushbench_state) = 32 bytes" in out and "text" in out
+
+
+def test_classifier_agreement_counts_disagreements() -> None:
+    """Samples where the integer flag differs, and episodes whose first alarm differs."""
+    from pushbench.scripts.classifier_agreement import episode_flags, summarise
+
+    a = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 1], [0, 0, 1]], dtype=bool)
+    b = np.array([[0, 0, 0], [0, 0, 0]], dtype=bool)
+    s = summarise([{"flags": a}, {"flags": b}])
+    assert s["samples"] == 6 and s["alarmed_episodes"] == 1
+    assert s["sample_disagree_vs_float_paper"] == pytest.approx(2 / 6)  # rows 1 and 3 of a
+    assert s["sample_disagree_vs_float_int_filter"] == pytest.approx(1 / 6)  # row 3 of a
+    assert s["first_alarm_differs_vs_float_paper"] == pytest.approx(0.5)  # 1 vs 2
+    assert s["first_alarm_differs_vs_float_int_filter"] == 0.0
+    r = episode_flags("stand-push-v0", 0)  # the reset sample, then one per step
+    assert r["flags"].shape[1] == 3 and 2 <= r["flags"].shape[0] <= round(6.0 / DT) + 1
+    assert np.mean(r["flags"][:, 1] != r["flags"][:, 2]) < 0.05
