@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,7 @@ from pushbench.baselines.evaluation import EpisodeSpec, make_env
 from pushbench.baselines.imu_log import ImuLog, write_log
 from pushbench.baselines.policies import make_policy
 from pushbench.baselines.policy_api import PolicyContext
-from pushbench.envs.suites import load_suite
+from pushbench.envs.suites import Suite, load_suite
 
 _SAT_LOW = 0
 
@@ -30,7 +31,7 @@ def _short(v: object) -> str:
     return f"{v:.6g}" if isinstance(v, float) else str(v)
 
 
-def _index(suite, episode: str) -> int:
+def _index(suite: Suite, episode: str) -> int:
     ids = [ep.id for ep in suite.episodes]
     if episode in ids:
         return ids.index(episode)
@@ -55,7 +56,7 @@ def record_episode(
     if duration is not None:
         if not duration > 0:
             raise ValueError(f"duration={duration!r} s must be > 0")
-        spec = EpisodeSpec(**{**spec.__dict__, "duration_s": min(duration, spec.duration_s)})
+        spec = replace(spec, duration_s=min(duration, spec.duration_s))
     env = make_env(spec)
     rows, flags, truth = [], [], []
     try:
