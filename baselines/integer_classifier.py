@@ -252,7 +252,8 @@ class IntegerInstabilityClassifier:
             b["memory_gain_acc"] = self.gain_q * b["memory"] + (1 << MEM_GAIN_BITS >> 1)
             score += (b["memory_gain_acc"] >> MEM_GAIN_BITS) + 1
         b["score"] = score
-        b["cordic"] = 2 * (b["deviation"] << CORDIC_INPUT_SHIFT)  # gain 1.65 < 2 per axis
+        # |(x, y)| ≤ √2·max|D|·2^16 grows by the CORDIC gain 1.647: below 2.33× that.
+        b["cordic"] = 3 * (b["deviation"] << CORDIC_INPUT_SHIFT)
         int32_names = ("L", "neutral", "deviation")
         for name, value in b.items():
             limit = INT32_MAX if name in int32_names else INT64_MAX
