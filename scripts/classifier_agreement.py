@@ -111,20 +111,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     else:
         with ProcessPoolExecutor(args.workers) as pool:
             results = list(pool.map(_run, tasks, chunksize=4))
+    print(
+        "samples whose unstable flag differs from the integer chain's, and episodes whose "
+        "first alarm differs (count, share)"
+    )
     head = (
         f"{'suite':<22}{'episodes':>9}{'samples':>9}{'unstable':>9}"
-        f"{'≠ float/paper':>15}{'≠ float/int':>13}{'1st alarm ≠ paper':>19}{'1st alarm ≠ int':>17}"
+        f"{'≠ float/paper':>20}{'≠ float/int':>20}{'1st alarm ≠ paper':>19}{'1st alarm ≠ int':>17}"
     )
     print(head)
     groups = [(n, [r for r in results if r["suite"] == n]) for n in names] + [("all", results)]
     for name, rs in groups:
         s = summarise(rs)
+        n, e = s["samples"], s["episodes"]
+        cells = [
+            f"{round(s['sample_disagree_vs_float_paper'] * n)} "
+            f"({s['sample_disagree_vs_float_paper']:.1e})",
+            f"{round(s['sample_disagree_vs_float_int_filter'] * n)} "
+            f"({s['sample_disagree_vs_float_int_filter']:.1e})",
+            f"{round(s['first_alarm_differs_vs_float_paper'] * e)} "
+            f"({s['first_alarm_differs_vs_float_paper']:.3f})",
+            f"{round(s['first_alarm_differs_vs_float_int_filter'] * e)} "
+            f"({s['first_alarm_differs_vs_float_int_filter']:.3f})",
+        ]
         print(
-            f"{name:<22}{s['episodes']:>9}{s['samples']:>9}{s['unstable_samples']:>9}"
-            f"{s['sample_disagree_vs_float_paper']:>15.5f}"
-            f"{s['sample_disagree_vs_float_int_filter']:>13.5f}"
-            f"{s['first_alarm_differs_vs_float_paper']:>19.4f}"
-            f"{s['first_alarm_differs_vs_float_int_filter']:>17.4f}"
+            f"{name:<22}{e:>9}{n:>9}{s['unstable_samples']:>9}"
+            f"{cells[0]:>20}{cells[1]:>20}{cells[2]:>19}{cells[3]:>17}"
         )
     return 0
 
