@@ -543,6 +543,7 @@ int main(int argc, char **argv)
         long n = strtol(argv[2], NULL, 10), cap = 1024, len = 0, i;
         pushbench_counts *buf = malloc((size_t)cap * sizeof *buf);
         struct timespec t0, t1;
+        long long total = 0, best = -1;
         volatile int64_t sink = 0;
         while (buf != NULL && read_counts(&c)) {
             if (len == cap) {
@@ -558,15 +559,24 @@ int main(int argc, char **argv)
             fprintf(stderr, "bench: need samples on stdin and N > 0\\n");
             return 2;
         }
-        clock_gettime(CLOCK_MONOTONIC, &t0);
-        for (i = 0; i < n; ++i) {
-            pushbench_output o = pushbench_update(&s, &buf[i % len]);
-            sink += o.score;
+        /* n updates in passes over the samples: total time and the fastest pass (the
+           least disturbed by other processes on a shared machine) */
+        for (i = 0; i < n; i += len) {
+            long j, m = n - i < len ? n - i : len;
+            long long ns;
+            clock_gettime(CLOCK_MONOTONIC, &t0);
+            for (j = 0; j < m; ++j) {
+                pushbench_output o = pushbench_update(&s, &buf[j]);
+                sink += o.score;
+            }
+            clock_gettime(CLOCK_MONOTONIC, &t1);
+            ns = (long long)(t1.tv_sec - t0.tv_sec) * 1000000000LL + (t1.tv_nsec - t0.tv_nsec);
+            total += ns;
+            if (m == len && (best < 0 || ns < best)) {
+                best = ns;
+            }
         }
-        clock_gettime(CLOCK_MONOTONIC, &t1);
-        printf("%ld %lld %zu\\n", n,
-               (long long)(t1.tv_sec - t0.tv_sec) * 1000000000LL + (t1.tv_nsec - t0.tv_nsec),
-               sizeof(pushbench_state));
+        printf("%ld %lld %lld %ld %zu\\n", n, total, best, len, sizeof(pushbench_state));
         free(buf);
         return (int)(sink & 0);
     }

@@ -26,23 +26,29 @@ from pushbench.baselines.integer_classifier import IntegerDetector
 from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
 
 
-def _time_python(step: Callable[[list[int], list[int]], object], rows: list, n: int) -> float:
-    """ns per call, best of 3 passes of ``n`` calls."""
-    best = float("inf")
-    k = len(rows)
-    for _ in range(3):
+def _time_python(
+    step: Callable[[list[int], list[int]], object], rows: list, n: int
+) -> tuple[float, float]:
+    """(mean, fastest pass) ns per call over ``n`` calls in passes over ``rows`` — the same
+    protocol as the C driver's ``bench``."""
+    total, best, done = 0, float("inf"), 0
+    while done < n:
+        m = min(len(rows), n - done)
         t0 = time.perf_counter_ns()
-        for i in range(n):
-            r = rows[i % k]
+        for r in rows[:m]:
             step(r[0], r[1])
-        best = min(best, (time.perf_counter_ns() - t0) / n)
-    return best
+        ns = time.perf_counter_ns() - t0
+        total += ns
+        if m == len(rows):
+            best = min(best, ns / m)
+        done += m
+    return total / n, best
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--c-updates", type=int, default=2_000_000)
-    ap.add_argument("--py-updates", type=int, default=50_000)
+    ap.add_argument("--py-updates", type=int, default=100_000)
     args = ap.parse_args(argv)
     if args.c_updates < 1 or args.py_updates < 1:
         ap.error("--c-updates and --py-updates must be >= 1")
@@ -53,17 +59,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         export_c(src)
         exe = compile_driver(src, src / "build")
         text = "\n".join(" ".join(map(str, r)) for r in counts.tolist()) + "\n"
-        best = float("inf")
-        for _ in range(3):
-            res = subprocess.run(
-                [str(exe), "bench", str(args.c_updates)],
-                input=text,
-                capture_output=True,
-                text=True,
-                check=True,
-            )
-            n, ns, state_bytes = (int(v) for v in res.stdout.split())
-            best = min(best, ns / n)
+        res = subprocess.run(
+            [str(exe), "bench", str(args.c_updates)],
+            input=text,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        n, total, best_pass, passlen, state_bytes = (int(v) for v in res.stdout.split())
+        c_mean, c_best = total / n, best_pass / passlen
         size_tool = shutil.which("size")
         size_out = (
             subprocess.run(
@@ -75,7 +79,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             if size_tool
             else "(no `size` tool on PATH)"
         )
-    timings = {"C pushbench_update (filter + classifier)": best}
+    timings = {"C pushbench_update (filter + classifier)": (c_mean, c_best)}
     for gain in ("paper", "integer"):
         f = FixedPointKalmanFilter(1, gain=gain)  # type: ignore[arg-type]
         timings[f"Python update_one, gain={gain!r} (filter)"] = _time_python(
@@ -85,9 +89,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     timings["Python IntegerDetector.update (filter + classifier)"] = _time_python(
         det.update, rows, args.py_updates
     )
-    print(f"{'path':<54}{'ns/update':>11}{'× C':>9}")
-    for name, ns in timings.items():
-        print(f"{name:<54}{ns:>11.1f}{ns / best:>9.1f}")
+    print(f"{len(rows)}-sample passes (the shipped log); mean over all updates and fastest pass")
+    print(f"{'path':<54}{'ns mean':>10}{'× C':>8}{'ns fastest':>12}{'× C':>8}")
+    for name, (mean, fast) in timings.items():
+        print(f"{name:<54}{mean:>10.1f}{mean / c_mean:>8.1f}{fast:>12.1f}{fast / c_best:>8.1f}")
     print(f"sizeof(pushbench_state) = {state_bytes} bytes")
     print(f"size pushbench_detector.o ({' '.join(['cc', '-std=c99', '-O2'])}):\n{size_out}")
     return 0
