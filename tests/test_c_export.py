@@ -274,3 +274,22 @@ def test_classifier_agreement_counts_disagreements() -> None:
     r = episode_flags("stand-push-v0", 0)  # the reset sample, then one per step
     assert r["flags"].shape[1] == 3 and 2 <= r["flags"].shape[0] <= round(6.0 / DT) + 1
     assert np.mean(r["flags"][:, 1] != r["flags"][:, 2]) < 0.05
+
+
+def test_params_file_errors_name_the_key(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.json"
+    for text, match in (
+        ('{"filter": {"q": 1}}', r"unknown filter keys \['q'\]"),
+        ('{"classifier": {"lateral": 1}}', r"unknown classifier keys \['lateral'\]"),
+        ('{"filters": {}}', "must be a JSON object with the keys"),
+        ('{"filter": {"calibration": {"zero": 1}}}', "filter.calibration"),
+        ("{not json", "is not valid JSON"),
+    ):
+        bad.write_text(text)
+        with pytest.raises(ValueError, match=match):
+            load_params(bad)
+    with pytest.raises(ValueError, match="cannot read"):
+        load_params(tmp_path / "missing.json")
+    bad.write_text('{"classifier": {"beta": 2}}')
+    with pytest.raises(ValueError, match="beta"):
+        load_params(bad)
