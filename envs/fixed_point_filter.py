@@ -534,10 +534,10 @@ class FixedPointKalmanFilter:
         ``([f_ω f_dt Φ_roll, Φ_pitch], [f_ω f_dt ω_roll, ω_pitch])`` in state counts.
 
         The env's :meth:`update_one` runs through this every 10 ms; numpy's per-call
-        overhead on 2-element arrays costs ~10x the arithmetic. Same operations in the same order as :meth:`_step` (floor
-        division, round-half-even, arithmetic shifts), on exact integers; the overflow proof
-        bounds every intermediate inside int32, so the result is bit-identical (a test
-        checks it). Counts are validated as in :meth:`update`.
+        overhead on 2-element arrays costs ~10x the arithmetic. Same operations in the same
+        order as :meth:`_step` (floor division, round-half-even, arithmetic shifts), on exact
+        integers; the overflow proof bounds every intermediate inside int32, so the result is
+        bit-identical (a test checks it). Counts are validated as in :meth:`update`.
         """
         if self._n != 1 or self._checked:
             raise ValueError("update_one needs batch_size=1 and checked=False")
