@@ -23,7 +23,7 @@ def _parser() -> ArgumentParser:
     p.add_argument("--policy", required=True, help=f"one of {', '.join(POLICY_NAMES)}")
     p.add_argument("--suite", required=True, help="a published suite name or a suite .json file")
     p.add_argument("--out", required=True, type=Path, help="results folder (resumable)")
-    p.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
+    p.add_argument("--workers", type=int, default=1, help="parallel processes")
     p.add_argument("--episodes", type=int, default=None, help="only the suite's first N episodes")
     p.add_argument(
         "--detection", action="store_true", help="detection track: no reaction, alarms scored"
