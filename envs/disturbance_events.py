@@ -14,6 +14,8 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from typing import Any, ClassVar, Literal
 
+from pushbench.envs.validation import check_fields
+
 Range = tuple[float, float]
 SENSOR_FAULT_KINDS: tuple[str, ...] = ("acc_offset", "gyro_drift", "noise", "dropout")
 
@@ -65,6 +67,7 @@ class Push:
     height: float = 0.08
 
     def __post_init__(self) -> None:
+        check_fields(self)
         _positive(self, "force", "duration")
         _non_negative(self, "start_time")
         if not math.isfinite(self.direction_deg):
@@ -102,6 +105,7 @@ class Collision:
     distance: float = 0.35
 
     def __post_init__(self) -> None:
+        check_fields(self)
         _positive(self, "mass", "speed", "radius", "distance")
         _non_negative(self, "start_time")
         if not math.isfinite(self.direction_deg):
@@ -131,6 +135,7 @@ class SensorFault:
     duration: float | None = None
 
     def __post_init__(self) -> None:
+        check_fields(self)
         if self.kind not in SENSOR_FAULT_KINDS:
             raise ValueError(
                 f"SensorFault.kind must be one of {SENSOR_FAULT_KINDS}, got {self.kind!r}"
@@ -199,6 +204,7 @@ class RandomPushes:
     sensor_fault_probability: float = 0.0
 
     def __post_init__(self) -> None:
+        check_fields(self)
         owner = type(self).__name__
         for name, low, high in (
             ("interval", 0.05, math.inf),
@@ -232,6 +238,7 @@ class DomainRandomization:
     sensor_latency_steps: tuple[int, int] = (0, 1)
 
     def __post_init__(self) -> None:
+        check_fields(self)
         owner = type(self).__name__
         for name in ("mass_scale", "friction_scale", "servo_gain_scale"):
             object.__setattr__(

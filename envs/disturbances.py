@@ -578,6 +578,31 @@ class DisturbanceManager:
 
 
 # --------------------------------------------------------------------------- schedules
+MAX_RANDOM_EVENTS = 1000
+"""Most events a random schedule may hold (:func:`random_event_bound`): the schedule is drawn
+whole at reset and scanned every step, so an unbounded horizon would hang ``reset``."""
+
+
+def random_event_bound(config: RandomPushes, horizon_s: float) -> int:
+    """Most pushes and collisions :func:`draw_schedule` can draw before ``horizon_s``: one
+    per ``interval[0]`` s after ``first_after`` (the shortest gap, every time)."""
+    span = max(0.0, float(horizon_s) - config.first_after)
+    return math.ceil(span / config.interval[0])
+
+
+def check_random_horizon(config: RandomPushes, horizon_s: float) -> None:
+    """``ValueError`` if ``horizon_s`` lets ``config`` draw more than MAX_RANDOM_EVENTS."""
+    bound = random_event_bound(config, horizon_s)
+    if bound > MAX_RANDOM_EVENTS:
+        longest = config.first_after + MAX_RANDOM_EVENTS * config.interval[0]
+        raise ValueError(
+            f"episode_horizon_s={horizon_s!r} s lets the random schedule draw up to {bound} "
+            f"events at reset (one per RandomPushes.interval min {config.interval[0]} s after "
+            f"first_after {config.first_after} s); at most {MAX_RANDOM_EVENTS} are allowed, "
+            f"so episode_horizon_s <= {longest:g} s for this schedule"
+        )
+
+
 def draw_schedule(config: RandomPushes, horizon_s: float, rng: np.random.Generator) -> list[Event]:
     """The whole episode's events, drawn at reset from ``rng`` alone.
 
@@ -590,7 +615,8 @@ def draw_schedule(config: RandomPushes, horizon_s: float, rng: np.random.Generat
     (common random numbers across configurations). The sensor fault (at most one per
     episode, with probability ``sensor_fault_probability``) starts uniformly in
     ``[first_after, horizon_s)`` with a magnitude from :data:`FAULT_MAGNITUDE_RANGES` and a
-    duration from :data:`FAULT_DURATION_RANGE`.
+    duration from :data:`FAULT_DURATION_RANGE`. A horizon that could hold more than
+    :data:`MAX_RANDOM_EVENTS` slots raises ``ValueError`` (:func:`check_random_horizon`).
     """
     if not isinstance(config, RandomPushes):
         raise ValueError(f"config must be a RandomPushes, got {config!r}")
@@ -598,6 +624,7 @@ def draw_schedule(config: RandomPushes, horizon_s: float, rng: np.random.Generat
         raise ValueError(f"horizon_s must be a finite number of seconds > 0, got {horizon_s!r}")
     if not isinstance(rng, np.random.Generator):
         raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng)!r}")
+    check_random_horizon(config, horizon_s)
     if config.force[1] <= 0.0:
         raise ValueError(f"RandomPushes.force must allow a force > 0, got {config.force!r}")
     if config.collision_probability > 0 and config.collision_speed[1] <= 0.0:

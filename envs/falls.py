@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from pushbench.envs.robot_spec import SIDES, RobotSpec, subtree_bodies
+from pushbench.envs.validation import check_fields
 
 
 @dataclass(frozen=True)
@@ -25,6 +26,7 @@ class FallCriteria:
     non_foot_contact: bool = True
 
     def __post_init__(self) -> None:
+        check_fields(self)
         if not 0.0 < self.max_tilt < math.pi:
             raise ValueError(f"FallCriteria.max_tilt must be in (0, pi) rad, got {self.max_tilt}")
         if not self.min_trunk_height >= 0.0:

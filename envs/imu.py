@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.special import ndtri
 
 from .imu_calibration import ImuCalibration
+from .validation import check_fields
 
 __all__ = [
     "FAULT_KINDS",
@@ -172,22 +173,29 @@ class ImuParams:
         """Validate every field; the message names the field, its value and the range."""
         for name in _VEC_FIELDS:
             raw = getattr(self, name)
-            arr = np.asarray(raw, dtype=np.float64)
+            try:
+                arr = np.asarray(raw, dtype=np.float64)
+            except (TypeError, ValueError):  # a string, an object, a ragged list
+                raise _range_error(name, raw, "(3 finite floats)") from None
             if arr.shape != (3,) or not np.all(np.isfinite(arr)):
                 raise _range_error(name, raw, "(3 finite floats)")
             if name.endswith("scale_error") and np.any(arr <= -1.0):
                 raise _range_error(name, raw, "(-1, inf) per axis")
             object.__setattr__(self, name, tuple(float(v) for v in arr))
 
-        if not isinstance(self.adc_bits, (int, np.integer)) or not 1 <= self.adc_bits <= 30:
-            raise _range_error("adc_bits", self.adc_bits, "integer in [1, 30]")
+        # 24 bits at most: the filters' calibration (ImuCalibration.adc_max) allows counts up
+        # to 2**24 - 1, so the limit is said here, on the field the user sets.
+        bits = self.adc_bits
+        if isinstance(bits, bool) or not isinstance(bits, (int, np.integer)) or not 1 <= bits <= 24:
+            raise _range_error("adc_bits", self.adc_bits, "integer in [1, 24]")
         self._check("dt", self.dt, positive=True)
         for name in ("acc_counts_per_mps2", "gyro_counts_per_radps"):
             self._check(name, getattr(self, name), positive=True)
         for name in ("acc_zero_counts", "gyro_zero_counts"):
             value = getattr(self, name)
             if not _is_real(value) or not 0.0 <= value <= self.adc_max:
-                raise _range_error(name, value, f"[0, adc_max={self.adc_max}]")
+                allowed = f"[0, adc_max={self.adc_max}] (2**ImuParams.adc_bits - 1 = {bits} bits)"
+                raise _range_error(name, value, allowed)
         for name in (
             "acc_noise_std_mps2",
             "acc_offset_error_std_mps2",
@@ -208,6 +216,7 @@ class ImuParams:
         p = self.drop_probability
         if not _is_real(p) or not 0.0 <= p <= 1.0:
             raise _range_error("drop_probability", p, "[0, 1]")
+        check_fields(self)  # what the checks above let through: bools as numbers, ...
 
     @staticmethod
     def _check(name: str, value: Any, *, positive: bool, allowed: str | None = None) -> None:

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
+from pushbench.envs.validation import check_fields
+
 CONTROL_DT = 0.01
 """Control period (s): the paper's delta t, one IMU sample and one set of joint targets."""
 
 
+# Callers run check_fields first, so the values compared here are finite real numbers.
 def _check_positive(obj: object, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
@@ -19,6 +22,11 @@ def _check_range(obj: object, name: str, low: float, high: float) -> None:
     value = getattr(obj, name)
     if not low <= value <= high:
         raise ValueError(f"{type(obj).__name__}.{name} must be in [{low}, {high}], got {value!r}")
+
+
+def _check_non_negative(obj: object, *names: str) -> None:
+    for name in names:
+        _check_range(obj, name, 0.0, float("inf"))
 
 
 @dataclass(frozen=True)
@@ -52,9 +60,19 @@ class WalkConfig:
     combined_limit: float = 1.5
 
     def __post_init__(self) -> None:
-        _check_positive(self, "step_frequency", "leg_height", "start_cycles")
+        check_fields(self)
+        _check_positive(self, "leg_height", "start_cycles", "combined_limit")
+        # At most 10 cycles/s: every swing then lasts a few control periods (at 50 the
+        # 10 ms phase step would alias the gait).
+        _check_range(self, "step_frequency", 1e-3, 10.0)
         _check_range(self, "swing_fraction", 0.05, 0.5)
         _check_range(self, "swing_ground_margin", 0.0, 0.4)
+        _check_non_negative(self, "foot_lift", "lateral_sway", "foot_spread")
+        if not all(a > 0 for a in self.accel_limit):
+            raise ValueError(
+                f"WalkConfig.accel_limit must be 3 rates > 0 (vx, vy m/s^2, yaw rad/s^2), "
+                f"got {self.accel_limit!r}"
+            )
         for f in fields(self):
             if f.name.endswith("_range"):
                 low, high = getattr(self, f.name)
@@ -113,6 +131,7 @@ class KickConfig:
     )
 
     def __post_init__(self) -> None:
+        check_fields(self)
         _check_positive(self, "leg_height")
         for i, kf in enumerate(self.keyframes):
             if len(kf) != 6 or not kf[0] > 0:
@@ -161,6 +180,7 @@ class LungeConfig:
     max_hip_lean: float = 0.4  # rad
 
     def __post_init__(self) -> None:
+        check_fields(self)
         _check_positive(
             self,
             "shift_time",
@@ -236,6 +256,7 @@ class CaptureStepConfig:
     level_time_constant: float = 0.5  # s, running mean of the attitude the motion holds
 
     def __post_init__(self) -> None:
+        check_fields(self)
         _check_positive(self, "max_offset", "min_width", "cadence", "release_time")
         _check_range(self, "retarget_until", 0.0, 1.0)
         _check_range(self, "cadence", 0.5, 3.0)

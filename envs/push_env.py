@@ -12,9 +12,11 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from pushbench.envs import validation
 from pushbench.envs.disturbance_events import (
     Collision,
     DomainRandomization,
+    Event,
     Push,
     RandomPushes,
     SensorFault,
@@ -23,6 +25,7 @@ from pushbench.envs.disturbance_events import (
 from pushbench.envs.disturbances import (
     DisturbanceManager,
     add_projectile,
+    check_random_horizon,
     draw_schedule,
 )
 from pushbench.envs.domain_randomization import DomainRandomizer, LatencyBuffer
@@ -38,6 +41,7 @@ from pushbench.envs.motion_config import (
     WalkConfig,
 )
 from pushbench.envs.motion_engine import KICK_LEGS, MOTIONS
+from pushbench.envs.motion_reach import check_lunge_phases, check_motion_reachable
 from pushbench.envs.reference_filters import AccelerometerEstimator, FloatKalmanFilter
 from pushbench.envs.robot_spec import RobotSpec
 from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
@@ -49,6 +53,8 @@ OBS_MODES: tuple[str, ...] = ("minimal", "proprio")
 ACTION_MODES: tuple[str, ...] = ("step", "joint_residual")
 RENDER_MODES: tuple[str, ...] = ("rgb_array", "human")
 REWARD_TERMS: tuple[str, ...] = ("reward_alive", "reward_upright", "reward_effort", "reward_fall")
+MAX_STEP_OFFSET = 1.0  # m: four times the leg's reach; LungeConfig.max_offset caps it anyway
+MAX_REWARD_WEIGHT = 1e6  # keeps every reward term finite (tilt^2 <= pi^2, effort <= 1)
 
 
 class PushRecoveryEnv(gym.Env):
@@ -131,6 +137,17 @@ class PushRecoveryEnv(gym.Env):
 
     ## Arguments
 
+    Every argument is checked when the env is made: a wrong type raises ``TypeError``, a
+    value outside what the meaning column allows ``ValueError``, each naming the argument
+    (and the config field), the value and what is allowed. Numbers must be real and finite;
+    configs must be instances of their class (fields checked against their annotations).
+    The motion's foot targets (standing, and the walk at ``command`` through its start and
+    two cycles, or the whole kick) are run through the leg IK once, so a gait the legs cannot
+    reach or whose joints leave their ranges is refused here, not mid-episode. ``command``
+    must lie in the walk_config's ranges. The random schedule is drawn whole at reset, so
+    ``episode_horizon_s`` may hold at most 1000 events: ``episode_horizon_s <= first_after +
+    1000 * interval[0]`` of the RandomPushes (2001 s for the default one).
+
     | argument | default | meaning |
     |---|---|---|
     | motion | "walk" | "stand", "walk" or "kick" |
@@ -141,21 +158,21 @@ class PushRecoveryEnv(gym.Env):
     | action_mode | "step" | "step" or "joint_residual" |
     | disturbances | "random" | "random" (RandomPushes()), "none", a RandomPushes or events |
     | domain_randomization | None | a DomainRandomization to draw model parameters at reset |
-    | imu_params | None | ImuParams of the simulated sensor (None: defaults) |
-    | reset_noise | None | ResetNoise on the home posture (None: defaults) |
+    | imu_params | None | ImuParams of the simulated sensor (None: defaults; adc_bits <= 24) |
+    | reset_noise | None | ResetNoise on the home posture (None: defaults; <= 0.5 rad, 10 rad/s) |
     | fall_criteria | None | FallCriteria (None: defaults) |
-    | max_step_offset | 0.1 | m, step offset at action ±1 (step mode) |
-    | residual_scale | 0.15 | rad, joint offset at action ±1 (joint_residual mode) |
-    | alive_reward | 1.0 | per step |
-    | upright_weight | 1.0 | per rad² |
-    | effort_weight | 0.01 | per mean squared action |
-    | fall_penalty | 10.0 | on falling |
-    | episode_horizon_s | 10.0 | s of disturbance schedule drawn at reset (≥ the time limit) |
+    | max_step_offset | 0.1 | m in (0, 1], step offset at action ±1 (step mode) |
+    | residual_scale | 0.15 | rad in (0, π], joint offset at action ±1 (joint_residual mode) |
+    | alive_reward | 1.0 | per step, in [0, 1e6] |
+    | upright_weight | 1.0 | per rad², in [0, 1e6] |
+    | effort_weight | 0.01 | per mean squared action, in [0, 1e6] |
+    | fall_penalty | 10.0 | on falling, in [0, 1e6] |
+    | episode_horizon_s | 10.0 | s > 0 of random schedule drawn at reset (≥ time limit; see above) |
     | render_mode | None | "rgb_array" or "human" |
-    | width, height | 640, 480 | rendered image size (px) |
+    | width, height | 640, 480 | rendered image size (px), integers in [16, 4096] |
     | robot | KIDSIZE | RobotSpec of the MJCF humanoid (pushbench.envs.robots.kidsize.SPEC) |
-    | walk_config | None | WalkConfig of the walk (None: defaults) |
-    | kick_config | None | KickConfig of the kick (None: defaults) |
+    | walk_config | None | WalkConfig of the walk (None: defaults; start transition ≤ 30 s) |
+    | kick_config | None | KickConfig of the kick (None: defaults; kick ≤ 30 s) |
     | lunge_config | None | LungeConfig of the lunge executor (None: defaults) |
     | step_executor | "capture" | "capture" (capture steps) or "lunge" (the paper's lunge) |
     | capture_config | None | CaptureStepConfig of the capture-step executor (None: defaults) |
@@ -202,79 +219,109 @@ class PushRecoveryEnv(gym.Env):
         step_executor: str = "capture",
         capture_config: CaptureStepConfig | None = None,
     ) -> None:
-        _choice("motion", motion, MOTIONS)
-        _choice("kick_leg", kick_leg, KICK_LEGS)
-        _choice("imu_filter", imu_filter, IMU_FILTERS)
-        _choice("obs_mode", obs_mode, OBS_MODES)
-        _choice("action_mode", action_mode, ACTION_MODES)
-        _choice("step_executor", step_executor, STEP_EXECUTORS)
+        # Every argument is checked here, by name (envs/validation.py), so that a bad one
+        # fails at make and never inside reset or step.
+        motion = validation.choice("motion", motion, MOTIONS)
+        kick_leg = validation.choice("kick_leg", kick_leg, KICK_LEGS)
+        imu_filter = validation.choice("imu_filter", imu_filter, IMU_FILTERS)
+        obs_mode = validation.choice("obs_mode", obs_mode, OBS_MODES)
+        action_mode = validation.choice("action_mode", action_mode, ACTION_MODES)
+        step_executor = validation.choice("step_executor", step_executor, STEP_EXECUTORS)
         if render_mode is not None:
-            _choice("render_mode", render_mode, RENDER_MODES)
-        for name, value, low in (
-            ("max_step_offset", max_step_offset, 0.0),
-            ("residual_scale", residual_scale, 0.0),
-            ("episode_horizon_s", episode_horizon_s, 0.0),
-        ):
-            if not (math.isfinite(value) and value > low):
-                raise ValueError(f"{name} must be a finite number > {low}, got {value!r}")
-        for name, value in (
-            ("alive_reward", alive_reward),
-            ("upright_weight", upright_weight),
-            ("effort_weight", effort_weight),
-            ("fall_penalty", fall_penalty),
-        ):
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-        for name, value in (("width", width), ("height", height)):
-            if not (isinstance(value, int) and 16 <= value <= 4096):
-                raise ValueError(f"{name} must be an int in [16, 4096] px, got {value!r}")
-        self._walk_config = walk_config or WalkConfig()
-        command = tuple(float(c) for c in command)
-        if len(command) != 3:
-            raise ValueError(f"command must be (vx, vy, yaw_rate), got {command!r}")
-        self._walk_config.check_command(*command)
+            validation.choice("render_mode", render_mode, RENDER_MODES)
+        max_step_offset = validation.real(
+            "max_step_offset", max_step_offset, 0.0, MAX_STEP_OFFSET, low_open=True, unit="m"
+        )
+        residual_scale = validation.real(
+            "residual_scale", residual_scale, 0.0, math.pi, low_open=True, unit="rad"
+        )
+        episode_horizon_s = validation.real(
+            "episode_horizon_s", episode_horizon_s, 0.0, low_open=True, unit="s"
+        )
+        weights = {
+            name: validation.real(name, value, 0.0, MAX_REWARD_WEIGHT)
+            for name, value in (
+                ("alive_reward", alive_reward),
+                ("upright_weight", upright_weight),
+                ("effort_weight", effort_weight),
+                ("fall_penalty", fall_penalty),
+            )
+        }
+        width = validation.integer("width", width, 16, 4096, unit="px")
+        height = validation.integer("height", height, 16, 4096, unit="px")
+        walk_config = validation.config("walk_config", walk_config, WalkConfig)
+        kick_config = validation.config("kick_config", kick_config, KickConfig)
+        lunge_config = validation.config("lunge_config", lunge_config, LungeConfig)
+        capture_config = validation.config("capture_config", capture_config, CaptureStepConfig)
+        fall_criteria = validation.config("fall_criteria", fall_criteria, FallCriteria)
+        imu_params = validation.config("imu_params", imu_params, ImuParams)
+        reset_noise = validation.config("reset_noise", reset_noise, ResetNoise)
+        if domain_randomization is not None:
+            domain_randomization = validation.config(
+                "domain_randomization", domain_randomization, DomainRandomization
+            )
+        command = validation.vector(
+            "command", command, 3, what="(vx m/s, vy m/s, yaw_rate rad/s): 3 finite numbers"
+        )
+        try:
+            walk_config.check_command(*command)
+        except ValueError as exc:  # the limits are walk_config's: say so
+            raise ValueError(
+                f"command {command!r} is outside walk_config's limits (vx_range, vy_range, "
+                f"yaw_rate_range, combined_limit): {exc}"
+            ) from None
+        schedule = _parse_disturbances(disturbances)
+        if isinstance(schedule, RandomPushes):
+            check_random_horizon(schedule, episode_horizon_s)
+        robot = validation.instance("robot", robot, RobotSpec)
+        self._walk_config = walk_config
         self._motion = motion
         self._command = command
         self._kick_leg = kick_leg
         self._imu_filter = imu_filter
         self._obs_mode = obs_mode
         self._action_mode = action_mode
-        self._schedule = _parse_disturbances(disturbances)
+        self._schedule = schedule
         self._domain_randomization = domain_randomization
-        self._imu_params = imu_params or ImuParams()
-        self._reset_noise = reset_noise or ResetNoise()
-        self._max_step_offset = float(max_step_offset)
-        self._residual_scale = float(residual_scale)
-        self._alive_reward = float(alive_reward)
-        self._upright_weight = float(upright_weight)
-        self._effort_weight = float(effort_weight)
-        self._fall_penalty = float(fall_penalty)
-        self._episode_horizon_s = float(episode_horizon_s)
+        self._imu_params = imu_params
+        self._reset_noise = reset_noise
+        self._max_step_offset = max_step_offset
+        self._residual_scale = residual_scale
+        self._alive_reward = weights["alive_reward"]
+        self._upright_weight = weights["upright_weight"]
+        self._effort_weight = weights["effort_weight"]
+        self._fall_penalty = weights["fall_penalty"]
+        self._episode_horizon_s = episode_horizon_s
         self.render_mode = render_mode
         self._width, self._height = width, height
 
-        model = build_env_model(robot)
-        self.sim = HumanoidSim(
-            robot,
-            walk=self._walk_config,
-            kick=kick_config,
-            falls=fall_criteria,
-            lunge=lunge_config,
-            model=model,
-            capture=capture_config,
-            step_executor=step_executor,
-        )
+        with validation.argument("robot"):
+            model = build_env_model(robot)
+            self.sim = HumanoidSim(
+                robot,
+                walk=walk_config,
+                kick=kick_config,
+                falls=fall_criteria,
+                lunge=lunge_config,
+                model=model,
+                capture=capture_config,
+                step_executor=step_executor,
+            )
+        check_motion_reachable(self.sim.engine, motion, command, kick_leg)
+        check_lunge_phases(lunge_config, self.sim.control_dt)
         self.model, self.data = self.sim.model, self.sim.data
         self._nu = self.model.nu
         self._imu_site = self.model.site(robot.imu_site).id
         self._imu_reader = MujocoImuReader.from_spec(self.model, robot)
-        self._calibration = self._imu_params.nominal_calibration()
-        self._imu = ImuModel(self._imu_params, np.random.default_rng(0))
+        with validation.argument("imu_params"):  # the filters' own limits on the ADC range
+            self._calibration = self._imu_params.nominal_calibration()
+            self._imu = ImuModel(self._imu_params, np.random.default_rng(0))
+            self._filter = self._make_filter()
         self.disturbances = DisturbanceManager(
             self.model, self.data, robot, CONTROL_DT, imu=self._imu
         )
-        self._randomizer = DomainRandomizer(self.model)
-        self._filter = self._make_filter()
+        with validation.argument("robot"):  # its trunk and feet, not the kid-size names
+            self._randomizer = DomainRandomizer.from_spec(self.model, robot)
         joints = robot.all_joints()
         jids = [self.model.joint(j).id for j in joints]
         self._qpos_adr = self.model.jnt_qposadr[jids]
@@ -398,7 +445,13 @@ class PushRecoveryEnv(gym.Env):
 
     def _check_action(self, action: Any) -> list[float]:
         """The action as Python floats, or a ValueError naming what is wrong with it."""
-        arr = np.asarray(action, dtype=np.float64)
+        try:
+            arr = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):  # a string, a dict, complex numbers, a ragged list
+            raise validation.ArgumentTypeError(
+                f"action must be an array of {self.action_space.shape} real numbers in [-1, 1], "
+                f"got {validation.describe(action)}"
+            ) from None
         if arr.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {arr.shape}")
         values = arr.tolist()
@@ -535,9 +588,7 @@ def build_env_model(robot: RobotSpec) -> mujoco.MjModel:
     return model
 
 
-def _choice(name: str, value: Any, allowed: Sequence[str]) -> None:
-    if value not in allowed:
-        raise ValueError(f"{name} must be one of {tuple(allowed)}, got {value!r}")
+_DISTURBANCES_ALLOWED = "'random', 'none', a RandomPushes or a list of events / event dicts"
 
 
 def _parse_disturbances(value: Any) -> RandomPushes | list[Any]:
@@ -547,32 +598,26 @@ def _parse_disturbances(value: Any) -> RandomPushes | list[Any]:
             return RandomPushes()
         if value == "none":
             return []
-        raise ValueError(
-            f"disturbances must be 'random', 'none', a RandomPushes or a list of events, "
-            f"got {value!r}"
-        )
+        raise ValueError(f"disturbances must be {_DISTURBANCES_ALLOWED}, got {value!r}")
     if isinstance(value, RandomPushes):
-        return value
-    try:
-        items = list(value)
-    except TypeError:
-        raise ValueError(
-            f"disturbances must be 'random', 'none', a RandomPushes or a list of events, "
-            f"got {value!r}"
-        ) from None
+        return validation.config("disturbances", value, RandomPushes)
+    if not isinstance(value, list | tuple):
+        hint = " (one event: put it in a list)" if isinstance(value, dict | Event) else ""
+        raise validation.ArgumentTypeError(
+            f"disturbances must be {_DISTURBANCES_ALLOWED}{hint}, got {validation.describe(value)}"
+        )
     events = []
-    for i, item in enumerate(items):
+    for i, item in enumerate(value):
+        name = f"disturbances[{i}]"
         if isinstance(item, Push | Collision | SensorFault):
-            events.append(item)
+            events.append(validation.config(name, item, type(item)))
         elif isinstance(item, dict):
-            try:
+            with validation.argument(name):
                 events.append(event_from_dict(item))
-            except ValueError as exc:
-                raise ValueError(f"disturbances[{i}]: {exc}") from None
         else:
-            raise ValueError(
-                f"disturbances[{i}] must be a Push, Collision, SensorFault or event dict, "
-                f"got {item!r}"
+            raise validation.ArgumentTypeError(
+                f"{name} must be a Push, Collision, SensorFault or event dict, "
+                f"got {validation.describe(item)}"
             )
     return events
 

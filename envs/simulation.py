@@ -22,19 +22,27 @@ from pushbench.envs.motion_config import (
 from pushbench.envs.motion_engine import MotionEngine
 from pushbench.envs.robot_spec import RobotSpec, heading
 from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
+from pushbench.envs.validation import check_fields
 
 
 @dataclass(frozen=True)
 class ResetNoise:
-    """Small perturbation of the ``home`` keyframe at reset (uniform, in joint units)."""
+    """Small perturbation of the ``home`` keyframe at reset (uniform, in joint units).
+
+    At most 0.5 rad and 10 rad/s: beyond that it is no longer a perturbation of the home
+    posture but a throw of the robot, and joints start far outside their ranges.
+    """
 
     joint_position: float = 0.01  # rad, on every actuated joint
     joint_velocity: float = 0.02  # rad/s
 
     def __post_init__(self) -> None:
-        for name in ("joint_position", "joint_velocity"):
-            if not getattr(self, name) >= 0.0:
-                raise ValueError(f"ResetNoise.{name} must be >= 0, got {getattr(self, name)!r}")
+        check_fields(self)
+        for name, high, unit in (("joint_position", 0.5, "rad"), ("joint_velocity", 10.0, "rad/s")):
+            if not 0.0 <= getattr(self, name) <= high:
+                raise ValueError(
+                    f"ResetNoise.{name} must be in [0, {high}] {unit}, got {getattr(self, name)!r}"
+                )
 
 
 class HumanoidSim:

@@ -554,3 +554,32 @@ def test_draw_schedule_refuses_bad_input() -> None:
     with pytest.raises(ValueError, match="force"):
         draw_schedule(RandomPushes(force=(0.0, 0.0)), 10.0, np.random.default_rng(0))
     assert draw_schedule(RandomPushes(first_after=20.0), 10.0, np.random.default_rng(0)) == []
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    gap=st.floats(0.05, 3.0),
+    spread=st.floats(0.0, 3.0),
+    first_after=st.floats(0.0, 5.0),
+    horizon=st.floats(0.1, 60.0),
+    seed=st.integers(0, 2**16),
+)
+def test_random_event_bound_bounds_the_drawn_schedule(
+    gap: float, spread: float, first_after: float, horizon: float, seed: int
+) -> None:
+    """random_event_bound must never be below what draw_schedule draws (else the horizon
+    limit that keeps reset fast would not hold), and a horizon past the limit is refused by
+    name before anything is drawn."""
+    from pushbench.envs.disturbances import (
+        MAX_RANDOM_EVENTS,
+        check_random_horizon,
+        random_event_bound,
+    )
+
+    config = RandomPushes(interval=(gap, gap + spread), first_after=first_after)
+    events = draw_schedule(config, horizon, np.random.default_rng(seed))
+    pushes = [e for e in events if not isinstance(e, SensorFault)]
+    assert len(pushes) <= random_event_bound(config, horizon)
+    too_long = first_after + (MAX_RANDOM_EVENTS + 1) * gap
+    with pytest.raises(ValueError, match="episode_horizon_s"):
+        check_random_horizon(config, too_long)
