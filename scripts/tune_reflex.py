@@ -43,7 +43,7 @@ TRIGGER_SCALES = (0.9, 1.0)
 STEP_GAINS = (0.15, 0.25)
 CAPTURE_TRIGGERS = (0.05, 0.06, 0.08, math.inf)
 LEVEL_GAINS = (0.3, 0.5, 0.7)
-PLAIN = {"trigger_scale": 1.0, "step_gain": 1.0}  # the alarm and the full capture point
+PLAIN = {"trigger_scale": 1.0, "step_gain": 1.0, "capture_trigger": math.inf}  # the alarm, full ξ
 
 
 def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, int]:
