@@ -12,7 +12,6 @@ and ``sizeof(pushbench_state)``.
 
 from __future__ import annotations
 
-import argparse
 import shutil
 import subprocess
 import tempfile
@@ -24,6 +23,7 @@ from pushbench.baselines.c_export import compile_driver, export_c
 from pushbench.baselines.imu_log import read_log, sample_log_path
 from pushbench.baselines.integer_classifier import IntegerDetector
 from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
+from pushbench.scripts.cli_support import ArgumentParser
 
 
 def _time_python(
@@ -46,7 +46,7 @@ def _time_python(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = ArgumentParser(prog="pushbench bench-detector", description=__doc__)
     ap.add_argument("--c-updates", type=int, default=2_000_000)
     ap.add_argument("--py-updates", type=int, default=100_000)
     args = ap.parse_args(argv)

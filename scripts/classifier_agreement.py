@@ -18,7 +18,6 @@ each float chain) and the share of episodes whose first alarm time differs.
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -31,6 +30,7 @@ from pushbench.baselines.evaluation import EpisodeSpec, make_env
 from pushbench.baselines.integer_classifier import IntegerDetector
 from pushbench.baselines.policy_api import PolicyContext
 from pushbench.envs.suites import list_suites, load_suite
+from pushbench.scripts.cli_support import ArgumentParser
 
 
 def episode_flags(suite_name: str, index: int) -> dict[str, Any]:
@@ -94,7 +94,7 @@ def _run(task: tuple[str, int]) -> dict[str, Any]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = ArgumentParser(prog="pushbench classifier-agreement", description=__doc__)
     ap.add_argument("--suite", action="append", default=None, help="suite (repeatable)")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--limit", type=int, default=None, help="first N episodes per suite")

@@ -12,7 +12,6 @@ Fig. 4 layout for the log.
 
 from __future__ import annotations
 
-import argparse
 import csv
 from collections.abc import Sequence
 from dataclasses import replace
@@ -24,6 +23,7 @@ from pushbench.baselines.c_export import build_detector, load_params, params_has
 from pushbench.baselines.imu_log import parse_column_map, read_log
 from pushbench.baselines.integer_classifier import NEUTRAL_BITS, OUTPUT_FIELDS, RATIO_ONE
 from pushbench.envs.imu_calibration import ImuCalibration
+from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
 _CAL_OPTIONS = {
     "acc_zero": "acc_zero",
@@ -139,7 +139,7 @@ def _pushes(comments: Sequence[str]) -> list[tuple[float, float, float, float]]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = ArgumentParser(prog="pushbench detect", description=__doc__)
     ap.add_argument("--log", type=Path, required=True, help="IMU log CSV")
     ap.add_argument("--out", type=Path, required=True, help="output folder")
     ap.add_argument("--params", type=Path, default=None, help="parameters JSON (export-c's)")
@@ -152,6 +152,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--adc-max", type=int, default=None, help="largest ADC count")
     ap.add_argument("--time-tolerance", type=float, default=0.5, help="allowed dt jitter")
     args = ap.parse_args(argv)
+    if out_folder("pushbench detect", args.out) is None:
+        return 2
     overrides = {
         field: getattr(args, opt)
         for opt, field in _CAL_OPTIONS.items()

@@ -9,18 +9,20 @@ both carry the parameters' SHA-256, printed here.
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
 from pushbench.baselines.c_export import export_c
+from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = ArgumentParser(prog="pushbench export-c", description=__doc__)
     ap.add_argument("--out", type=Path, required=True, help="output folder")
     ap.add_argument("--params", type=Path, default=None, help="parameters JSON")
     args = ap.parse_args(argv)
+    if out_folder("pushbench export-c", args.out) is None:
+        return 2
     try:
         paths, digest = export_c(args.out, args.params)
     except ValueError as exc:

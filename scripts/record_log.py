@@ -11,7 +11,6 @@ suite, episode, seed, policy, events and outcome as header comments.
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -23,6 +22,7 @@ from pushbench.baselines.imu_log import ImuLog, write_log
 from pushbench.baselines.policies import make_policy
 from pushbench.baselines.policy_api import PolicyContext
 from pushbench.envs.suites import Suite, load_suite
+from pushbench.scripts.cli_support import ArgumentParser, out_file
 
 _SAT_LOW = 0
 
@@ -115,13 +115,15 @@ def record_episode(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = ArgumentParser(prog="pushbench record-log", description=__doc__)
     ap.add_argument("--suite", required=True, help="suite name or file (pushbench suites)")
     ap.add_argument("--episode", required=True, help="episode id or index in the suite")
     ap.add_argument("--out", type=Path, required=True, help="CSV file to write")
     ap.add_argument("--policy", default="no-reflex", help="policy name (pushbench evaluate's)")
     ap.add_argument("--duration", type=float, default=None, help="s, at most the suite's")
     args = ap.parse_args(argv)
+    if out_file("pushbench record-log", args.out) is None:
+        return 2
     try:
         log = record_episode(args.suite, args.episode, args.policy, args.duration)
     except ValueError as exc:

@@ -18,6 +18,7 @@ import pytest
 import pushbench
 from pushbench.baselines import evaluation
 from pushbench.baselines.evaluation import read_jsonl, strip_timing
+from pushbench.baselines.imu_log import sample_log_path
 from pushbench.scripts.cli import COMMANDS, main
 from pushbench.tests.test_evaluation import write_suite
 
@@ -49,6 +50,9 @@ OUT_COMMANDS: dict[str, list[str]] = {
     "plot-fig4": ["--out", "OUT"],
     "plot-learning-curve": ["RUN", "--out", "OUT/curve.png"],
     "train-detector": ["--out", "OUT/detector.npz"],
+    "export-c": ["--out", "OUT"],
+    "detect": ["--log", "LOG", "--out", "OUT"],
+    "record-log": ["--suite", "walk-push-v0", "--episode", "0", "--out", "OUT/log.csv"],
 }
 
 
@@ -65,7 +69,10 @@ def test_an_unusable_out_is_one_line_and_exit_2(
     (run / "summary.json").write_text("{}")
     for bad in (blocker, blocker / "below"):
         argv = [
-            a.replace("OUT", str(bad)).replace("SUITE", str(suite_file)).replace("RUN", str(run))
+            a.replace("OUT", str(bad))
+            .replace("SUITE", str(suite_file))
+            .replace("RUN", str(run))
+            .replace("LOG", str(sample_log_path()))
             for a in OUT_COMMANDS[command]
         ]
         assert main([command, *argv]) == 2, (command, bad)

@@ -33,7 +33,9 @@ CONFIGS: dict[str, tuple[str, dict[str, Any]]] = {
     # within a second or two, and the comparison must include disturbance records.
     "walk-default-early-push": (
         "pushbench/Walk-v0",
-        {"disturbances": RandomPushes(first_after=0.2)},
+        # Pushes within the first second: random step requests (capture steps every other
+        # period) end episodes within 1-2 s, before the default 2-4 s gap would push.
+        {"disturbances": RandomPushes(first_after=0.2, interval=(0.2, 0.5))},
     ),
     "stand-everything-random": (
         "pushbench/Stand-v0",
