@@ -32,11 +32,25 @@ class ReflexParams:
     """Trigger and foot placement of the recovery step.
 
     The step goes to the capture point: ``step_gain`` x ``h·(θ + θ̇/ω₀)`` (angles from the
-    held posture), predicted ``latency_s`` ahead along the pendulum's divergence
-    ``e^(ω₀·t)`` (the filter's lag plus the time the step takes to land). It is requested
-    once the detector's score exceeds ``trigger_scale`` and, while the robot is stepping,
-    for as long as the capture point is ``continue_offset`` m or more from where the gait
-    puts the feet (the step controller releases the recovery when requests stop).
+    held posture: the filtered angle minus its running mean over ``neutral_time_constant``,
+    or with ``tilt_source="gyro"`` the filtered rate integrated with that leak), predicted
+    ``latency_s`` ahead along the pendulum's divergence ``e^(ω₀·t)``. It is requested once
+    the detector's score exceeds ``trigger_scale`` or the capture point is
+    ``capture_trigger`` m out (the classifier's adaptive neutral absorbs a slow tip-over that
+    the capture point still sees), and, while the robot is stepping, for as long as the
+    capture point is ``continue_offset`` m or more out (the step controller releases the
+    recovery when requests stop).
+
+    The defaults were **tuned on the training split only** with ``pushbench tune-reflex
+    --episodes 120 --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.06 0.08 0.1
+    0.12 inf --level-gains 0.3 0.5 0.7`` (two runs; the first 120 walking episodes of
+    ``train-push-v0`` and the 68 of ``train-undisturbed-v0``, capture-step executor):
+    survival 0.358 against 0.308 without a reflex, with no undisturbed fall and 0.18 steps
+    per minute of undisturbed walking (a candidate is admissible with no fall and at most
+    0.2). Capture-point triggers of 0.06 and 0.08 m survive as often but step 10 and 2.7
+    times a minute undisturbed (and made undisturbed walking fall); without the capture
+    trigger 0.350; the plain alarm with the full capture point 0.300. ``level_gain`` is the
+    env's ``CaptureStepConfig`` field searched alongside (0.5 best).
     """
 
     pendulum_height: float = 0.27  # m, CoM height of the pendulum model (at ``home``)
@@ -48,7 +62,7 @@ class ReflexParams:
     latency_s: float = 0.0  # s, capture point predicted this far ahead
     continue_offset: float = 0.02  # m, keep requesting while stepping and ξ is this far out
     tilt_source: str = "filter"  # "filter": angle - its running mean; "gyro": leaky ∫rate
-    capture_trigger: float = 0.06  # m, also step when the capture point is this far out
+    capture_trigger: float = 0.1  # m, also step when the capture point is this far out
 
     def __post_init__(self) -> None:
         for name in ("pendulum_height", "step_gain", "neutral_time_constant", "trigger_scale"):
@@ -75,11 +89,12 @@ PAPER_LUNGE_PARAMS = ReflexParams(
     trigger_scale=0.9,
     latency_s=0.0,
     continue_offset=0.0,
+    capture_trigger=math.inf,
 )
 """The paper's literal one-shot lunge (``paper-lunge``, the env's ``step_executor="lunge"``):
-trigger 0.9 x the alarm and 0.15 x the capture point, tuned on the training split for that
-executor (``pushbench tune-reflex --executor lunge``; before the capture-step controller
-these were the reference defaults)."""
+trigger 0.9 x the alarm and 0.15 x the capture point, no capture-point trigger: pushbench
+0.1's reference defaults, tuned on the training split for that executor before the filter
+was re-tuned (``pushbench tune-reflex --executor lunge`` reruns that search)."""
 
 
 DETECTORS = ("paper", "threshold")

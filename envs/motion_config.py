@@ -238,8 +238,10 @@ class CaptureStepConfig:
     trunk's tilt away from its held posture (the onboard estimate minus its running mean
     over ``level_time_constant``) is rotated out of the swing foot's pose. A trunk pitched
     by θ carries a foot held in the trunk frame ``leg_height·sin θ`` back (5 cm at 0.2 rad).
-    Off by default: with the oracle trigger of ``pushbench bench-lunge`` it saved fewer
-    walking pushes (19 of 40) than without it (21).
+    ``level_gain`` 0.5 was tuned with the reflex on the training split (``pushbench
+    tune-reflex``, see ``ReflexParams``): levelling by half the estimated tilt beat 0.3 and
+    0.7 (the filtered attitude lags and overshoots during the step, so the full tilt
+    over-corrects).
     """
 
     max_offset: float = 0.1  # m

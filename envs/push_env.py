@@ -182,6 +182,7 @@ class PushRecoveryEnv(gym.Env):
     | version | change |
     |---|---|
     | v0 | first release |
+    | v0, pushbench 0.2 | capture steps by default (0.1: ``step_executor="lunge"``), IMU changes |
     """
 
     metadata: ClassVar[dict[str, Any]] = {
