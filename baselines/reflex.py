@@ -50,7 +50,12 @@ class ReflexParams:
     0.2). Capture-point triggers of 0.06 and 0.08 m survive as often but step 10 and 2.7
     times a minute undisturbed (and made undisturbed walking fall); without the capture
     trigger 0.350; the plain alarm with the full capture point 0.300. ``level_gain`` is the
-    env's ``CaptureStepConfig`` field searched alongside (0.5 best).
+    env's ``CaptureStepConfig`` field searched alongside (0.5 best). Standing has no gait
+    sway in its capture point, so its trigger is its own: ``pushbench tune-reflex --motion
+    stand --episodes 80 --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.04 0.05
+    0.06 --level-gains 0.5`` (80 standing episodes of ``train-push-v0``, the 33 of
+    ``train-undisturbed-v0``): survival 0.375 without a reflex and with the plain alarm,
+    0.425 / 0.463 / 0.475 at 0.04 / 0.05 / 0.06 m, never a step or a fall undisturbed.
     """
 
     pendulum_height: float = 0.27  # m, CoM height of the pendulum model (at ``home``)
@@ -63,6 +68,7 @@ class ReflexParams:
     continue_offset: float = 0.02  # m, keep requesting while stepping and ξ is this far out
     tilt_source: str = "filter"  # "filter": angle - its running mean; "gyro": leaky ∫rate
     capture_trigger: float = 0.1  # m, also step when the capture point is this far out
+    stand_capture_trigger: float = 0.06  # m, the same while the env's motion is standing
 
     def __post_init__(self) -> None:
         for name in ("pendulum_height", "step_gain", "neutral_time_constant", "trigger_scale"):
@@ -73,10 +79,10 @@ class ReflexParams:
             raise ValueError(
                 f"ReflexParams.tilt_source must be 'filter' or 'gyro', got {self.tilt_source!r}"
             )
-        if not (self.capture_trigger > 0):
-            raise ValueError(
-                f"ReflexParams.capture_trigger must be > 0 m, got {self.capture_trigger!r}"
-            )
+        for name in ("capture_trigger", "stand_capture_trigger"):
+            v = getattr(self, name)
+            if not v > 0:
+                raise ValueError(f"ReflexParams.{name} must be > 0 m (inf: off), got {v!r}")
         for name in ("min_step", "min_lateral", "latency_s", "continue_offset"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -90,6 +96,7 @@ PAPER_LUNGE_PARAMS = ReflexParams(
     latency_s=0.0,
     continue_offset=0.0,
     capture_trigger=math.inf,
+    stand_capture_trigger=math.inf,
 )
 """The paper's literal one-shot lunge (``paper-lunge``, the env's ``step_executor="lunge"``):
 trigger 0.9 x the alarm and 0.15 x the capture point, no capture-point trigger: pushbench
@@ -142,6 +149,12 @@ class ReflexPolicy:
         for key in ("roll", "pitch", "roll_rate", "pitch_rate", "lunge_active"):
             if key not in self._slices:
                 raise ValueError(f"the observation has no {key!r}: {list(self._slices)}")
+        # Standing, the capture point is quiet (no gait sway): it can trigger sooner.
+        self._capture_trigger = (
+            self.params.stand_capture_trigger
+            if context.motion == "stand"
+            else self.params.capture_trigger
+        )
         self._residual = None
         if context.action_mode == "joint_residual":
             from pushbench.baselines.residual_lunge import ResidualLunge
@@ -220,7 +233,7 @@ class ReflexPolicy:
         # the air; the capture steps for as long as the capture point is still out).
         dx, dy = self.step_offset(roll, pitch, roll_rate, pitch_rate)
         alarm = self.detection.score > self.params.trigger_scale
-        alarm = alarm or self.capture_offset > self.params.capture_trigger
+        alarm = alarm or self.capture_offset > self._capture_trigger
         trigger = False
         if self.react and (alarm or lunging):
             if self.context.step_executor == "lunge":

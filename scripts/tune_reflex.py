@@ -43,7 +43,13 @@ TRIGGER_SCALES = (0.9, 1.0)
 STEP_GAINS = (0.15, 0.25)
 CAPTURE_TRIGGERS = (0.05, 0.06, 0.08, math.inf)
 LEVEL_GAINS = (0.3, 0.5, 0.7)
-PLAIN = {"trigger_scale": 1.0, "step_gain": 1.0, "capture_trigger": math.inf}  # the alarm, full ξ
+# The alarm alone and the full capture point (no capture-point trigger).
+PLAIN = {
+    "trigger_scale": 1.0,
+    "step_gain": 1.0,
+    "capture_trigger": math.inf,
+    "stand_capture_trigger": math.inf,
+}
 
 
 def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, int]:
@@ -120,9 +126,10 @@ def main(argv: list[str] | None = None) -> int:
     calm = _indices(UNDISTURBED, args.motion, args.episodes)
     calm_min = len(calm) * load_suite(UNDISTURBED).episode_duration_s / 60.0
     levels = args.level_gains if args.executor == "capture" else [None]
+    # Standing has its own capture-point trigger (no gait sway in it).
+    ct_key = "stand_capture_trigger" if args.motion == "stand" else "capture_trigger"
     candidates: list[dict[str, float] | None] = [None, PLAIN] + [
-        {"trigger_scale": t, "step_gain": g, "capture_trigger": c}
-        | ({} if lv is None else {"level_gain": lv})
+        {"trigger_scale": t, "step_gain": g, ct_key: c} | ({} if lv is None else {"level_gain": lv})
         for t, g, c, lv in itertools.product(
             args.trigger_scales, args.step_gains, args.capture_triggers, levels
         )
