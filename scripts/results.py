@@ -54,9 +54,9 @@ def learned_detector() -> str | None:
 
 RECOVERY_POLICIES: tuple[tuple[str, str], ...] = (
     ("no reflex", "no-reflex"),
-    ("threshold + capture steps", "threshold"),
-    ("paper classifier + capture steps", "paper-reflex"),
-    ("paper classifier + one-shot lunge", "paper-lunge"),
+    ("threshold, capture steps", "threshold"),
+    ("paper, capture steps", "paper-reflex"),
+    ("paper, one-shot lunge", "paper-lunge"),
 )
 """(label, policy) of the hand-made recovery rows, no reflex first (the paired baseline);
 the shipped SB3 agents follow. A new built-in policy is one more entry here."""
