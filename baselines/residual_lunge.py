@@ -1,12 +1,14 @@
-"""The lunge in ``joint_residual`` mode: the reflex runs the motion engine itself.
+"""The recovery step in ``joint_residual`` mode: the reflex runs the motion engine itself.
 
 The env adds the policy's offsets to its open-loop motion's joint targets. To step, the
 reflex keeps two copies of that open-loop engine in lockstep with the env's (same robot,
 same configuration, reset with the same motion and command, stepped once per action):
 ``nominal`` mirrors what the env's engine commands, ``actual`` is the motion wanted, with
-the lunges in it. The action is ``(actual - nominal) / residual_scale``; offsets beyond the
-residual range are clipped by the action space and counted in ``clipped_steps``, so a run
-says when ``residual_scale`` was too small to express the lunge.
+the recovery steps in it, carried out by the same ``MotionEngine.request_step`` and the same
+executor (``context.step_executor``) as the env's step action. The action is
+``(actual - nominal) / residual_scale``; offsets beyond the residual range are clipped by
+the action space and counted in ``clipped_steps``, so a run says when ``residual_scale``
+was too small to express the step.
 """
 
 from __future__ import annotations

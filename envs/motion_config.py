@@ -232,7 +232,8 @@ class CaptureStepConfig:
     ends: the next swings land where the gait puts them, a robot that was standing puts its
     feet down and re-centres its trunk over them (``settle_time``), and for
     ``refractory_time`` no new recovery starts. ``cadence`` speeds the gait phase up while
-    recovering.
+    recovering (1.3 saved fewer walking pushes with the oracle trigger of ``pushbench
+    bench-lunge``, 16 of 40 against 25 at 1.0, measured before the levelling was added).
 
     ``level_gain`` places the swing foot in the gravity-levelled frame: that part of the
     trunk's tilt away from its held posture (the onboard estimate minus its running mean
