@@ -1,11 +1,14 @@
-"""The paper's reference policy: instability classifier (§3) + lunge-step reflex (§4).
+"""The paper's reference policy: instability classifier (§3) + the step reflex (§4).
 
-Each step the detector reads the filtered IMU part of the observation. On an alarm the reflex
-computes a new foot position from the attitude and its rate (the paper: "by means of the
-calculated attitude and velocity of the robot, a new foot position for the swing leg is
-computed") and asks for a lunge: in ``step`` mode through the env's step request (the env's
-lunge executor moves the foot along a lift-move-place trajectory by leg IK), in
-``joint_residual`` mode by running the same executor itself and sending the joint offsets.
+Each step the detector reads the filtered IMU part of the observation. On an alarm (or once
+the capture point is far out, which a slow tip-over reaches before the classifier's adaptive
+neutral lets it alarm) the reflex computes a new foot position from the attitude and its
+rate (the paper: "by means of the calculated attitude and velocity of the robot, a new foot
+position for the swing leg is computed") and requests the step every period while it is
+needed: in ``step`` mode through the env's step action, in ``joint_residual`` mode by
+running the same motion-engine executor itself and sending the joint offsets. The env's
+``step_executor`` carries it out: capture steps (``paper-reflex``) or the paper's literal
+one-shot lunge (``paper-lunge``, :data:`PAPER_LUNGE_PARAMS`).
 
 Foot placement: a pendulum of height ``h`` tilted by ``θ`` moving at ``θ̇`` is caught by a step
 to its capture point ``h·(θ + θ̇/ω₀)``, ``ω₀ = √(g/h)`` — the same attitude-plus-rate
