@@ -98,22 +98,22 @@ def _as_sample(values: Sequence[float], name: str) -> np.ndarray:
     return arr
 
 
-def mean_ci(values: Sequence[float], confidence: float = CONFIDENCE) -> Interval | None:
-    """Bootstrap interval of the mean (None for fewer than 2 values: nothing to resample)."""
+def _statistic_ci(values: Sequence[float], statistic: Any, confidence: float) -> Interval | None:
     _check_confidence(confidence)
     x = _as_sample(values, "values")
-    if len(x) < 2:
+    if len(x) < 2:  # nothing to resample
         return None
-    return _bootstrap([x], lambda a, axis: np.mean(a, axis=axis), confidence)
+    return _bootstrap([x], lambda a, axis: statistic(a, axis=axis), confidence)
+
+
+def mean_ci(values: Sequence[float], confidence: float = CONFIDENCE) -> Interval | None:
+    """Bootstrap interval of the mean (None for fewer than 2 values: nothing to resample)."""
+    return _statistic_ci(values, np.mean, confidence)
 
 
 def median_ci(values: Sequence[float], confidence: float = CONFIDENCE) -> Interval | None:
     """Bootstrap interval of the median (None for fewer than 2 values)."""
-    _check_confidence(confidence)
-    x = _as_sample(values, "values")
-    if len(x) < 2:
-        return None
-    return _bootstrap([x], lambda a, axis: np.median(a, axis=axis), confidence)
+    return _statistic_ci(values, np.median, confidence)
 
 
 def _strata(strata: Mapping[str, Sequence[float]]) -> list[np.ndarray]:

@@ -61,20 +61,14 @@ BETA = ClassifierParams().beta  # fixed by the Fig. 3 requirement, not tuned
 # ----------------------------------------------------------------------------- recording
 def _rollout(job: tuple[str, int]) -> dict:
     """One open-loop episode: per-step filtered obs, times, pushes and the fall label."""
-    from pushbench.envs.push_env import PushRecoveryEnv
+    from pushbench.baselines.evaluation import EpisodeSpec, make_env
     from pushbench.envs.suites import load_suite
 
     suite_name, index = job
     suite = load_suite(suite_name)
     ep = suite.episodes[index]
-    env = PushRecoveryEnv(
-        motion=ep.motion,
-        command=ep.command,
-        kick_leg=ep.kick_leg or "left",
-        disturbances=list(ep.disturbances),
-        action_mode="step",
-        episode_horizon_s=suite.episode_duration_s,
-    )
+    # The protocol's env of that episode, open loop (the runner's own construction).
+    env = make_env(EpisodeSpec.from_suite(suite, index, "no-reflex")).unwrapped
     obs, info = env.reset(seed=ep.seed)
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
     n = round(suite.episode_duration_s / DT)

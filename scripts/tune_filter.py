@@ -102,21 +102,15 @@ def select_jobs(walk: int, stand: int, kick: int, push: int) -> list[tuple[str, 
 
 def record_episode(job: tuple[str, int, str]) -> Episode:
     """Simulate one training episode open loop and keep the SI sensor values and the truth."""
+    from pushbench.baselines.evaluation import EpisodeSpec, make_env
     from pushbench.envs.imu import MujocoImuReader
-    from pushbench.envs.push_env import PushRecoveryEnv
     from pushbench.envs.suites import load_suite
 
     suite_name, index, group = job
     suite = load_suite(suite_name)
     ep = suite.episodes[index]
-    env = PushRecoveryEnv(
-        motion=ep.motion,
-        command=ep.command,
-        kick_leg=ep.kick_leg or "left",
-        disturbances=list(ep.disturbances),
-        action_mode="step",
-        episode_horizon_s=suite.episode_duration_s,
-    )
+    # The protocol's env of that episode, open loop (the runner's own construction).
+    env = make_env(EpisodeSpec.from_suite(suite, index, "no-reflex")).unwrapped
     reader = MujocoImuReader.from_spec(env.model, env.sim.spec)
     _, info = env.reset(seed=ep.seed)
     reader.start_period(env.data)  # in step with the env's own reader
