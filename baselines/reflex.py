@@ -45,8 +45,9 @@ class ReflexParams:
     recovery when requests stop).
 
     The defaults were **tuned on the training split only** with ``pushbench tune-reflex
-    --episodes 120 --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.06 0.08 0.1
-    0.12 inf --level-gains 0.3 0.5 0.7`` (two runs; the first 120 walking episodes of
+    --episodes 120 --trigger-scales 0.9 --step-gains 0.15`` and ``--capture-triggers 0.06
+    0.08 --level-gains 0.3 0.5 0.7``, then ``--capture-triggers 0.1 0.12 inf --level-gains
+    0.3 0.5`` (the first 120 walking episodes of
     ``train-push-v0`` and the 68 of ``train-undisturbed-v0``, capture-step executor):
     survival 0.358 against 0.308 without a reflex, with no undisturbed fall and 0.18 steps
     per minute of undisturbed walking (a candidate is admissible with no fall and at most
