@@ -9,8 +9,9 @@ the push's direction, ``--gain`` m per N·s of the push's impulse long (the impu
 to the oracle, capped by the executor's ``max_offset``), once (the capture-step executor then
 recovers for its ``release_time``; the lunge runs its course). One push of 0.1 s, 8 cm above the
 trunk origin, at 2.0 s, from 8 directions, seed 0, 5 s episodes. It prints, per impulse, the
-episodes survived of the 8 directions without a step and with the oracle step: the headroom
-a detector or a learned policy in ``action_mode="step"`` could reach through the executor.
+episodes survived of the 8 directions without a step and with the oracle step, then the same
+per direction over the impulses: the headroom a detector or a learned policy in
+``action_mode="step"`` could reach through the executor, and where it is.
 """
 
 from __future__ import annotations
@@ -112,6 +113,14 @@ def main(argv: list[str] | None = None) -> int:
         plain = ok[k * n : (k + 1) * n]
         oracle = ok[half + k * n : half + (k + 1) * n]
         print(f"| {impulse:g} | {sum(plain)}/{n} | {sum(oracle)}/{n} |")
+    # Per direction, over the impulses: where the oracle step helps and where it cannot.
+    m = len(args.impulses)
+    print("| direction (deg) | survived, no step | survived, oracle step |")
+    print("|---|---|---|")
+    for j, direction in enumerate(DIRECTIONS):
+        plain = sum(ok[k * n + j] for k in range(m))
+        oracle = sum(ok[half + k * n + j] for k in range(m))
+        print(f"| {direction} | {plain}/{m} | {oracle}/{m} |")
     print(
         f"total: {sum(ok[:half])} vs {sum(ok[half:])} of {half}; {time.perf_counter() - t0:.0f} s"
     )

@@ -23,6 +23,10 @@ def test_bench_lunge_prints_both_columns_for_each_impulse(
     # oracle's 1.5 cm step on top of it must not topple it either.
     assert plain == 8
     assert oracle == 8
+    # The per-direction table adds up to the per-impulse one (one impulse: 1 of 1 each).
+    rows = [line for line in out.splitlines() if line.startswith("| ") and "/1 |" in line]
+    assert [int(r.strip("|").split("|")[0]) for r in rows] == list(range(0, 360, 45))
+    assert all(r.endswith("| 1/1 | 1/1 |") for r in rows)
 
 
 @pytest.mark.parametrize(
