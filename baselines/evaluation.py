@@ -29,14 +29,11 @@ import functools
 import hashlib
 import json
 import math
-import multiprocessing
 import os
-import signal
 import statistics
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -46,6 +43,7 @@ import numpy as np
 
 import pushbench
 from pushbench.baselines import confidence
+from pushbench.baselines.backends import check_backend, make_executor
 from pushbench.baselines.policies import checkpoint_env_kwargs, make_policy, policy_env_kwargs
 from pushbench.baselines.policy_api import PolicyContext
 from pushbench.envs import metrics
@@ -827,39 +825,6 @@ def _canonical_kwargs(env_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
         ) from None
 
 
-def _ignore_sigint() -> None:
-    """Pool initializer: Ctrl-C is the parent's to handle (it reaches the whole process
-    group); a worker that died of it would print a traceback per process."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _pool_map(
-    jobs: Sequence[tuple[Callable[[Any], dict[str, Any]], Any]],
-    workers: int,
-    on_result: Callable[[int, dict[str, Any]], None],
-) -> None:
-    """Run ``fn(arg)`` jobs in-process (workers=1) or in a spawn pool, reporting each result
-    as it arrives; the first failure (or Ctrl-C) cancels what has not started and is
-    re-raised once the running jobs have finished (their results are dropped)."""
-    if not jobs:
-        return
-    if workers == 1:
-        for i, (fn, arg) in enumerate(jobs):
-            on_result(i, fn(arg))
-        return
-    ctx = multiprocessing.get_context("spawn")  # fork after MuJoCo/torch init is unsafe
-    with ProcessPoolExecutor(
-        max_workers=min(workers, len(jobs)), mp_context=ctx, initializer=_ignore_sigint
-    ) as pool:
-        futures: dict[Future, int] = {pool.submit(fn, arg): i for i, (fn, arg) in enumerate(jobs)}
-        try:
-            for fut in as_completed(futures):
-                on_result(futures[fut], fut.result())
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-
-
 class EvaluationInterrupted(KeyboardInterrupt):
     """Ctrl-C during :func:`evaluate`: what is saved stays saved; rerun to resume. A
     ``KeyboardInterrupt``, so nothing that catches ``Exception`` swallows it."""
@@ -914,6 +879,8 @@ def evaluate(
     bisect_range: tuple[float, float] = (0.0, 8.0),
     bisect_samples: int = BISECT_SAMPLES,
     bisect_rel_tol: float = BISECT_REL_TOL,
+    backend: str = "process",
+    address: str | None = None,
 ) -> Summary:
     """Evaluate ``policy`` on ``suite`` (name, file path or :class:`Suite`) into ``out``.
 
@@ -924,9 +891,11 @@ def evaluate(
     default to the checkpoint's training record (:func:`resolve_env_kwargs`). Writes
     ``episodes.jsonl`` (resumable), ``summary.json/.md/.csv`` and the plots; returns the
     :class:`Summary`. Ctrl-C raises :class:`EvaluationInterrupted` (nothing saved is lost).
+    ``backend`` runs the episodes and bisections in a process pool of ``workers`` or as Ray
+    tasks (:mod:`pushbench.baselines.backends`; ``address``: join that Ray cluster); the
+    records are the same either way.
     """
-    if not (isinstance(workers, int) and workers >= 1):
-        raise ValueError(f"workers must be an int >= 1, got {workers!r}")
+    check_backend(backend, workers, address)
     if episodes is not None and not (isinstance(episodes, int) and episodes >= 1):
         raise ValueError(f"episodes must be an int >= 1 or None, got {episodes!r}")
     if bisect and detection:
@@ -1018,7 +987,8 @@ def evaluate(
         bar.update(1)
 
     try:
-        _pool_map(jobs, workers, on_result)
+        with make_executor(backend, workers, address) as executor:
+            executor.run(jobs, on_result)
     except KeyboardInterrupt:
         bar.close()
         raise EvaluationInterrupted(

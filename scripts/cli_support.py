@@ -54,6 +54,35 @@ def fail(prog: str, message: str) -> int:
     return EXIT_USAGE
 
 
+def add_backend_options(parser: argparse.ArgumentParser) -> None:
+    """``--backend process|ray`` and ``--address`` (:mod:`pushbench.baselines.backends`)."""
+    parser.add_argument(
+        "--backend",
+        choices=("process", "ray"),
+        default="process",
+        help="where episodes run: a process pool of --workers here, or Ray tasks (a local Ray "
+        "of --workers CPUs; needs the distributed extra)",
+    )
+    parser.add_argument(
+        "--address",
+        default=None,
+        help="with --backend ray: join this Ray cluster (auto, HOST:PORT or ray://HOST:PORT; "
+        "RAY_ADDRESS too) instead of starting a local one",
+    )
+
+
+def backend_checked(prog: str, backend: str, workers: int, address: str | None) -> bool:
+    """True when the backend options are usable; else False after one line saying why."""
+    from pushbench.baselines.backends import check_backend
+
+    try:
+        check_backend(backend, workers, address)
+    except ValueError as exc:
+        fail(prog, str(exc))
+        return False
+    return True
+
+
 def out_folder(prog: str, out: Path) -> Path | None:
     """``--out`` as a writable folder (created), or None after one line saying why not."""
     from pushbench.baselines.evaluation import prepare_out
@@ -80,6 +109,8 @@ __all__ = [
     "EXIT_INTERRUPTED",
     "EXIT_USAGE",
     "ArgumentParser",
+    "add_backend_options",
+    "backend_checked",
     "fail",
     "out_file",
     "out_folder",

@@ -15,7 +15,12 @@ from pathlib import Path
 from pushbench.baselines.policies import POLICY_NAMES, check_policy_name
 from pushbench.baselines.training import parse_key_values
 from pushbench.envs.suites import load_suite
-from pushbench.scripts.cli_support import ArgumentParser, out_folder
+from pushbench.scripts.cli_support import (
+    ArgumentParser,
+    add_backend_options,
+    backend_checked,
+    out_folder,
+)
 
 
 def _parser() -> ArgumentParser:
@@ -51,6 +56,7 @@ def _parser() -> ArgumentParser:
         help="env kwargs for every episode, e.g. action_mode=joint_residual obs_mode=proprio "
         "(default: a checkpoint's training record; recorded in the summary)",
     )
+    add_backend_options(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -81,6 +87,8 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"pushbench evaluate: {exc}", file=sys.stderr)
         return 2
+    if not backend_checked("pushbench evaluate", args.backend, args.workers, args.address):
+        return 2
     if out_folder("pushbench evaluate", args.out) is None:
         return 2
 
@@ -100,6 +108,8 @@ def main(argv: list[str] | None = None) -> int:
             env_kwargs=env_kwargs,
             bisect_samples=args.bisect_samples,
             bisect_rel_tol=args.bisect_rel_tol,
+            backend=args.backend,
+            address=args.address,
         )
     except ValueError as exc:
         print(f"pushbench evaluate: {exc}", file=sys.stderr)
@@ -112,7 +122,10 @@ def main(argv: list[str] | None = None) -> int:
     else:
         print(summary.to_markdown())
     print(f"wrote {args.out}/episodes.jsonl, summary.json, summary.md, summary.csv and plots")
-    print(f"wall time {wall:.1f} s ({args.workers} worker{'s' if args.workers > 1 else ''})")
+    where = f"{args.workers} worker{'s' if args.workers > 1 else ''}"
+    if args.backend == "ray":
+        where = f"ray, {args.address}" if args.address else f"local ray, {where}"
+    print(f"wall time {wall:.1f} s ({where})")
     return 0
 
 

@@ -19,7 +19,13 @@ import sys
 import time
 from pathlib import Path
 
-from pushbench.scripts.cli_support import ArgumentParser, fail, out_folder
+from pushbench.scripts.cli_support import (
+    ArgumentParser,
+    add_backend_options,
+    backend_checked,
+    fail,
+    out_folder,
+)
 
 DEFAULT_SUITE = "walk-push-v0"
 POLICIES = ("no-reflex", "paper-reflex")
@@ -52,12 +58,15 @@ def main(argv: list[str] | None = None) -> int:
         default=BISECT_REL_TOL,
         help="bisection resolution as a fraction of the value",
     )
+    add_backend_options(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
     args = parser.parse_args(argv)
     if args.workers < 1:
         return fail(PROG, f"--workers must be >= 1, got {args.workers}")
     if args.bisect_samples < 1:
         return fail(PROG, f"--bisect-samples must be >= 1, got {args.bisect_samples}")
+    if not backend_checked(PROG, args.backend, args.workers, args.address):
+        return 2
     if out_folder(PROG, args.out) is None:
         return 2
     from pushbench.baselines.comparison import headline_rows, headline_text, load_run
@@ -79,6 +88,8 @@ def main(argv: list[str] | None = None) -> int:
                 progress=not args.no_progress,
                 bisect_samples=args.bisect_samples,
                 bisect_rel_tol=args.bisect_rel_tol,
+                backend=args.backend,
+                address=args.address,
             )
         except ValueError as exc:
             return fail(PROG, str(exc))

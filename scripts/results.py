@@ -24,7 +24,13 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from pushbench.scripts.cli_support import ArgumentParser, fail, out_folder
+from pushbench.scripts.cli_support import (
+    ArgumentParser,
+    add_backend_options,
+    backend_checked,
+    fail,
+    out_folder,
+)
 
 RECOVERY_SUITE = "walk-push-v0"
 DETECTION_SUITES = ("walk-push-v0", "walk-undisturbed-v0")
@@ -77,6 +83,8 @@ def _run(
         bisect=not detection,
         progress=False,
         episodes=options.get("episodes"),
+        backend=options.get("backend", "process"),
+        address=options.get("address"),
         **({} if detection else options.get("bisect", {})),
     )
     print(f"{policy} on {suite} ({'detection' if detection else 'recovery'}): {out}", flush=True)
@@ -90,7 +98,8 @@ def _tag(label: str) -> str:
 def build_tables(out: Path, workers: int, options: dict[str, Any] | None = None) -> tuple[str, str]:
     """(terminal text, Markdown) of the results: recovery headline and detection table.
 
-    ``options``: ``episodes`` (first N of each suite) and ``bisect`` (``bisect_samples``,
+    ``options``: ``episodes`` (first N of each suite), ``backend`` / ``address``
+    (:mod:`~pushbench.baselines.backends`) and ``bisect`` (``bisect_samples``,
     ``bisect_rel_tol`` of :func:`~pushbench.baselines.evaluation.evaluate`)."""
     options = options or {}
     from pushbench.baselines import comparison as cmp
@@ -172,7 +181,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--bisect-rel-tol", type=float, default=0.02, help="bisection resolution (fraction)"
     )
+    add_backend_options(parser)
     args = parser.parse_args(argv)
+    if not backend_checked(PROG, args.backend, args.workers, args.address):
+        return 2
     if args.readme is not None and not args.readme.is_file():
         return fail(PROG, f"--readme: {str(args.readme)!r} is not a file")
     if out_folder(PROG, args.out) is None:
@@ -180,6 +192,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         options = {
             "episodes": args.episodes,
+            "backend": args.backend,
+            "address": args.address,
             "bisect": {
                 "bisect_samples": args.bisect_samples,
                 "bisect_rel_tol": args.bisect_rel_tol,
