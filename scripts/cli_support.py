@@ -83,6 +83,61 @@ def backend_checked(prog: str, backend: str, workers: int, address: str | None) 
     return True
 
 
+def add_study_options(parser: argparse.ArgumentParser) -> None:
+    """The Optuna study options of the tuning commands (:mod:`pushbench.baselines.tuning_study`)."""
+    from pushbench.baselines.tuning_study import DEFAULT_STORAGE, SAMPLERS
+
+    parser.add_argument(
+        "--sampler",
+        choices=SAMPLERS,
+        default="tpe",
+        help="Optuna sampler over the ranges of the grid values (grid: exactly the grid, the "
+        "baseline)",
+    )
+    parser.add_argument(
+        "--trials",
+        type=int,
+        default=None,
+        help="completed trials to reach (default: the grid's size)",
+    )
+    parser.add_argument(
+        "--storage",
+        default=DEFAULT_STORAGE,
+        help="SQLAlchemy database URL of the study (several machines may share one; reruns resume)",
+    )
+    parser.add_argument(
+        "--study", default=None, help="study name (default: named for the command's settings)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="the sampler's seed")
+    parser.add_argument(
+        "--best-out",
+        type=Path,
+        default=None,
+        help="write the best admissible trial's params as JSON",
+    )
+    parser.add_argument(
+        "--target",
+        type=float,
+        default=None,
+        help="also print how many trials it took to reach this objective value",
+    )
+
+
+def study_error(args: argparse.Namespace) -> str | None:
+    """Why the study options cannot be used (one line), or None."""
+    from pushbench.baselines.tuning_study import check_storage
+
+    if args.trials is not None and args.trials < 1:
+        return f"--trials must be >= 1, got {args.trials}"
+    if args.best_out is not None and args.best_out.is_dir():
+        return f"--best-out: {str(args.best_out)!r} is a folder; name a file"
+    try:
+        check_storage(args.storage)
+    except ValueError as exc:
+        return str(exc)
+    return None
+
+
 def out_folder(prog: str, out: Path) -> Path | None:
     """``--out`` as a writable folder (created), or None after one line saying why not."""
     from pushbench.baselines.evaluation import prepare_out
@@ -110,10 +165,12 @@ __all__ = [
     "EXIT_USAGE",
     "ArgumentParser",
     "add_backend_options",
+    "add_study_options",
     "backend_checked",
     "fail",
     "out_file",
     "out_folder",
     "plain",
+    "study_error",
     "summary",
 ]

@@ -27,29 +27,44 @@ and the script's run time.
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
 
-from pushbench.scripts.cli_support import ArgumentParser
+from pushbench.baselines.backends import make_executor
+from pushbench.baselines.tuning_study import (
+    Outcome,
+    Param,
+    best_admissible,
+    completed,
+    grid_size,
+    open_study,
+    params_block,
+    run_study,
+    study_name,
+    trial_params,
+    trials_to_reach,
+    write_best,
+)
+from pushbench.envs.suites import content_hash
+from pushbench.scripts.cli_support import (
+    ArgumentParser,
+    add_backend_options,
+    add_study_options,
+    backend_checked,
+    fail,
+    study_error,
+)
 
+PROG = "pushbench tune-reflex"
 SUITE = "train-push-v0"
 UNDISTURBED = "train-undisturbed-v0"
 TRIGGER_SCALES = (0.9, 1.0)
 STEP_GAINS = (0.15, 0.25)
 CAPTURE_TRIGGERS = (0.05, 0.06, 0.08, math.inf)
 LEVEL_GAINS = (0.3, 0.5, 0.7)
-# The alarm alone and the full capture point (no capture-point trigger).
-PLAIN = {
-    "trigger_scale": 1.0,
-    "step_gain": 1.0,
-    "capture_trigger": math.inf,
-    "stand_capture_trigger": math.inf,
-}
 
 
 def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, int]:
@@ -101,6 +116,8 @@ def main(argv: list[str] | None = None) -> int:
         help="CaptureStepConfig.level_gain values (capture executor)",
     )  # fmt: skip
     parser.add_argument("--workers", type=int, default=2)
+    add_study_options(parser)
+    add_backend_options(parser)
     args = parser.parse_args(argv)
     for name, values in (
         ("--trigger-scales", args.trigger_scales),
@@ -121,49 +138,114 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
     if not args.max_lunges_per_min >= 0:
         parser.error(f"--max-lunges-per-min must be >= 0, got {args.max_lunges_per_min}")
+    if (problem := study_error(args)) is not None:
+        return fail(PROG, problem)
+    if not backend_checked(PROG, args.backend, args.workers, args.address):
+        return 2
     t0 = time.perf_counter()
     pushed = _indices(SUITE, args.motion, args.episodes)
     calm = _indices(UNDISTURBED, args.motion, args.episodes)
     calm_min = len(calm) * load_suite(UNDISTURBED).episode_duration_s / 60.0
-    levels = args.level_gains if args.executor == "capture" else [None]
     # Standing has its own capture-point trigger (no gait sway in it).
     ct_key = "stand_capture_trigger" if args.motion == "stand" else "capture_trigger"
-    candidates: list[dict[str, float] | None] = [None, PLAIN] + [
-        {"trigger_scale": t, "step_gain": g, ct_key: c} | ({} if lv is None else {"level_gain": lv})
-        for t, g, c, lv in itertools.product(
-            args.trigger_scales, args.step_gains, args.capture_triggers, levels
-        )
+    space = [
+        Param("trigger_scale", tuple(args.trigger_scales)),
+        Param("step_gain", tuple(args.step_gains)),
+        Param(ct_key, tuple(args.capture_triggers)),
     ]
+    if args.executor == "capture":
+        space.append(Param("level_gain", tuple(args.level_gains)))
+    settings = {
+        "motion": args.motion,
+        "episodes": args.episodes,
+        "executor": args.executor,
+        "max_lunges_per_min": args.max_lunges_per_min,
+        "suites": [content_hash(load_suite(SUITE)), content_hash(load_suite(UNDISTURBED))],
+        "space": {p.name: list(p.grid) for p in space},
+    }
+    try:
+        study = open_study(
+            args.study or study_name("tune-reflex", args.sampler, settings),
+            args.storage, args.sampler, space, settings, args.seed,
+        )  # fmt: skip
+    except ValueError as exc:
+        return fail(PROG, str(exc))
+    n_trials = args.trials or grid_size(space)
     print(
         f"{SUITE}: {len(pushed)} {args.motion} episodes; {UNDISTURBED}: {len(calm)} "
-        f"({calm_min:.1f} min); {len(candidates)} candidates; executor {args.executor!r}"
+        f"({calm_min:.1f} min); executor {args.executor!r}; study {study.study_name!r} in "
+        f"{args.storage} ({args.sampler}, {n_trials} trials of {len(pushed) + len(calm)} "
+        f"episodes; {len(completed(study))} done)"
     )
-    results = []
-    with ProcessPoolExecutor(args.workers) as pool:
-        for params in candidates:
-            t = time.perf_counter()
+    with make_executor(args.backend, args.workers, args.address) as executor:
+
+        def run(params: dict[str, float] | None) -> tuple[float, int, float]:
             jobs = [(SUITE, i, params, args.executor) for i in pushed]
-            out = list(pool.map(_episode, jobs, chunksize=4))
-            jobs = [(UNDISTURBED, i, params, args.executor) for i in calm]
-            quiet = list(pool.map(_episode, jobs, chunksize=2))
+            out = executor.map(_episode, jobs)
+            quiet = executor.map(_episode, [(UNDISTURBED, i, params, args.executor) for i in calm])
             survival = float(np.mean([ok for ok, _ in out]))
             falls = sum(not ok for ok, _ in quiet)
-            per_min = sum(n for _, n in quiet) / calm_min
-            admissible = params is None or (falls == 0 and per_min <= args.max_lunges_per_min)
-            results.append((survival, params, admissible))
-            name = "no-reflex" if params is None else f"paper-reflex {params}"
+            return survival, falls, sum(n for _, n in quiet) / calm_min
+
+        reference = study.user_attrs.get("no_reflex")
+        if reference is None:  # once per study: the same episodes without a reflex
+            survival, falls, per_min = run(None)
+            reference = {"survival": survival, "falls": falls, "lunges_per_min": per_min}
+            study.set_user_attr("no_reflex", reference)
+        print(
+            f"  no-reflex: survival {reference['survival']:.3f}; undisturbed: "
+            f"{reference['falls']} falls, {reference['lunges_per_min']:.2f} lunges/min",
+            flush=True,
+        )
+
+        def objective(params: dict[str, float]) -> Outcome:
+            t = time.perf_counter()
+            survival, falls, per_min = run(params)
+            return Outcome(
+                value=survival,
+                admissible=falls == 0 and per_min <= args.max_lunges_per_min,
+                violations=(float(falls), per_min - args.max_lunges_per_min),
+                info={"falls": falls, "lunges_per_min": per_min,
+                      "wall_time_s": time.perf_counter() - t},
+            )  # fmt: skip
+
+        def report(number: int, params: dict[str, float], out: Outcome) -> None:
             print(
-                f"  {name}: survival {survival:.3f}; undisturbed: {falls} falls, "
-                f"{per_min:.2f} lunges/min{'' if admissible else ' (rejected)'} "
-                f"({time.perf_counter() - t:.0f} s)",
+                f"  trial {number} paper-reflex {params}: survival {out.value:.3f}; undisturbed: "
+                f"{out.info['falls']} falls, {out.info['lunges_per_min']:.2f} lunges/min"
+                f"{'' if out.admissible else ' (rejected)'} ({out.info['wall_time_s']:.0f} s)",
                 flush=True,
             )
-    ok = [r for r in results if r[1] is not None and r[2]]
-    if ok:
-        best = max(ok, key=lambda r: r[0])
-        print(f"best: {best[1]} survival {best[0]:.3f} (no-reflex {results[0][0]:.3f})")
-    else:
+
+        try:
+            run_study(study, args.sampler, space, objective, n_trials, report)
+        except ValueError as exc:
+            return fail(PROG, str(exc))
+    trials = completed(study)
+    best = best_admissible(trials)
+    if best is None:
         print("best: none admissible")
+    else:
+        params = trial_params(best)
+        level = params.pop("level_gain", None)
+        groups = {
+            "ReflexParams": params,
+            "CaptureStepConfig": {} if level is None else {"level_gain": level},
+        }
+        info = best.user_attrs["info"]
+        print(
+            f"best: trial {best.number}, survival {best.user_attrs['value']:.3f} (no-reflex "
+            f"{reference['survival']:.3f}); undisturbed {info['falls']} falls, "
+            f"{info['lunges_per_min']:.2f} lunges/min; reached after "
+            f"{trials_to_reach(trials, best.user_attrs['value'])} of {len(trials)} trials"
+        )
+        print(params_block(groups))
+        if args.best_out is not None:
+            write_best(args.best_out, study, best, groups)
+            print(f"wrote {args.best_out}")
+    if args.target is not None:
+        k = trials_to_reach(trials, args.target)
+        print(f"trials to reach survival {args.target:g}: {'not reached' if k is None else k}")
     print(f"run time {time.perf_counter() - t0:.0f} s")
     return 0
 
