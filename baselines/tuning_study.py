@@ -26,6 +26,7 @@ its heartbeat stops) is run again with the same parameters.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -123,10 +124,21 @@ def study_name(prefix: str, sampler: str, settings: Mapping[str, Any]) -> str:
     return f"{prefix}-{sampler}-{hashlib.sha256(key.encode()).hexdigest()[:12]}"
 
 
+@functools.cache
+def _set_constraint() -> bool:
+    """Optuna >= 5 keeps a trial's constraints on the trial (``set_constraint``); older ones
+    take them from the sampler's ``constraints_func``."""
+    import optuna
+
+    return hasattr(optuna.trial.Trial, "set_constraint")
+
+
 def _sampler(name: str, space: Sequence[Param], seed: int) -> Any:
     import optuna
 
     if name == "tpe":
+        if _set_constraint():  # Optuna 5: the trial carries its constraints (run_study sets them)
+            return optuna.samplers.TPESampler(seed=seed)
         return optuna.samplers.TPESampler(
             seed=seed, constraints_func=lambda t: list(t.user_attrs.get("violations", [0.0]))
         )
@@ -247,7 +259,11 @@ def run_study(
         out = objective(dict(params))
         trial.set_user_attr("value", out.value)
         trial.set_user_attr("admissible", bool(out.admissible))
-        trial.set_user_attr("violations", [float(max(v, 0.0)) for v in out.violations] or [0.0])
+        violations = [float(max(v, 0.0)) for v in out.violations] or [0.0]
+        trial.set_user_attr("violations", violations)
+        if _set_constraint():
+            for k, v in enumerate(violations):
+                trial.set_constraint(f"c{k}", v)
         trial.set_user_attr("tiebreak", [float(v) for v in out.tiebreak])
         trial.set_user_attr("params", {k: _json_float(v) for k, v in params.items()})
         trial.set_user_attr("info", json.loads(json.dumps(out.info, default=str)))

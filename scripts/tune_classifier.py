@@ -1,18 +1,22 @@
 """Tune the instability classifier and the threshold detector on the training split only.
 
 Run: ``python -m pushbench.scripts.tune_classifier [--episodes N] [--workers 2]
-[--cache runs/tune_cache/]``.
+[--cache runs/tune_cache/] [--sampler tpe|cmaes|random|grid] [--storage sqlite:///tune.db]
+[--backend process|ray]``.
 
 1. Detection-track rollouts (open loop: zero actions in ``action_mode="step"``, so no lunge
    ever starts) of ``train-push-v0`` and ``train-undisturbed-v0`` — the training split; the
    evaluation suites are never run here. Per step the filtered ``roll``, ``pitch``,
    ``roll_rate``, ``pitch_rate`` are recorded with the env's fall label (``info["fallen"]``,
    ``fall_time``) and the actual push start times, into a cache file so reruns are fast.
-2. A grid search, vectorised with numpy/scipy (the neutral is an ``lfilter``), over the
-   classifier's look-ahead α_ω per axis and the shape of its direction-dependent bound
-   (lateral : forward : backward), and over the threshold detector's rate/angle ratios; for
-   each shape the overall scale of the bounds is swept (scaling the bounds by s is alarming at
-   score > s). The chosen parameters are re-checked with the real, per-step Python detectors.
+2. Two Optuna studies (:mod:`pushbench.baselines.tuning_study`; ``--sampler``, TPE by
+   default, ``grid`` for the baseline grid, ``--trials`` each, default the grid's size; in
+   ``--storage``, so a rerun resumes), vectorised with numpy/scipy (the neutral is an
+   ``lfilter``): over the classifier's look-ahead α_ω per axis and the shape of its
+   direction-dependent bound (lateral : forward : backward), and over the threshold
+   detector's rate/angle ratios; for each shape the overall scale of the bounds is swept
+   (scaling the bounds by s is alarming at score > s). The chosen parameters are re-checked
+   with the real, per-step Python detectors.
 
 Scoring rule: the benchmark's own, :mod:`pushbench.envs.detection_scoring` (an alarm is an
 onset of ``unstable``; a fall is detected by an onset in ``[first push, fall)``, ``[0, fall)``
@@ -31,25 +35,46 @@ parameters as Python literals and the figures reached, and its run time.
 
 from __future__ import annotations
 
+import argparse
 import hashlib
-import itertools
 import json
 import math
 import os
 import time
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.signal import lfilter
 
+from pushbench.baselines.backends import make_executor
 from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
 from pushbench.baselines.threshold_detector import ThresholdDetector, ThresholdParams
+from pushbench.baselines.tuning_study import (
+    Outcome,
+    Param,
+    best_admissible,
+    completed,
+    grid_size,
+    open_study,
+    run_study,
+    study_name,
+    trial_params,
+    trials_to_reach,
+)
 from pushbench.envs import detection_scoring
-from pushbench.scripts.cli_support import ArgumentParser
+from pushbench.scripts.cli_support import (
+    ArgumentParser,
+    add_backend_options,
+    add_study_options,
+    backend_checked,
+    fail,
+    study_error,
+)
 
+PROG = "pushbench tune-classifier"
 SUITES: tuple[str, str] = ("train-push-v0", "train-undisturbed-v0")
 DT = 0.01
 FA_PER_MIN_MAX = 0.2
@@ -128,8 +153,14 @@ def _cache_path(cache_dir: Path, jobs: list[tuple[str, int]]) -> Path:
     return cache_dir / f"rollouts_{hashlib.sha256(key.encode()).hexdigest()[:12]}.npz"
 
 
-def record(episodes: int | None, workers: int, cache_dir: Path) -> tuple[Data, float, bool]:
-    """The rollouts from the cache, or simulated (in ``workers`` processes) and cached."""
+def record(
+    episodes: int | None,
+    workers: int,
+    cache_dir: Path,
+    backend: str = "process",
+    address: str | None = None,
+) -> tuple[Data, float, bool]:
+    """The rollouts from the cache, or simulated (``workers`` on ``backend``) and cached."""
     jobs = _jobs(episodes)
     path = _cache_path(cache_dir, jobs)
     t0 = time.perf_counter()
@@ -148,11 +179,8 @@ def record(episodes: int | None, workers: int, cache_dir: Path) -> tuple[Data, f
             meta["motions"],
         )
         return data, time.perf_counter() - t0, True
-    if workers > 1:
-        with ProcessPoolExecutor(workers) as pool:
-            results = list(pool.map(_rollout, jobs, chunksize=4))
-    else:
-        results = [_rollout(j) for j in jobs]
+    with make_executor(backend, workers, address) as executor:
+        results = executor.map(_rollout, jobs)
     lengths = np.array([len(r["t"]) for r in results])
     stop = np.cumsum(lengths)
     data = Data(
@@ -238,78 +266,101 @@ def _hp(x: np.ndarray, data: Data, beta: float) -> np.ndarray:
     return out
 
 
-def _pick(results: list[tuple[dict, dict]], fa_max: float) -> tuple[dict, dict, int, bool]:
-    """Best (params, metrics, index) by the rule in the module docstring."""
-    best, best_key, feasible_any = None, None, False
-    for params, m in results:
-        for i in range(len(m["tpr"])):
-            feasible = m["fa"][i] < fa_max and m["lead"][i] >= LEAD_MEDIAN_MIN_S
-            key = (feasible, m["tpr"][i], m["lead"][i], -m["fa"][i])
-            if best_key is None or key > best_key:
-                best, best_key = (params, m, i), key
-                feasible_any = feasible_any or feasible
-    assert best is not None
-    return best[0], best[1], best[2], bool(best_key[0])
+def _pick_scale(m: dict, fa_max: float) -> tuple[int, bool]:
+    """The overall scale of one shape (index into the sweep) by the rule in the module
+    docstring: meeting the lead and false-alarm constraints first, then the detection rate,
+    the median lead, fewer false alarms; and whether it meets the constraints."""
+    feasible = (m["fa"] < fa_max) & (m["lead"] >= LEAD_MEDIAN_MIN_S)
+    keys = list(zip(feasible, m["tpr"], m["lead"], -m["fa"], strict=True))
+    i = max(range(len(keys)), key=keys.__getitem__)  # the first of equal keys, as a grid scan
+    return i, bool(feasible[i])
 
 
-def tune_classifier(
+def _outcome(
+    m: dict, i: int, feasible: bool, fa_max: float, shape_ok: bool, extra: dict
+) -> Outcome:
+    lead, fa = float(m["lead"][i]), float(m["fa"][i])
+    return Outcome(
+        value=float(m["tpr"][i]),
+        admissible=feasible and shape_ok,
+        violations=(fa - fa_max, LEAD_MEDIAN_MIN_S - lead, 0.0 if shape_ok else 1.0),
+        tiebreak=(lead, -fa),
+        info={"tpr": float(m["tpr"][i]), "lead": lead, "fa": fa, "feasible": feasible, **extra},
+    )
+
+
+CLASSIFIER_SPACE = (
+    Param("tau_roll", (0.1, 0.15, 0.2, 0.25, 0.3)),
+    Param("tau_pitch", (0.1, 0.15, 0.2, 0.25, 0.3)),
+    Param("lateral_ratio", (1.0, 1.25, 1.5, 2.0, 2.5)),
+    Param("backward_ratio", (0.75, 1.0, 1.25, 1.5)),
+)
+"""The classifier's look-ahead α_ω per axis and its bound's shape (lateral and backward over
+forward); the values are the baseline grid."""
+THRESHOLD_SPACE = (
+    Param("rate_ratio_roll", (2.0, 3.0, 4.0, 6.0, 8.0, 12.0)),  # ω_th / Φ_th, 1/s
+    Param("rate_ratio_pitch", (2.0, 3.0, 4.0, 6.0, 8.0, 12.0)),
+    Param("roll_ratio", (0.75, 1.0, 1.25, 1.5, 2.0)),  # roll thresholds / pitch thresholds
+)
+
+
+def classifier_objective(
     data: Data, w: Windows, ts: np.ndarray, fa_max: float
-) -> tuple[ClassifierParams, dict]:
+) -> Callable[[dict[str, float]], Outcome]:
+    """A classifier shape → its best overall scale's figures (the paper's §3.3 shape, a
+    higher bound sideways than forward and backward, is a constraint)."""
     hp = [_hp(data.obs[:, k].copy(), data, BETA) for k in range(4)]
-    taus = (0.1, 0.15, 0.2, 0.25, 0.3)
-    lat_ratio = (1.0, 1.25, 1.5, 2.0, 2.5)
-    back_ratio = (0.75, 1.0, 1.25, 1.5)
-    results = []
-    for tau_r, tau_p in itertools.product(taus, taus):
-        d_r = hp[0] + tau_r * hp[2]
-        d_p = hp[1] + tau_p * hp[3]
-        for lr, br in itertools.product(lat_ratio, back_ratio):
-            sag = np.where(d_p >= 0.0, 1.0, br)
-            u = np.sqrt((d_r / lr) ** 2 + (d_p / sag) ** 2)  # score × forward_bound
-            m = evaluate_scores(u, data, w, ts, near=False)
-            results.append(({"tau": (tau_r, tau_p), "lat": lr, "back": br}, m))
-    # The paper's §3.3: a higher bound sideways than forward and backward. The search keeps
-    # to that and prints what it would pick without the restriction, for information.
-    free, fm, fi, _ = _pick(results, fa_max)
-    print(
-        f"classifier, unrestricted best: {free} at forward bound {ts[fi]:.4f} rad: "
-        + _fmt("", {k: float(v[fi]) for k, v in fm.items()})
-    )
-    paper = [(sh, m) for sh, m in results if sh["lat"] > max(1.0, sh["back"])]
-    shape, m, i, feasible = _pick(paper, fa_max)
-    fwd = float(ts[i])
-    params = ClassifierParams(
+
+    def objective(p: dict[str, float]) -> Outcome:
+        d_r = hp[0] + p["tau_roll"] * hp[2]
+        d_p = hp[1] + p["tau_pitch"] * hp[3]
+        sag = np.where(d_p >= 0.0, 1.0, p["backward_ratio"])
+        u = np.sqrt((d_r / p["lateral_ratio"]) ** 2 + (d_p / sag) ** 2)  # score × forward_bound
+        m = evaluate_scores(u, data, w, ts, near=False)
+        i, feasible = _pick_scale(m, fa_max)
+        paper = p["lateral_ratio"] > max(1.0, p["backward_ratio"])
+        return _outcome(m, i, feasible, fa_max, paper, {"scale": float(ts[i]), "paper": paper})
+
+    return objective
+
+
+def classifier_params(p: dict[str, float], scale: float) -> ClassifierParams:
+    fwd = float(scale)
+    return ClassifierParams(
         alpha_phi=(1.0, 1.0),
-        alpha_omega=shape["tau"],
+        alpha_omega=(round(p["tau_roll"], 4), round(p["tau_pitch"], 4)),
         beta=BETA,
-        lateral_bound=round(fwd * shape["lat"], 4),
+        lateral_bound=round(fwd * p["lateral_ratio"], 4),
         forward_bound=round(fwd, 4),
-        backward_bound=round(fwd * shape["back"], 4),
+        backward_bound=round(fwd * p["backward_ratio"], 4),
     )
-    return params, {k: float(v[i]) for k, v in m.items()} | {"feasible": feasible}
 
 
-def tune_threshold(
+def threshold_objective(
     data: Data, w: Windows, ts: np.ndarray, fa_max: float
-) -> tuple[ThresholdParams, dict]:
+) -> Callable[[dict[str, float]], Outcome]:
+    """A threshold detector shape → its best overall scale's figures."""
     a_r, a_p = np.abs(data.obs[:, 0]), np.abs(data.obs[:, 1])
     w_r, w_p = np.abs(data.obs[:, 2]), np.abs(data.obs[:, 3])
-    rate_ratio = (2.0, 3.0, 4.0, 6.0, 8.0, 12.0)  # ω_th / Φ_th, 1/s
-    roll_ratio = (0.75, 1.0, 1.25, 1.5, 2.0)  # roll thresholds / pitch thresholds
-    results = []
-    for c_r, c_p, q in itertools.product(rate_ratio, rate_ratio, roll_ratio):
+
+    def objective(p: dict[str, float]) -> Outcome:
+        c_r, c_p, q = p["rate_ratio_roll"], p["rate_ratio_pitch"], p["roll_ratio"]
         u = np.maximum((a_r + w_r / c_r) / q, a_p + w_p / c_p)  # score × pitch_angle
         m = evaluate_scores(u, data, w, ts, near=False)
-        results.append(({"c_r": c_r, "c_p": c_p, "q": q}, m))
-    shape, m, i, feasible = _pick(results, fa_max)
-    t = float(ts[i])
-    params = ThresholdParams(
-        roll_angle=round(t * shape["q"], 4),
-        roll_rate=round(t * shape["q"] * shape["c_r"], 4),
+        i, feasible = _pick_scale(m, fa_max)
+        return _outcome(m, i, feasible, fa_max, True, {"scale": float(ts[i])})
+
+    return objective
+
+
+def threshold_params(p: dict[str, float], scale: float) -> ThresholdParams:
+    t = float(scale)
+    return ThresholdParams(
+        roll_angle=round(t * p["roll_ratio"], 4),
+        roll_rate=round(t * p["roll_ratio"] * p["rate_ratio_roll"], 4),
         pitch_angle=round(t, 4),
-        pitch_rate=round(t * shape["c_p"], 4),
+        pitch_rate=round(t * p["rate_ratio_pitch"], 4),
     )
-    return params, {k: float(v[i]) for k, v in m.items()} | {"feasible": feasible}
 
 
 def check_with_detector(detector_factory, data: Data, w: Windows) -> dict:
@@ -337,8 +388,30 @@ def _fmt(name: str, m: dict) -> str:
     )
 
 
+def _study(
+    args: argparse.Namespace, kind: str, space: Sequence[Param], settings: dict,
+    objective: Callable[[dict[str, float]], Outcome],
+) -> tuple[Any, list[Any], Any]:  # fmt: skip
+    """Run (or resume) one detector's study; (study, completed trials, best admissible)."""
+    name = f"{args.study}-{kind}" if args.study else study_name(f"tune-{kind}", args.sampler,
+                                                                  settings)  # fmt: skip
+    study = open_study(name, args.storage, args.sampler, space, settings, args.seed)
+    run_study(study, args.sampler, space, objective, args.trials or grid_size(space))
+    trials = completed(study)
+    best = best_admissible(trials)
+    reached = None if best is None else trials_to_reach(trials, best.user_attrs["value"])
+    print(
+        f"{kind} study {name!r} ({args.sampler}): {len(trials)} trials, best admissible "
+        + ("none" if best is None else f"trial {best.number}, reached after {reached}")
+    )
+    if args.target is not None:
+        k = trials_to_reach(trials, args.target)
+        print(f"  trials to reach detection rate {args.target:g}: {k or 'not reached'}")
+    return study, trials, best
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = ArgumentParser(prog="pushbench tune-classifier", description=__doc__)
+    ap = ArgumentParser(prog=PROG, description=__doc__)
     ap.add_argument("--episodes", type=int, default=None, help="first N episodes of each suite")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--cache", type=Path, default=Path("runs/tune_cache"), help="cache folder")
@@ -349,11 +422,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="false alarms/min allowed while tuning (default 0.1: half the benchmark's 0.2, "
         "a margin for the unseen evaluation episodes)",
     )
+    add_study_options(ap)
+    add_backend_options(ap)
     args = ap.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         ap.error(f"--episodes must be >= 1, got {args.episodes}")
+    if (problem := study_error(args)) is not None:
+        return fail(PROG, problem)
+    workers = max(1, args.workers)
+    if not backend_checked(PROG, args.backend, workers, args.address):
+        return 2
     t0 = time.perf_counter()
-    data, t_rec, cached = record(args.episodes, max(1, args.workers), args.cache)
+    data, t_rec, cached = record(args.episodes, workers, args.cache, args.backend, args.address)
     w = windows(data)
     n_ud = int(data.undisturbed.sum())
     print(
@@ -366,18 +446,51 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{w.fa_minutes:.1f} min undisturbed motion for false alarms"
     )
     ts = np.geomspace(0.01, 1.5, 400)
+    base = {
+        "rollouts": _cache_path(args.cache, _jobs(args.episodes)).stem,
+        "fa_target": args.fa_target,
+        "scales": [float(ts[0]), float(ts[-1]), len(ts)],
+    }
     t1 = time.perf_counter()
-    cparams, cm = tune_classifier(data, w, ts, args.fa_target)
-    tparams, tm = tune_threshold(data, w, ts, args.fa_target)
-    print(f"grid search: {time.perf_counter() - t1:.1f} s")
-    c_check = check_with_detector(lambda: InstabilityClassifier(cparams, DT), data, w)
-    t_check = check_with_detector(lambda: ThresholdDetector(tparams, DT), data, w)
-    for name, p, m, chk in (
-        ("ClassifierParams", cparams, cm, c_check),
-        ("ThresholdParams", tparams, tm, t_check),
-    ):
-        print(f"\n{name}(**{asdict(p)!r})")
-        print(_fmt("  grid     ", m) + ("" if m["feasible"] else "  [constraints NOT met]"))
+    found = {}
+    try:
+        for kind, space, make in (
+            ("classifier", CLASSIFIER_SPACE, classifier_objective),
+            ("threshold", THRESHOLD_SPACE, threshold_objective),
+        ):
+            settings = {**base, "space": {p.name: list(p.grid) for p in space}}
+            found[kind] = _study(args, kind, space, settings, make(data, w, ts, args.fa_target))
+    except ValueError as exc:
+        return fail(PROG, str(exc))
+    print(f"studies: {time.perf_counter() - t1:.1f} s")
+    # The paper's §3.3 restricts the classifier's shape; what the search would pick without
+    # that restriction is printed for information.
+    free = [t for t in found["classifier"][1] if t.user_attrs["info"]["feasible"]]
+    if free:
+        f = max(free, key=lambda t: (t.user_attrs["value"], *t.user_attrs["tiebreak"], -t.number))
+        print(
+            f"classifier, unrestricted best: {trial_params(f)} at forward bound "
+            f"{f.user_attrs['info']['scale']:.4f} rad: " + _fmt("", f.user_attrs["info"])
+        )
+    chosen = {}
+    for kind, to_params in (("classifier", classifier_params), ("threshold", threshold_params)):
+        best = found[kind][2]
+        if best is None:
+            print(f"{kind}: no admissible trial (constraints NOT met); nothing chosen")
+            continue
+        chosen[kind] = (to_params(trial_params(best), best.user_attrs["info"]["scale"]), best)
+    if args.best_out is not None and chosen:
+        blob = {
+            type(p).__name__: {"study": found[k][0].study_name, "trial": t.number, **asdict(p)}
+            for k, (p, t) in chosen.items()
+        }
+        args.best_out.write_text(json.dumps(blob, indent=2) + "\n", encoding="utf-8")
+        print(f"wrote {args.best_out}")
+    for kind, (p, best) in chosen.items():
+        make_detector = InstabilityClassifier if kind == "classifier" else ThresholdDetector
+        chk = check_with_detector(lambda p=p, d=make_detector: d(p, DT), data, w)
+        print(f"\n{type(p).__name__}(**{asdict(p)!r})")
+        print(_fmt("  study    ", best.user_attrs["info"]))
         print(_fmt("  detector ", chk))
         ok = chk["tpr"] >= TPR_TARGET and chk["lead"] >= LEAD_MEDIAN_MIN_S
         ok = ok and chk["fa"] < FA_PER_MIN_MAX

@@ -2,7 +2,9 @@
 
 Run: ``python -m pushbench.scripts.tune_reflex [--motion walk] [--episodes N]
 [--executor capture|lunge] [--trigger-scales 0.9 1.0] [--step-gains 0.15 0.25]
-[--capture-triggers 0.05 0.06 0.08 inf] [--level-gains 0.3 0.5 0.7] [--workers 2]``.
+[--capture-triggers 0.05 0.06 0.08 inf] [--level-gains 0.3 0.5 0.7] [--workers 2]
+[--sampler tpe|cmaes|random|grid] [--trials N] [--storage sqlite:///tune.db]
+[--backend process|ray]``.
 
 The detector is fixed (tuned for detection by ``tune_classifier``); what is searched here is
 how the reflex uses it: ``trigger_scale`` (step when the detector's score exceeds it, below
@@ -20,9 +22,16 @@ the capture-step controller, or the paper's one-shot lunge), the episodes of one
   step more than ``--max-lunges-per-min`` (default 0.2, the benchmark's false-alarm limit)
   when nothing pushes the robot; a candidate that does is rejected whatever its survival.
 
-The best admissible candidate wins. The evaluation suites are never run here. Prints one
-line per candidate (survival; undisturbed falls and lunges per minute; wall time), the best,
-and the script's run time.
+The search is an Optuna study (:mod:`pushbench.baselines.tuning_study`): the values given
+per parameter are the baseline grid (``--sampler grid`` runs exactly it); TPE (default),
+CMA-ES or random search sample the ranges they span, ``--trials`` of them (default: as many
+as the grid has points, the same budget of episodes). The study lives in ``--storage`` (an
+SQLAlchemy URL): a rerun resumes it, and several machines may run trials of it at once. Each
+trial's episodes run on ``--backend`` (a process pool or Ray tasks). The best admissible
+candidate wins. The evaluation suites are never run here. Prints the no-reflex reference (run
+once per study), one line per trial (survival; undisturbed falls and lunges per minute; wall
+time), the best as the parameter block to paste (``--best-out``: as JSON too), and the
+script's run time.
 """
 
 from __future__ import annotations
