@@ -40,23 +40,29 @@ def test_bench_lunge_rejects_bad_arguments(argv, message, capsys) -> None:
     assert message in capsys.readouterr().err
 
 
-def test_tune_reflex_scores_every_candidate_against_no_reflex(capsys) -> None:
-    """On one pushed and one undisturbed training episode: one line per candidate (the
-    no-reflex reference, the plain alarm + full capture point, the grid), then the best
-    admissible one; if this fails the tuning command behind ReflexParams' defaults cannot be
-    rerun."""
+def test_tune_reflex_scores_every_candidate_against_no_reflex(capsys, tmp_path) -> None:
+    """On one pushed and one undisturbed training episode: the no-reflex reference, one line
+    per grid trial, then the best admissible one; a rerun resumes the study from its file
+    and runs nothing again. If this fails the tuning command behind ReflexParams' defaults
+    cannot be rerun."""
     argv = ["--episodes", "1", "--trigger-scales", "0.6", "--step-gains", "0.25"]
-    argv += ["--capture-triggers", "0.06", "--level-gains", "0.5"]
-    assert tune_reflex.main([*argv, "--workers", "1"]) == 0
+    argv += ["--capture-triggers", "0.06", "inf", "--level-gains", "0.5", "--workers", "1"]
+    argv += ["--sampler", "grid", "--storage", f"sqlite:///{tmp_path / 'tune.db'}"]
+    assert tune_reflex.main(argv) == 0
     out = capsys.readouterr().out
     lines = [line.strip() for line in out.splitlines()]
     assert any(line.startswith("no-reflex: survival") for line in lines)
     grid = {"trigger_scale": 0.6, "step_gain": 0.25, "capture_trigger": 0.06, "level_gain": 0.5}
-    for params in (tune_reflex.PLAIN, grid):
-        assert any(line.startswith(f"paper-reflex {params}: survival") for line in lines)
-    assert all("lunges/min" in line for line in lines if line.startswith(("no-reflex", "paper")))
+    trials = [line for line in lines if line.startswith("trial ")]
+    assert len(trials) == 2
+    for params in (grid, grid | {"capture_trigger": float("inf")}):
+        assert any(f"paper-reflex {params}: survival" in line for line in trials)
+    assert all("lunges/min" in line for line in trials)
     best = next(line for line in lines if line.startswith("best: "))
     assert best == "best: none admissible" or "survival" in best
+    assert tune_reflex.main(argv) == 0
+    rerun = capsys.readouterr().out.splitlines()
+    assert not any(line.strip().startswith("trial ") for line in rerun)
 
 
 def test_tune_reflex_rejects_bad_arguments(capsys) -> None:
