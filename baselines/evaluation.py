@@ -14,7 +14,8 @@ Results are written to ``out/episodes.jsonl`` as each episode finishes (append, 
 fsync), so an interrupted run loses at most the episodes in flight; re-running with the same
 ``out`` resumes (episodes already there are skipped) and refuses a folder that holds another
 suite, policy, track or env configuration. Episodes are seeded and independent, so the
-records do not depend on the worker count or the order episodes finish in; the summary sorts
+records do not depend on the worker count, the backend they run on (a process pool or Ray
+tasks, :mod:`pushbench.baselines.backends`) or the order episodes finish in; the summary sorts
 them by suite index. Metric definitions live in :mod:`pushbench.envs.metrics` (and the
 README); the 95 % intervals and paired comparisons in :mod:`pushbench.baselines.confidence`.
 

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import asdict
 from typing import Any
 
 import numpy as np
@@ -107,9 +108,12 @@ def _indices(suite_name: str, motion: str, n: int | None) -> list[int]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import pushbench
+    from pushbench.baselines.reflex import ReflexParams
+    from pushbench.envs.motion_config import CaptureStepConfig
     from pushbench.envs.suites import load_suite
 
-    parser = ArgumentParser(prog="pushbench tune-reflex", description=__doc__)
+    parser = ArgumentParser(prog=PROG, description=__doc__)
     parser.add_argument("--motion", default="walk", choices=("stand", "walk", "kick"))
     parser.add_argument("--episodes", type=int, default=None, help="first N of each suite")
     parser.add_argument("--max-lunges-per-min", type=float, default=0.2)
@@ -171,6 +175,12 @@ def main(argv: list[str] | None = None) -> int:
         "max_lunges_per_min": args.max_lunges_per_min,
         "suites": [content_hash(load_suite(SUITE)), content_hash(load_suite(UNDISTURBED))],
         "space": {p.name: list(p.grid) for p in space},
+        # What is not searched comes from the defaults: new defaults make a new study.
+        "defaults": {
+            "ReflexParams": asdict(ReflexParams()),
+            "CaptureStepConfig": asdict(CaptureStepConfig()),
+            "pushbench": pushbench.__version__,
+        },
     }
     try:
         study = open_study(
