@@ -84,8 +84,8 @@ class ClassifierParams:
     Angles in rad, rates in rad/s, so with α_Φ = 1 the measure L and its deviation D are in
     rad and every bound is in rad. The bounds below were **tuned on the training split only**
     (``train-push-v0`` and ``train-undisturbed-v0``, open loop, no reaction) with
-    ``python -m pushbench.scripts.tune_classifier --workers 2`` (640 episodes, 41 min of
-    undisturbed motion; 6 min on 2 busy cores, 35 s from its cache): the largest detection
+    ``python -m pushbench.scripts.tune_classifier --sampler grid --workers 2`` (640 episodes,
+    41 min of undisturbed motion; 6 min on 2 busy cores, 35 s from its cache): the largest detection
     rate, then the longest median lead (fall − first alarm, ≥ 150 ms), with at most 0.1 false
     alarms per minute of undisturbed motion (half the benchmark's 0.2, as a margin), keeping
     the lateral bound above the sagittal ones. On that split: 100 % of the 388 falls detected,

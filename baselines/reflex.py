@@ -44,22 +44,23 @@ class ReflexParams:
     capture point is ``continue_offset`` m or more out (the step controller releases the
     recovery when requests stop).
 
-    The defaults were **tuned on the training split only** with ``pushbench tune-reflex
-    --episodes 120 --trigger-scales 0.9 --step-gains 0.15`` and ``--capture-triggers 0.06
-    0.08 --level-gains 0.3 0.5 0.7``, then ``--capture-triggers 0.1 0.12 inf --level-gains
-    0.3 0.5`` (the first 120 walking episodes of
-    ``train-push-v0`` and the 68 of ``train-undisturbed-v0``, capture-step executor):
-    survival 0.358 against 0.308 without a reflex, with no undisturbed fall and 0.18 steps
-    per minute of undisturbed walking (a candidate is admissible with no fall and at most
-    0.2). Capture-point triggers of 0.06 and 0.08 m survive as often but step 10 and 2.7
-    times a minute undisturbed (and made undisturbed walking fall); without the capture
-    trigger 0.350; the plain alarm with the full capture point 0.300. ``level_gain`` is the
-    env's ``CaptureStepConfig`` field searched alongside (0.5 best). Standing has no gait
-    sway in its capture point, so its trigger is its own: ``pushbench tune-reflex --motion
-    stand --episodes 80 --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.04 0.05
-    0.06 --level-gains 0.5`` (80 standing episodes of ``train-push-v0``, the 33 of
-    ``train-undisturbed-v0``): survival 0.375 without a reflex and with the plain alarm,
-    0.425 / 0.463 / 0.475 at 0.04 / 0.05 / 0.06 m, never a step or a fall undisturbed.
+    The defaults were **tuned on the training split only** with the grid of ``pushbench
+    tune-reflex --sampler grid --episodes 120 --trigger-scales 0.9 --step-gains 0.15`` and
+    ``--capture-triggers 0.06 0.08 --level-gains 0.3 0.5 0.7``, then ``--capture-triggers 0.1
+    0.12 inf --level-gains 0.3 0.5`` (the first 120 walking episodes of ``train-push-v0`` and
+    the 68 of ``train-undisturbed-v0``, capture-step executor): survival 0.358 against 0.308
+    without a reflex, with no undisturbed fall and 0.18 steps per minute of undisturbed walking
+    (a candidate is admissible with no fall and at most 0.2). Capture-point triggers of 0.06 and
+    0.08 m survive as often but step 10 and 2.7 times a minute undisturbed (and made undisturbed
+    walking fall); without the capture trigger 0.350; the plain alarm with the full capture
+    point (trigger scale 1, step gain 1, no capture trigger; the grid script of the time ran
+    it, the study does not) 0.300. ``level_gain`` is the env's ``CaptureStepConfig``
+    field searched alongside (0.5 best). Standing has no gait sway in its capture point, so its
+    trigger is its own: ``pushbench tune-reflex --sampler grid --motion stand --episodes 80
+    --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.04 0.05 0.06 --level-gains 0.5``
+    (80 standing episodes of ``train-push-v0``, the 33 of ``train-undisturbed-v0``): survival
+    0.375 without a reflex and with the plain alarm, 0.425 / 0.463 / 0.475 at 0.04 / 0.05 / 0.06
+    m, never a step or a fall undisturbed.
     """
 
     pendulum_height: float = 0.27  # m, CoM height of the pendulum model (at ``home``)
@@ -105,7 +106,7 @@ PAPER_LUNGE_PARAMS = ReflexParams(
 """The paper's literal one-shot lunge (``paper-lunge``, the env's ``step_executor="lunge"``):
 trigger 0.9 x the alarm and 0.15 x the capture point, no capture-point trigger: pushbench
 0.1's reference defaults, tuned on the training split for that executor before the filter
-was re-tuned (``pushbench tune-reflex --executor lunge`` reruns that search)."""
+was re-tuned (``pushbench tune-reflex --sampler grid --executor lunge`` reruns that search)."""
 
 
 DETECTORS = ("paper", "threshold")

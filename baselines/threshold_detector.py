@@ -24,7 +24,8 @@ class ThresholdParams:
     Tuned on the training split only, with the same data and the same rule as
     :class:`~pushbench.baselines.classifier.ClassifierParams` (≤ 0.1 false alarms per minute
     of undisturbed motion, median lead ≥ 150 ms, most falls detected) by
-    ``python -m pushbench.scripts.tune_classifier --workers 2``, so the comparison is fair.
+    ``python -m pushbench.scripts.tune_classifier --sampler grid --workers 2``, so the
+    comparison is fair.
     On that split: 100 % of the 388 falls detected, median lead 270 ms, 0.074 false
     alarms/min of undisturbed motion (1.5 alarms/min on pushed motion that did not fall).
     """
