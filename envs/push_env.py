@@ -413,7 +413,18 @@ class PushRecoveryEnv(gym.Env):
         return self._observation(sample), self._info(sample, diverged=False, rewards=None)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        action = self._check_action(action)
+        values = self._check_action(action)
+        self._begin_step(values)
+        diverged = self._physics_step()
+        obs, reward, terminated, info = self._end_step(values, diverged)
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, False, info
+
+    # The three parts of step(), apart so that the native vector env (envs/vector_env.py)
+    # runs the very same code per robot and batches only the physics between them.
+    def _begin_step(self, action: list[float]) -> None:
+        """Everything before the physics: step request, disturbances, engine, ctrl."""
         engine = self.sim.engine
         engine.attitude_estimate = self._attitude  # the onboard filter's, never ground truth
         if self._action_mode == "step" and action[0] > 0.0:
@@ -424,14 +435,23 @@ class PushRecoveryEnv(gym.Env):
         if self._action_mode == "joint_residual":
             ctrl = ctrl + np.asarray(action) * self._residual_scale
         self.data.ctrl[:] = self._action_delay.push(ctrl)
+
+    def _physics_step(self) -> bool:
+        """The control period's substeps; whether the physics diverged (thread-safe: MuJoCo
+        releases the GIL in ``mj_step`` and touches only this env's model and data)."""
         t_before = self.data.time
         try:
             mujoco.mj_step(self.model, self.data, nstep=self.sim.n_substeps)
             # On NaN/inf state or a bad acceleration MuJoCo warns and resets the data, so
             # time going backwards is the cheap test; the warning counters confirm it.
-            diverged = self.data.time <= t_before and _diverged(self.data)
+            return bool(self.data.time <= t_before and _diverged(self.data))
         except mujoco.FatalError:
-            diverged = True
+            return True
+
+    def _end_step(
+        self, action: list[float], diverged: bool
+    ) -> tuple[np.ndarray, float, bool, dict[str, Any]]:
+        """Everything after the physics: sensing, fall check, rewards, observation, info."""
         sample = self._sense(diverged)
         cause = None if diverged else self.sim.fall_cause()
         terminated = diverged or cause is not None
@@ -440,9 +460,7 @@ class PushRecoveryEnv(gym.Env):
         rewards = self._rewards(sample, action, fell=terminated)
         obs = self._observation(sample, diverged)
         info = self._info(sample, diverged=diverged, rewards=rewards)
-        if self.render_mode == "human":
-            self.render()
-        return obs, sum(rewards.values()), terminated, False, info
+        return obs, sum(rewards.values()), terminated, info
 
     def _check_action(self, action: Any) -> list[float]:
         """The action as Python floats, or a ValueError naming what is wrong with it."""

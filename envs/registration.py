@@ -5,6 +5,8 @@ from __future__ import annotations
 import gymnasium as gym
 
 ENTRY_POINT = "pushbench.envs.push_env:PushRecoveryEnv"
+# gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point"): N robots, one process.
+VECTOR_ENTRY_POINT = "pushbench.envs.vector_env:make_vector_env"
 # id -> (kwargs, max_episode_steps at the 10 ms control period)
 ENV_SPECS: dict[str, tuple[dict, int]] = {
     "pushbench/Stand-v0": ({"motion": "stand"}, 1000),
@@ -18,4 +20,10 @@ def register_envs() -> None:
     for env_id, (kwargs, steps) in ENV_SPECS.items():
         if env_id in gym.registry:
             continue
-        gym.register(id=env_id, entry_point=ENTRY_POINT, kwargs=kwargs, max_episode_steps=steps)
+        gym.register(
+            id=env_id,
+            entry_point=ENTRY_POINT,
+            vector_entry_point=VECTOR_ENTRY_POINT,
+            kwargs=kwargs,
+            max_episode_steps=steps,
+        )

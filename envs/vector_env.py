@@ -1,0 +1,345 @@
+"""The native vector env: N robots in one process, each bit-identical to its own single env.
+
+``gym.make_vec("pushbench/Walk-v0", num_envs=N, vectorization_mode="vector_entry_point",
+**env_kwargs)`` (and ``Stand-v0``, ``Kick-v0``) returns a :class:`PushVectorEnv`. Each
+sub-env is a :class:`~pushbench.envs.push_env.PushRecoveryEnv` built from the same kwargs
+and stepped through the very same code as ``gym.make(...)`` (``_begin_step``,
+``_physics_step``, ``_end_step``), so sub-env ``i`` reset with seed ``seed + i`` produces the
+observations, rewards, terminations, truncations and infos of ``gym.make(id).reset(seed=seed +
+i)`` stepped alone, bit for bit (a test checks it). What is batched:
+
+* the physics of all robots between the per-robot parts: ``mj_step`` per robot, with
+  ``num_threads > 1`` split into that many contiguous chunks run by a thread pool (MuJoCo
+  releases the GIL in ``mj_step``);
+* action checking, time limits, autoreset and the assembly of observations, rewards,
+  flags and infos as arrays.
+
+Why per-robot ``mj_step`` and not ``mujoco.rollout``: every part of a step after the physics
+reads the ``MjData`` the single env reads (kinematics and contacts at the start of the last
+substep, sensors, site velocities), and a push or ball launch writes the robot's
+``MjData``/``MjModel`` before it. ``rollout`` returns states and sensor values only, so each
+robot would need ``mj_setState`` and a final substep of its own on its ``MjData`` anyway;
+``pushbench bench-env`` measures both on bare physics.
+
+Autoreset follows Gymnasium's vector API (``gymnasium.vector.AutoresetMode``):
+``"next_step"`` (default; the step after a sub-env ends resets it, ignoring its action,
+reward 0, flags False, its info the reset's info), ``"same_step"`` (the ending step resets at
+once and returns the reset observation; ``info["final_obs"]`` / ``info["final_info"]`` hold
+the ending step's, masked by ``info["_final_obs"]``) and ``"disabled"`` (the caller resets
+with ``options={"reset_mask": mask}``). Reset seeds: ``None``, an int (sub-env ``i`` gets
+``seed + i``) or a list of N ints/None, as :class:`gymnasium.vector.SyncVectorEnv`.
+
+``info`` is a dict of arrays over the N sub-envs with a ``_key`` mask per key (all True: every
+sub-env reports every key): floats as float64, bools as bool, ints as int64, the IMU counts
+as int32 ``(N, 3)`` under ``info["imu_counts"]["acc" | "gyro"]``, and the values that may be
+None, strings or lists (``fall_time``, ``fall_cause``, ``motion``, ``disturbances``) as object
+arrays holding exactly the single env's values.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from pushbench.envs.push_env import PushRecoveryEnv
+from pushbench.envs.registration import ENV_SPECS
+
+MAX_THREADS = 256
+MAX_NUM_ENVS = 100_000
+# info keys whose values may be None, a string or a list: object arrays, values as they are.
+_OBJECT_KEYS = frozenset({"fall_time", "fall_cause", "motion", "disturbances"})
+
+
+class PushVectorEnv(VectorEnv):
+    """N pushbench robots stepped together; see the module docstring.
+
+    ``num_threads`` threads step the physics (1: the calling thread alone);
+    ``max_episode_steps`` truncates each sub-env's episode as ``gym.make``'s ``TimeLimit``
+    does (None: never). Every other keyword goes to each sub-env's ``PushRecoveryEnv``.
+    """
+
+    metadata: dict[str, Any] = {  # noqa: RUF012  (Gymnasium's convention: a class dict)
+        "render_modes": [],
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int,
+        *,
+        num_threads: int = 1,
+        max_episode_steps: int | None = None,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        **env_kwargs: Any,
+    ) -> None:
+        self.num_envs = _int_arg("num_envs", num_envs, 1, MAX_NUM_ENVS)
+        self.num_threads = _int_arg("num_threads", num_threads, 1, MAX_THREADS)
+        if max_episode_steps is not None:
+            max_episode_steps = _int_arg("max_episode_steps", max_episode_steps, 1, None)
+        self.max_episode_steps = max_episode_steps
+        try:
+            self.autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            allowed = [m.value for m in AutoresetMode]
+            raise ValueError(
+                f"autoreset_mode must be one of {allowed}, got {autoreset_mode!r}"
+            ) from None
+        if env_kwargs.get("render_mode") is not None:
+            raise ValueError(
+                f"render_mode={env_kwargs['render_mode']!r}: the native vector env does not "
+                "render; use gym.make_vec(..., vectorization_mode='sync') to render sub-envs"
+            )
+        env_kwargs.pop("render_mode", None)
+        self.envs = [PushRecoveryEnv(**env_kwargs) for _ in range(self.num_envs)]
+        first = self.envs[0]
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
+        self.render_mode = None
+        self.single_observation_space = first.observation_space
+        self.single_action_space = first.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_structure = first.observation_structure
+        n = self.num_envs
+        self._obs = np.zeros((n, *self.single_observation_space.shape), dtype=np.float32)
+        self._elapsed = np.zeros(n, dtype=np.int64)
+        self._needs_reset = np.zeros(n, dtype=bool)
+        self._infos: list[dict[str, Any]] = [{} for _ in range(n)]
+        self._chunks = _chunks(n, self.num_threads)
+        self._pool = (
+            ThreadPoolExecutor(max_workers=self.num_threads - 1, thread_name_prefix="pushbench")
+            if len(self._chunks) > 1
+            else None
+        )
+        self._reset_once = False
+
+    # ------------------------------------------------------------------ gym API
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        n = self.num_envs
+        seeds = _seeds(seed, n)
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        if mask is None:
+            mask = np.ones(n, dtype=bool)
+        elif not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_ and mask.shape == (n,)):
+            raise ValueError(
+                f"options['reset_mask'] must be a numpy bool array of shape ({n},), "
+                f"got {mask!r}"
+            )
+        elif not mask.any():
+            raise ValueError("options['reset_mask'] must hold at least one True")
+        elif not self._reset_once:
+            raise ValueError("options['reset_mask'] needs a full reset() first")
+        for i in np.flatnonzero(mask):
+            self._reset_one(int(i), seeds[i], options or None)
+        self._reset_once = True
+        return self._obs.copy(), _stack_infos([self._infos[i] for i in range(n)], mask)
+
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if not self._reset_once:
+            raise ValueError("step() before reset(): call reset() first")
+        values = self._check_actions(actions)
+        n = self.num_envs
+        rewards = np.zeros(n, dtype=np.float64)
+        terminated = np.zeros(n, dtype=bool)
+        truncated = np.zeros(n, dtype=bool)
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            resetting = self._needs_reset.copy()
+            for i in np.flatnonzero(resetting):
+                self._reset_one(int(i), None, None)
+        elif self._needs_reset.any():
+            bad = np.flatnonzero(self._needs_reset).tolist()
+            raise ValueError(
+                f"sub-envs {bad} ended and autoreset_mode is 'disabled': reset them with "
+                "reset(options={'reset_mask': mask}) before stepping"
+            )
+        else:
+            resetting = np.zeros(n, dtype=bool)
+        active = [i for i in range(n) if not resetting[i]]
+        envs = self.envs
+        for i in active:
+            envs[i]._begin_step(values[i])
+        diverged = self._physics(active)
+        for i, d in zip(active, diverged, strict=True):
+            obs, reward, term, info = envs[i]._end_step(values[i], d)
+            self._obs[i] = obs
+            rewards[i] = reward
+            terminated[i] = term
+            self._infos[i] = info
+        self._elapsed[active] += 1
+        if self.max_episode_steps is not None:
+            truncated[active] = self._elapsed[active] >= self.max_episode_steps
+        ended = terminated | truncated
+        everyone = np.ones(n, dtype=bool)
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and ended.any():
+            ending = np.flatnonzero(ended)
+            final_obs = np.full(n, None, dtype=object)
+            final_infos = []
+            for i in ending:
+                final_obs[i] = self._obs[i].copy()
+                final_infos.append(self._infos[i])
+                self._reset_one(int(i), None, None)
+            infos = _stack_infos(self._infos, everyone)  # the reset rows carry the reset info
+            infos["final_obs"], infos["_final_obs"] = final_obs, ended.copy()
+            infos["final_info"] = _stack_infos(final_infos, ended, rows=ending)
+            infos["_final_info"] = ended.copy()
+        else:
+            infos = _stack_infos(self._infos, everyone)
+            if self.autoreset_mode != AutoresetMode.SAME_STEP:
+                self._needs_reset = ended
+        return self._obs.copy(), rewards, terminated, truncated, infos
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+        for env in self.envs:
+            env.close()
+
+    # ------------------------------------------------------------------ internals
+    def _reset_one(self, i: int, seed: int | None, options: dict[str, Any] | None) -> None:
+        obs, info = self.envs[i].reset(seed=seed, options=options)
+        self._obs[i] = obs
+        self._infos[i] = info
+        self._elapsed[i] = 0
+        self._needs_reset[i] = False
+
+    def _check_actions(self, actions: Any) -> list[list[float]]:
+        """Rows as Python floats (what each single env's step would make of them)."""
+        shape = self.action_space.shape
+        try:
+            arr = np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"actions must be an array of shape {shape} of real numbers in [-1, 1], "
+                f"got {type(actions).__name__}"
+            ) from None
+        if arr.shape != shape:
+            raise ValueError(f"actions must have shape {shape}, got {arr.shape}")
+        finite = np.isfinite(arr)
+        if not finite.all():
+            row = int(np.argwhere(~finite)[0, 0])
+            raise ValueError(f"actions[{row}] must be finite, got {arr[row].tolist()!r}")
+        outside = np.abs(arr) > 1.0 + 1e-6
+        if outside.any():
+            row = int(np.argwhere(outside)[0, 0])
+            raise ValueError(
+                f"actions[{row}] must lie in [-1, 1] (the action space), got {arr[row].tolist()!r}"
+            )
+        return arr.tolist()
+
+    def _physics(self, active: list[int]) -> list[bool]:
+        """``mj_step`` for the ``active`` robots, chunked over the threads; divergence flags."""
+        envs = self.envs
+        if self._pool is None or len(active) < 2:
+            return [envs[i]._physics_step() for i in active]
+        chunks = _chunks(len(active), self.num_threads)
+
+        def run(lo: int, hi: int) -> list[bool]:
+            return [envs[i]._physics_step() for i in active[lo:hi]]
+
+        futures = [self._pool.submit(run, lo, hi) for lo, hi in chunks[1:]]
+        out = run(*chunks[0])  # the calling thread takes the first chunk
+        for f in futures:
+            out.extend(f.result())
+        return out
+
+
+def make_vector_env(num_envs: int, **kwargs: Any) -> PushVectorEnv:
+    """The ``vector_entry_point`` of every pushbench id (``gym.make_vec`` passes the id's
+    kwargs and ``max_episode_steps``)."""
+    return PushVectorEnv(num_envs, **kwargs)
+
+
+def max_episode_steps(env_id: str) -> int:
+    """The registered time limit of a pushbench id (what ``gym.make`` truncates at)."""
+    if env_id not in ENV_SPECS:
+        raise ValueError(f"env_id must be one of {sorted(ENV_SPECS)}, got {env_id!r}")
+    return ENV_SPECS[env_id][1]
+
+
+def _int_arg(name: str, value: Any, low: int, high: int | None) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise TypeError(f"{name} must be an int, got {value!r}")
+    if value < low or (high is not None and value > high):
+        span = f">= {low}" if high is None else f"in [{low}, {high}]"
+        raise ValueError(f"{name} must be {span}, got {value!r}")
+    return int(value)
+
+
+def _seeds(seed: Any, n: int) -> list[int | None]:
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+        return [int(seed) + i for i in range(n)]
+    if isinstance(seed, Sequence | np.ndarray) and not isinstance(seed, str):
+        seeds = list(seed)
+        if len(seeds) != n:
+            raise ValueError(f"seed as a list must hold num_envs={n} seeds, got {len(seeds)}")
+        return seeds
+    raise TypeError(f"seed must be None, an int or a list of {n} ints/None, got {seed!r}")
+
+
+def _chunks(n: int, k: int) -> list[tuple[int, int]]:
+    """``k`` contiguous, nearly equal (lo, hi) ranges over ``range(n)`` (fewer if n < k)."""
+    k = max(1, min(k, n))
+    bounds = [math.floor(j * n / k) for j in range(k + 1)]
+    return [(bounds[j], bounds[j + 1]) for j in range(k)]
+
+
+def _stack_infos(
+    infos: list[dict[str, Any]], mask: np.ndarray, rows: np.ndarray | None = None
+) -> dict[str, Any]:
+    """Per-sub-env info dicts as one dict of arrays of length ``len(mask)`` (see the module
+    docstring); ``infos[j]`` goes to row ``rows[j]`` (default: the True rows of ``mask``)."""
+    n = len(mask)
+    rows = np.flatnonzero(mask) if rows is None else rows
+    if len(infos) == n and rows.size < n:  # full list, only the masked rows count
+        infos = [infos[i] for i in rows]
+    out: dict[str, Any] = {}
+    if not infos:
+        return out
+    for key, first in infos[0].items():
+        values = [info[key] for info in infos]
+        if isinstance(first, dict):
+            arr: Any = {
+                sub: _column([v[sub] for v in values], n, rows, sub) for sub in first
+            }
+            for sub in first:
+                arr[f"_{sub}"] = mask.copy()
+        else:
+            arr = _column(values, n, rows, key)
+        out[key], out[f"_{key}"] = arr, mask.copy()
+    return out
+
+
+def _column(values: list[Any], n: int, rows: np.ndarray, key: str) -> np.ndarray:
+    first = values[0]
+    full = rows.size == n
+    if key in _OBJECT_KEYS or not isinstance(first, bool | int | float | np.ndarray):
+        col = np.full(n, None, dtype=object)
+        for r, v in zip(rows, values, strict=True):
+            col[r] = v
+        return col
+    if isinstance(first, np.ndarray):
+        col = np.zeros((n, *first.shape), dtype=first.dtype)
+    else:
+        dtype = bool if isinstance(first, bool) else (np.int64 if isinstance(first, int) else float)
+        col = np.zeros(n, dtype=dtype)
+    if full:
+        col[:] = values
+    else:
+        col[rows] = values
+    return col
