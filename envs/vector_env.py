@@ -133,8 +133,7 @@ class PushVectorEnv(VectorEnv):
             mask = np.ones(n, dtype=bool)
         elif not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_ and mask.shape == (n,)):
             raise ValueError(
-                f"options['reset_mask'] must be a numpy bool array of shape ({n},), "
-                f"got {mask!r}"
+                f"options['reset_mask'] must be a numpy bool array of shape ({n},), got {mask!r}"
             )
         elif not mask.any():
             raise ValueError("options['reset_mask'] must hold at least one True")
@@ -314,9 +313,7 @@ def _stack_infos(
     for key, first in infos[0].items():
         values = [info[key] for info in infos]
         if isinstance(first, dict):
-            arr: Any = {
-                sub: _column([v[sub] for v in values], n, rows, sub) for sub in first
-            }
+            arr: Any = {sub: _column([v[sub] for v in values], n, rows, sub) for sub in first}
             for sub in first:
                 arr[f"_{sub}"] = mask.copy()
         else:

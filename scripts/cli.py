@@ -89,7 +89,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "bench-env": (
         "pushbench.scripts.bench_env",
-        "env steps/s against bare mj_step on the same model (ratio)",
+        "env steps/s: single, Sync/Async and native vector envs against bare physics",
     ),
 }
 
