@@ -22,7 +22,7 @@ robot would need ``mj_setState`` and a final substep of its own on its ``MjData`
 ``pushbench bench-env`` measures both on bare physics.
 
 Autoreset follows Gymnasium's vector API (``gymnasium.vector.AutoresetMode``):
-``"next_step"`` (default; the step after a sub-env ends resets it, ignoring its action,
+``"next_step"`` (default, ``AutoresetMode.NEXT_STEP``; the step after a sub-env ends resets it, ignoring its action,
 reward 0, flags False, its info the reset's info), ``"same_step"`` (the ending step resets at
 once and returns the reset observation; ``info["final_obs"]`` / ``info["final_info"]`` hold
 the ending step's, masked by ``info["_final_obs"]``) and ``"disabled"`` (the caller resets
@@ -83,13 +83,7 @@ class PushVectorEnv(VectorEnv):
         if max_episode_steps is not None:
             max_episode_steps = _int_arg("max_episode_steps", max_episode_steps, 1, None)
         self.max_episode_steps = max_episode_steps
-        try:
-            self.autoreset_mode = AutoresetMode(autoreset_mode)
-        except ValueError:
-            allowed = [m.value for m in AutoresetMode]
-            raise ValueError(
-                f"autoreset_mode must be one of {allowed}, got {autoreset_mode!r}"
-            ) from None
+        self.autoreset_mode = _autoreset_mode(autoreset_mode)
         if env_kwargs.get("render_mode") is not None:
             raise ValueError(
                 f"render_mode={env_kwargs['render_mode']!r}: the native vector env does not "
@@ -267,6 +261,17 @@ def max_episode_steps(env_id: str) -> int:
     if env_id not in ENV_SPECS:
         raise ValueError(f"env_id must be one of {sorted(ENV_SPECS)}, got {env_id!r}")
     return ENV_SPECS[env_id][1]
+
+
+def _autoreset_mode(value: Any) -> AutoresetMode:
+    """An AutoresetMode, its value (``"NextStep"``) or its name (``"next_step"``, any case)."""
+    if isinstance(value, AutoresetMode):
+        return value
+    for mode in AutoresetMode:
+        if isinstance(value, str) and value.lower() in (mode.value.lower(), mode.name.lower()):
+            return mode
+    allowed = [m.name.lower() for m in AutoresetMode]
+    raise ValueError(f"autoreset_mode must be an AutoresetMode or one of {allowed}, got {value!r}")
 
 
 def _int_arg(name: str, value: Any, low: int, high: int | None) -> int:
