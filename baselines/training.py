@@ -9,7 +9,8 @@ algorithm's constructor, and an unknown one is an error naming it):
 |---|---|
 | ``policy`` | SB3 policy class name (``MlpPolicy``) |
 | ``n_timesteps`` | training budget when ``--timesteps`` is not given |
-| ``n_envs`` | parallel envs (``SubprocVecEnv`` when > 1, ``DummyVecEnv`` for 1) |
+| ``n_envs`` | parallel envs (``SubprocVecEnv`` when > 1, ``DummyVecEnv`` for 1; or all in |
+| | one process: ``train(vec_env="native")``, ``pushbench train --vec-env native``) |
 | ``normalize`` | ``false``, ``true`` or VecNormalize kwargs (``{norm_reward: false}``) |
 | ``env_kwargs`` | env kwargs (the command line's ``--env-kwargs`` override them) |
 | ``eval_freq`` / ``n_eval_episodes`` | EvalCallback period (total timesteps) and size |
@@ -318,13 +319,22 @@ def check_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> None:
     env.close()
 
 
+VEC_ENVS: tuple[str, ...] = ("subproc", "native")
+"""``subproc``: SB3's SubprocVecEnv of ``gym.make`` envs (DummyVecEnv for one);
+``native``: pushbench's native vector env in this process (same episodes, bit for bit)."""
+
+
 def _vec_env(
     env_id: str,
     env_kwargs: Mapping[str, Any],
     n_envs: int,
     seed: int,
     monitor_dir: Path | None,
+    kind: str = "subproc",
+    threads: int = 1,
 ) -> Any:
+    if kind == "native":
+        return _native_vec_env(env_id, env_kwargs, n_envs, seed, monitor_dir, threads)
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -337,6 +347,37 @@ def _vec_env(
         vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
         monitor_kwargs={"info_keywords": ("is_success",)},
     )
+
+
+def _native_vec_env(
+    env_id: str,
+    env_kwargs: Mapping[str, Any],
+    n_envs: int,
+    seed: int,
+    monitor_dir: Path | None,
+    threads: int,
+) -> Any:
+    """The N robots in this process behind SB3's VecEnv interface, monitored as one file
+    (``monitor/native.monitor.csv``), seeded ``seed + i`` as ``make_vec_env`` seeds."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from pushbench.baselines.sb3_vec_env import NativeSb3VecEnv
+
+    venv = gym.make_vec(
+        env_id,
+        num_envs=n_envs,
+        vectorization_mode="vector_entry_point",
+        num_threads=threads,
+        autoreset_mode="same_step",
+        **dict(env_kwargs),
+    )
+    env = NativeSb3VecEnv(venv)
+    env.seed(seed)
+    filename = None
+    if monitor_dir is not None:
+        monitor_dir.mkdir(parents=True, exist_ok=True)
+        filename = str(monitor_dir / "native")
+    return VecMonitor(env, filename=filename, info_keywords=("is_success",))
 
 
 # ----------------------------------------------------------------------------- algorithm
@@ -517,6 +558,8 @@ def equivalent_command(
     log_dir: str,
     eval_freq: int,
     hyper_overrides: Mapping[str, Any],
+    vec_env: str = "subproc",
+    vec_threads: int = 1,
 ) -> str:
     """The ``pushbench train`` line that repeats this run (recorded in config.yml)."""
     parts = ["pushbench", "train", "--algo", algo, "--env", env_id]
@@ -526,6 +569,8 @@ def equivalent_command(
         parts += ["--hyperparams", *(f"{k}={format_value(v)}" for k, v in hyper_overrides.items())]
     parts += ["--seed", str(seed), "--timesteps", str(timesteps), "--n-envs", str(n_envs)]
     parts += ["--log-dir", log_dir, "--eval-freq", str(eval_freq)]
+    if vec_env != "subproc":
+        parts += ["--vec-env", vec_env, "--vec-threads", str(vec_threads)]
     return shlex.join(parts)
 
 
@@ -555,14 +600,21 @@ def train(
     hyperparams: Mapping[str, Any] | None = None,
     hyperparams_path: str | os.PathLike[str] | None = None,
     verbose: int = 0,
+    vec_env: str = "subproc",
+    vec_threads: int = 1,
 ) -> TrainResult:
     """Train ``algo`` on ``env_id`` into a fresh run folder; see the module docstring.
 
     Arguments left ``None`` come from the hyperparameter file; ``hyperparams`` overrides
     single keys of it (tests use this for a tiny replay buffer). ``eval_freq=0`` turns the
-    EvalCallback off (then there is no ``best_model.zip``).
+    EvalCallback off (then there is no ``best_model.zip``). ``vec_env`` picks the training
+    envs' vectorization (:data:`VEC_ENVS`); ``vec_threads`` the physics threads of the native
+    one.
     """
     check_algo(algo)
+    if vec_env not in VEC_ENVS:
+        raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {vec_env!r}")
+    vec_threads = _positive_int("vec_threads", vec_threads, 1, 256)
     check_env_id(env_id)
     hyper = load_hyperparams(algo, env_id, hyperparams_path)
     overrides = dict(hyperparams or {})
@@ -613,7 +665,11 @@ def train(
         "seed": seed,
         "n_timesteps": timesteps,
         "n_envs": n_envs,
-        "vec_env": "SubprocVecEnv" if n_envs > 1 else "DummyVecEnv",
+        "vec_env": (
+            f"native ({vec_threads} physics threads)"
+            if vec_env == "native"
+            else ("SubprocVecEnv" if n_envs > 1 else "DummyVecEnv")
+        ),
         "normalize": hyper["normalize"],
         "hyperparams": _jsonable(
             {k: v for k, v in hyper.items() if k not in ("env_kwargs",)}, "hyperparams"
@@ -643,13 +699,17 @@ def train(
             os.fspath(log_dir),
             eval_freq,
             overrides,
+            vec_env,
+            vec_threads,
         ),
         "versions": versions(),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
     _write_config(run_dir / CONFIG_FILE, config)
 
-    env = _vec_env(env_id, kwargs, n_envs, train_seed, run_dir / MONITOR_DIR)
+    env = _vec_env(
+        env_id, kwargs, n_envs, train_seed, run_dir / MONITOR_DIR, vec_env, vec_threads
+    )
     eval_env = None
     try:
         if norm is not None:

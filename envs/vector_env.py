@@ -103,7 +103,9 @@ class PushVectorEnv(VectorEnv):
         self._obs = np.zeros((n, *self.single_observation_space.shape), dtype=np.float32)
         self._elapsed = np.zeros(n, dtype=np.int64)
         self._needs_reset = np.zeros(n, dtype=bool)
-        self._infos: list[dict[str, Any]] = [{} for _ in range(n)]
+        # Each sub-env's own info dict: after the last step (before a same-step reset) and now.
+        self.step_infos: list[dict[str, Any]] = [{} for _ in range(n)]
+        self.sub_infos: list[dict[str, Any]] = [{} for _ in range(n)]
         self._chunks = _chunks(n, self.num_threads)
         self._pool = (
             ThreadPoolExecutor(max_workers=self.num_threads - 1, thread_name_prefix="pushbench")
@@ -136,7 +138,7 @@ class PushVectorEnv(VectorEnv):
         for i in np.flatnonzero(mask):
             self._reset_one(int(i), seeds[i], options or None)
         self._reset_once = True
-        return self._obs.copy(), _stack_infos([self._infos[i] for i in range(n)], mask)
+        return self._obs.copy(), _stack_infos([self.sub_infos[i] for i in range(n)], mask)
 
     def step(
         self, actions: Any
@@ -170,11 +172,12 @@ class PushVectorEnv(VectorEnv):
             self._obs[i] = obs
             rewards[i] = reward
             terminated[i] = term
-            self._infos[i] = info
+            self.sub_infos[i] = info
         self._elapsed[active] += 1
         if self.max_episode_steps is not None:
             truncated[active] = self._elapsed[active] >= self.max_episode_steps
         ended = terminated | truncated
+        self.step_infos = list(self.sub_infos)
         everyone = np.ones(n, dtype=bool)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and ended.any():
             ending = np.flatnonzero(ended)
@@ -182,14 +185,14 @@ class PushVectorEnv(VectorEnv):
             final_infos = []
             for i in ending:
                 final_obs[i] = self._obs[i].copy()
-                final_infos.append(self._infos[i])
+                final_infos.append(self.sub_infos[i])
                 self._reset_one(int(i), None, None)
-            infos = _stack_infos(self._infos, everyone)  # the reset rows carry the reset info
+            infos = _stack_infos(self.sub_infos, everyone)  # the reset rows carry the reset info
             infos["final_obs"], infos["_final_obs"] = final_obs, ended.copy()
             infos["final_info"] = _stack_infos(final_infos, ended, rows=ending)
             infos["_final_info"] = ended.copy()
         else:
-            infos = _stack_infos(self._infos, everyone)
+            infos = _stack_infos(self.sub_infos, everyone)
             if self.autoreset_mode != AutoresetMode.SAME_STEP:
                 self._needs_reset = ended
         return self._obs.copy(), rewards, terminated, truncated, infos
@@ -205,7 +208,7 @@ class PushVectorEnv(VectorEnv):
     def _reset_one(self, i: int, seed: int | None, options: dict[str, Any] | None) -> None:
         obs, info = self.envs[i].reset(seed=seed, options=options)
         self._obs[i] = obs
-        self._infos[i] = info
+        self.sub_infos[i] = info
         self._elapsed[i] = 0
         self._needs_reset[i] = False
 

@@ -49,6 +49,16 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation")
     p.add_argument("--save-freq", type=int, default=None, help="checkpoint every N timesteps")
+    p.add_argument(
+        "--vec-env",
+        default="subproc",
+        choices=("subproc", "native"),
+        help="training envs: SB3's SubprocVecEnv of gym.make envs (default) or pushbench's "
+        "native vector env, all robots in this process (same episodes)",
+    )
+    p.add_argument(
+        "--vec-threads", type=int, default=1, help="physics threads of --vec-env native (1)"
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
     return p
@@ -76,6 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         ("--eval-freq", args.eval_freq, 0),
         ("--eval-episodes", args.eval_episodes, 1),
         ("--save-freq", args.save_freq, 0),
+        ("--vec-threads", args.vec_threads, 1),
     ):
         if value is not None and value < low:
             return fail(f"{flag} must be >= {low}, got {value}")
@@ -104,6 +115,8 @@ def main(argv: list[str] | None = None) -> int:
             progress=not args.no_progress,
             hyperparams=hyper,
             verbose=args.verbose,
+            vec_env=args.vec_env,
+            vec_threads=args.vec_threads,
         )
     except ValueError as exc:
         return fail(str(exc))

@@ -1,0 +1,98 @@
+"""Stable-Baselines3's ``VecEnv`` interface over pushbench's native vector env.
+
+``NativeSb3VecEnv(PushVectorEnv(...))`` steps N robots in one process and hands SB3 what
+its ``DummyVecEnv`` of ``gym.make`` envs would: per-env info dicts (the sub-env's own info
+plus ``TimeLimit.truncated``, and at an episode's end ``terminal_observation`` and
+``is_success`` = survived, as :class:`~pushbench.baselines.training.SurvivalInfo` adds), the
+reset observation in place of the last one, and seeds ``seed + i`` at the next reset after
+:meth:`seed`. Episode statistics come from SB3's ``VecMonitor`` around it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+from pushbench.envs.vector_env import PushVectorEnv
+
+
+class NativeSb3VecEnv(VecEnv):
+    """SB3 ``VecEnv`` over a :class:`PushVectorEnv` built with ``autoreset_mode="same_step"``."""
+
+    def __init__(self, venv: PushVectorEnv) -> None:
+        if not isinstance(venv, PushVectorEnv):
+            raise TypeError(f"venv must be a PushVectorEnv, got {type(venv).__name__}")
+        if venv.autoreset_mode != AutoresetMode.SAME_STEP:
+            raise ValueError(
+                f"venv must be built with autoreset_mode='same_step' (SB3 resets on the "
+                f"ending step), got {venv.autoreset_mode.name.lower()}"
+            )
+        self.venv = venv
+        super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+        self._actions: np.ndarray | None = None
+
+    def reset(self) -> np.ndarray:
+        seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
+        obs, _ = self.venv.reset(seed=seeds)
+        self.reset_infos = [dict(info) for info in self.venv.sub_infos]
+        self._reset_seeds()
+        self._reset_options()
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        if self._actions is None:
+            raise ValueError("step_wait() without step_async(actions)")
+        obs, rewards, terminated, truncated, vinfo = self.venv.step(self._actions)
+        self._actions = None
+        dones = terminated | truncated
+        infos = [dict(info) for info in self.venv.step_infos]
+        for i, info in enumerate(infos):
+            info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+            if dones[i]:
+                info["terminal_observation"] = vinfo["final_obs"][i]
+                info["is_success"] = not (info.get("fallen") or info.get("physics_diverged"))
+        for i in np.flatnonzero(dones):
+            self.reset_infos[i] = dict(self.venv.sub_infos[i])
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def _targets(self, indices: None | int | Iterable[int]) -> list[Any]:
+        return [self.venv.envs[i] for i in self._get_indices(indices)]
+
+    def get_attr(self, attr_name: str, indices: None | int | Iterable[int] = None) -> list[Any]:
+        return [getattr(env, attr_name) for env in self._targets(indices)]
+
+    def set_attr(
+        self, attr_name: str, value: Any, indices: None | int | Iterable[int] = None
+    ) -> None:
+        for env in self._targets(indices):
+            setattr(env, attr_name, value)
+
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: None | int | Iterable[int] = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
+        return [
+            getattr(env, method_name)(*method_args, **method_kwargs)
+            for env in self._targets(indices)
+        ]
+
+    def env_is_wrapped(
+        self, wrapper_class: type, indices: None | int | Iterable[int] = None
+    ) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        raise NotImplementedError("the native vector env does not render")

@@ -1,0 +1,96 @@
+"""SB3's VecEnv over the native vector env against SB3's own DummyVecEnv of gym.make envs.
+
+If these fail, ``pushbench train --vec-env native`` trains on other episodes than the
+default SubprocVecEnv run with the same seed (the paired comparison of the two is void).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
+from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
+
+from pushbench.baselines import training  # noqa: E402
+from pushbench.baselines.sb3_vec_env import NativeSb3VecEnv  # noqa: E402
+from pushbench.envs.disturbance_events import RandomPushes  # noqa: E402
+from pushbench.envs.vector_env import PushVectorEnv  # noqa: E402
+
+ENV = "pushbench/Walk-v0"
+HARSH = RandomPushes(interval=(0.4, 0.9), first_after=0.2, force=(20.0, 70.0))
+
+
+def test_adapter_steps_like_dummy_vec_env_of_single_envs() -> None:
+    n, kwargs = 3, {"disturbances": HARSH, "max_episode_steps": 90}
+    native = NativeSb3VecEnv(
+        gym.make_vec(ENV, num_envs=n, vectorization_mode="vector_entry_point",
+                     autoreset_mode="same_step", **kwargs)
+    )  # fmt: skip
+    dummy = make_vec_env(
+        lambda **kw: training.SurvivalInfo(gym.make(ENV, **kw)),
+        n_envs=n, env_kwargs=kwargs, vec_env_cls=DummyVecEnv,
+    )  # fmt: skip
+    for v in (native, dummy):
+        v.seed(40)
+    a, b = native.reset(), dummy.reset()
+    assert np.array_equal(a, b)
+    rng = np.random.default_rng(2)
+    ends = {"fall": 0, "time": 0}
+    for t in range(250):
+        act = rng.uniform(-1, 1, (n, 3)).astype(np.float32)
+        native.step_async(act)
+        dummy.step_async(act)
+        oa, ra, da, ia = native.step_wait()
+        ob, rb, db, ib = dummy.step_wait()
+        assert np.array_equal(oa, ob) and np.array_equal(ra, rb), t
+        assert ra.dtype == rb.dtype and np.array_equal(da, db), t
+        for x, y in zip(ia, ib, strict=True):
+            assert x["TimeLimit.truncated"] == y["TimeLimit.truncated"], t
+            assert x["time"] == y["time"] and x["fallen"] == y["fallen"], t
+            if "terminal_observation" in y:
+                assert np.array_equal(x["terminal_observation"], y["terminal_observation"])
+                assert x["is_success"] == y["is_success"]
+                ends["time" if y["is_success"] else "fall"] += 1
+    assert ends["fall"] > 0 and ends["time"] > 0, ends
+    native.close()
+    dummy.close()
+
+
+def test_adapter_refuses_next_step_autoreset() -> None:
+    with pytest.raises(ValueError, match="same_step"):
+        NativeSb3VecEnv(PushVectorEnv(1))
+    with pytest.raises(TypeError, match="PushVectorEnv"):
+        NativeSb3VecEnv(gym.make(ENV))
+
+
+def test_native_training_equals_subproc_training(tmp_path: Path) -> None:
+    """Same seed, same hyperparameters: the PPO weights after 256 steps are identical."""
+    params = []
+    for kind in ("subproc", "native"):
+        res = training.train(
+            "ppo", ENV, seed=4, timesteps=256, n_envs=2, log_dir=tmp_path / kind,
+            eval_freq=0, save_freq=0, progress=False, vec_env=kind, vec_threads=2,
+            hyperparams={"n_steps": 64, "batch_size": 64, "n_epochs": 1},
+        )  # fmt: skip
+        from stable_baselines3 import PPO
+
+        model = PPO.load(res.model_path, device="cpu")
+        params.append({k: v.numpy() for k, v in model.policy.state_dict().items()})
+        if kind == "native":
+            assert res.config["vec_env"] == "native (2 physics threads)"
+            assert "--vec-env native --vec-threads 2" in res.config["command"]
+            assert (res.run_dir / "monitor" / "native.monitor.csv").is_file()
+    assert params[0].keys() == params[1].keys()
+    for key in params[0]:
+        assert np.array_equal(params[0][key], params[1][key]), key
+
+
+def test_bad_vec_env_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="vec_env"):
+        training.train("ppo", ENV, timesteps=8, log_dir=tmp_path, vec_env="ray")
