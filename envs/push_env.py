@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from collections import OrderedDict
 from collections.abc import Sequence
@@ -598,13 +599,28 @@ class PushRecoveryEnv(gym.Env):
 
 
 def build_env_model(robot: RobotSpec) -> mujoco.MjModel:
-    """The robot's scene plus the collision ball and the fall-check contact sensors."""
-    spec = mujoco.MjSpec.from_file(str(robot.scene_xml))
-    add_projectile(spec)
-    add_ground_contact_sensors(spec, robot)
-    model = spec.compile()
-    robot.validate_against(model)
-    return model
+    """The robot's scene plus the collision ball and the fall-check contact sensors.
+
+    Compiled once per robot spec and process, then copied (``mj_copyModel``: the same
+    arrays, so the same physics bit for bit): compiling costs ~150 ms, a copy well under 1
+    ms, which is what lets a vector env build hundreds of robots. Each env gets its own copy
+    because disturbances and domain randomization write into their model.
+    """
+    # The spec is a frozen dataclass of plain values (not hashable: it holds dicts), so its
+    # repr names it completely.
+    key = repr(robot)
+    template = _MODEL_TEMPLATES.get(key)
+    if template is None:
+        spec = mujoco.MjSpec.from_file(str(robot.scene_xml))
+        add_projectile(spec)
+        add_ground_contact_sensors(spec, robot)
+        template = spec.compile()
+        robot.validate_against(template)
+        _MODEL_TEMPLATES[key] = template
+    return copy.copy(template)
+
+
+_MODEL_TEMPLATES: dict[str, mujoco.MjModel] = {}
 
 
 _DISTURBANCES_ALLOWED = "'random', 'none', a RandomPushes or a list of events / event dicts"

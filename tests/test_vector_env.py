@@ -266,3 +266,33 @@ def test_bad_actions_and_order_are_refused() -> None:
     with pytest.raises(ValueError, match="seed"):
         venv.reset(seed=[1, 2, 3])
     venv.close()
+
+
+def test_copied_model_steps_like_a_freshly_compiled_one() -> None:
+    """build_env_model compiles once and hands out copies; a copy that lost or changed an
+    array would step differently from a model compiled from the MJCF now."""
+    import mujoco
+
+    from pushbench.envs.disturbances import add_projectile
+    from pushbench.envs.falls import add_ground_contact_sensors
+    from pushbench.envs.push_env import build_env_model
+    from pushbench.envs.robots.kidsize import SPEC
+
+    spec = mujoco.MjSpec.from_file(str(SPEC.scene_xml))
+    add_projectile(spec)
+    add_ground_contact_sensors(spec, SPEC)
+    fresh = spec.compile()
+    copied = build_env_model(SPEC)
+    build_env_model(SPEC)  # a second copy: the first must not share arrays with it
+    assert copied.nq == fresh.nq and copied.nsensordata == fresh.nsensordata
+    rng = np.random.default_rng(0)
+    datas = [mujoco.MjData(m) for m in (fresh, copied)]
+    for m, d in zip((fresh, copied), datas, strict=True):
+        mujoco.mj_resetDataKeyframe(m, d, m.key(SPEC.home_key).id)
+    for _ in range(200):
+        u = rng.uniform(-0.3, 0.3, fresh.nu)
+        for m, d in zip((fresh, copied), datas, strict=True):
+            d.ctrl[:] = u
+            mujoco.mj_step(m, d, nstep=5)
+    assert np.array_equal(datas[0].qpos, datas[1].qpos)
+    assert np.array_equal(datas[0].sensordata, datas[1].sensordata)
