@@ -65,14 +65,14 @@ class NativeSb3VecEnv(VecEnv):
     def close(self) -> None:
         self.venv.close()
 
-    def _targets(self, indices: None | int | Iterable[int]) -> list[Any]:
+    def _targets(self, indices: int | Iterable[int] | None) -> list[Any]:
         return [self.venv.envs[i] for i in self._get_indices(indices)]
 
-    def get_attr(self, attr_name: str, indices: None | int | Iterable[int] = None) -> list[Any]:
+    def get_attr(self, attr_name: str, indices: int | Iterable[int] | None = None) -> list[Any]:
         return [getattr(env, attr_name) for env in self._targets(indices)]
 
     def set_attr(
-        self, attr_name: str, value: Any, indices: None | int | Iterable[int] = None
+        self, attr_name: str, value: Any, indices: int | Iterable[int] | None = None
     ) -> None:
         for env in self._targets(indices):
             setattr(env, attr_name, value)
@@ -81,7 +81,7 @@ class NativeSb3VecEnv(VecEnv):
         self,
         method_name: str,
         *method_args: Any,
-        indices: None | int | Iterable[int] = None,
+        indices: int | Iterable[int] | None = None,
         **method_kwargs: Any,
     ) -> list[Any]:
         return [
@@ -90,7 +90,7 @@ class NativeSb3VecEnv(VecEnv):
         ]
 
     def env_is_wrapped(
-        self, wrapper_class: type, indices: None | int | Iterable[int] = None
+        self, wrapper_class: type, indices: int | Iterable[int] | None = None
     ) -> list[bool]:
         return [False for _ in self._get_indices(indices)]
 

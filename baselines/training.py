@@ -707,9 +707,7 @@ def train(
     }
     _write_config(run_dir / CONFIG_FILE, config)
 
-    env = _vec_env(
-        env_id, kwargs, n_envs, train_seed, run_dir / MONITOR_DIR, vec_env, vec_threads
-    )
+    env = _vec_env(env_id, kwargs, n_envs, train_seed, run_dir / MONITOR_DIR, vec_env, vec_threads)
     eval_env = None
     try:
         if norm is not None:

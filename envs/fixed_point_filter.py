@@ -517,6 +517,50 @@ class FixedPointKalmanFilter:
         self._phi_py, self._omega_py = self._phi[0].tolist(), self._omega[0].tolist()
         return self.output()
 
+    def reset_rows(self, rows: ArrayLike, state: FixedPointState | None = None) -> None:
+        """Restart the batch rows ``rows`` only, from zero angle and rate or from ``state``
+        (a :attr:`raw_state`, e.g. of a one-robot filter): a vector env restarts one robot's
+        filter while the others run on."""
+        idx = self._rows(rows)
+        self._phi = self._phi.copy()
+        self._omega = self._omega.copy()
+        if state is None:
+            self._phi[idx] = 0
+            self._omega[idx] = 0
+        else:
+            self._phi[idx] = np.asarray(state.angle, dtype=np.int32)
+            self._omega[idx] = np.asarray(state.rate, dtype=np.int32)
+        self._phi_py, self._omega_py = self._phi[0].tolist(), self._omega[0].tolist()
+
+    def update_rows(
+        self, rows: ArrayLike, acc_counts: ArrayLike, gyro_counts: ArrayLike
+    ) -> FilterOutput:
+        """:meth:`update` of the batch rows ``rows`` only, from (len(rows), 3) counts; the
+        other rows keep their state. Returns the estimate of those rows. Same arithmetic as
+        :meth:`update` (the rows are independent), so the same numbers bit for bit."""
+        if self._checked:
+            raise ValueError("update_rows needs checked=False")
+        idx = self._rows(rows)
+        tilt, rate = tilt_and_rate_counts(self._cal, acc_counts, gyro_counts, idx.size)
+        phi_all, omega_all = self._phi.copy(), self._omega.copy()
+        self._phi, self._omega = phi_all[idx], omega_all[idx]
+        try:
+            phi, omega = self._step(tilt, rate, np.int32, None)
+        finally:
+            self._phi, self._omega = phi_all, omega_all
+        phi_all[idx] = phi
+        omega_all[idx] = omega
+        self._phi_py, self._omega_py = phi_all[0].tolist(), omega_all[0].tolist()
+        return FilterOutput(phi_all[idx] / self._S, omega_all[idx] / self._S)
+
+    def _rows(self, rows: ArrayLike) -> NDArray[np.intp]:
+        idx = np.asarray(rows, dtype=np.intp).reshape(-1)
+        if idx.size and (idx.min() < 0 or idx.max() >= self._n or np.unique(idx).size < idx.size):
+            raise ValueError(
+                f"rows must be distinct indices in [0, {self._n}), got {idx.tolist()!r}"
+            )
+        return idx
+
     def update_one(
         self, acc_counts: Sequence[int], gyro_counts: Sequence[int]
     ) -> tuple[tuple[float, float], tuple[float, float]]:

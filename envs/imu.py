@@ -660,6 +660,16 @@ class MujocoImuReader:
         R = data.site_xmat[self.site_id].reshape(3, 3).copy()
         return self._vel6[3:].copy(), R
 
+    @property
+    def window_start(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """(site velocity, orientation) opening the current averaging window, or None."""
+        return self._window_start
+
+    @property
+    def gyro_adr(self) -> int:
+        """Address of the gyro's three values in ``data.sensordata``."""
+        return self._gyro_adr
+
     def start_period(self, data: mujoco.MjData) -> None:
         """Open the first averaging window of :meth:`read_period_mean` (call after reset)."""
         self._window_start = self._site_state(data)

@@ -450,10 +450,12 @@ class PushRecoveryEnv(gym.Env):
             return True
 
     def _end_step(
-        self, action: list[float], diverged: bool
+        self, action: list[float], diverged: bool, sample: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, float, bool, dict[str, Any]]:
-        """Everything after the physics: sensing, fall check, rewards, observation, info."""
-        sample = self._sense(diverged)
+        """Everything after the physics: sensing (unless ``sample`` holds it already), fall
+        check, rewards, observation, info."""
+        if sample is None:
+            sample = self._sense(diverged)
         cause = None if diverged else self.sim.fall_cause()
         terminated = diverged or cause is not None
         if cause is not None and not self._fallen:
@@ -522,12 +524,10 @@ class PushRecoveryEnv(gym.Env):
     def _sense(self, diverged: bool = False) -> dict[str, Any]:
         """IMU sample (counts), the filter's estimate and MuJoCo's ground truth, this step."""
         if diverged:  # NaN physics: the step reports it; feed the sensor a resting reading
-            acc_si, gyro_si = np.array([0.0, 0.0, 9.81]), np.zeros(3)
+            acc_si, gyro_si = _RESTING_ACC.copy(), np.zeros(3)
         else:
             acc_si, gyro_si = self._read_imu()
-        sample = self._imu.sample(acc_si, gyro_si)
-        if self._sensor_delay is not None:
-            sample = self._sensor_delay.push(sample) or sample
+        sample = self._digitise(acc_si, gyro_si)
         if self._imu_filter == "fixed_point":
             angle, rate = self._filter.update_one(
                 sample.acc_counts.tolist(), sample.gyro_counts.tolist()
@@ -535,6 +535,20 @@ class PushRecoveryEnv(gym.Env):
         else:
             est = self._filter.update(sample.acc_counts[None, :], sample.gyro_counts[None, :])
             angle, rate = est.angle[0].tolist(), est.rate[0].tolist()
+        return self._sensed(sample, angle, rate, gyro_si)
+
+    # _sense in parts: the vector env reads the IMUs and runs the filter for all robots at
+    # once and calls these two per robot around it.
+    def _digitise(self, acc_si: np.ndarray, gyro_si: np.ndarray) -> Any:
+        """The board's sample of this reading (after the sensor latency, if any)."""
+        sample = self._imu.sample(acc_si, gyro_si)
+        if self._sensor_delay is not None:
+            sample = self._sensor_delay.push(sample) or sample
+        return sample
+
+    def _sensed(
+        self, sample: Any, angle: Sequence[float], rate: Sequence[float], gyro_si: np.ndarray
+    ) -> dict[str, Any]:
         self._attitude = (angle[0], angle[1])
         truth = attitude_from_site(self.data.site_xmat[self._imu_site], gyro_si)
         return {"imu": sample, "angle": angle, "rate": rate, "truth": truth}
@@ -657,6 +671,7 @@ def _parse_disturbances(value: Any) -> RandomPushes | list[Any]:
     return events
 
 
+_RESTING_ACC = np.array([0.0, 0.0, 9.81])  # what a diverged step feeds the sensor
 _DIVERGENCE_WARNINGS = [
     int(mujoco.mjtWarning.mjWARN_BADQACC),
     int(mujoco.mjtWarning.mjWARN_BADQPOS),

@@ -11,6 +11,10 @@ i)`` stepped alone, bit for bit (a test checks it). What is batched:
 * the physics of all robots between the per-robot parts: ``mj_step`` per robot, with
   ``num_threads > 1`` split into that many contiguous chunks run by a thread pool (MuJoCo
   releases the GIL in ``mj_step``);
+* with the default IMU chain (``imu_filter="fixed_point"``, period-mean accelerometer), the
+  accelerometer's period mean and the fixed-point filter, as arrays over the robots
+  (``FixedPointKalmanFilter.update_rows``); each robot's IMU board (its own noise stream,
+  faults and latency), motion engine, disturbances, fall check and rewards run per robot;
 * action checking, time limits, autoreset and the assembly of observations, rewards,
   flags and infos as arrays.
 
@@ -22,12 +26,13 @@ robot would need ``mj_setState`` and a final substep of its own on its ``MjData`
 ``pushbench bench-env`` measures both on bare physics.
 
 Autoreset follows Gymnasium's vector API (``gymnasium.vector.AutoresetMode``):
-``"next_step"`` (default, ``AutoresetMode.NEXT_STEP``; the step after a sub-env ends resets it, ignoring its action,
-reward 0, flags False, its info the reset's info), ``"same_step"`` (the ending step resets at
-once and returns the reset observation; ``info["final_obs"]`` / ``info["final_info"]`` hold
-the ending step's, masked by ``info["_final_obs"]``) and ``"disabled"`` (the caller resets
-with ``options={"reset_mask": mask}``). Reset seeds: ``None``, an int (sub-env ``i`` gets
-``seed + i``) or a list of N ints/None, as :class:`gymnasium.vector.SyncVectorEnv`.
+``"next_step"`` (default, ``AutoresetMode.NEXT_STEP``; the step after a sub-env ends resets
+it, ignoring its action, reward 0, flags False, its info the reset's info), ``"same_step"``
+(the ending step resets at once and returns the reset observation; ``info["final_obs"]`` and
+``info["final_info"]`` hold the ending step's, masked by ``info["_final_obs"]``) and
+``"disabled"`` (the caller resets with ``options={"reset_mask": mask}``). Reset seeds:
+``None``, an int (sub-env ``i`` gets ``seed + i``) or a list of N ints/None, as
+:class:`gymnasium.vector.SyncVectorEnv`.
 
 ``info`` is a dict of arrays over the N sub-envs with a ``_key`` mask per key (all True: every
 sub-env reports every key): floats as float64, bools as bool, ints as int64, the IMU counts
@@ -43,11 +48,13 @@ from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
+import mujoco
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from pushbench.envs.push_env import PushRecoveryEnv
+from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
+from pushbench.envs.push_env import _RESTING_ACC, PushRecoveryEnv
 from pushbench.envs.registration import ENV_SPECS
 
 MAX_THREADS = 256
@@ -113,6 +120,19 @@ class PushVectorEnv(VectorEnv):
             else None
         )
         self._reset_once = False
+        # Batched sensing (the default IMU chain): the accelerometer's period mean and the
+        # fixed-point filter for all robots at once; other chains run per robot.
+        self._batched = first._imu_filter == "fixed_point" and first._imu_params.acc_period_mean
+        if self._batched:
+            self._kf = FixedPointKalmanFilter(
+                n, calibration=first._calibration, dt=first.control_dt
+            )
+            reader = first._imu_reader
+            self._site, self._gyro_adr = reader.site_id, reader.gyro_adr
+            self._period = first.sim.control_dt
+            self._gravity = np.array(first.model.opt.gravity, dtype=np.float64)
+            self._v0 = np.zeros((n, 3))
+            self._R0 = np.zeros((n, 3, 3))
 
     # ------------------------------------------------------------------ gym API
     def reset(
@@ -167,8 +187,9 @@ class PushVectorEnv(VectorEnv):
         for i in active:
             envs[i]._begin_step(values[i])
         diverged = self._physics(active)
-        for i, d in zip(active, diverged, strict=True):
-            obs, reward, term, info = envs[i]._end_step(values[i], d)
+        sensed = self._sense(active, diverged) if self._batched else [None] * len(active)
+        for i, d, sample in zip(active, diverged, sensed, strict=True):
+            obs, reward, term, info = envs[i]._end_step(values[i], d, sample)
             self._obs[i] = obs
             rewards[i] = reward
             terminated[i] = term
@@ -211,6 +232,11 @@ class PushVectorEnv(VectorEnv):
         self.sub_infos[i] = info
         self._elapsed[i] = 0
         self._needs_reset[i] = False
+        if self._batched:  # take over the robot's filter state and averaging window
+            env = self.envs[i]
+            self._kf.reset_rows([i], env._filter.raw_state)  # after the reset's first update
+            v, R = env._imu_reader.window_start
+            self._v0[i], self._R0[i] = v, R
 
     def _check_actions(self, actions: Any) -> list[list[float]]:
         """Rows as Python floats (what each single env's step would make of them)."""
@@ -235,6 +261,48 @@ class PushVectorEnv(VectorEnv):
                 f"actions[{row}] must lie in [-1, 1] (the action space), got {arr[row].tolist()!r}"
             )
         return arr.tolist()
+
+    def _sense(self, active: list[int], diverged: list[bool]) -> list[dict[str, Any]]:
+        """``PushRecoveryEnv._sense`` for the active robots: the period-mean accelerometer
+        (``MujocoImuReader.read_period_mean``) and the fixed-point filter as arrays, the
+        per-robot IMU boards (own noise streams, faults, latency) in between; same
+        operations in the same order, so the same numbers."""
+        if not active:  # every robot is resetting this step
+            return []
+        envs, site, g = self.envs, self._site, self._gyro_adr
+        ok = [i for i, d in zip(active, diverged, strict=True) if not d]
+        readings: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        if ok:
+            rows = np.array(ok)
+            v1 = np.empty((len(ok), 3))
+            R1 = np.empty((len(ok), 3, 3))
+            gyro = np.empty((len(ok), 3))
+            vel6 = np.empty(6)
+            for k, i in enumerate(ok):
+                data = envs[i].data
+                mujoco.mj_objectVelocity(
+                    envs[i].model, data, mujoco.mjtObj.mjOBJ_SITE, site, vel6, 0
+                )
+                v1[k] = vel6[3:]
+                R1[k] = data.site_xmat[site].reshape(3, 3)
+                gyro[k] = data.sensordata[g : g + 3]
+            force = (v1 - self._v0[rows]) / self._period - self._gravity
+            acc = (0.5 * np.swapaxes(self._R0[rows] + R1, 1, 2)) @ force[:, :, None]
+            self._v0[rows], self._R0[rows] = v1, R1
+            for k, i in enumerate(ok):
+                readings[i] = (acc[k, :, 0], gyro[k])
+        rest = (_RESTING_ACC, np.zeros(3))
+        samples, gyros = [], []
+        for i in active:
+            acc_si, gyro_si = readings.get(i, rest)
+            samples.append(envs[i]._digitise(acc_si, gyro_si))
+            gyros.append(gyro_si)
+        est = self._kf.update_rows(active, *_counts(samples))
+        angles, rates = est.angle.tolist(), est.rate.tolist()
+        return [
+            envs[i]._sensed(s, a, r, gy)
+            for i, s, a, r, gy in zip(active, samples, angles, rates, gyros, strict=True)
+        ]
 
     def _physics(self, active: list[int]) -> list[bool]:
         """``mj_step`` for the ``active`` robots, chunked over the threads; divergence flags."""
@@ -275,6 +343,13 @@ def _autoreset_mode(value: Any) -> AutoresetMode:
             return mode
     allowed = [m.name.lower() for m in AutoresetMode]
     raise ValueError(f"autoreset_mode must be an AutoresetMode or one of {allowed}, got {value!r}")
+
+
+def _counts(samples: list[Any]) -> tuple[np.ndarray, np.ndarray]:
+    """(acc, gyro) counts of IMU samples as (N, 3) int32 arrays."""
+    acc = np.array([s.acc_counts for s in samples], dtype=np.int32)
+    gyro = np.array([s.gyro_counts for s in samples], dtype=np.int32)
+    return acc, gyro
 
 
 def _int_arg(name: str, value: Any, low: int, high: int | None) -> int:

@@ -91,6 +91,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "pushbench.scripts.bench_env",
         "env steps/s: single, Sync/Async and native vector envs against bare physics",
     ),
+    "bench-physics": (
+        "pushbench.scripts.bench_physics",
+        "mj_step cost per control period of physics-option alternatives, with falls",
+    ),
 }
 
 

@@ -11,16 +11,13 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv
 
-pytest.importorskip("stable_baselines3")
-
-from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
-from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
-
-from pushbench.baselines import training  # noqa: E402
-from pushbench.baselines.sb3_vec_env import NativeSb3VecEnv  # noqa: E402
-from pushbench.envs.disturbance_events import RandomPushes  # noqa: E402
-from pushbench.envs.vector_env import PushVectorEnv  # noqa: E402
+from pushbench.baselines import training
+from pushbench.baselines.sb3_vec_env import NativeSb3VecEnv
+from pushbench.envs.disturbance_events import RandomPushes
+from pushbench.envs.vector_env import PushVectorEnv
 
 ENV = "pushbench/Walk-v0"
 HARSH = RandomPushes(interval=(0.4, 0.9), first_after=0.2, force=(20.0, 70.0))

@@ -123,7 +123,12 @@ def test_walk_matches_single_envs_through_falls_and_time_limits(n: int, steps: i
 
 def test_64_robots_two_threads_match_single_envs() -> None:
     ends = run_against_singles(
-        "pushbench/Walk-v0", 64, 60, 7, {"num_threads": 2}, disturbances=HARSH,
+        "pushbench/Walk-v0",
+        64,
+        60,
+        7,
+        {"num_threads": 2},
+        disturbances=HARSH,
         max_episode_steps=40,
     )
     assert ends["truncated"] == 64, ends  # every robot through one autoreset
