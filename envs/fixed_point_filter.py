@@ -541,6 +541,8 @@ class FixedPointKalmanFilter:
         if self._checked:
             raise ValueError("update_rows needs checked=False")
         idx = self._rows(rows)
+        if idx.size == 0:  # nothing to update (numpy's range checks refuse empty arrays)
+            return FilterOutput(np.zeros((0, 2)), np.zeros((0, 2)))
         tilt, rate = tilt_and_rate_counts(self._cal, acc_counts, gyro_counts, idx.size)
         phi_all, omega_all = self._phi.copy(), self._omega.copy()
         self._phi, self._omega = phi_all[idx], omega_all[idx]

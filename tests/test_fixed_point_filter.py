@@ -495,3 +495,34 @@ def test_update_one_rejects_out_of_range_counts() -> None:
         f.update_one([512, 512, 512], [512, -1])
     with pytest.raises(ValueError, match="batch_size=1"):
         FixedPointKalmanFilter(2).update_one([512, 512], [512, 512])
+
+
+def test_update_rows_equals_independent_one_robot_filters() -> None:
+    """A vector env steps a subset of its robots' filters each step (the rest are resetting);
+    each row must evolve exactly like a one-robot filter fed the same counts, or the vector
+    env's robots would see other attitude estimates than the single env's."""
+    from pushbench.envs.imu import ImuParams
+
+    cal = ImuParams().nominal_calibration()
+    n = 5
+    batch = FixedPointKalmanFilter(n, calibration=cal, dt=0.01)
+    singles = [FixedPointKalmanFilter(1, calibration=cal, dt=0.01) for _ in range(n)]
+    rng = np.random.default_rng(3)
+    for t in range(300):
+        rows = np.flatnonzero(rng.random(n) < 0.7)
+        acc = rng.integers(200, 800, (rows.size, 3))
+        gyro = rng.integers(300, 700, (rows.size, 3))
+        out = batch.update_rows(rows, acc, gyro)
+        for k, i in enumerate(rows):
+            angle, rate = singles[i].update_one(acc[k].tolist(), gyro[k].tolist())
+            assert out.angle[k].tolist() == list(angle) and out.rate[k].tolist() == list(rate)
+        if t % 97 == 50:  # restart one robot, as an autoreset does
+            singles[1].reset()
+            batch.reset_rows([1], singles[1].raw_state)
+        state = batch.raw_state
+        for i in range(n):
+            assert np.array_equal(state.angle[i], singles[i].raw_state.angle[0]), (t, i)
+    with pytest.raises(ValueError, match="rows"):
+        batch.update_rows([0, 0], np.full((2, 3), 512), np.full((2, 3), 512))
+    with pytest.raises(ValueError, match="rows"):
+        batch.reset_rows([n])
