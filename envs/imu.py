@@ -55,6 +55,7 @@ __all__ = [
     "attitude_from_site",
     "attitude_ground_truth",
     "euler_rates",
+    "sample_units",
 ]
 
 # Nominal ADC: 10 bits referenced to the 3.3 V supply, so one count is 3.3 V / 1024.
@@ -573,6 +574,55 @@ class ImuModel:
         last = counts[-1]
         self._last = ImuSample(last[:3].copy(), last[3:].copy(), False, bool(saturated[-1]))
         return ImuSequence(counts[:, :3], counts[:, 3:], dropped, saturated)
+
+
+def sample_units(
+    units: list[ImuModel], acc_si: NDArray[np.float64], gyro_si: NDArray[np.float64]
+) -> list[ImuSample]:
+    """:meth:`ImuModel.sample` of many units at once, one reading each ((N, 3) arrays).
+
+    For a vector env's robots: each unit keeps its own noise stream, bias walk, faults and
+    held sample; only the arithmetic runs as arrays, the same IEEE operations in the same
+    order as :meth:`ImuModel.sample` (numpy's elementwise ops never fuse), so each unit's
+    samples are bit-identical to calling its ``sample`` (a test checks it). Inputs with NaN,
+    or an analog value that cannot be rounded, go through ``sample`` itself (its errors).
+    """
+    x = np.concatenate([np.asarray(acc_si, np.float64), np.asarray(gyro_si, np.float64)], 1)
+    if x.shape != (len(units), 6) or np.isnan(x).any():
+        return [u.sample(a, g) for u, a, g in zip(units, acc_si, gyro_si, strict=True)]
+    z = np.array([u._normals(_N_Z_SAMPLE) for u in units])
+    bias = np.array([u._bias for u in units]) + np.array([u._walk for u in units]) * z[:, 6:12]
+    gain = np.array([u._gain for u in units])
+    off = np.array([u._offset_eff for u in units])
+    noise = np.array([u._noise_eff for u in units])
+    zero = np.array([u._zero for u in units])
+    sens = np.array([u._sens for u in units])
+    lo = np.array([u._lo for u in units], dtype=np.float64)
+    hi = np.array([u._hi for u in units], dtype=np.float64)
+    analog = zero + sens * (gain * x + off + bias + noise * z[:, :6])
+    if np.isnan(analog).any():  # round() would raise: let sample() say so, unit by unit
+        for u in units:  # put the draws back: sample() draws them itself
+            u._buffer_pos -= _N_Z_SAMPLE
+        return [u.sample(a, g) for u, a, g in zip(units, acc_si, gyro_si, strict=True)]
+    inf = np.isinf(analog)
+    c = np.rint(np.where(inf, 0.0, analog))
+    c = np.where(inf, np.where(analog > 0, hi, lo), c)
+    saturated = (inf | (c < lo) | (c > hi)).any(axis=1).tolist()
+    counts = np.clip(c, lo, hi).astype(np.int32)
+    drop = (z[:, _Z_DROP] < np.array([u._drop_threshold_eff for u in units])).tolist()
+    out = []
+    for k, u in enumerate(units):
+        u._bias = bias[k].tolist()
+        last = u._last
+        if last is not None and drop[k]:
+            out.append(
+                ImuSample(last.acc_counts.copy(), last.gyro_counts.copy(), True, last.saturated)
+            )
+            continue
+        acc_c, gyro_c = counts[k, :3].copy(), counts[k, 3:].copy()
+        u._last = ImuSample(acc_c.copy(), gyro_c.copy(), False, saturated[k])
+        out.append(ImuSample(acc_c, gyro_c, False, saturated[k]))
+    return out
 
 
 class MujocoImuReader:

@@ -541,7 +541,10 @@ class PushRecoveryEnv(gym.Env):
     # once and calls these two per robot around it.
     def _digitise(self, acc_si: np.ndarray, gyro_si: np.ndarray) -> Any:
         """The board's sample of this reading (after the sensor latency, if any)."""
-        sample = self._imu.sample(acc_si, gyro_si)
+        return self._delayed(self._imu.sample(acc_si, gyro_si))
+
+    def _delayed(self, sample: Any) -> Any:
+        """``sample`` through the sensor latency (itself without one)."""
         if self._sensor_delay is not None:
             sample = self._sensor_delay.push(sample) or sample
         return sample

@@ -13,8 +13,9 @@ i)`` stepped alone, bit for bit (a test checks it). What is batched:
   releases the GIL in ``mj_step``);
 * with the default IMU chain (``imu_filter="fixed_point"``, period-mean accelerometer), the
   accelerometer's period mean and the fixed-point filter, as arrays over the robots
-  (``FixedPointKalmanFilter.update_rows``); each robot's IMU board (its own noise stream,
-  faults and latency), motion engine, disturbances, fall check and rewards run per robot;
+  (``FixedPointKalmanFilter.update_rows``), and the IMU boards' arithmetic
+  (``imu.sample_units``: each board keeps its own noise stream, faults and latency); the
+  motion engine, disturbances, fall check and rewards run per robot;
 * action checking, time limits, autoreset and the assembly of observations, rewards,
   flags and infos as arrays.
 
@@ -54,6 +55,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
+from pushbench.envs.imu import sample_units
 from pushbench.envs.push_env import _RESTING_ACC, PushRecoveryEnv
 from pushbench.envs.registration import ENV_SPECS
 
@@ -292,11 +294,14 @@ class PushVectorEnv(VectorEnv):
             for k, i in enumerate(ok):
                 readings[i] = (acc[k, :, 0], gyro[k])
         rest = (_RESTING_ACC, np.zeros(3))
-        samples, gyros = [], []
-        for i in active:
-            acc_si, gyro_si = readings.get(i, rest)
-            samples.append(envs[i]._digitise(acc_si, gyro_si))
-            gyros.append(gyro_si)
+        pairs = [readings.get(i, rest) for i in active]
+        gyros = [gy for _, gy in pairs]
+        boards = sample_units(
+            [envs[i]._imu for i in active],
+            np.array([acc for acc, _ in pairs]),
+            np.array(gyros),
+        )
+        samples = [envs[i]._delayed(b) for i, b in zip(active, boards, strict=True)]
         est = self._kf.update_rows(active, *_counts(samples))
         angles, rates = est.angle.tolist(), est.rate.tolist()
         return [

@@ -23,6 +23,7 @@ from pushbench.envs.imu import (
     MujocoImuReader,
     attitude_ground_truth,
     euler_rates,
+    sample_units,
 )
 from pushbench.envs.imu_calibration import ImuCalibration
 
@@ -551,3 +552,45 @@ def test_period_mean_needs_a_started_window_and_a_positive_period(box) -> None:
         reader.read_period_mean(data, 0)
     with pytest.raises(ValueError, match="acc_period_mean"):
         ImuParams(acc_period_mean=1)  # type: ignore[arg-type]
+
+
+def test_sample_units_equals_each_units_own_sample() -> None:
+    """The vector env digitises all robots' readings at once; each unit's counts, flags,
+    drops, bias walk and held sample must be exactly what its own ``sample`` gives, through
+    faults, dropouts, saturation (huge and infinite inputs) and the analog clip, or a robot
+    in the vector env would feel another sensor than in the single env."""
+    params = [
+        ImuParams(),
+        ImuParams(drop_probability=0.3),
+        ImuParams.ideal(acc_full_scale_mps2=3.6 * G),
+    ]
+    n = 6
+    batch = [ImuModel(params[k % 3], np.random.default_rng(k)) for k in range(n)]
+    alone = [ImuModel(params[k % 3], np.random.default_rng(k)) for k in range(n)]
+    rng = np.random.default_rng(9)
+    for t in range(400):
+        if t == 100:
+            for units in (batch, alone):
+                units[0].set_fault("acc_offset", 2.0)
+                units[1].set_fault("dropout", 0.5)
+                units[3].set_fault("noise", 3.0)
+                units[4].set_fault("gyro_drift", 0.2)
+        if t == 250:
+            for units in (batch, alone):
+                units[1].clear_fault("dropout")
+        acc = rng.normal(0.0, 8.0, (n, 3)) + [0.0, 0.0, G]
+        gyro = rng.normal(0.0, 2.0, (n, 3))
+        if t % 50 == 7:  # saturation, including values that cannot be rounded
+            acc[2] = [1e12, -np.inf, 0.0]
+            gyro[5] = [np.inf, 1e300, -20.0]
+        got = sample_units(batch, acc, gyro)
+        for k in range(n):
+            ref = alone[k].sample(acc[k], gyro[k])
+            assert np.array_equal(got[k].acc_counts, ref.acc_counts), (t, k)
+            assert np.array_equal(got[k].gyro_counts, ref.gyro_counts), (t, k)
+            assert got[k].acc_counts.dtype == ref.acc_counts.dtype == np.int32
+            assert (got[k].dropped, got[k].saturated) == (ref.dropped, ref.saturated), (t, k)
+            assert np.array_equal(batch[k].gyro_bias_radps, alone[k].gyro_bias_radps)
+    assert any(u.faults for u in batch)
+    with pytest.raises(ValueError, match="NaN"):
+        sample_units(batch[:1], np.array([[np.nan, 0.0, 0.0]]), np.zeros((1, 3)))
