@@ -619,8 +619,8 @@ def build_env_model(robot: RobotSpec) -> mujoco.MjModel:
     """The robot's scene plus the collision ball and the fall-check contact sensors.
 
     Compiled once per robot spec and process, then copied (``mj_copyModel``: the same
-    arrays, so the same physics bit for bit): compiling costs ~150 ms, a copy well under 1
-    ms, which is what lets a vector env build hundreds of robots. Each env gets its own copy
+    arrays, so the same physics bit for bit): compiling costs ~150 ms, a copy about a tenth
+    of that, which is what lets a vector env build hundreds of robots. Each env gets its own copy
     because disturbances and domain randomization write into their model.
     """
     # The spec is a frozen dataclass of plain values (not hashable: it holds dicts), so its
