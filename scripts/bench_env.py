@@ -1,6 +1,8 @@
 """Benchmark: env steps per second against bare physics of the same robots, in one run.
 
 Rows: the single env (``gym.make``), Gymnasium's ``SyncVectorEnv`` and ``AsyncVectorEnv``
+(against one-thread bare physics of the same robots; the async env's processes run in
+parallel, so its ratio may exceed 1 on free cores)
 and pushbench's native vector env (``vectorization_mode="vector_entry_point"``) at each
 ``--sizes`` N with each ``--threads`` count, each against bare physics of the same robots:
 ``mj_step`` x substeps per robot and control period (one thread, and chunked over the same
@@ -233,23 +235,42 @@ def bench_single(steps: int, rounds: int) -> tuple[float, float]:
     return r["env"], r["bare"]
 
 
-def bench_gym_vector(mode: str, n: int, steps: int, rounds: int) -> float:
-    """Median steps/s (robot steps) of Gymnasium's sync or async vector env over N envs."""
+def bench_gym_vector(mode: str, n: int, steps: int, rounds: int) -> tuple[float, float]:
+    """Median (env, bare) robot steps/s of Gymnasium's sync or async vector env over N envs.
+
+    The bare baseline replays the physics of an in-process twin: a native vector env of the
+    same N robots from the same seed, whose sub-envs are bit-identical to the Gymnasium
+    env's (so the same trajectories), stepped untimed to record the controls; its replay is
+    timed in the same round as the Gymnasium env.
+    """
     venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode=mode, disturbances="none")
-    venv.reset(seed=0)
+    twin = PushVectorEnv(n, disturbances="none")
+    envs = twin.envs
+    robots = Robots([e.model for e in envs], [e.data for e in envs], envs[0].sim.n_substeps)
     action = np.zeros(venv.action_space.shape, dtype=np.float32)
-    for _ in range(WARMUP_STEPS):
-        venv.step(action)
+    for v in (venv, twin):
+        v.reset(seed=0)
+        for _ in range(WARMUP_STEPS):
+            v.step(action)
 
     def measure() -> dict[str, float]:
         t0 = time.perf_counter()
         for _ in range(steps):
             venv.step(action)
-        return {"env": steps * n / (time.perf_counter() - t0)}
+        full = steps * n / (time.perf_counter() - t0)
+        native_rate(twin, robots, steps)  # (untimed here: records the controls)
+        end = [np.empty_like(s) for s in robots.states]
+        for m, d, s in zip(robots.models, robots.datas, end, strict=True):
+            mujoco.mj_getState(m, d, s, _SPEC)
+        bare = bare_mj_step(robots, None, 1)
+        for m, d, s in zip(robots.models, robots.datas, end, strict=True):
+            mujoco.mj_setState(m, d, s, _SPEC)
+        return {"env": full, "bare": bare}
 
-    rate = median_rounds(rounds, measure)["env"]
+    r = median_rounds(rounds, measure)
     venv.close()
-    return rate
+    twin.close()
+    return r["env"], r["bare"]
 
 
 def memory_per_robot(sizes: list[int]) -> float | None:
@@ -310,15 +331,13 @@ def main(argv: list[str] | None = None) -> int:
         for t in threads:
             print(f"| native vector | {n} | {t} | {r[f'env_{t}']:.0f} | {r[f'bare_{t}']:.0f} | "
                   f"{r[f'env_{t}'] / r[f'bare_{t}']:.2f} |")  # fmt: skip
-    bare_of = {n: native[n][f"bare_{threads[0]}"] for n in sizes}
     for mode, n in (("sync", args.sync_envs), ("async", args.async_envs)):
         if n < 1:
             continue
-        rate = bench_gym_vector(mode, n, args.steps, args.rounds)
-        ref = bare_of.get(n, single_bare)
-        what = f"N={n}" if n in bare_of else "N=1"
-        print(f"| gym {mode} vector | {n} | {n if mode == 'async' else 1} (procs) | {rate:.0f} "
-              f"| {ref:.0f} ({what}, 1 thread) | {rate / ref:.2f} |")  # fmt: skip
+        rate, bare = bench_gym_vector(mode, n, args.steps, args.rounds)
+        procs = f"{n} procs" if mode == "async" else "1"
+        print(f"| gym {mode} vector | {n} | {procs} | {rate:.0f} | {bare:.0f} | "
+              f"{rate / bare:.2f} |")  # fmt: skip
     print("\nbare physics alternatives (same robots, same controls), steps/s:\n")
     print("| N | mj_step 1 thread | rollout per period, 1 thread | rollout whole run, 1 thread "
           + "".join(f"| mj_step {t} threads | rollout whole run, {t} threads " for t in threads
