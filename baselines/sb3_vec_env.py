@@ -5,7 +5,10 @@ its ``DummyVecEnv`` of ``gym.make`` envs would: per-env info dicts (the sub-env'
 plus ``TimeLimit.truncated``, and at an episode's end ``terminal_observation`` and
 ``is_success`` = survived, as :class:`~pushbench.baselines.training.SurvivalInfo` adds), the
 reset observation in place of the last one, and seeds ``seed + i`` at the next reset after
-:meth:`seed`. Episode statistics come from SB3's ``VecMonitor`` around it.
+:meth:`seed`. Episode statistics come from SB3's ``VecMonitor`` around it, which sums an
+episode's return in float32 (SB3's ``Monitor`` of a single env sums float64), so the logged
+returns may differ from a SubprocVecEnv run's in the 7th digit; what the algorithm sees
+(observations, float32 rewards, dones, terminal observations) is identical.
 """
 
 from __future__ import annotations
