@@ -18,7 +18,11 @@ vector env at N = 64, one thread, >= 0.85 x bare ``mj_step``; two threads >= 1.6
 single env >= 0.7 x bare. Memory per robot: resident-set growth from the smallest to the
 largest native vector env, divided by the robots added.
 
-    pushbench bench-env --steps 200 --rounds 3
+``--phases N`` prints instead where the native vector env's step time goes at N robots
+(engine and disturbances, physics, batched sensing, the rest), per robot step.
+
+    pushbench bench-env --steps 100 --rounds 3
+    pushbench bench-env --phases 64 --steps 60
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ import numpy as np
 from mujoco import rollout
 
 import pushbench  # noqa: F401  (registers the ids)
-from pushbench.envs.vector_env import PushVectorEnv, _chunks
+from pushbench.envs.vector_env import PushVectorEnv, _chunks, _stack_infos
 from pushbench.scripts.cli_support import ArgumentParser
 
 TARGET_VECTOR = 0.85  # native vector env, N = 64, 1 thread, against bare mj_step
@@ -273,6 +277,36 @@ def bench_gym_vector(mode: str, n: int, steps: int, rounds: int) -> tuple[float,
     return r["env"], r["bare"]
 
 
+def phase_shares(n: int, steps: int) -> dict[str, float]:
+    """Seconds per robot step of each part of the native vector env's step at N robots,
+    one thread (its own parts called in its order; where the time goes)."""
+    venv = PushVectorEnv(n, disturbances="none")
+    venv.reset(seed=0)
+    action = np.zeros((n, *venv.single_action_space.shape), dtype=np.float32)
+    for _ in range(WARMUP_STEPS):
+        venv.step(action)
+    parts = dict.fromkeys(("engine + disturbances", "physics", "sensing", "rest of the step"), 0.0)
+    envs, active = venv.envs, list(range(n))
+    for _ in range(steps):
+        values = venv._check_actions(action)
+        t0 = time.perf_counter()
+        for i in active:
+            envs[i]._begin_step(values[i])
+        t1 = time.perf_counter()
+        diverged = venv._physics(active)
+        t2 = time.perf_counter()
+        sensed = venv._sense(active, diverged)
+        t3 = time.perf_counter()
+        for i, d, sample in zip(active, diverged, sensed, strict=True):
+            venv._obs[i], _, _, venv.sub_infos[i] = envs[i]._end_step(values[i], d, sample)
+        _stack_infos(venv.sub_infos, np.ones(n, dtype=bool))
+        t4 = time.perf_counter()
+        for key, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
+            parts[key] += dt
+    venv.close()
+    return {k: v / (steps * n) for k, v in parts.items()}
+
+
 def memory_per_robot(sizes: list[int]) -> float | None:
     """Bytes of resident memory per robot added, smallest to largest native vector env."""
     lo, hi = min(sizes), max(sizes)
@@ -310,7 +344,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--async-envs", type=int, default=2, help="N of AsyncVectorEnv (one process each; 0: skip)"
     )
+    parser.add_argument(
+        "--phases",
+        type=int,
+        default=0,
+        metavar="N",
+        help="only print where the native vector env's step time goes at N robots (0: off)",
+    )
     args = parser.parse_args(argv)
+    if args.phases > 0:
+        shares = phase_shares(args.phases, args.steps)
+        total = sum(shares.values())
+        print(f"native vector env, N={args.phases}, 1 thread, {args.steps} steps:\n")
+        print("| part | us per robot step | share |\n|---|---|---|")
+        for key, sec in shares.items():
+            print(f"| {key} | {sec * 1e6:.1f} | {sec / total:.1%} |")
+        return 0
     if args.steps < 1 or args.rounds < 1:
         parser.error("--steps and --rounds must be >= 1")
     try:
