@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from collections import OrderedDict
 from collections.abc import Sequence
@@ -413,7 +414,18 @@ class PushRecoveryEnv(gym.Env):
         return self._observation(sample), self._info(sample, diverged=False, rewards=None)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        action = self._check_action(action)
+        values = self._check_action(action)
+        self._begin_step(values)
+        diverged = self._physics_step()
+        obs, reward, terminated, info = self._end_step(values, diverged)
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, False, info
+
+    # The three parts of step(), apart so that the native vector env (envs/vector_env.py)
+    # runs the very same code per robot and batches only the physics between them.
+    def _begin_step(self, action: list[float]) -> None:
+        """Everything before the physics: step request, disturbances, engine, ctrl."""
         engine = self.sim.engine
         engine.attitude_estimate = self._attitude  # the onboard filter's, never ground truth
         if self._action_mode == "step" and action[0] > 0.0:
@@ -424,15 +436,26 @@ class PushRecoveryEnv(gym.Env):
         if self._action_mode == "joint_residual":
             ctrl = ctrl + np.asarray(action) * self._residual_scale
         self.data.ctrl[:] = self._action_delay.push(ctrl)
+
+    def _physics_step(self) -> bool:
+        """The control period's substeps; whether the physics diverged (thread-safe: MuJoCo
+        releases the GIL in ``mj_step`` and touches only this env's model and data)."""
         t_before = self.data.time
         try:
             mujoco.mj_step(self.model, self.data, nstep=self.sim.n_substeps)
             # On NaN/inf state or a bad acceleration MuJoCo warns and resets the data, so
             # time going backwards is the cheap test; the warning counters confirm it.
-            diverged = self.data.time <= t_before and _diverged(self.data)
+            return bool(self.data.time <= t_before and _diverged(self.data))
         except mujoco.FatalError:
-            diverged = True
-        sample = self._sense(diverged)
+            return True
+
+    def _end_step(
+        self, action: list[float], diverged: bool, sample: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, float, bool, dict[str, Any]]:
+        """Everything after the physics: sensing (unless ``sample`` holds it already), fall
+        check, rewards, observation, info."""
+        if sample is None:
+            sample = self._sense(diverged)
         cause = None if diverged else self.sim.fall_cause()
         terminated = diverged or cause is not None
         if cause is not None and not self._fallen:
@@ -440,9 +463,7 @@ class PushRecoveryEnv(gym.Env):
         rewards = self._rewards(sample, action, fell=terminated)
         obs = self._observation(sample, diverged)
         info = self._info(sample, diverged=diverged, rewards=rewards)
-        if self.render_mode == "human":
-            self.render()
-        return obs, sum(rewards.values()), terminated, False, info
+        return obs, sum(rewards.values()), terminated, info
 
     def _check_action(self, action: Any) -> list[float]:
         """The action as Python floats, or a ValueError naming what is wrong with it."""
@@ -503,12 +524,10 @@ class PushRecoveryEnv(gym.Env):
     def _sense(self, diverged: bool = False) -> dict[str, Any]:
         """IMU sample (counts), the filter's estimate and MuJoCo's ground truth, this step."""
         if diverged:  # NaN physics: the step reports it; feed the sensor a resting reading
-            acc_si, gyro_si = np.array([0.0, 0.0, 9.81]), np.zeros(3)
+            acc_si, gyro_si = _RESTING_ACC.copy(), np.zeros(3)
         else:
             acc_si, gyro_si = self._read_imu()
-        sample = self._imu.sample(acc_si, gyro_si)
-        if self._sensor_delay is not None:
-            sample = self._sensor_delay.push(sample) or sample
+        sample = self._digitise(acc_si, gyro_si)
         if self._imu_filter == "fixed_point":
             angle, rate = self._filter.update_one(
                 sample.acc_counts.tolist(), sample.gyro_counts.tolist()
@@ -516,6 +535,23 @@ class PushRecoveryEnv(gym.Env):
         else:
             est = self._filter.update(sample.acc_counts[None, :], sample.gyro_counts[None, :])
             angle, rate = est.angle[0].tolist(), est.rate[0].tolist()
+        return self._sensed(sample, angle, rate, gyro_si)
+
+    # _sense in parts: the vector env reads the IMUs and runs the filter for all robots at
+    # once and calls these two per robot around it.
+    def _digitise(self, acc_si: np.ndarray, gyro_si: np.ndarray) -> Any:
+        """The board's sample of this reading (after the sensor latency, if any)."""
+        return self._delayed(self._imu.sample(acc_si, gyro_si))
+
+    def _delayed(self, sample: Any) -> Any:
+        """``sample`` through the sensor latency (itself without one)."""
+        if self._sensor_delay is not None:
+            sample = self._sensor_delay.push(sample) or sample
+        return sample
+
+    def _sensed(
+        self, sample: Any, angle: Sequence[float], rate: Sequence[float], gyro_si: np.ndarray
+    ) -> dict[str, Any]:
         self._attitude = (angle[0], angle[1])
         truth = attitude_from_site(self.data.site_xmat[self._imu_site], gyro_si)
         return {"imu": sample, "angle": angle, "rate": rate, "truth": truth}
@@ -580,13 +616,28 @@ class PushRecoveryEnv(gym.Env):
 
 
 def build_env_model(robot: RobotSpec) -> mujoco.MjModel:
-    """The robot's scene plus the collision ball and the fall-check contact sensors."""
-    spec = mujoco.MjSpec.from_file(str(robot.scene_xml))
-    add_projectile(spec)
-    add_ground_contact_sensors(spec, robot)
-    model = spec.compile()
-    robot.validate_against(model)
-    return model
+    """The robot's scene plus the collision ball and the fall-check contact sensors.
+
+    Compiled once per robot spec and process, then copied (``mj_copyModel``: the same
+    arrays, so the same physics bit for bit): compiling costs ~150 ms, a copy about a tenth
+    of that, which is what lets a vector env build hundreds of robots. Each env gets its own copy
+    because disturbances and domain randomization write into their model.
+    """
+    # The spec is a frozen dataclass of plain values (not hashable: it holds dicts), so its
+    # repr names it completely.
+    key = repr(robot)
+    template = _MODEL_TEMPLATES.get(key)
+    if template is None:
+        spec = mujoco.MjSpec.from_file(str(robot.scene_xml))
+        add_projectile(spec)
+        add_ground_contact_sensors(spec, robot)
+        template = spec.compile()
+        robot.validate_against(template)
+        _MODEL_TEMPLATES[key] = template
+    return copy.copy(template)
+
+
+_MODEL_TEMPLATES: dict[str, mujoco.MjModel] = {}
 
 
 _DISTURBANCES_ALLOWED = "'random', 'none', a RandomPushes or a list of events / event dicts"
@@ -623,6 +674,7 @@ def _parse_disturbances(value: Any) -> RandomPushes | list[Any]:
     return events
 
 
+_RESTING_ACC = np.array([0.0, 0.0, 9.81])  # what a diverged step feeds the sensor
 _DIVERGENCE_WARNINGS = [
     int(mujoco.mjtWarning.mjWARN_BADQACC),
     int(mujoco.mjtWarning.mjWARN_BADQPOS),

@@ -89,7 +89,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "bench-env": (
         "pushbench.scripts.bench_env",
-        "env steps/s against bare mj_step on the same model (ratio)",
+        "env steps/s: single, Sync/Async and native vector envs against bare physics",
+    ),
+    "bench-physics": (
+        "pushbench.scripts.bench_physics",
+        "mj_step cost per control period of physics-option alternatives, with falls",
     ),
 }
 
