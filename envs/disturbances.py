@@ -587,7 +587,12 @@ def random_event_bound(config: RandomPushes, horizon_s: float) -> int:
     """Most pushes and collisions :func:`draw_schedule` can draw before ``horizon_s``: one
     per ``interval[0]`` s after ``first_after`` (the shortest gap, every time)."""
     span = max(0.0, float(horizon_s) - config.first_after)
-    return math.ceil(span / config.interval[0])
+    if config.first_interval is not None:  # the first gap may be shorter than interval[0]
+        first = config.first_interval[0]
+        bound = 0 if span <= first else 1 + math.ceil((span - first) / config.interval[0])
+    else:
+        bound = math.ceil(span / config.interval[0])
+    return bound if config.max_events is None else min(bound, config.max_events)
 
 
 def check_random_horizon(config: RandomPushes, horizon_s: float) -> None:
@@ -603,7 +608,9 @@ def check_random_horizon(config: RandomPushes, horizon_s: float) -> None:
         )
 
 
-def draw_schedule(config: RandomPushes, horizon_s: float, rng: np.random.Generator) -> list[Event]:
+def draw_schedule(
+    config: RandomPushes, horizon_s: float, rng: np.random.Generator, walking: bool = True
+) -> list[Event]:
     """The whole episode's events, drawn at reset from ``rng`` alone.
 
     Event ``i`` starts at ``first_after + gap_0 + ... + gap_i`` (gaps uniform in
@@ -617,6 +624,12 @@ def draw_schedule(config: RandomPushes, horizon_s: float, rng: np.random.Generat
     ``[first_after, horizon_s)`` with a magnitude from :data:`FAULT_MAGNITUDE_RANGES` and a
     duration from :data:`FAULT_DURATION_RANGE`. A horizon that could hold more than
     :data:`MAX_RANDOM_EVENTS` slots raises ``ValueError`` (:func:`check_random_horizon`).
+
+    The optional fields of :class:`RandomPushes` draw extra numbers only when set: the event
+    count first (``max_events``), then 2 per slot (``phase_probability``: whether, phase),
+    so a config without them draws what it always drew. ``impulse`` reuses the force's draw
+    (log-uniform in it), ``first_interval`` the first gap's. Pushes wait for a gait phase
+    only when ``walking``.
     """
     if not isinstance(config, RandomPushes):
         raise ValueError(f"config must be a RandomPushes, got {config!r}")
@@ -638,10 +651,17 @@ def draw_schedule(config: RandomPushes, horizon_s: float, rng: np.random.Generat
 
     events: list[Event] = []
     t = float(config.first_after)
+    n_max = None
+    if config.max_events is not None:
+        n_max = 1 + min(int(rng.random() * config.max_events), config.max_events - 1)
     while True:
         u = rng.random(8)
-        t += uni(config.interval, u[0])
-        if t >= horizon_s:
+        phase_u = rng.random(2) if config.phase_probability > 0 else None
+        gap = config.interval
+        if not events and config.first_interval is not None:
+            gap = config.first_interval
+        t += uni(gap, u[0])
+        if t >= horizon_s or (n_max is not None and len(events) >= n_max):
             break
         direction, height = uni(config.direction_deg, u[4]), uni(config.height, u[5])
         if u[1] < config.collision_probability:
@@ -653,14 +673,23 @@ def draw_schedule(config: RandomPushes, horizon_s: float, rng: np.random.Generat
                 )
             )
         else:
-            force = max(uni(config.force, u[2]), 1e-6)
+            duration = uni(config.duration, u[3])
+            if config.impulse is not None:
+                lo, hi = (math.log(v) for v in config.impulse)
+                force = math.exp(lo + (hi - lo) * u[2]) / duration
+            else:
+                force = max(uni(config.force, u[2]), 1e-6)
+            phase = None
+            if walking and phase_u is not None and phase_u[0] < config.phase_probability:
+                phase = float(phase_u[1])
             events.append(
                 Push(
                     force=force,
-                    duration=uni(config.duration, u[3]),
+                    duration=duration,
                     direction_deg=direction,
                     start_time=t,
                     height=height,
+                    start_phase=phase,
                 )
             )
     u = rng.random(6)

@@ -14,6 +14,7 @@ from gymnasium import spaces
 
 from pushbench.envs import validation
 from pushbench.envs.disturbance_events import (
+    TRAIN_PUSHES,
     Collision,
     DomainRandomization,
     Event,
@@ -52,7 +53,13 @@ IMU_FILTERS: tuple[str, ...] = ("fixed_point", "float", "none")
 OBS_MODES: tuple[str, ...] = ("minimal", "proprio")
 ACTION_MODES: tuple[str, ...] = ("step", "joint_residual")
 RENDER_MODES: tuple[str, ...] = ("rgb_array", "human")
-REWARD_TERMS: tuple[str, ...] = ("reward_alive", "reward_upright", "reward_effort", "reward_fall")
+REWARD_TERMS: tuple[str, ...] = (
+    "reward_alive",
+    "reward_upright",
+    "reward_effort",
+    "reward_fall",
+    "reward_step",
+)
 MAX_STEP_OFFSET = 1.0  # m: four times the leg's reach; LungeConfig.max_offset caps it anyway
 MAX_REWARD_WEIGHT = 1e6  # keeps every reward term finite (tilt^2 <= pi^2, effort <= 1)
 
@@ -124,6 +131,14 @@ class PushRecoveryEnv(gym.Env):
     | reward_upright | ``-upright_weight * (true_roll² + true_pitch²)`` (rad²) |
     | reward_effort | ``-effort_weight * mean(action²)`` |
     | reward_fall | ``-fall_penalty`` on the step the robot falls (or the physics diverges) |
+    | reward_step | ``-step_cost`` per period of a step request before any disturbance (step mode) |
+
+    ``reward_step`` charges the requests nothing has asked for: in an undisturbed episode and
+    before the episode's first push, collision or sensor fault starts (the window the
+    benchmark's "lunges per minute undisturbed" counts), so an agent is not paid for useless
+    steps; once something has pushed the robot stepping is free. ``info["is_success"]`` is
+    True while the robot has neither fallen nor diverged (on the last step: survived), the
+    key SB3's Monitor and EvalCallback read as the success rate.
 
     ## Episode end
 
@@ -156,7 +171,7 @@ class PushRecoveryEnv(gym.Env):
     | imu_filter | "fixed_point" | "fixed_point", "float" or "none" |
     | obs_mode | "minimal" | "minimal" or "proprio" |
     | action_mode | "step" | "step" or "joint_residual" |
-    | disturbances | "random" | "random" (RandomPushes()), "none", a RandomPushes or events |
+    | disturbances | "train" | "train" (TRAIN_PUSHES), "random" (RandomPushes()), "none", events |
     | domain_randomization | None | a DomainRandomization to draw model parameters at reset |
     | imu_params | None | ImuParams of the simulated sensor (None: defaults; adc_bits <= 24) |
     | reset_noise | None | ResetNoise on the home posture (None: defaults; <= 0.5 rad, 10 rad/s) |
@@ -167,6 +182,7 @@ class PushRecoveryEnv(gym.Env):
     | upright_weight | 1.0 | per rad², in [0, 1e6] |
     | effort_weight | 0.01 | per mean squared action, in [0, 1e6] |
     | fall_penalty | 10.0 | on falling, in [0, 1e6] |
+    | step_cost | 0.0 | per period of an unprovoked step request (step mode), in [0, 1e6] |
     | episode_horizon_s | 10.0 | s > 0 of random schedule drawn at reset (≥ time limit; see above) |
     | render_mode | None | "rgb_array" or "human" |
     | width, height | 640, 480 | rendered image size (px), integers in [16, 4096] |
@@ -183,6 +199,7 @@ class PushRecoveryEnv(gym.Env):
     |---|---|
     | v0 | first release |
     | v0, pushbench 0.2 | capture steps by default (0.1: ``step_executor="lunge"``), IMU changes |
+    | v0, pushbench 0.3 | default pushes: ``train-push-v0``'s family (``"train"``); ``step_cost`` |
     """
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -198,7 +215,7 @@ class PushRecoveryEnv(gym.Env):
         imu_filter: str = "fixed_point",
         obs_mode: str = "minimal",
         action_mode: str = "step",
-        disturbances: str | RandomPushes | Sequence[Any] = "random",
+        disturbances: str | RandomPushes | Sequence[Any] = "train",
         domain_randomization: DomainRandomization | None = None,
         imu_params: ImuParams | None = None,
         reset_noise: ResetNoise | None = None,
@@ -209,6 +226,7 @@ class PushRecoveryEnv(gym.Env):
         upright_weight: float = 1.0,
         effort_weight: float = 0.01,
         fall_penalty: float = 10.0,
+        step_cost: float = 0.0,
         episode_horizon_s: float = 10.0,
         render_mode: str | None = None,
         width: int = 640,
@@ -246,6 +264,7 @@ class PushRecoveryEnv(gym.Env):
                 ("upright_weight", upright_weight),
                 ("effort_weight", effort_weight),
                 ("fall_penalty", fall_penalty),
+                ("step_cost", step_cost),
             )
         }
         width = validation.integer("width", width, 16, 4096, unit="px")
@@ -292,6 +311,7 @@ class PushRecoveryEnv(gym.Env):
         self._upright_weight = weights["upright_weight"]
         self._effort_weight = weights["effort_weight"]
         self._fall_penalty = weights["fall_penalty"]
+        self._step_cost = weights["step_cost"]
         self._episode_horizon_s = episode_horizon_s
         self.render_mode = render_mode
         self._width, self._height = width, height
@@ -401,7 +421,9 @@ class PushRecoveryEnv(gym.Env):
         self._imu.reset(child[2])
         self._imu_reader.start_period(self.data)
         if isinstance(self._schedule, RandomPushes):
-            events = draw_schedule(self._schedule, self._episode_horizon_s, child[3])
+            events = draw_schedule(
+                self._schedule, self._episode_horizon_s, child[3], walking=self._motion == "walk"
+            )
         else:
             events = list(self._schedule)
         self.disturbances.reset(events)
@@ -437,7 +459,9 @@ class PushRecoveryEnv(gym.Env):
         terminated = diverged or cause is not None
         if cause is not None and not self._fallen:
             self._fallen, self._fall_time, self._fall_cause = True, float(self.data.time), cause
-        rewards = self._rewards(sample, action, fell=terminated)
+        requested = self._action_mode == "step" and action[0] > 0.0
+        unprovoked = requested and not self.disturbances.events_so_far()
+        rewards = self._rewards(sample, action, fell=terminated, unprovoked_step=unprovoked)
         obs = self._observation(sample, diverged)
         info = self._info(sample, diverged=diverged, rewards=rewards)
         if self.render_mode == "human":
@@ -542,7 +566,9 @@ class PushRecoveryEnv(gym.Env):
             ]
         )
 
-    def _rewards(self, sample: dict[str, Any], action: list[float], fell: bool) -> dict[str, float]:
+    def _rewards(
+        self, sample: dict[str, Any], action: list[float], fell: bool, unprovoked_step: bool = False
+    ) -> dict[str, float]:
         roll, pitch = sample["truth"][0], sample["truth"][1]
         tilt2 = roll * roll + pitch * pitch if math.isfinite(roll + pitch) else 0.0
         effort = sum(a * a for a in action) / len(action)
@@ -551,6 +577,7 @@ class PushRecoveryEnv(gym.Env):
             "reward_upright": -self._upright_weight * tilt2,
             "reward_effort": -self._effort_weight * effort,
             "reward_fall": -self._fall_penalty if fell else 0.0,  # a divergence counts as one
+            "reward_step": -self._step_cost if unprovoked_step else 0.0,
         }
 
     def _info(
@@ -570,6 +597,7 @@ class PushRecoveryEnv(gym.Env):
             "fall_time": self._fall_time if self._fallen else None,
             "fall_cause": self._fall_cause if self._fallen else None,
             "physics_diverged": diverged,
+            "is_success": not (self._fallen or diverged),
             "motion": "lunge" if self.sim.engine.stepping else self.sim.engine.motion,
             "ik_clamped_steps": self.sim.engine.ik_clamped_steps,
             "gait_phase": self.sim.engine.phase,
@@ -589,12 +617,16 @@ def build_env_model(robot: RobotSpec) -> mujoco.MjModel:
     return model
 
 
-_DISTURBANCES_ALLOWED = "'random', 'none', a RandomPushes or a list of events / event dicts"
+_DISTURBANCES_ALLOWED = (
+    "'train', 'random', 'none', a RandomPushes or a list of events / event dicts"
+)
 
 
 def _parse_disturbances(value: Any) -> RandomPushes | list[Any]:
-    """``"random"``, ``"none"``, a RandomPushes, or a list of events / event dicts."""
+    """``"train"``, ``"random"``, ``"none"``, a RandomPushes, or a list of events / dicts."""
     if isinstance(value, str):
+        if value == "train":
+            return TRAIN_PUSHES
         if value == "random":
             return RandomPushes()
         if value == "none":

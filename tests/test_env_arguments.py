@@ -327,7 +327,8 @@ def _issue_cases() -> list[tuple[dict[str, Any], str]]:
         ({"upright_weight": np.array([1.0])}, "upright_weight must be"),
         ({"command": "0.1,0,0"}, "command must be"),
         ({"command": (0.1, math.nan, 0.0)}, "command[1] must be"),
-        ({"episode_horizon_s": 1e9}, "episode_horizon_s=1000000000.0 s"),
+        # RandomPushes has no event cap (TRAIN_PUSHES, the default, has 3).
+        ({"episode_horizon_s": 1e9, "disturbances": "random"}, "episode_horizon_s=1000000000.0 s"),
         ({"disturbances": {"type": "push"}}, "disturbances must be"),
         ({"motion": "kick", "kick_config": KickConfig(leg_height=0.4)}, "kick_config (fields"),
         # A swing shorter than a control period was skipped, and the hold then crashed.
