@@ -1,0 +1,35 @@
+# The residual reflex (policy residual-reflex:PATH): PPO correcting the reference reflex's step
+# request (timing, placement; pushbench.baselines.residual_reflex), rl-baselines3-zoo format.
+#   python -m rl_zoo3.train --algo ppo --env pushbench/Walk-v0 --gym-packages pushbench \
+#     --conf-file baselines/hyperparams/ppo_residual_reflex.yml --seed 0
+# (or `pushbench train --algo residual-reflex --env pushbench/Walk-v0 --seed 0`).
+# The policy's mean starts at 0 (the zoo's orthogonal init, gain 0.01 on the action head): the
+# agent starts at the reference, and a small log_std_init keeps its exploration near it.
+pushbench/Walk-v0: &residual
+  policy: MlpPolicy
+  n_timesteps: !!float 2e6
+  n_envs: 2
+  normalize: true
+  env_wrapper:
+    - pushbench.baselines.zoo.TrainingSeeds
+    - pushbench.baselines.residual_reflex.ResidualReflexWrapper:
+        mode: residual
+        timing_range: 1.0
+        placement_range: 0.03
+  env_kwargs: {action_mode: step, obs_mode: minimal, step_cost: 0.3}
+  monitor_kwargs: "dict(info_keywords=('is_success',))"
+  n_steps: 1024
+  batch_size: 128
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.5)"
+
+pushbench/Stand-v0: *residual
+
+pushbench/Kick-v0: *residual

@@ -1,0 +1,228 @@
+"""What pushbench adds to rl-baselines3-zoo, which trains its agents.
+
+Training is the zoo's own (``python -m rl_zoo3.train --algo ppo --env pushbench/Walk-v0
+--gym-packages pushbench --conf-file FILE``): YAML hyperparameters keyed by env id, run folders
+``LOG/ALGO/<env>_<n>/``, EvalCallback, VecNormalize statistics, seeds, Optuna tuning.
+This module holds the pieces the zoo does not have:
+
+* :class:`TrainingSeeds`, an ``env_wrapper`` of every packaged hyperparameter file: it maps
+  whatever seed the zoo resets an env with into the training range (``>=``
+  :data:`TRAIN_ENV_SEED_BASE`), so no agent ever trains or picks its best model on an
+  evaluation-suite seed, whatever ``--seed`` it was given;
+* reading a zoo run back for the benchmark's evaluation: the training record
+  (:func:`run_record`: ``<run>/<env>/config.yml`` and ``args.yml``) and the VecNormalize
+  statistics (:func:`find_vecnormalize`, :func:`load_obs_normalizer`);
+* :func:`zoo_command`, the command line ``pushbench train`` runs.
+
+A zoo run folder, as the zoo writes it:
+
+| file | what |
+|---|---|
+| ``<env>.zip`` | the final model (``pushbench-Walk-v0.zip``) |
+| ``best_model.zip`` | EvalCallback's best (mean eval reward) |
+| ``evaluations.npz`` | EvalCallback's record (timesteps, results, ep_lengths, successes) |
+| ``<n>.monitor.csv`` | per training episode: reward, length, time, ``is_success`` |
+| ``<env>/config.yml`` | the hyperparameters used (``env_kwargs``, ``env_wrapper`` ...) |
+| ``<env>/args.yml`` | the command line's arguments (seed, algo, env, n_timesteps ...) |
+| ``<env>/command.txt`` | the command that trained it |
+| ``<env>/vecnormalize.pkl`` | VecNormalize statistics, when ``normalize`` is on |
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import shlex
+import sys
+from collections.abc import Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import yaml
+
+from pushbench.envs.suites import MAX_SEED, TRAIN_SEED_START
+
+TRAIN_ENV_SEED_BASE = 2_000_000
+"""Training env seeds are ``TRAIN_ENV_SEED_BASE + (zoo seed mod TRAIN_SEED_SPAN)``."""
+TRAIN_SEED_SPAN = MAX_SEED - TRAIN_ENV_SEED_BASE
+HYPERPARAMS_PACKAGE = "pushbench.baselines"
+HYPERPARAMS_DIR = "hyperparams"
+CONF_FILES: dict[str, str] = {
+    "ppo": "ppo.yml",
+    "sac": "sac.yml",
+    "td3": "td3.yml",
+    "residual-reflex": "ppo_residual_reflex.yml",
+}
+"""Packaged hyperparameter files (zoo format): an algorithm's, and the residual reflex's
+(PPO with :class:`~pushbench.baselines.residual_reflex.ResidualReflexWrapper`)."""
+VECNORMALIZE_FILE = "vecnormalize.pkl"
+
+
+def training_seed(seed: int) -> int:
+    """The env seed actually used for a reset the zoo asked to seed with ``seed``."""
+    return TRAIN_ENV_SEED_BASE + int(seed) % TRAIN_SEED_SPAN
+
+
+class TrainingSeeds(gym.Wrapper):
+    """Re-seeds every seeded reset into the training range (see the module docstring);
+    an unseeded reset continues the env's own stream, as in Gymnasium."""
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        if seed is not None:
+            seed = training_seed(seed)
+            assert TRAIN_SEED_START <= seed <= MAX_SEED
+        return self.env.reset(seed=seed, options=options)
+
+
+def conf_file(name: str) -> Path:
+    """The packaged hyperparameter file ``name`` (a key of :data:`CONF_FILES`)."""
+    if name not in CONF_FILES:
+        raise ValueError(f"hyperparameter set must be one of {sorted(CONF_FILES)}, got {name!r}")
+    path = resources.files(HYPERPARAMS_PACKAGE).joinpath(HYPERPARAMS_DIR, CONF_FILES[name])
+    return Path(str(path))
+
+
+class _ZooLoader(yaml.SafeLoader):
+    """SafeLoader that also reads the ``OrderedDict`` tag the zoo's ``yaml.dump`` writes
+    (config.yml, args.yml) as a plain dict, without running arbitrary constructors."""
+
+
+def _ordered_dict(loader: Any, node: Any) -> dict[str, Any]:
+    (pairs,) = loader.construct_sequence(node, deep=True)
+    return {k: v for k, v in pairs}
+
+
+_ZooLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict",
+                           _ordered_dict)  # fmt: skip
+
+
+def read_zoo_yaml(path: Path) -> dict[str, Any]:
+    """A zoo ``config.yml`` / ``args.yml`` as a dict (ValueError naming the file if bad)."""
+    try:
+        data = yaml.load(path.read_text(encoding="utf-8"), Loader=_ZooLoader)  # noqa: S506
+    except (OSError, yaml.YAMLError, ValueError) as exc:
+        raise ValueError(f"{path}: not a readable zoo record: {exc}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: a zoo record must be a mapping, got {type(data).__name__}")
+    return data
+
+
+def params_dir(model_path: Path) -> Path | None:
+    """The zoo's ``<run>/<env>/`` folder beside a model, or None: a run folder holds one
+    sub-folder with ``config.yml``."""
+    run = model_path.parent
+    found = [p for p in sorted(run.iterdir()) if p.is_dir() and (p / "config.yml").is_file()]
+    return found[0] if len(found) == 1 else None
+
+
+def run_record(model_path: Path) -> dict[str, Any] | None:
+    """The zoo run's record beside ``model_path``: ``{"env_kwargs", "hyperparams", "args",
+    "command", "env_wrapper"}``, or None when the model is not in a zoo run folder."""
+    pdir = params_dir(model_path)
+    if pdir is None:
+        return None
+    hyper = read_zoo_yaml(pdir / "config.yml")
+    args = read_zoo_yaml(pdir / "args.yml") if (pdir / "args.yml").is_file() else {}
+    cmd = pdir / "command.txt"
+    kwargs = args.get("env_kwargs") or hyper.get("env_kwargs") or {}
+    if isinstance(kwargs, str):  # the zoo keeps the YAML's string form in config.yml
+        raise ValueError(f"{pdir / 'config.yml'}: env_kwargs must be a mapping, got {kwargs!r}")
+    return {
+        "env_kwargs": dict(kwargs),
+        "hyperparams": hyper,
+        "args": args,
+        "command": cmd.read_text(encoding="utf-8").strip() if cmd.is_file() else None,
+        "env_wrapper": hyper.get("env_wrapper"),
+    }
+
+
+def wrapper_kwargs(record: dict[str, Any] | None, class_name: str) -> dict[str, Any] | None:
+    """The kwargs the record's ``env_wrapper`` list gives ``class_name`` ({} without any),
+    or None when the run did not use that wrapper."""
+    if record is None:
+        return None
+    entries = record.get("env_wrapper") or []
+    if not isinstance(entries, list):
+        entries = [entries]
+    for entry in entries:
+        if isinstance(entry, str) and entry.rsplit(".", 1)[-1] == class_name:
+            return {}
+        if isinstance(entry, dict) and len(entry) == 1:
+            (name, kwargs), = entry.items()  # fmt: skip
+            if name.rsplit(".", 1)[-1] == class_name:
+                return dict(kwargs or {})
+    return None
+
+
+def find_vecnormalize(model_path: Path) -> Path | None:
+    """The VecNormalize statistics a model was trained with: the zoo's
+    ``<run>/<env>/vecnormalize.pkl``, else a ``vecnormalize.pkl`` beside the model or
+    ``<stem>_vecnormalize.pkl`` (shipped checkpoints); None when it used none."""
+    candidates = [model_path.with_name(f"{model_path.stem}_{VECNORMALIZE_FILE}")]
+    pdir = params_dir(model_path) if model_path.parent.is_dir() else None
+    if pdir is not None:
+        candidates.insert(0, pdir / VECNORMALIZE_FILE)
+    candidates.append(model_path.with_name(VECNORMALIZE_FILE))
+    return next((c for c in candidates if c.is_file()), None)
+
+
+def load_obs_normalizer(path: Path) -> Any:
+    """The VecNormalize object of ``path`` (observation statistics; it is never updated at
+    evaluation), or a ValueError naming the file."""
+    try:
+        with path.open("rb") as f:
+            vn = pickle.load(f)  # noqa: S301 - the user's own training output, like SB3's load
+    except Exception as exc:  # pickle raises many types for a bad file
+        raise ValueError(f"{path}: not VecNormalize statistics: {type(exc).__name__}: {exc}") from None
+    if not hasattr(vn, "normalize_obs"):
+        raise ValueError(f"{path}: not VecNormalize statistics (a {type(vn).__name__})")
+    vn.training = False
+    return vn
+
+
+def zoo_command(
+    algo: str,
+    env_id: str,
+    conf: str | os.PathLike[str],
+    seed: int,
+    extra: Sequence[str] = (),
+    python: str | None = None,
+) -> list[str]:
+    """``python -m rl_zoo3.train ...`` for ``pushbench train`` (the zoo does the rest)."""
+    return [
+        python or sys.executable,
+        "-m",
+        "rl_zoo3.train",
+        "--algo",
+        algo,
+        "--env",
+        env_id,
+        "--gym-packages",
+        "pushbench",
+        "--conf-file",
+        os.fspath(conf),
+        "--seed",
+        str(seed),
+        *extra,
+    ]
+
+
+def format_command(argv: Sequence[str]) -> str:
+    return shlex.join(argv)
+
+
+__all__ = [
+    "CONF_FILES",
+    "TRAIN_ENV_SEED_BASE",
+    "TrainingSeeds",
+    "conf_file",
+    "find_vecnormalize",
+    "load_obs_normalizer",
+    "read_zoo_yaml",
+    "run_record",
+    "training_seed",
+    "wrapper_kwargs",
+    "zoo_command",
+]
