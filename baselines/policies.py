@@ -31,11 +31,17 @@ POLICY_NAMES: tuple[str, ...] = (
     "ppo:PATH",
     "sac:PATH",
     "td3:PATH",
+    "residual-reflex:PATH",
     "learned-detector:PATH",
 )
 """What ``make_policy`` accepts (``PATH``: an SB3 ``.zip`` checkpoint, or for
-``learned-detector`` a :mod:`~pushbench.baselines.learned_detector` ``.npz``)."""
+``learned-detector`` a :mod:`~pushbench.baselines.learned_detector` ``.npz``).
+``residual-reflex:PATH`` is a PPO model trained on
+:class:`~pushbench.baselines.residual_reflex.ResidualReflexWrapper` (the reference reflex plus
+its correction). SB3 checkpoints load their VecNormalize statistics when the run has them
+(:func:`pushbench.baselines.zoo.find_vecnormalize`)."""
 LEARNED_DETECTOR_PREFIX = "learned-detector:"
+RESIDUAL_REFLEX_PREFIX = "residual-reflex:"
 SB3_ALGOS: tuple[str, ...] = ("ppo", "sac", "td3")
 _REFLEX_DETECTORS: dict[str, str] = {
     "threshold": "threshold",
@@ -64,8 +70,9 @@ def _unknown(name: str) -> ValueError:
 
 
 def _split_sb3(name: str) -> tuple[str, Path] | None:
+    """(algo, path) of an SB3 checkpoint policy (``residual-reflex`` counts as one)."""
     algo, sep, path = name.partition(":")
-    if not sep or algo.lower() not in SB3_ALGOS:
+    if not sep or (algo.lower() not in SB3_ALGOS and f"{algo}:" != RESIDUAL_REFLEX_PREFIX):
         return None
     if not path:
         raise ValueError(f"policy {name!r} names no checkpoint; use {algo}:PATH/TO/model.zip")
@@ -82,9 +89,10 @@ def _checkpoint(name: str, path: Path) -> Path:
 
 def training_record(name: str) -> tuple[Path, dict[str, Any]] | None:
     """The training record of an SB3 checkpoint policy: the ``.json`` beside the ``.zip``
-    (shipped checkpoints) or the run folder's ``config.yml`` (``pushbench train``); None for
-    other policies, a missing checkpoint or no record. A record that cannot be read is a
-    ValueError naming it."""
+    (shipped checkpoints), the rl-baselines3-zoo run's ``<env>/config.yml`` and ``args.yml``
+    (:func:`pushbench.baselines.zoo.run_record`), or an older run folder's ``config.yml``;
+    None for other policies, a missing checkpoint or no record. A record that cannot be
+    read is a ValueError naming it."""
     sb3 = _split_sb3(name)
     if sb3 is None:
         return None
@@ -92,6 +100,10 @@ def training_record(name: str) -> tuple[Path, dict[str, Any]] | None:
         file = _checkpoint(name, sb3[1])
     except ValueError:
         return None  # make_policy reports the missing file by name
+    if not file.with_suffix(".json").is_file():
+        zoo_rec = _zoo_record(file)
+        if zoo_rec is not None:
+            return zoo_rec
     for rec in (file.with_suffix(".json"), file.parent / "config.yml"):
         if not rec.is_file():
             continue
@@ -113,6 +125,19 @@ def training_record(name: str) -> tuple[Path, dict[str, Any]] | None:
             raise ValueError(f"policy {name!r}: training record {rec} is not a mapping")
         return rec, data
     return None
+
+
+def _zoo_record(file: Path) -> tuple[Path, dict[str, Any]] | None:
+    try:
+        from pushbench.baselines import zoo
+    except ImportError:  # PyYAML missing: no zoo run can be read
+        return None
+    rec = zoo.run_record(file)
+    if rec is None:
+        return None
+    pdir = zoo.params_dir(file)
+    assert pdir is not None
+    return pdir / "config.yml", rec
 
 
 def checkpoint_env_kwargs(name: str) -> dict[str, Any]:
@@ -138,6 +163,8 @@ def check_policy_name(name: str) -> None:
     if name.startswith(LEARNED_DETECTOR_PREFIX):
         _learned_detector(name)
         return
+    if name == RESIDUAL_REFLEX_PREFIX[:-1]:
+        raise ValueError(f"policy {name!r} names no checkpoint; use {name}:PATH/TO/model.zip")
     sb3 = _split_sb3(name)
     if sb3 is None:
         raise _unknown(name)
@@ -176,9 +203,63 @@ def make_policy(name: str, context: PolicyContext) -> Policy:
         raise _unknown(name)
     algo, path = sb3
     file = _checkpoint(name, path)
+    normalizer = _obs_normalizer(file)
+    if name.startswith(RESIDUAL_REFLEX_PREFIX):
+        from pushbench.baselines.residual_reflex import ResidualReflexParams, ResidualReflexPolicy
+
+        params = ResidualReflexParams(**_residual_kwargs(name))
+        model = _load_file(_record_algo(name), file)
+        return ResidualReflexPolicy(model, context, params, normalizer, name=name)
+    model = _load_file(algo, file)
+    return SB3Policy(model, context, name=name, obs_normalizer=normalizer)
+
+
+def _load_file(algo: str, file: Path) -> Any:
     stat = file.stat()
-    model = _load_sb3(algo, os.fspath(file.resolve()), stat.st_mtime_ns, stat.st_size)
-    return SB3Policy(model, context, name=name)
+    return _load_sb3(algo, os.fspath(file.resolve()), stat.st_mtime_ns, stat.st_size)
+
+
+def _record_algo(name: str) -> str:
+    """The algorithm of a residual-reflex checkpoint: its record's ``algo`` (PPO without)."""
+    found = training_record(name)
+    data = found[1] if found is not None else {}
+    algo = data.get("algo") or (data.get("args") or {}).get("algo") or "ppo"
+    if algo not in SB3_ALGOS:
+        raise ValueError(f"policy {name!r}: its record names algo {algo!r}, not one of {SB3_ALGOS}")
+    return algo
+
+
+def _residual_kwargs(name: str) -> dict[str, Any]:
+    """ResidualReflexWrapper kwargs of a residual-reflex checkpoint: the zoo run's
+    ``env_wrapper`` entry, or the shipped ``.json``'s ``residual_reflex``; a record without
+    either is a ValueError (the action's meaning would be guessed)."""
+    found = training_record(name)
+    if found is None:
+        raise ValueError(
+            f"policy {name!r} has no training record (a zoo run's <env>/config.yml or a .json "
+            "beside the .zip) naming its ResidualReflexWrapper settings"
+        )
+    rec, data = found
+    if "residual_reflex" in data:
+        return dict(data["residual_reflex"])
+    from pushbench.baselines import zoo
+
+    kwargs = zoo.wrapper_kwargs(data, "ResidualReflexWrapper")
+    if kwargs is None:
+        raise ValueError(
+            f"policy {name!r}: its record {rec} was not trained with ResidualReflexWrapper"
+        )
+    return kwargs
+
+
+def _obs_normalizer(file: Path) -> Any:
+    """VecNormalize statistics of the checkpoint's run, or None when it had none."""
+    try:
+        from pushbench.baselines import zoo
+    except ImportError:
+        return None
+    path = zoo.find_vecnormalize(file)
+    return None if path is None else zoo.load_obs_normalizer(path)
 
 
 def _learned_detector(name: str) -> Any:
@@ -247,7 +328,9 @@ class SB3Policy:
 
     detection = None  # SB3 agents act; they expose no detector
 
-    def __init__(self, model: Any, context: PolicyContext, name: str = "sb3") -> None:
+    def __init__(
+        self, model: Any, context: PolicyContext, name: str = "sb3", obs_normalizer: Any = None
+    ) -> None:
         n_obs = sum(context.observation_structure.values())
         obs_shape = tuple(model.observation_space.shape)
         act_shape = tuple(model.action_space.shape)
@@ -264,6 +347,7 @@ class SB3Policy:
                 + _fitting_kwargs(name, obs_shape, act_shape)
             )
         self.model, self.context, self.name = model, context, name
+        self.obs_normalizer = obs_normalizer  # VecNormalize of the run (None: raw obs)
 
     def predict(
         self,
@@ -274,6 +358,10 @@ class SB3Policy:
     ) -> tuple[np.ndarray, Any]:
         if episode_start is not None and not isinstance(episode_start, np.ndarray):
             episode_start = np.array([bool(episode_start)])
+        if self.obs_normalizer is not None:
+            observation = self.obs_normalizer.normalize_obs(
+                np.asarray(observation, dtype=np.float32)
+            ).astype(np.float32)
         action, state = self.model.predict(
             observation, state=state, episode_start=episode_start, deterministic=deterministic
         )

@@ -101,7 +101,7 @@ _ZooLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.Or
 def read_zoo_yaml(path: Path) -> dict[str, Any]:
     """A zoo ``config.yml`` / ``args.yml`` as a dict (ValueError naming the file if bad)."""
     try:
-        data = yaml.load(path.read_text(encoding="utf-8"), Loader=_ZooLoader)  # noqa: S506
+        data = yaml.load(path.read_text(encoding="utf-8"), Loader=_ZooLoader)
     except (OSError, yaml.YAMLError, ValueError) as exc:
         raise ValueError(f"{path}: not a readable zoo record: {exc}") from None
     if not isinstance(data, dict):
@@ -173,9 +173,11 @@ def load_obs_normalizer(path: Path) -> Any:
     evaluation), or a ValueError naming the file."""
     try:
         with path.open("rb") as f:
-            vn = pickle.load(f)  # noqa: S301 - the user's own training output, like SB3's load
+            vn = pickle.load(f)
     except Exception as exc:  # pickle raises many types for a bad file
-        raise ValueError(f"{path}: not VecNormalize statistics: {type(exc).__name__}: {exc}") from None
+        raise ValueError(
+            f"{path}: not VecNormalize statistics: {type(exc).__name__}: {exc}"
+        ) from None
     if not hasattr(vn, "normalize_obs"):
         raise ValueError(f"{path}: not VecNormalize statistics (a {type(vn).__name__})")
     vn.training = False

@@ -57,7 +57,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "train": (
         "pushbench.scripts.train",
-        "train an SB3 agent (ppo, sac, td3) with the zoo-style hyperparameter files",
+        "train an agent through rl-baselines3-zoo with the packaged hyperparameter files",
     ),
     "train-detector": (
         "pushbench.scripts.train_detector",

@@ -8,10 +8,13 @@ is read in a terminal, so the parser strips that markup. Exit codes: 0 success, 
 from __future__ import annotations
 
 import argparse
+import ast
 import os
 import re
 import sys
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -86,3 +89,29 @@ __all__ = [
     "plain",
     "summary",
 ]
+
+
+def parse_value(text: str) -> Any:
+    """A command-line value: a Python literal (number, tuple, list, bool, None) or a string.
+
+    ``action_mode=joint_residual`` is the string, ``command=(0.2,0,0)`` the tuple,
+    ``fall_penalty=5`` the int: what a user types means what it looks like.
+    """
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
+        return text
+
+
+def parse_key_values(items: Sequence[str], what: str = "--env-kwargs") -> dict[str, Any]:
+    """``["key=value", ...]`` -> dict, or a ValueError naming the bad item."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not key.isidentifier():
+            raise ValueError(f"{what}: expected key=value with a Python name as key, got {item!r}")
+        if key in out:
+            raise ValueError(f"{what}: {key!r} given twice ({item!r})")
+        out[key] = parse_value(value.strip())
+    return out

@@ -13,9 +13,8 @@ import time
 from pathlib import Path
 
 from pushbench.baselines.policies import POLICY_NAMES, check_policy_name
-from pushbench.baselines.training import parse_key_values
 from pushbench.envs.suites import load_suite
-from pushbench.scripts.cli_support import ArgumentParser, out_folder
+from pushbench.scripts.cli_support import ArgumentParser, out_folder, parse_key_values
 
 
 def _parser() -> ArgumentParser:

@@ -10,6 +10,10 @@ Reads what ``pushbench train`` leaves in a run folder, with no TensorBoard neede
   timesteps (the envs' episodes merged in wall-clock order).
 
 Two panels (reward, survival rate), one colour per run; solid = evaluation, thin = training.
+With ``--seeds`` the runs are the training seeds of one agent: each panel draws the mean
+evaluation curve over them with its stratified-bootstrap 95 % band (rliable's
+``get_interval_estimates``; :func:`pushbench.baselines.seed_intervals.curve_band`), on the
+evaluation timesteps all runs share.
 """
 
 from __future__ import annotations
@@ -41,6 +45,15 @@ class Curves:
 
 
 def _label(run: Path) -> str:
+    zoo_args = [p / "args.yml" for p in sorted(run.glob("*/")) if (p / "args.yml").is_file()]
+    if len(zoo_args) == 1:  # an rl-baselines3-zoo run
+        try:
+            from pushbench.baselines.zoo import read_zoo_yaml
+
+            a = read_zoo_yaml(zoo_args[0])
+            return f"{a.get('algo', '?')} seed {a.get('seed', '?')} ({run.name})"
+        except Exception:  # a label is not worth failing for
+            pass
     cfg = run / "config.yml"
     if cfg.is_file():
         try:
@@ -157,12 +170,61 @@ def plot(curves: Sequence[Curves], out: Path, window: int = 20, title: str | Non
     return out
 
 
+def plot_seeds(curves: Sequence[Curves], out: Path, title: str | None = None) -> Path:
+    """Mean over seeds of the evaluation curves with the stratified-bootstrap 95 % band."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from pushbench.baselines.seed_intervals import curve_band
+
+    if any(not len(c.eval_t) for c in curves):
+        raise ValueError("--seeds needs evaluations.npz in every run")
+    common = sorted(set.intersection(*(set(c.eval_t.tolist()) for c in curves)))
+    if not common:
+        raise ValueError("--seeds: the runs share no evaluation timestep")
+    t = np.array(common)
+
+    def stack(attr: str) -> np.ndarray:
+        return np.stack([getattr(c, attr)[np.isin(c.eval_t, t)] for c in curves])
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    for ax, attr, ylabel in (
+        (axes[0], "eval_mean", "evaluation episode reward"),
+        (axes[1], "eval_survival", "evaluation survival rate"),
+    ):
+        values = stack(attr)
+        if not np.all(np.isfinite(values)):
+            continue
+        mean, lo, hi = curve_band(values)
+        ax.plot(t, mean, color="C0", lw=2, marker="o", ms=3,
+                label=f"mean over {len(curves)} seeds")  # fmt: skip
+        ax.fill_between(t, lo, hi, color="C0", alpha=0.2, lw=0, label="95 % CI (bootstrap)")
+        for v in values:
+            ax.plot(t, v, color="C0", lw=0.6, alpha=0.4)
+        ax.set(xlabel="timesteps", ylabel=ylabel)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    axes[1].set_ylim(-0.03, 1.03)
+    fig.suptitle(title or "pushbench learning curve over training seeds")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     p = ArgumentParser(prog="pushbench plot-learning-curve", description=__doc__)
     p.add_argument("runs", nargs="+", type=Path, help="run folders (logs/<algo>/<env>_<n>)")
     p.add_argument("--out", required=True, type=Path, help="PNG to write")
     p.add_argument("--window", type=int, default=20, help="training episodes per rolling mean")
     p.add_argument("--title", default=None)
+    p.add_argument(
+        "--seeds",
+        action="store_true",
+        help="the runs are seeds of one agent: mean evaluation curve with its 95 %% band",
+    )
     try:
         args = p.parse_args(argv)
     except SystemExit as exc:
@@ -186,7 +248,14 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"pushbench plot-learning-curve: {exc}", file=sys.stderr)
         return 2
-    plot(curves, args.out, args.window, args.title)
+    try:
+        if args.seeds:
+            plot_seeds(curves, args.out, args.title)
+        else:
+            plot(curves, args.out, args.window, args.title)
+    except ValueError as exc:
+        print(f"pushbench plot-learning-curve: {exc}", file=sys.stderr)
+        return 2
     for c in curves:
         last = f"{c.eval_mean[-1]:.1f}" if len(c.eval_t) else "–"
         print(f"{c.label}: {len(c.eval_t)} evaluations (last mean reward {last}), "

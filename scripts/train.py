@@ -1,60 +1,64 @@
-"""``pushbench train``: train a Stable-Baselines3 agent (PPO, SAC, TD3) on a pushbench env.
+"""``pushbench train``: a shortcut to rl-baselines3-zoo's trainer with pushbench's files.
 
-Hyperparameters come from ``baselines/hyperparams/<algo>.yml`` (keyed by env id, with a
-``default``); the run goes to ``<log-dir>/<algo>/<env>_<n>/`` with its resolved
-``config.yml``, logs, EvalCallback's best model, checkpoints and the final ``model.zip``
-(see :mod:`pushbench.baselines.training`). Evaluate the result with
-``pushbench evaluate --policy ppo:<run>/model.zip --suite walk-push-v0 --out ...``.
+``pushbench train --algo ALGO --env ENV --seed N [--timesteps N] [--log-dir logs] [ZOO ...]``
+runs, and prints first::
+
+    python -m rl_zoo3.train --algo ALGO --env ENV --gym-packages pushbench \\
+        --conf-file <packaged hyperparams/ALGO.yml> --seed N --num-threads 1 -f logs ...
+
+``ALGO`` is ``ppo``, ``sac``, ``td3`` or ``residual-reflex`` (PPO on the residual reflex,
+``hyperparams/ppo_residual_reflex.yml``); arguments after ``--`` go to the zoo unchanged
+(``-- --vec-env subproc --eval-freq 20000 --n-eval-envs 2``). Everything else (run folders
+``LOG/ALGO/<env>_<n>/``, EvalCallback, VecNormalize, checkpoints, Optuna with ``-optimize``)
+is the zoo's; see :mod:`pushbench.baselines.zoo`. ``--num-threads 1`` (and
+``OMP_NUM_THREADS=1``): on a small CPU machine torch's own threads fight the envs for the
+cores and training slows down several times.
+Evaluate a run with ``pushbench evaluate --policy ppo:LOG/ppo/pushbench-Walk-v0_1/best_model.zip``
+(``residual-reflex:...`` for the residual reflex; the run's VecNormalize statistics load).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
 import sys
 
 from pushbench.envs.registration import ENV_SPECS
 from pushbench.scripts.cli_support import ArgumentParser
 
-ALGOS = ("ppo", "sac", "td3")
+ALGOS = ("ppo", "sac", "td3", "residual-reflex")
 
 
 def _parser() -> argparse.ArgumentParser:
     p = ArgumentParser(prog="pushbench train", description=__doc__)
     p.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
     p.add_argument("--env", default="pushbench/Walk-v0", help=f"one of {', '.join(ENV_SPECS)}")
-    p.add_argument(
-        "--env-kwargs",
-        nargs="*",
-        default=[],
-        metavar="KEY=VALUE",
-        help="env kwargs (Python literals or plain strings): action_mode=joint_residual "
-        "obs_mode=proprio command=(0.2,0,0) fall_penalty=5",
-    )
-    p.add_argument(
-        "--hyperparams",
-        nargs="*",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override single hyperparameters of the YAML file: learning_rate=1e-4",
-    )
-    p.add_argument("--seed", type=int, default=0, help="run seed, 0..999999 (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="the zoo's --seed (default 0)")
     p.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the file")
-    p.add_argument("--n-envs", type=int, default=None, help="default: n_envs of the file")
-    p.add_argument("--log-dir", default="logs", help="runs go to LOG_DIR/ALGO/ENV_N (logs)")
-    p.add_argument(
-        "--eval-freq",
-        type=int,
-        default=None,
-        help="EvalCallback every N total timesteps (0: off; default: the file's)",
-    )
-    p.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation")
-    p.add_argument("--save-freq", type=int, default=None, help="checkpoint every N timesteps")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
+    p.add_argument("--log-dir", default="logs", help="the zoo's -f (runs: LOG_DIR/ALGO/ENV_N)")
+    p.add_argument("--conf-file", default=None, help="default: the packaged file of --algo")
+    p.add_argument("--dry-run", action="store_true", help="print the zoo command, run nothing")
     return p
 
 
+def zoo_argv(args: argparse.Namespace, extra: list[str]) -> list[str]:
+    from pushbench.baselines.zoo import conf_file, zoo_command
+
+    algo = "ppo" if args.algo == "residual-reflex" else args.algo
+    conf = args.conf_file or conf_file(args.algo)
+    more = ["--num-threads", "1", "-f", args.log_dir]
+    if args.timesteps is not None:
+        more += ["-n", str(args.timesteps)]
+    return zoo_command(algo, args.env, conf, args.seed, [*more, *extra])
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    extra: list[str] = []
+    if "--" in argv:
+        i = argv.index("--")
+        argv, extra = argv[:i], argv[i + 1 :]
     parser = _parser()
     try:
         args = parser.parse_args(argv)
@@ -70,59 +74,29 @@ def main(argv: list[str] | None = None) -> int:
         return fail(f"--algo must be one of {ALGOS}, got {args.algo!r}")
     if args.env not in ENV_SPECS:
         return fail(f"--env must be one of {sorted(ENV_SPECS)}, got {args.env!r}")
-    for flag, value, low in (
-        ("--timesteps", args.timesteps, 1),
-        ("--n-envs", args.n_envs, 1),
-        ("--eval-freq", args.eval_freq, 0),
-        ("--eval-episodes", args.eval_episodes, 1),
-        ("--save-freq", args.save_freq, 0),
-    ):
-        if value is not None and value < low:
-            return fail(f"{flag} must be >= {low}, got {value}")
-    if not 0 <= args.seed <= 999_999:
-        return fail(f"--seed must be in [0, 999999], got {args.seed}")
+    if args.timesteps is not None and args.timesteps < 1:
+        return fail(f"--timesteps must be >= 1, got {args.timesteps}")
+    if not 0 <= args.seed < 2**32:
+        return fail(f"--seed must be in [0, 2**32), got {args.seed}")
+    if args.conf_file is not None and not os.path.isfile(args.conf_file):
+        return fail(f"--conf-file {args.conf_file!r} does not exist")
     try:
-        from pushbench.baselines.training import parse_key_values, train
-    except ImportError as exc:
+        import rl_zoo3  # noqa: F401
+    except ImportError:
         from pushbench.baselines.extras import install_hint
 
-        return fail(f"training needs the rl extra ({install_hint('rl')}): {exc}")
+        return fail(f"training runs rl-baselines3-zoo: {install_hint('rl')}")
+    cmd = zoo_argv(args, extra)
+    from pushbench.baselines.zoo import format_command
+
+    print(format_command(cmd), flush=True)
+    if args.dry_run:
+        return 0
+    env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1")}
     try:
-        env_kwargs = parse_key_values(args.env_kwargs, "--env-kwargs")
-        hyper = parse_key_values(args.hyperparams, "--hyperparams")
-        result = train(
-            args.algo,
-            args.env,
-            env_kwargs=env_kwargs,
-            seed=args.seed,
-            timesteps=args.timesteps,
-            n_envs=args.n_envs,
-            log_dir=args.log_dir,
-            eval_freq=args.eval_freq,
-            n_eval_episodes=args.eval_episodes,
-            save_freq=args.save_freq,
-            progress=not args.no_progress,
-            hyperparams=hyper,
-            verbose=args.verbose,
-        )
-    except ValueError as exc:
-        return fail(str(exc))
-    except KeyboardInterrupt:
-        print("pushbench train: interrupted; the model so far was saved", file=sys.stderr)
+        return subprocess.call(cmd, env=env)
+    except KeyboardInterrupt:  # the zoo saves the model so far on Ctrl-C itself
         return 130
-    print(f"run folder: {result.run_dir}")
-    print(f"final model: {result.model_path}")
-    if result.best_model_path is not None:
-        print(f"best model (EvalCallback): {result.best_model_path}")
-    if result.vecnormalize_path is not None:
-        print(f"VecNormalize statistics: {result.vecnormalize_path}")
-    print(f"{result.timesteps} timesteps in {result.wall_time_s:.1f} s")
-    algo = args.algo
-    print(
-        f"evaluate: pushbench evaluate --policy {algo}:{result.model_path} "
-        f"--suite walk-push-v0 --out runs/{algo}-walk-push"
-    )
-    return 0
 
 
 if __name__ == "__main__":

@@ -1,29 +1,34 @@
-"""Training smoke tests: each algorithm trains a few hundred steps into a temporary run
-folder with the zoo layout, and the result runs through the benchmark runner. They check
-that the pipeline works end to end, not that anything is learnt."""
+"""Training smoke tests through rl-baselines3-zoo: each algorithm trains a few hundred steps
+with the packaged hyperparameter files (as a zoo user runs it), and the result runs through
+the benchmark runner with its VecNormalize statistics. They check that the pipeline works
+end to end, not that anything is learnt."""
 
 from __future__ import annotations
 
 import json
+import os
+import subprocess
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
-pytest.importorskip("stable_baselines3")
-pytest.importorskip("yaml")
+pytest.importorskip("rl_zoo3")
 
-import yaml
-
-from pushbench.baselines import training
+from pushbench.baselines import zoo
 from pushbench.baselines.evaluation import evaluate
 from pushbench.baselines.policies import make_policy
 from pushbench.baselines.policy_api import PolicyContext
+from pushbench.baselines.residual_reflex import ResidualReflexParams, ResidualReflexPolicy
 from pushbench.envs.registration import ENV_SPECS
+from pushbench.envs.suites import MAX_SEED, TRAIN_SEED_START
 from pushbench.scripts import plot_learning_curve
 from pushbench.scripts import train as train_cli
 
 ENV = "pushbench/Walk-v0"
+RUN = "pushbench-Walk-v0_1"
+TINY_PPO = ["--hyperparams", "n_steps:64", "batch_size:64", "n_epochs:1"]
 
 
 def _tiny_suite(tmp: Path) -> Path:
@@ -51,189 +56,163 @@ def _tiny_suite(tmp: Path) -> Path:
     return path
 
 
+def _zoo(algo: str, conf: str, logs: Path, *extra: str) -> Path:
+    """``python -m rl_zoo3.train`` exactly as the README gives it; returns the run folder."""
+    cmd = zoo.zoo_command(algo, ENV, zoo.conf_file(conf), 3)
+    cmd += ["-n", "256", "--eval-freq", "128", "--eval-episodes", "1", "-f", str(logs)]
+    cmd += ["--num-threads", "1", *extra]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    return logs / algo / RUN
+
+
 @pytest.fixture(scope="module")
-def ppo_run(tmp_path_factory: pytest.TempPathFactory) -> training.TrainResult:
-    """PPO, step mode, two envs (SubprocVecEnv), 256 steps with eval and checkpoints."""
-    logs = tmp_path_factory.mktemp("logs")
-    return training.train(
-        "ppo",
-        ENV,
-        env_kwargs={"action_mode": "step"},
-        seed=3,
-        timesteps=256,
-        n_envs=2,
-        log_dir=logs,
-        eval_freq=128,
-        n_eval_episodes=1,
-        save_freq=128,
-        progress=False,
-        hyperparams={"n_steps": 64, "batch_size": 64, "n_epochs": 1},
+def ppo_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return _zoo("ppo", "ppo", tmp_path_factory.mktemp("logs"), *TINY_PPO)
+
+
+@pytest.fixture(scope="module")
+def residual_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return _zoo("ppo", "residual-reflex", tmp_path_factory.mktemp("logs"), *TINY_PPO)
+
+
+def test_zoo_run_folder_and_record(ppo_run: Path) -> None:
+    """The zoo wrote its layout with pushbench's hyperparameters in it; the record reader
+    finds the env kwargs the run used (else evaluation would run another env)."""
+    for name in ("pushbench-Walk-v0.zip", "best_model.zip", "evaluations.npz", "0.monitor.csv"):
+        assert (ppo_run / name).is_file(), name
+    pdir = ppo_run / "pushbench-Walk-v0"
+    assert (pdir / "vecnormalize.pkl").is_file()
+    rec = zoo.run_record(ppo_run / "best_model.zip")
+    assert rec is not None
+    assert rec["env_kwargs"] == {"action_mode": "step", "obs_mode": "minimal", "step_cost": 0.3}
+    assert rec["args"]["seed"] == 3 and rec["args"]["algo"] == "ppo"
+    assert "rl_zoo3.train" in rec["command"]
+    assert zoo.wrapper_kwargs(rec, "TrainingSeeds") == {}
+    assert zoo.wrapper_kwargs(rec, "ResidualReflexWrapper") is None
+    # Monitor's is_success is the env's survival flag: a column with True/False values.
+    rows = (ppo_run / "0.monitor.csv").read_text().splitlines()
+    assert rows[1] == "r,l,t,is_success"
+
+
+def test_ppo_loader_applies_the_runs_vecnormalize(ppo_run: Path, tmp_path: Path) -> None:
+    """ppo:PATH feeds the model the observation normalised with the run's statistics: the
+    action equals the model's on VecNormalize.normalize_obs (SB3's own code)."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    name = f"ppo:{ppo_run / 'best_model.zip'}"
+    env = gym.make(ENV, action_mode="step", obs_mode="minimal")
+    obs, _ = env.reset(seed=5)
+    policy = make_policy(name, PolicyContext.from_env(env))
+    assert policy.obs_normalizer is not None
+    vn = VecNormalize.load(
+        str(ppo_run / "pushbench-Walk-v0" / "vecnormalize.pkl"), DummyVecEnv([lambda: env])
     )
+    model = PPO.load(ppo_run / "best_model.zip", device="cpu")
+    want, _ = model.predict(vn.normalize_obs(obs), deterministic=True)
+    got, _ = policy.predict(obs, episode_start=True)
+    np.testing.assert_allclose(got, np.clip(want, -1, 1), rtol=0, atol=1e-6)
+    summary = evaluate(name, _tiny_suite(tmp_path), tmp_path / "out", progress=False)
+    assert summary.episodes == 2 and summary["complete"]
 
 
-def test_ppo_run_folder_layout(ppo_run: training.TrainResult) -> None:
-    run = ppo_run.run_dir
-    assert run.name == "pushbench-Walk-v0_1" and run.parent.name == "ppo"
-    for name in ("config.yml", "model.zip", "best_model.zip", "evaluations.npz", "progress.csv"):
-        assert (run / name).is_file(), name
-    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == [
-        "rl_model_128_steps.zip",
-        "rl_model_256_steps.zip",
-    ]
-    assert sorted(p.name for p in (run / "monitor").iterdir()) == [
-        "0.monitor.csv",
-        "1.monitor.csv",
-    ]
-    if training.tensorboard_available():
-        assert list(run.glob("events.out.tfevents.*"))
-    cfg = yaml.safe_load((run / "config.yml").read_text())
-    assert cfg["algo"] == "ppo" and cfg["env_id"] == ENV and cfg["seed"] == 3
-    assert cfg["env_kwargs"] == {"action_mode": "step", "obs_mode": "minimal"}
-    assert cfg["vec_env"] == "SubprocVecEnv" and cfg["n_envs"] == 2
-    assert cfg["hyperparams"]["n_steps"] == 64 and cfg["timesteps_done"] == 256
-    assert cfg["seeds"]["eval_env"] >= 1_000_000
-    assert {"stable_baselines3", "torch", "gymnasium", "mujoco"} <= set(cfg["versions"])
-    assert cfg["command"].startswith("pushbench train --algo ppo --env pushbench/Walk-v0")
-    z = np.load(run / "evaluations.npz")
-    assert list(z["timesteps"]) == [128, 256]
-
-
-def test_ppo_model_runs_through_the_benchmark_runner(
-    ppo_run: training.TrainResult, tmp_path: Path
+def test_residual_reflex_trains_and_evaluates(
+    residual_run: Path, ppo_run: Path, tmp_path: Path
 ) -> None:
+    """The zoo trains PPO on ResidualReflexWrapper (its kwargs from the YAML), and
+    residual-reflex:PATH rebuilds the same wrapper settings from the run's record."""
+    model = residual_run / "pushbench-Walk-v0.zip"
+    rec = zoo.run_record(model)
+    assert zoo.wrapper_kwargs(rec, "ResidualReflexWrapper") == {
+        "mode": "residual",
+        "timing_range": 1.0,
+        "placement_range": 0.03,
+    }
+    env = gym.make(ENV, action_mode="step", obs_mode="minimal")
+    policy = make_policy(f"residual-reflex:{model}", PolicyContext.from_env(env))
+    assert isinstance(policy, ResidualReflexPolicy) and policy.obs_normalizer is not None
+    assert policy.core.params == ResidualReflexParams("residual", 1.0, 0.03)
     summary = evaluate(
-        f"ppo:{ppo_run.model_path}", _tiny_suite(tmp_path), tmp_path / "out", progress=False
+        f"residual-reflex:{model}", _tiny_suite(tmp_path), tmp_path / "out", progress=False
     )
     assert summary.episodes == 2 and summary["complete"]
-    assert (tmp_path / "out" / "episodes.jsonl").is_file()
+    # A plain PPO run read as a residual one would guess the action's meaning: refused.
+    with pytest.raises(ValueError, match="not trained with ResidualReflexWrapper"):
+        make_policy(f"residual-reflex:{ppo_run / 'best_model.zip'}", PolicyContext.from_env(env))
 
 
-def test_learning_curve_plot(ppo_run: training.TrainResult, tmp_path: Path) -> None:
+@pytest.mark.parametrize("algo", ["sac", "td3"])
+def test_off_policy_trains_and_runs_through_the_runner(algo: str, tmp_path: Path) -> None:
+    run = _zoo(
+        algo,
+        algo,
+        tmp_path / "logs",
+        "--hyperparams",
+        "learning_starts:64",
+        "buffer_size:1000",
+        "batch_size:32",
+    )
+    name = f"{algo}:{run / 'pushbench-Walk-v0.zip'}"
+    summary = evaluate(name, _tiny_suite(tmp_path), tmp_path / "out", progress=False)
+    assert summary.episodes == 2 and summary["complete"]
+    assert summary["env_kwargs"]["action_mode"] == "joint_residual"
+
+
+def test_learning_curves_single_and_over_seeds(
+    ppo_run: Path, residual_run: Path, tmp_path: Path
+) -> None:
     out = tmp_path / "curve.png"
-    assert plot_learning_curve.main([str(ppo_run.run_dir), "--out", str(out)]) == 0
+    assert plot_learning_curve.main([str(ppo_run), "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    band = tmp_path / "band.png"
+    assert plot_learning_curve.main([str(ppo_run), str(residual_run), "--seeds", "--out",
+                                     str(band)]) == 0  # fmt: skip
+    assert band.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert plot_learning_curve.main([str(tmp_path / "none"), "--out", str(out)]) == 2
 
 
-def test_sac_joint_residual_trains_and_evaluates(tmp_path: Path) -> None:
-    kwargs = {"action_mode": "joint_residual", "obs_mode": "proprio"}
-    res = training.train(
-        "sac",
-        ENV,
-        env_kwargs=kwargs,
-        timesteps=120,
-        log_dir=tmp_path / "logs",
-        eval_freq=100,
-        n_eval_episodes=1,
-        save_freq=100,
-        progress=False,
-        hyperparams={
-            "buffer_size": 200,
-            "learning_starts": 50,
-            "batch_size": 16,
-            "policy_kwargs": {"net_arch": [16, 16]},
-        },
-    )
-    assert res.run_dir.name == "pushbench-Walk-v0_1"
-    for name in ("config.yml", "model.zip", "best_model.zip", "checkpoints/rl_model_100_steps.zip"):
-        assert (res.run_dir / name).is_file(), name
-    assert res.vecnormalize_path is None
-    summary = evaluate(
-        f"sac:{res.model_path}", _tiny_suite(tmp_path), tmp_path / "out", progress=False,
-        env_kwargs=kwargs,
-    )  # fmt: skip
-    assert summary.episodes == 2
+def test_training_seeds_stay_in_the_training_range() -> None:
+    """Whatever seed the zoo resets with, the env is seeded at or above TRAIN_SEED_START
+    (eval suites use seeds below it): the reset equals a direct reset at the mapped seed."""
+    for s in (0, 1, 999_999, 2**31 - 1, 2**32 - 1, 123_456_789):
+        mapped = zoo.training_seed(s)
+        assert TRAIN_SEED_START <= mapped <= MAX_SEED
+    wrapped = zoo.TrainingSeeds(gym.make(ENV))
+    plain = gym.make(ENV)
+    a, _ = wrapped.reset(seed=7)
+    b, _ = plain.reset(seed=zoo.training_seed(7))
+    np.testing.assert_array_equal(a, b)
+    c, _ = plain.reset(seed=7)
+    assert not np.array_equal(a, c)  # the mapping did change the episode
 
 
-def test_td3_trains_and_loads(tmp_path: Path) -> None:
-    from stable_baselines3 import TD3
-
-    res = training.train(
-        "td3",
-        ENV,
-        timesteps=100,
-        log_dir=tmp_path,
-        eval_freq=0,
-        save_freq=50,
-        progress=False,
-        hyperparams={"buffer_size": 100, "learning_starts": 20, "batch_size": 8,
-                     "policy_kwargs": {"net_arch": [8]}},
-    )  # fmt: skip
-    assert res.best_model_path is None and (res.run_dir / "checkpoints").is_dir()
-    model = TD3.load(res.model_path, device="cpu")
-    assert model.action_space.shape == (20,)  # td3.yml: joint_residual on Walk-v0
+def test_train_shortcut_runs_the_zoo(capsys: pytest.CaptureFixture[str]) -> None:
+    assert train_cli.main(["--algo", "residual-reflex", "--seed", "2", "--dry-run"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert " -m rl_zoo3.train --algo ppo --env pushbench/Walk-v0 --gym-packages pushbench" in line
+    assert "ppo_residual_reflex.yml --seed 2 --num-threads 1" in line
+    assert train_cli.main(["--algo", "ppo", "--dry-run", "--", "--vec-env", "subproc"]) == 0
+    assert capsys.readouterr().out.strip().endswith("--vec-env subproc")
+    for bad, msg in (
+        (["--algo", "a2c"], "--algo must be one of"),
+        (["--algo", "ppo", "--env", "X-v0"], "--env must be one of"),
+        (["--algo", "ppo", "--timesteps", "0"], "--timesteps must be >= 1"),
+        (["--algo", "ppo", "--conf-file", "/nonexistent.yml"], "does not exist"),
+    ):
+        assert train_cli.main(bad) == 2
+        assert msg in capsys.readouterr().err
 
 
-def test_vecnormalize_statistics_are_saved(tmp_path: Path) -> None:
-    res = training.train(
-        "ppo", ENV, timesteps=64, n_envs=1, log_dir=tmp_path, eval_freq=64, n_eval_episodes=1,
-        save_freq=64, progress=False,
-        hyperparams={"normalize": {"norm_reward": False}, "n_steps": 64, "batch_size": 32,
-                     "n_epochs": 1},
-    )  # fmt: skip
-    assert res.vecnormalize_path == res.run_dir / "vecnormalize.pkl"
-    assert res.vecnormalize_path.is_file()
-    assert (res.run_dir / "checkpoints" / "rl_model_vecnormalize_64_steps.pkl").is_file()
+@pytest.mark.parametrize("conf", sorted(zoo.CONF_FILES))
+def test_packaged_hyperparams_have_a_complete_entry_per_env(conf: str) -> None:
+    """The zoo reads an env's entry alone (no default inheritance): each must have the keys
+    the zoo requires, or training fails with KeyError: 'n_timesteps'."""
+    import yaml
 
-
-def test_corrupt_or_missing_checkpoint_names_the_file(tmp_path: Path) -> None:
-    bad = tmp_path / "corrupt_model.zip"
-    bad.write_bytes(b"PK\x03\x04 definitely not a model")
-    ctx = PolicyContext({"roll": 1, "pitch": 1}, "step", (3,))
-    with pytest.raises(ValueError, match=r"corrupt_model\.zip"):
-        make_policy(f"ppo:{bad}", ctx)
-    with pytest.raises(ValueError, match=r"missing_model\.zip"):
-        make_policy(f"sac:{tmp_path / 'missing_model.zip'}", ctx)
-    with pytest.raises(ValueError, match=r"corrupt_model\.zip"):
-        evaluate(f"ppo:{bad}", _tiny_suite(tmp_path), tmp_path / "out", progress=False)
-
-
-# ----------------------------------------------------------------------------- config & CLI
-def test_parse_values_like_the_user_typed_them() -> None:
-    assert training.parse_key_values(
-        ["action_mode=joint_residual", "obs_mode=proprio", "fall_penalty=5", "command=(0.2,0,0)",
-         "upright_weight=1e-3", "disturbances=none"]
-    ) == {"action_mode": "joint_residual", "obs_mode": "proprio", "fall_penalty": 5,
-          "command": (0.2, 0, 0), "upright_weight": 1e-3, "disturbances": "none"}  # fmt: skip
-    for bad in (["novalue"], ["=3"], ["a=1", "a=2"], ["1x=2"]):
-        with pytest.raises(ValueError, match="--env-kwargs"):
-            training.parse_key_values(bad)
-    for v in ("joint_residual", (0.2, 0.0, 0.0), 5, 1e-3, "none", True):
-        assert training.parse_value(training.format_value(v)) == v
-
-
-def test_next_run_dir_numbers_per_env(tmp_path: Path) -> None:
-    a = training.next_run_dir(tmp_path, "ppo", ENV)
-    b = training.next_run_dir(tmp_path, "ppo", ENV)
-    c = training.next_run_dir(tmp_path, "ppo", "pushbench/Stand-v0")
-    assert (a.name, b.name, c.name) == (
-        "pushbench-Walk-v0_1",
-        "pushbench-Walk-v0_2",
-        "pushbench-Stand-v0_1",
-    )
-
-
-@pytest.mark.parametrize("algo", training.ALGOS)
-def test_packaged_hyperparams_are_valid_for_every_env(algo: str) -> None:
-    for env_id in ENV_SPECS:
-        hyper = training.load_hyperparams(algo, env_id)
-        assert hyper["policy"] == "MlpPolicy"
-        training.algorithm_kwargs(algo, hyper, n_actions=3)  # raises on an unknown key
-        assert set(hyper["env_kwargs"]) <= {"action_mode", "obs_mode"}
-
-
-def test_bad_arguments_fail_naming_the_value(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    def run(*args: str) -> str:
-        assert train_cli.main([*args, "--log-dir", str(tmp_path), "--no-progress"]) == 2
-        return capsys.readouterr().err
-
-    assert "'a2c'" in run("--algo", "a2c")
-    assert "'pushbench/Run-v0'" in run("--algo", "ppo", "--env", "pushbench/Run-v0")
-    assert "'oops'" in run("--algo", "ppo", "--env-kwargs", "oops")
-    assert "'walk'" in run("--algo", "ppo", "--env-kwargs", "action_mode=walk")
-    assert "bogus" in run("--algo", "ppo", "--env-kwargs", "bogus=1")
-    assert "-5" in run("--algo", "ppo", "--timesteps", "-5")
-    assert "'warp_speed'" in run("--algo", "ppo", "--hyperparams", "warp_speed=9")
-    assert not list(tmp_path.rglob("config.yml"))  # nothing was started
+    data = yaml.safe_load(zoo.conf_file(conf).read_text())
+    assert set(data) == set(ENV_SPECS)
+    for env_id, entry in data.items():
+        assert {"policy", "n_timesteps", "env_kwargs", "env_wrapper"} <= set(entry), env_id
+        gym.make(env_id, **entry["env_kwargs"]).close()  # every kwarg is the env's
