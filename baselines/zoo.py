@@ -184,6 +184,64 @@ def load_obs_normalizer(path: Path) -> Any:
     return vn
 
 
+def eval_curve(run: Path) -> dict[str, list[float]]:
+    """EvalCallback's record of a run (``evaluations.npz``): timesteps, mean return and
+    survival (``is_success``) of each evaluation."""
+    import numpy as np
+
+    with np.load(run / "evaluations.npz") as z:
+        t, res = z["timesteps"], z["results"]
+        succ = z["successes"] if "successes" in z.files else np.empty((0,))
+    out = {
+        "timesteps": [int(v) for v in t],
+        "mean_return": [round(float(v), 2) for v in res.reshape(len(t), -1).mean(axis=1)],
+    }
+    if succ.size and len(succ) == len(t):
+        out["survival"] = [round(float(v), 3) for v in succ.reshape(len(t), -1).mean(axis=1)]
+    return out
+
+
+def ship(
+    model_path: Path, dest: Path, policy: str, wall_time_s: float | None = None, **extra: Any
+) -> Path:
+    """Copy a zoo run's model to ``dest`` (``.zip``) with its VecNormalize statistics
+    (``<stem>_vecnormalize.pkl``) and its training record (``.json``: the command, seed,
+    steps, wall time, env kwargs, wrapper settings and the evaluation curve)."""
+    import json
+    import shutil
+
+    rec = run_record(model_path)
+    if rec is None:
+        raise ValueError(f"{model_path} is not in an rl-baselines3-zoo run folder")
+    dest = dest.with_suffix(".zip")
+    shutil.copyfile(model_path, dest)
+    vn = find_vecnormalize(model_path)
+    if vn is not None:
+        shutil.copyfile(vn, dest.with_name(f"{dest.stem}_{VECNORMALIZE_FILE}"))
+    args = rec["args"]
+    meta: dict[str, Any] = {
+        "policy": policy,
+        "algo": args.get("algo"),
+        "env_id": args.get("env"),
+        "env_kwargs": rec["env_kwargs"],
+        "training_command": rec["command"],
+        "seed": args.get("seed"),
+        "timesteps": args.get("n_timesteps"),
+        "wall_time_s": wall_time_s,
+        "which": model_path.name,
+        "vecnormalize": vn is not None,
+        "hyperparams": {k: v for k, v in rec["hyperparams"].items() if k != "env_wrapper"},
+        "env_wrapper": rec["env_wrapper"],
+        "eval_curve": eval_curve(model_path.parent),
+        **extra,
+    }
+    rr = wrapper_kwargs(rec, "ResidualReflexWrapper")
+    if rr is not None:
+        meta["residual_reflex"] = rr
+    dest.with_suffix(".json").write_text(json.dumps(meta, indent=1, default=str) + "\n")
+    return dest
+
+
 def zoo_command(
     algo: str,
     env_id: str,
@@ -224,6 +282,7 @@ __all__ = [
     "load_obs_normalizer",
     "read_zoo_yaml",
     "run_record",
+    "ship",
     "training_seed",
     "wrapper_kwargs",
     "zoo_command",

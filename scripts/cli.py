@@ -63,6 +63,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "pushbench.scripts.train_detector",
         "fit the learned (logistic-regression) detector on the training split",
     ),
+    "seed-report": (
+        "pushbench.scripts.seed_report",
+        "a learned agent over its training seeds: IQM with stratified 95 % intervals",
+    ),
     "plot-learning-curve": (
         "pushbench.scripts.plot_learning_curve",
         "learning curve of training runs (evaluations.npz, monitor CSVs) to a PNG",

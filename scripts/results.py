@@ -37,13 +37,14 @@ def shipped_agents() -> list[tuple[str, str, dict[str, Any]]]:
     """(label, policy name, env kwargs) of the SB3 agents in ``baselines/checkpoints``.
 
     Each ``<algo>_<mode>_v0.zip`` ships with a ``.json`` beside it naming its env kwargs and
-    training command (written when it was trained)."""
+    training command (written when it was trained); its ``policy`` key names the loader when
+    it is not the algorithm's (``residual-reflex``)."""
     out = []
     for zip_path in sorted(CHECKPOINTS.glob("*.zip")):
         meta_path = zip_path.with_suffix(".json")
         meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
-        algo = zip_path.stem.split("_")[0]
-        out.append((zip_path.stem, f"{algo}:{zip_path}", dict(meta.get("env_kwargs", {}))))
+        prefix = meta.get("policy") or zip_path.stem.split("_")[0]
+        out.append((zip_path.stem, f"{prefix}:{zip_path}", dict(meta.get("env_kwargs", {}))))
     return out
 
 

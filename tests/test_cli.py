@@ -49,6 +49,7 @@ OUT_COMMANDS: dict[str, list[str]] = {
     "plot-fig3": ["--out", "OUT"],
     "plot-fig4": ["--out", "OUT"],
     "plot-learning-curve": ["RUN", "--out", "OUT/curve.png"],
+    "seed-report": ["RUN", "RUN", "--out", "OUT/seeds.json"],
     "train-detector": ["--out", "OUT/detector.npz"],
     "export-c": ["--out", "OUT"],
     "detect": ["--log", "LOG", "--out", "OUT"],

@@ -216,3 +216,35 @@ def test_packaged_hyperparams_have_a_complete_entry_per_env(conf: str) -> None:
     for env_id, entry in data.items():
         assert {"policy", "n_timesteps", "env_kwargs", "env_wrapper"} <= set(entry), env_id
         gym.make(env_id, **entry["env_kwargs"]).close()  # every kwarg is the env's
+
+
+def test_seed_report_is_rliables_iqm(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """pushbench seed-report's IQM over seeds (the project's stratified bootstrap) against
+    rliable's own IQM and interval on the same (seeds x directions) matrix: the point
+    estimates agree exactly, the intervals to within bootstrap noise."""
+    from pushbench.baselines.seed_intervals import rliable_iqm
+    from pushbench.scripts import seed_report
+
+    rng = np.random.default_rng(4)
+    scores = rng.normal(1.5, 0.3, size=(3, 8))
+    runs = []
+    for i, row in enumerate(scores):
+        run = tmp_path / f"s{i}"
+        run.mkdir()
+        summary = {
+            "suite_hash": "h",
+            "max_impulse_bisection_by_direction": {str(45 * j): v for j, v in enumerate(row)},
+            "survival_rate": 0.3 + 0.1 * i,
+        }
+        (run / "summary.json").write_text(json.dumps(summary))
+        runs.append(str(run))
+    out = tmp_path / "seeds.json"
+    assert seed_report.main([*runs, "--out", str(out)]) == 0
+    report = json.loads(out.read_text())
+    ours = report["max_impulse_bisection_by_direction"]
+    point, lo, hi = rliable_iqm(scores)
+    assert ours["iqm"] == pytest.approx(point, abs=1e-12) and ours["runs"] == 3
+    width = hi - lo
+    assert abs(ours["ci95"][0] - lo) < 0.25 * width and abs(ours["ci95"][1] - hi) < 0.25 * width
+    assert "IQM" in capsys.readouterr().out
+    assert seed_report.main([runs[0], "--out", str(out)]) == 2  # one seed is no aggregate
