@@ -38,7 +38,8 @@ POLICY_NAMES: tuple[str, ...] = (
 ``learned-detector`` a :mod:`~pushbench.baselines.learned_detector` ``.npz``).
 ``residual-reflex:PATH`` is a PPO model trained on
 :class:`~pushbench.baselines.residual_reflex.ResidualReflexWrapper` (the reference reflex plus
-its correction). SB3 checkpoints load their VecNormalize statistics when the run has them
+its correction, or in its ``capture`` mode the capture-step action; the mode comes from the
+run's record). SB3 checkpoints load their VecNormalize statistics when the run has them
 (:func:`pushbench.baselines.zoo.find_vecnormalize`)."""
 LEARNED_DETECTOR_PREFIX = "learned-detector:"
 RESIDUAL_REFLEX_PREFIX = "residual-reflex:"

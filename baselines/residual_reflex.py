@@ -9,7 +9,7 @@ the agent's action is read relative to it:
 
 | index | ``mode="residual"`` (``residual-reflex:PATH``) | ``mode="capture"`` |
 |---|---|---|
-| 0 | timing: the reference's trigger thresholds x ``2^(-timing_range·a0)`` | step when ``a0 > 0`` |
+| 0 | timing: the reference's trigger thresholds x ``2^(-timing_range·a0)`` | step when ``a0 > 0.5`` |
 | 1 | forward placement: reference dx + ``a1·placement_range`` m | the same |
 | 2 | lateral placement: reference dy + ``a2·placement_range`` m | the same |
 
@@ -17,7 +17,8 @@ Every action entry is in [-1, 1]. In ``residual`` mode the action 0 *is* the ref
 for bit (the same comparisons as the reflex's own trigger): ``a0 > 0`` steps earlier (lower
 thresholds on the classifier's score and the capture point's excursion), ``a0 < 0`` later;
 while a recovery runs the reference's request to continue is kept (the agent may only add
-to it). In ``capture`` mode the agent decides when to step, and 0 is the undisturbed gait;
+to it). In ``capture`` mode the agent decides when to step (above :data:`CAPTURE_TRIGGER`,
+so that a policy starting near 0 rarely steps), and 0 is the undisturbed gait;
 where it steps is the reflex's capture-point target (the step it would request now) plus a
 bounded correction. The placement is capped to the env's ``max_step_offset`` like the
 reflex's.
@@ -46,6 +47,7 @@ FEATURES: tuple[str, ...] = (
     "capture_offset",  # m, the capture point's excursion from the held posture
 )
 MAX_MARGIN = 10.0  # the margin feature saturates here (the trigger is at 1)
+CAPTURE_TRIGGER = 0.5  # capture mode: a0 above this requests a step
 
 
 @dataclass(frozen=True)
@@ -148,7 +150,7 @@ class ReflexResidual:
         self._ref = None
         p = self.params
         if p.mode == "capture":
-            trigger = bool(a[0] > 0.0)
+            trigger = bool(a[0] > CAPTURE_TRIGGER)
         elif a[0] == 0.0:
             trigger = ref_trigger
         else:

@@ -54,9 +54,11 @@ CONF_FILES: dict[str, str] = {
     "sac": "sac.yml",
     "td3": "td3.yml",
     "residual-reflex": "ppo_residual_reflex.yml",
+    "capture-step": "ppo_capture_step.yml",
 }
-"""Packaged hyperparameter files (zoo format): an algorithm's, and the residual reflex's
-(PPO with :class:`~pushbench.baselines.residual_reflex.ResidualReflexWrapper`)."""
+"""Packaged hyperparameter files (zoo format): an algorithm's, the residual reflex's and the
+capture-step action's (PPO with :class:`~pushbench.baselines.residual_reflex.
+ResidualReflexWrapper` in its ``residual`` and ``capture`` modes)."""
 VECNORMALIZE_FILE = "vecnormalize.pkl"
 
 

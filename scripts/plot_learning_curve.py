@@ -1,13 +1,14 @@
 """``pushbench plot-learning-curve RUN_DIR [RUN_DIR ...] --out FILE.png``: learning curves.
 
-Reads what ``pushbench train`` leaves in a run folder, with no TensorBoard needed:
+Reads what rl-baselines3-zoo (``python -m rl_zoo3.train`` or ``pushbench train``) leaves in
+a run folder, with no TensorBoard needed:
 
-* ``evaluations.npz`` (SB3's EvalCallback): mean ± std episode reward of the fixed-seed
-  evaluation episodes at each evaluation, and their survival rate (``successes``: pushbench
-  sets ``is_success`` = no fall);
-* ``monitor/*.monitor.csv`` (SB3's Monitor, one per training env): the training episodes'
-  reward and survival, as a rolling mean over ``--window`` episodes, against the total
-  timesteps (the envs' episodes merged in wall-clock order).
+* ``evaluations.npz`` (SB3's EvalCallback): mean ± std episode reward of the evaluation
+  episodes at each evaluation, and their survival rate (``successes``: the env's
+  ``info["is_success"]`` = no fall);
+* ``*.monitor.csv`` (SB3's Monitor, one per training env; also ``monitor/``): the training
+  episodes' reward and survival, as a rolling mean over ``--window`` episodes, against the
+  total timesteps (the envs' episodes merged in wall-clock order).
 
 Two panels (reward, survival rate), one colour per run; solid = evaluation, thin = training.
 With ``--seeds`` the runs are the training seeds of one agent: each panel draws the mean

@@ -6,8 +6,9 @@ runs, and prints first::
     python -m rl_zoo3.train --algo ALGO --env ENV --gym-packages pushbench \\
         --conf-file <packaged hyperparams/ALGO.yml> --seed N --num-threads 1 -f logs ...
 
-``ALGO`` is ``ppo``, ``sac``, ``td3`` or ``residual-reflex`` (PPO on the residual reflex,
-``hyperparams/ppo_residual_reflex.yml``); arguments after ``--`` go to the zoo unchanged
+``ALGO`` is ``ppo``, ``sac``, ``td3``, ``residual-reflex`` (PPO on the residual reflex,
+``hyperparams/ppo_residual_reflex.yml``) or ``capture-step`` (PPO on the capture-step action,
+``hyperparams/ppo_capture_step.yml``); arguments after ``--`` go to the zoo unchanged
 (``-- --vec-env subproc --eval-freq 20000 --n-eval-envs 2``). Everything else (run folders
 ``LOG/ALGO/<env>_<n>/``, EvalCallback, VecNormalize, checkpoints, Optuna with ``-optimize``)
 is the zoo's; see :mod:`pushbench.baselines.zoo`. ``--num-threads 1`` (and
@@ -27,7 +28,7 @@ import sys
 from pushbench.envs.registration import ENV_SPECS
 from pushbench.scripts.cli_support import ArgumentParser
 
-ALGOS = ("ppo", "sac", "td3", "residual-reflex")
+ALGOS = ("ppo", "sac", "td3", "residual-reflex", "capture-step")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -45,7 +46,7 @@ def _parser() -> argparse.ArgumentParser:
 def zoo_argv(args: argparse.Namespace, extra: list[str]) -> list[str]:
     from pushbench.baselines.zoo import conf_file, zoo_command
 
-    algo = "ppo" if args.algo == "residual-reflex" else args.algo
+    algo = "ppo" if args.algo in ("residual-reflex", "capture-step") else args.algo
     conf = args.conf_file or conf_file(args.algo)
     more = ["--num-threads", "1", "-f", args.log_dir]
     if args.timesteps is not None:
