@@ -9,7 +9,7 @@ the agent's action is read relative to it:
 
 | index | ``mode="residual"`` (``residual-reflex:PATH``) | ``mode="capture"`` |
 |---|---|---|
-| 0 | timing: the reference's trigger thresholds x ``2^(-timing_range·a0)`` | step when ``a0 > 0.5`` |
+| 0 | timing: the reference's thresholds x ``2^(-timing_range·a0)`` | step if ``a0 > 0.5`` |
 | 1 | forward placement: reference dx + ``a1·placement_range`` m | the same |
 | 2 | lateral placement: reference dy + ``a2·placement_range`` m | the same |
 
