@@ -234,7 +234,11 @@ def ship(
         "vecnormalize": vn is not None,
         "hyperparams": {k: v for k, v in rec["hyperparams"].items() if k != "env_wrapper"},
         "env_wrapper": rec["env_wrapper"],
-        "eval_curve": eval_curve(model_path.parent),
+        "eval_curve": (
+            eval_curve(model_path.parent)
+            if (model_path.parent / "evaluations.npz").is_file()
+            else None
+        ),
         **extra,
     }
     rr = wrapper_kwargs(rec, "ResidualReflexWrapper")

@@ -138,6 +138,17 @@ def test_residual_reflex_trains_and_evaluates(
         f"residual-reflex:{model}", _tiny_suite(tmp_path), tmp_path / "out", progress=False
     )
     assert summary.episodes == 2 and summary["complete"]
+    # Shipped as a checkpoint (zip + statistics + .json record), it acts the same.
+    shipped = zoo.ship(model, tmp_path / "ship" / "rr_v0.zip", "residual-reflex", 1.0)
+    assert shipped.with_name("rr_v0_vecnormalize.pkl").is_file()
+    copy = make_policy(f"residual-reflex:{shipped}", PolicyContext.from_env(env))
+    obs, _ = env.reset(seed=9)
+    np.testing.assert_array_equal(
+        copy.predict(obs, episode_start=True)[0], policy.predict(obs, episode_start=True)[0]
+    )
+    meta = json.loads(shipped.with_suffix(".json").read_text())
+    assert meta["seed"] == 3 and meta["residual_reflex"]["mode"] == "residual"
+    assert meta["eval_curve"]["timesteps"] == [128, 256]
     # A plain PPO run read as a residual one would guess the action's meaning: refused.
     with pytest.raises(ValueError, match="not trained with ResidualReflexWrapper"):
         make_policy(f"residual-reflex:{ppo_run / 'best_model.zip'}", PolicyContext.from_env(env))
