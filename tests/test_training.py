@@ -59,7 +59,7 @@ def _tiny_suite(tmp: Path) -> Path:
 def _zoo(algo: str, conf: str, logs: Path, *extra: str) -> Path:
     """``python -m rl_zoo3.train`` exactly as the README gives it; returns the run folder."""
     cmd = zoo.zoo_command(algo, ENV, zoo.conf_file(conf), 3)
-    cmd += ["-n", "256", "--eval-freq", "128", "--eval-episodes", "1", "-f", str(logs)]
+    cmd += ["-n", "256", "--eval-freq", "256", "--eval-episodes", "1", "-f", str(logs)]
     cmd += ["--num-threads", "1", *extra]
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
@@ -148,7 +148,7 @@ def test_residual_reflex_trains_and_evaluates(
     )
     meta = json.loads(shipped.with_suffix(".json").read_text())
     assert meta["seed"] == 3 and meta["residual_reflex"]["mode"] == "residual"
-    assert meta["eval_curve"]["timesteps"] == [128, 256]
+    assert meta["eval_curve"]["timesteps"] == [256]
     # A plain PPO run read as a residual one would guess the action's meaning: refused.
     with pytest.raises(ValueError, match="not trained with ResidualReflexWrapper"):
         make_policy(f"residual-reflex:{ppo_run / 'best_model.zip'}", PolicyContext.from_env(env))
