@@ -275,6 +275,20 @@ def zoo_command(
     ]
 
 
+def env_kwargs_args(conf: str | os.PathLike[str], env_id: str) -> list[str]:
+    """``--env-kwargs k:v ...`` repeating the file's ``env_kwargs`` of ``env_id`` on the
+    zoo's command line. rl_zoo3 2.9 gives its EvalCallback env the file's env_kwargs only
+    when the command line has ``--env-kwargs`` (else the env's defaults: for ``sac.yml`` an
+    env of another observation shape, and no ``step_cost`` in the evaluation rewards)."""
+    data = yaml.safe_load(Path(conf).read_text(encoding="utf-8")) or {}
+    kwargs = (data.get(env_id) or {}).get("env_kwargs") or {}
+    if not isinstance(kwargs, dict):
+        raise ValueError(f"{conf}: {env_id}.env_kwargs must be a mapping, got {kwargs!r}")
+    if not kwargs:
+        return []
+    return ["--env-kwargs", *(f"{k}:{v!r}" for k, v in kwargs.items())]
+
+
 def format_command(argv: Sequence[str]) -> str:
     return shlex.join(argv)
 
@@ -284,6 +298,7 @@ __all__ = [
     "TRAIN_ENV_SEED_BASE",
     "TrainingSeeds",
     "conf_file",
+    "env_kwargs_args",
     "find_vecnormalize",
     "load_obs_normalizer",
     "read_zoo_yaml",

@@ -4,7 +4,11 @@
 runs, and prints first::
 
     python -m rl_zoo3.train --algo ALGO --env ENV --gym-packages pushbench \\
-        --conf-file <packaged hyperparams/ALGO.yml> --seed N --num-threads 1 -f logs ...
+        --conf-file <packaged hyperparams/ALGO.yml> --seed N --num-threads 1 -f logs \\
+        --env-kwargs <the file's env_kwargs> ...
+
+(the file's ``env_kwargs`` repeated: rl_zoo3 2.9 gives its evaluation env the file's kwargs
+only when the command line names them, :func:`pushbench.baselines.zoo.env_kwargs_args`).
 
 ``ALGO`` is ``ppo``, ``sac``, ``td3``, ``residual-reflex`` (PPO on the residual reflex,
 ``hyperparams/ppo_residual_reflex.yml``) or ``capture-step`` (PPO on the capture-step action,
@@ -44,11 +48,13 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def zoo_argv(args: argparse.Namespace, extra: list[str]) -> list[str]:
-    from pushbench.baselines.zoo import conf_file, zoo_command
+    from pushbench.baselines.zoo import conf_file, env_kwargs_args, zoo_command
 
     algo = "ppo" if args.algo in ("residual-reflex", "capture-step") else args.algo
     conf = args.conf_file or conf_file(args.algo)
     more = ["--num-threads", "1", "-f", args.log_dir]
+    if "--env-kwargs" not in extra:  # the zoo's eval env needs them on the command line
+        more += env_kwargs_args(conf, args.env)
     if args.timesteps is not None:
         more += ["-n", str(args.timesteps)]
     return zoo_command(algo, args.env, conf, args.seed, [*more, *extra])

@@ -59,6 +59,7 @@ def _tiny_suite(tmp: Path) -> Path:
 def _zoo(algo: str, conf: str, logs: Path, *extra: str) -> Path:
     """``python -m rl_zoo3.train`` exactly as the README gives it; returns the run folder."""
     cmd = zoo.zoo_command(algo, ENV, zoo.conf_file(conf), 3)
+    cmd += zoo.env_kwargs_args(zoo.conf_file(conf), ENV)
     cmd += ["-n", "256", "--eval-freq", "256", "--eval-episodes", "1", "-f", str(logs)]
     cmd += ["--num-threads", "1", *extra]
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
