@@ -216,6 +216,7 @@ def ship(
     if rec is None:
         raise ValueError(f"{model_path} is not in an rl-baselines3-zoo run folder")
     dest = dest.with_suffix(".zip")
+    dest.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(model_path, dest)
     vn = find_vecnormalize(model_path)
     if vn is not None:
