@@ -260,3 +260,54 @@ def test_seed_report_is_rliables_iqm(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert abs(ours["ci95"][0] - lo) < 0.25 * width and abs(ours["ci95"][1] - hi) < 0.25 * width
     assert "IQM" in capsys.readouterr().out
     assert seed_report.main([runs[0], "--out", str(out)]) == 2  # one seed is no aggregate
+
+
+def test_seed_report_pairs_seeds_with_a_baseline(tmp_path: Path) -> None:
+    """--baseline: per seed and direction the mean difference on shared bisection samples;
+    the IQM of that matrix equals scipy's 25 %-trimmed mean of the same differences, and a
+    clear improvement in every seed is called better."""
+    from scipy import stats
+
+    from pushbench.scripts import seed_report
+
+    def write(name: str, values: dict[tuple[int, int], float]) -> str:
+        run = tmp_path / name
+        run.mkdir()
+        summary = {"suite_hash": "h", "max_impulse_bisection_samples": 2, "survival_rate": 0.5,
+                   "max_impulse_bisection_by_direction": {"0": 1.0, "45": 1.0}}  # fmt: skip
+        (run / "summary.json").write_text(json.dumps(summary))
+        lines = [
+            json.dumps(
+                {
+                    "config": {
+                        "direction_deg": 45.0 * d,
+                        "sample": j,
+                        "seed": 2 * d + j,
+                        "push_phase": j / 2,
+                    },
+                    "max_impulse": v,
+                }
+            )
+            for (d, j), v in values.items()
+        ]
+        (run / "bisection.jsonl").write_text("\n".join(lines) + "\n")
+        return str(run)
+
+    base = {(d, j): 1.0 + 0.1 * d for d in range(2) for j in range(2)}
+    gains = np.array([[0.2, 0.3], [0.25, 0.35], [0.15, 0.4]])  # seeds x directions
+    seeds = [
+        write(
+            f"s{i}",
+            {
+                (d, j): base[d, j] + g[d] + (0.02 if j else -0.02)
+                for d in range(2)
+                for j in range(2)
+            },
+        )
+        for i, g in enumerate(gains)
+    ]
+    out = tmp_path / "r.json"
+    assert seed_report.main([*seeds, "--baseline", write("base", base), "--out", str(out)]) == 0
+    vs = json.loads(out.read_text())["vs_baseline"]
+    assert vs["iqm"] == pytest.approx(stats.trim_mean(gains.ravel(), 0.25))
+    assert vs["runs"] == 3 and vs["directions"] == 2 and vs["verdict"] == "better"
