@@ -3,7 +3,7 @@
 ``NativeSb3VecEnv(PushVectorEnv(...))`` steps N robots in one process and hands SB3 what
 its ``DummyVecEnv`` of ``gym.make`` envs would: per-env info dicts (the sub-env's own info
 plus ``TimeLimit.truncated``, and at an episode's end ``terminal_observation`` and
-``is_success`` = survived, as :class:`~pushbench.baselines.training.SurvivalInfo` adds), the
+``is_success`` = survived, as the env's own info has it), the
 reset observation in place of the last one, and seeds ``seed + i`` at the next reset after
 :meth:`seed`. Episode statistics come from SB3's ``VecMonitor`` around it, which sums an
 episode's return in float32 (SB3's ``Monitor`` of a single env sums float64), so the logged

@@ -57,11 +57,15 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "train": (
         "pushbench.scripts.train",
-        "train an SB3 agent (ppo, sac, td3) with the zoo-style hyperparameter files",
+        "train an agent through rl-baselines3-zoo with the packaged hyperparameter files",
     ),
     "train-detector": (
         "pushbench.scripts.train_detector",
         "fit the learned (logistic-regression) detector on the training split",
+    ),
+    "seed-report": (
+        "pushbench.scripts.seed_report",
+        "a learned agent over its training seeds: IQM with stratified 95 % intervals",
     ),
     "plot-learning-curve": (
         "pushbench.scripts.plot_learning_curve",

@@ -1,12 +1,10 @@
 """SB3's VecEnv over the native vector env against SB3's own DummyVecEnv of gym.make envs.
 
-If these fail, ``pushbench train --vec-env native`` trains on other episodes than the
-default SubprocVecEnv run with the same seed (the paired comparison of the two is void).
+If these fail, an SB3 agent trained on the native vector env sees other episodes than one
+trained on single envs with the same seed (the paired comparison of the two is void).
 """
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -14,7 +12,6 @@ import pytest
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from pushbench.baselines import training
 from pushbench.baselines.sb3_vec_env import NativeSb3VecEnv
 from pushbench.envs.disturbance_events import RandomPushes
 from pushbench.envs.vector_env import PushVectorEnv
@@ -30,7 +27,7 @@ def test_adapter_steps_like_dummy_vec_env_of_single_envs() -> None:
                      autoreset_mode="same_step", **kwargs)
     )  # fmt: skip
     dummy = make_vec_env(
-        lambda **kw: training.SurvivalInfo(gym.make(ENV, **kw)),
+        lambda **kw: gym.make(ENV, **kw),
         n_envs=n, env_kwargs=kwargs, vec_env_cls=DummyVecEnv,
     )  # fmt: skip
     for v in (native, dummy):
@@ -66,28 +63,28 @@ def test_adapter_refuses_next_step_autoreset() -> None:
         NativeSb3VecEnv(gym.make(ENV))
 
 
-def test_native_training_equals_subproc_training(tmp_path: Path) -> None:
+def test_ppo_on_the_native_env_learns_the_same_weights_as_on_single_envs() -> None:
     """Same seed, same hyperparameters: the PPO weights after 256 steps are identical."""
-    params = []
-    for kind in ("subproc", "native"):
-        res = training.train(
-            "ppo", ENV, seed=4, timesteps=256, n_envs=2, log_dir=tmp_path / kind,
-            eval_freq=0, save_freq=0, progress=False, vec_env=kind, vec_threads=2,
-            hyperparams={"n_steps": 64, "batch_size": 64, "n_epochs": 1},
-        )  # fmt: skip
-        from stable_baselines3 import PPO
+    from stable_baselines3 import PPO
 
-        model = PPO.load(res.model_path, device="cpu")
-        params.append({k: v.numpy() for k, v in model.policy.state_dict().items()})
+    kwargs = {"disturbances": HARSH, "max_episode_steps": 90}
+    params = []
+    for kind in ("dummy", "native"):
         if kind == "native":
-            assert res.config["vec_env"] == "native (2 physics threads)"
-            assert "--vec-env native --vec-threads 2" in res.config["command"]
-            assert (res.run_dir / "monitor" / "native.monitor.csv").is_file()
+            venv = NativeSb3VecEnv(
+                gym.make_vec(ENV, num_envs=2, vectorization_mode="vector_entry_point",
+                             num_threads=2, autoreset_mode="same_step", **kwargs)
+            )  # fmt: skip
+        else:
+            venv = make_vec_env(
+                lambda **kw: gym.make(ENV, **kw), n_envs=2, env_kwargs=kwargs,
+                vec_env_cls=DummyVecEnv,
+            )  # fmt: skip
+        model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=4,
+                    device="cpu")  # fmt: skip
+        model.learn(256)
+        params.append({k: v.numpy().copy() for k, v in model.policy.state_dict().items()})
+        venv.close()
     assert params[0].keys() == params[1].keys()
     for key in params[0]:
         assert np.array_equal(params[0][key], params[1][key]), key
-
-
-def test_bad_vec_env_is_refused(tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="vec_env"):
-        training.train("ppo", ENV, timesteps=8, log_dir=tmp_path, vec_env="ray")
