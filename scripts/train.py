@@ -25,6 +25,7 @@ Evaluate a run with ``pushbench evaluate --policy ppo:LOG/ppo/pushbench-Walk-v0_
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import subprocess
 import sys
@@ -87,9 +88,9 @@ def main(argv: list[str] | None = None) -> int:
         return fail(f"--seed must be in [0, 2**32), got {args.seed}")
     if args.conf_file is not None and not os.path.isfile(args.conf_file):
         return fail(f"--conf-file {args.conf_file!r} does not exist")
-    try:
-        import rl_zoo3  # noqa: F401
-    except ImportError:
+    # Look the zoo up without importing it: its import patches gymnasium's TimeLimit for the
+    # whole process (every env's info then carries "TimeLimit.truncated").
+    if importlib.util.find_spec("rl_zoo3") is None:
         from pushbench.baselines.extras import install_hint
 
         return fail(f"training runs rl-baselines3-zoo: {install_hint('rl')}")

@@ -5,6 +5,7 @@ end to end, not that anything is learnt."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import subprocess
@@ -14,7 +15,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-pytest.importorskip("rl_zoo3")
+# Not imported here: importing rl_zoo3 patches gymnasium's TimeLimit for the whole test
+# process (the zoo runs in subprocesses).
+if importlib.util.find_spec("rl_zoo3") is None:
+    pytest.skip("rl_zoo3 is not installed (the rl extra)", allow_module_level=True)
 
 from pushbench.baselines import zoo
 from pushbench.baselines.evaluation import evaluate
