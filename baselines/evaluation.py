@@ -604,8 +604,10 @@ def _append(path: Path, record: Mapping[str, Any]) -> None:
 
 
 def policy_file_hash(policy: str) -> str | None:
-    """sha256 of the checkpoint a ``NAME:PATH`` policy loads (None for built-in policies):
-    a retrained file at the same path is another policy, and resuming must not mix them."""
+    """sha256 of the checkpoint a ``NAME:PATH`` policy loads (None for built-in policies),
+    with the VecNormalize statistics its loader applies when the run has them: a retrained
+    file (or re-fitted statistics) at the same path is another policy, and resuming must not
+    mix them."""
     _, sep, path = policy.partition(":")
     if not sep:
         return None
@@ -614,7 +616,15 @@ def policy_file_hash(policy: str) -> str | None:
         file = Path(path + ".zip")
     if not file.is_file():
         return None  # make_policy reports the missing file by name
-    return hashlib.sha256(file.read_bytes()).hexdigest()
+    digest = hashlib.sha256(file.read_bytes())
+    try:
+        from pushbench.baselines.zoo import find_vecnormalize
+    except ImportError:  # no rl extra: no loader would apply statistics either
+        return digest.hexdigest()
+    stats = find_vecnormalize(file)
+    if stats is not None:
+        digest.update(b"\0vecnormalize\0" + stats.read_bytes())
+    return digest.hexdigest()
 
 
 def _check_identity(path: Path, records: Iterable[Mapping[str, Any]], identity: Mapping) -> None:

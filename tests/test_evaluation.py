@@ -269,6 +269,24 @@ def test_policy_file_hash_tells_retrained_checkpoints_apart(tmp_path) -> None:
     assert policy_file_hash("paper-reflex") is None
 
 
+def test_policy_file_hash_covers_the_vecnormalize_statistics(tmp_path) -> None:
+    """The loaders normalise observations with the run's VecNormalize statistics: re-fitted
+    statistics beside the same checkpoint act differently, so they are another policy."""
+    from pushbench.baselines.evaluation import policy_file_hash
+
+    ckpt = tmp_path / "agent.zip"
+    ckpt.write_bytes(b"weights")
+    bare = policy_file_hash(f"ppo:{ckpt}")
+    stats = tmp_path / "agent_vecnormalize.pkl"  # the shipped checkpoints' naming
+    stats.write_bytes(b"statistics 1")
+    first = policy_file_hash(f"residual-reflex:{ckpt}")
+    stats.write_bytes(b"statistics 2")
+    second = policy_file_hash(f"residual-reflex:{ckpt}")
+    assert len({bare, first, second}) == 3
+    stats.unlink()
+    assert policy_file_hash(f"ppo:{ckpt}") == bare
+
+
 def test_reference_main_job_writes_the_comparison(tmp_path) -> None:
     """The README's main job (``pushbench reference``), cut to 2 episodes: both policies'
     run folders and the comparison table and polar plot are written. A failure means the
