@@ -49,6 +49,13 @@ class Run:
     def label(self) -> str:
         return str(self.summary.get("policy"))
 
+    @property
+    def short_label(self) -> str:
+        """The policy name, a checkpoint's (``NAME:PATH``) as its file's stem: the headline's
+        narrow column then still tells checkpoints of one folder apart."""
+        _, sep, path = self.label.partition(":")
+        return Path(path).stem if sep and path else self.label
+
 
 def load_run(folder: Path | str) -> Run:
     """A run folder (ValueError naming it when it holds no ``summary.json``)."""
@@ -190,7 +197,7 @@ def headline_rows(
         lunges = s.get("lunges_per_min_undisturbed")
         rows.append(
             {
-                "policy": (labels[i] if labels else run.label)[:26],
+                "policy": (labels[i] if labels else run.short_label)[:26],
                 "survival": confidence.fmt_ci(s.get("survival_rate"), s.get("survival_rate_ci95")),
                 "impulse": confidence.fmt_ci(
                     s.get("max_impulse_bisection_mean"), s.get("max_impulse_bisection_mean_ci95")

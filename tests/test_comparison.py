@@ -184,3 +184,19 @@ def test_headline_names_another_baseline(runs: dict[str, Path]) -> None:
     text = comparison.headline_text(comparison.headline_rows(loaded), "a-very-long-policy-name")
     assert "vs no reflex" not in text and "vs a-very-long-pol" in text
     assert max(len(line) for line in text.splitlines()) <= comparison.WIDTH
+
+
+def test_headline_tells_checkpoints_of_one_folder_apart(tmp_path: Path) -> None:
+    """If this fails, three training seeds' rows in ``pushbench compare`` all read
+    ``residual-reflex:/long/path/to`` (the column is cut at 26 characters)."""
+    rng = np.random.default_rng(1)
+    alive = [bool(x) for x in rng.random(N_EPISODES) < 0.35]
+    imp = {d: [float(x) for x in rng.uniform(0.9, 2.1, 4)] for d in DIRS}
+    deep = "/a/very/long/folder/name/of/checkpoints"
+    names = [f"residual-reflex:{deep}/agent_s{s}.zip" for s in range(2)]
+    loaded = [
+        comparison.load_run(_fake_run(tmp_path / str(k), name, alive, imp))
+        for k, name in enumerate(["no-reflex", *names])
+    ]
+    cells = [row["policy"] for row in comparison.headline_rows(loaded)]
+    assert cells == ["no-reflex", "agent_s0", "agent_s1"]
