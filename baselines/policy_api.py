@@ -50,6 +50,14 @@ class PolicyContext:
             step_executor=getattr(u, "step_executor", "capture"),
         )
 
+    def step_action(self, dx: float, dy: float) -> np.ndarray:
+        """The ``step`` mode action that requests a step of (``dx``, ``dy``) m: (1, dx, dy)
+        over ``max_step_offset``, each clipped to [-1, 1] (the env caps the length again)."""
+        m = self.max_step_offset
+        return np.array(
+            (1.0, max(-1.0, min(1.0, dx / m)), max(-1.0, min(1.0, dy / m))), dtype=np.float32
+        )
+
     def slices(self) -> dict[str, slice]:
         """Observation name -> slice into the flat observation."""
         out, start = {}, 0

@@ -174,6 +174,7 @@ class ReflexPolicy:
         self._started = False
         self.detection: DetectorOutput | None = None
         self.last_step: tuple[float, float] | None = None
+        self.proposed_step = (0.0, 0.0)  # the capture-point step of the last period
         self.capture_offset = 0.0
         if self._residual is not None:
             self._residual.reset()
@@ -237,6 +238,7 @@ class ReflexPolicy:
         # While stepping keep re-aiming the step as the fall develops (the lunge's foot in
         # the air; the capture steps for as long as the capture point is still out).
         dx, dy = self.step_offset(roll, pitch, roll_rate, pitch_rate)
+        self.proposed_step = (dx, dy)  # requested or not (the residual reflex reads it)
         alarm = self.detection.score > self.params.trigger_scale
         alarm = alarm or self.capture_offset > self._capture_trigger
         trigger = False
@@ -251,8 +253,6 @@ class ReflexPolicy:
             dx = dy = 0.0
         if self._residual is not None:
             return self._residual.action(trigger, dx, dy, (roll, pitch)), state
-        action = np.zeros(self.context.action_shape, dtype=np.float32)
         if trigger:
-            m = self.context.max_step_offset
-            action[:] = (1.0, max(-1.0, min(1.0, dx / m)), max(-1.0, min(1.0, dy / m)))
-        return action, state
+            return self.context.step_action(dx, dy), state
+        return np.zeros(self.context.action_shape, dtype=np.float32), state

@@ -112,12 +112,9 @@ class ReflexResidual:
         obs = np.asarray(observation, dtype=np.float64).reshape(-1)
         action, _ = self.reflex.predict(obs, episode_start=self._episode_start)
         self._episode_start = False
-        s = self._slices
-        roll, pitch = float(obs[s["roll"]][0]), float(obs[s["pitch"]][0])
-        rates = float(obs[s["roll_rate"]][0]), float(obs[s["pitch_rate"]][0])
-        # The placement the reflex computed inside predict (same state, same numbers): the
-        # capture-point step, also when it did not request it.
-        dx, dy = self.reflex.step_offset(roll, pitch, *rates)
+        # The placement the reflex computed in predict: the capture-point step, also when it
+        # did not request it.
+        dx, dy = self.reflex.proposed_step
         det = self.reflex.detection
         score = det.score if det is not None else 0.0
         margin = max(score / self.reflex.params.trigger_scale, self.reflex.capture_offset /
@@ -126,15 +123,9 @@ class ReflexResidual:
         lunging = float(obs[self._lunge][0]) > 0.5
         self._ref = (trigger, dx, dy, score, self.reflex.capture_offset, lunging)
         self.reference_steps += trigger
-        m = self.context.max_step_offset
+        placement = self.context.step_action(dx, dy)[1:]
         return np.array(
-            [
-                float(trigger),
-                max(-1.0, min(1.0, dx / m)),
-                max(-1.0, min(1.0, dy / m)),
-                min(margin, MAX_MARGIN),
-                self.reflex.capture_offset,
-            ],
+            [float(trigger), *placement, min(margin, MAX_MARGIN), self.reflex.capture_offset],
             dtype=np.float32,
         )
 
@@ -158,14 +149,12 @@ class ReflexResidual:
             rp = self.reflex.params
             alarm = score > rp.trigger_scale * scale or offset > self._capture_trigger * scale
             trigger = alarm or (lunging and ref_trigger)
-        action = np.zeros(3, dtype=np.float32)
-        if trigger:
-            self.requested_steps += 1
-            dx += float(a[1]) * p.placement_range
-            dy += float(a[2]) * p.placement_range
-            m = self.context.max_step_offset
-            action[:] = (1.0, max(-1.0, min(1.0, dx / m)), max(-1.0, min(1.0, dy / m)))
-        return action
+        if not trigger:
+            return np.zeros(3, dtype=np.float32)
+        self.requested_steps += 1
+        dx += float(a[1]) * p.placement_range
+        dy += float(a[2]) * p.placement_range
+        return self.context.step_action(dx, dy)
 
 
 class ResidualReflexWrapper(gym.Wrapper):

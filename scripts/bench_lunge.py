@@ -65,9 +65,7 @@ def _episode(job: tuple[str, float, float, float | None, float, str]) -> bool:
         reach = context.max_step_offset
         length = min(reach, gain * impulse)
         a = math.radians(direction)
-        step = np.array(
-            (1.0, length * math.cos(a) / reach, length * math.sin(a) / reach), dtype=np.float32
-        )
+        step = context.step_action(length * math.cos(a), length * math.sin(a))
         return _OracleStep(step, PUSH_AT + delay, context.control_dt)
 
     return bool(simulate(spec, oracle)["survived"])

@@ -179,3 +179,12 @@ def test_gyro_tilt_follows_the_integrated_rate_and_leaks() -> None:
     expected = 0.4 * tau * (1.0 - math.exp(-t / tau))
     assert policy._gyro_tilt[1] == pytest.approx(expected, rel=0.02)
     assert policy._gyro_tilt[0] == pytest.approx(0.0)
+
+
+def test_step_action_scales_by_the_envs_reach_and_clips() -> None:
+    """The one encoding of a step request every policy uses: if this fails, the reflex, the
+    residual reflex and the oracle ask the env for other steps than they computed."""
+    ctx = PolicyContext({"roll": 1}, "step", (3,), max_step_offset=0.1)
+    assert ctx.step_action(0.05, -0.02).tolist() == pytest.approx([1.0, 0.5, -0.2])
+    assert ctx.step_action(0.3, -0.4).tolist() == [1.0, 1.0, -1.0]
+    assert ctx.step_action(0.0, 0.0).dtype == np.float32
