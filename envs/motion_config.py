@@ -226,8 +226,10 @@ class CaptureStepConfig:
     re-aimed (the steps themselves tilt the robot sideways, which must not steer them).
     Landing points are re-aimed until ``retarget_until`` of each swing, capped at
     ``max_offset`` m and cut sideways so the soles stay ``min_width`` m apart (the legs never
-    cross). From standing or kicking the stepping starts at once with the leg on the
-    request's side (the kicking leg in a kick), no weight shift first. ``release_time`` s
+    cross). From standing or kicking the stepping starts at once, no weight shift first,
+    with the leg ``MotionEngine.first_step_leg`` picks: the unloaded one for a request at
+    least ``unloaded_leg_ratio`` times as long forward or backward as sideways, else the
+    one on the falling side (the kicking leg in a kick). ``release_time`` s
     after the last request, or once ``max_steps`` recovery steps have landed, the recovery
     ends: the next swings land where the gait puts them, a robot that was standing puts its
     feet down and re-centres its trunk over them (``settle_time``), and for
@@ -257,6 +259,7 @@ class CaptureStepConfig:
     min_lateral: float = 0.01  # m, a request's sideways part that picks the first leg
     level_gain: float = 0.5  # of the trunk's tilt (onboard estimate) taken out of the swing foot
     level_time_constant: float = 0.5  # s, running mean of the attitude the motion holds
+    unloaded_leg_ratio: float = 1.0  # from standing, |dx| >= this x |dy|: the unloaded leg
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -271,7 +274,7 @@ class CaptureStepConfig:
                 raise ValueError(
                     f"CaptureStepConfig.sweep must be (x, y) in [0, 1], got {self.sweep!r}"
                 )
-        _check_positive(self, "level_time_constant")
+        _check_positive(self, "level_time_constant", "unloaded_leg_ratio")
         if not (isinstance(self.max_steps, int) and self.max_steps >= 1):
             raise ValueError(
                 f"CaptureStepConfig.max_steps must be an int >= 1, got {self.max_steps!r}"

@@ -235,7 +235,7 @@ class MotionEngine:
         if self._recovery is None and self.time < self._refractory_until:
             return
         if self._recovery is None and (self.motion in ("stand", "kick") or self._settle):
-            self._start_stepping(dy)
+            self._start_stepping(dx, dy)
         if self._recovery is None:
             self._recovery = _Recovery(
                 offset=(dx, dy), last_request=self.time, direction=_unit(dx, dy)
@@ -249,17 +249,40 @@ class MotionEngine:
             rec.offset = (length * ux, length * uy)
             rec.last_request = self.time
 
-    def _start_stepping(self, dy: float) -> None:
-        """Enter the gait from standing or a kick with a swing of the leg on the request's
-        side (the kicking leg during a kick: it is the unloaded one), from where the feet
-        are now, without a weight shift first."""
-        cfg = self.walk_config
+    def first_step_leg(self, dx: float, dy: float) -> str:
+        """The leg that takes the first recovery step from standing for a request (dx, dy).
+
+        A push loads the foot on the side the robot falls to, and a loaded foot cannot be
+        lifted without dropping the support under the capture point. A request that is
+        mostly forward or backward (``|dx| >= unloaded_leg_ratio·|dy|``) therefore steps with
+        the other, unloaded leg, which can still land on the capture point's sagittal line
+        (it is stopped ``min_width`` short of crossing). A mostly sideways one steps out
+        with the leg on the falling side: the unloaded leg would have to cross over. The
+        falling side is the request's when its sideways part exceeds ``min_lateral``, else
+        the side the trunk rolls to (the onboard attitude estimate against its held
+        posture); with neither, the right leg (the paper's Fig. 5). During a kick the
+        kicking leg steps: it is the unloaded one."""
         if self.motion == "kick":
-            leg = self._kick_leg
-        elif abs(dy) > self.capture_config.min_lateral:
-            leg = "left" if dy > 0 else "right"
-        else:
-            leg = "right"  # the paper's Fig. 5
+            return self._kick_leg
+        cfg = self.capture_config
+        fall = 0.0  # > 0: falling to the left
+        if abs(dy) > cfg.min_lateral:
+            fall = dy
+        elif self.attitude_estimate is not None and self._attitude_neutral is not None:
+            # roll > 0 lifts the left side: the robot falls to its right
+            fall = -(self.attitude_estimate[0] - self._attitude_neutral[0])
+        if fall == 0.0:
+            return "right"
+        falling_side = "left" if fall > 0 else "right"
+        if abs(dx) >= cfg.unloaded_leg_ratio * abs(dy):
+            return "right" if falling_side == "left" else "left"
+        return falling_side
+
+    def _start_stepping(self, dx: float, dy: float) -> None:
+        """Enter the gait from standing or a kick with a swing of :meth:`first_step_leg`,
+        from where the feet are now, without a weight shift first."""
+        cfg = self.walk_config
+        leg = self.first_step_leg(dx, dy)
         ground = min(f.z for f in self._last_feet.values())
         spread = self._spread()
         self._settle = None

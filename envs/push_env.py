@@ -200,7 +200,7 @@ class PushRecoveryEnv(gym.Env):
     |---|---|
     | v0 | first release |
     | v0, pushbench 0.2 | capture steps by default (0.1: ``step_executor="lunge"``), IMU changes |
-    | v0, after pushbench 0.2.0 | default pushes ``"train"``, ``step_cost`` (suites unchanged) |
+    | v0, pushbench 0.3 | default pushes ``"train"``, ``step_cost``; first step: unloaded leg |
     """
 
     metadata: ClassVar[dict[str, Any]] = {

@@ -172,3 +172,65 @@ def test_untilt_expresses_a_level_frame_pose_in_the_tilted_trunk_frame() -> None
         r_trunk = Rotation.from_euler("ZYX", [trunk.yaw, trunk.pitch, trunk.roll])
         r_level = Rotation.from_euler("ZYX", [level.yaw, level.pitch, level.roll])
         assert (tilt * r_trunk).as_matrix() == pytest.approx(r_level.as_matrix(), abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("dx", "dy", "roll", "leg"),
+    [
+        (0.03, 0.0, +0.01, "left"),  # forward, rolling right: the right foot is loaded
+        (0.03, 0.0, -0.01, "right"),  # forward, rolling left
+        (-0.03, 0.02, 0.0, "right"),  # backward-left: mostly sagittal, the left foot is loaded
+        (0.01, -0.04, 0.0, "right"),  # mostly to the right: out with the falling-side leg
+        (0.0, 0.04, 0.0, "left"),
+        (0.03, 0.0, 0.0, "right"),  # no lateral sign at all: the paper's Fig. 5
+    ],
+)
+def test_first_step_from_standing_is_the_unloaded_leg_unless_mostly_sideways(
+    model, dx, dy, roll, leg
+) -> None:
+    """A push loads the foot on the falling side; lifting it drops the support under the
+    capture point. Sagittal requests step with the other leg (the fall's side from the
+    request, else from the trunk's roll against its held posture); sideways ones step out."""
+    engine = MotionEngine(model, SPEC)
+    engine.reset("stand")
+    engine.attitude_estimate = (0.0, 0.0)
+    for _ in range(20):
+        engine.step()
+    engine.attitude_estimate = (roll, 0.02)
+    assert engine.first_step_leg(dx, dy) == leg
+    engine.request_step(dx, dy)
+    ground = _feet(engine)
+    for _ in range(6):
+        engine.request_step(dx, dy)
+        engine.step()
+    other = "left" if leg == "right" else "right"
+    assert _feet(engine)[leg][2] - ground[leg][2] > 0.01
+    assert abs(_feet(engine)[other][2] - ground[other][2]) < 1e-9
+
+
+def test_first_step_during_a_kick_is_the_kicking_leg(model) -> None:
+    engine = MotionEngine(model, SPEC)
+    engine.reset("kick", kick_leg="left")
+    engine.step()
+    assert engine.first_step_leg(0.03, -0.04) == "left"
+
+
+@pytest.mark.parametrize("ratio", [0.0, -1.0, math.nan, math.inf])
+def test_config_rejects_bad_unloaded_leg_ratio(ratio) -> None:
+    with pytest.raises(ValueError, match="unloaded_leg_ratio"):
+        CaptureStepConfig(unloaded_leg_ratio=ratio)
+
+
+@pytest.mark.parametrize("direction", [45.0, 315.0])
+def test_physics_mirrored_forward_diagonal_pushes_from_standing_are_both_caught(direction) -> None:
+    """Pushed forward and to one side (1.8 N·s over 0.1 s, above the 1.45–1.98 N·s the robot
+    survives without stepping), the standing robot's weight goes onto the foot on that side.
+    The paper reflex catches both mirror images only if it steps with the unloaded leg:
+    stepping with the loaded one (the rule before ``first_step_leg``, which took the right
+    leg for every sagittal request) caught 45° and fell at 315°."""
+    from pushbench.baselines.evaluation import push_spec, simulate
+
+    spec = push_spec(
+        "paper-reflex", "stand", direction, 4242, 1.8, 2.6, 0.1, 0.08, 4.6, None, None, False, {}
+    )
+    assert simulate(spec)["survived"]
