@@ -21,8 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from pushbench.baselines import confidence
-from pushbench.baselines.evaluation import BISECTION_FILE, EPISODES_FILE, read_jsonl
-from pushbench.envs import metrics
+from pushbench.baselines.evaluation import metrics
+from pushbench.baselines.evaluation.store import BISECTION_FILE, EPISODES_FILE, read_jsonl
 
 WIDTH = 110
 """Characters the terminal headline table may take."""

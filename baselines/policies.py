@@ -22,6 +22,7 @@ import numpy as np
 
 from pushbench.baselines.extras import install_hint
 from pushbench.baselines.policy_api import NoReflexPolicy, Policy, PolicyContext
+from pushbench.envs.registration import ENV_IDS
 
 POLICY_NAMES: tuple[str, ...] = (
     "no-reflex",
@@ -310,7 +311,7 @@ def _fitting_kwargs(name: str, obs_shape: tuple, act_shape: tuple) -> str:
     fits = []
     for obs_mode in OBS_MODES:
         for action_mode in ACTION_MODES:
-            env = gym.make("pushbench/Stand-v0", obs_mode=obs_mode, action_mode=action_mode)
+            env = gym.make(ENV_IDS["stand"], obs_mode=obs_mode, action_mode=action_mode)
             try:
                 shapes = (env.observation_space.shape, env.action_space.shape)
             finally:

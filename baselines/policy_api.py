@@ -16,6 +16,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from pushbench.envs.motion_config import CONTROL_DT
+
 
 @dataclass(frozen=True)
 class PolicyContext:
@@ -24,7 +26,7 @@ class PolicyContext:
     observation_structure: Mapping[str, int]
     action_mode: str  # "step" or "joint_residual"
     action_shape: tuple[int, ...]
-    control_dt: float = 0.01
+    control_dt: float = CONTROL_DT
     max_step_offset: float = 0.1  # m at action +-1 (step mode)
     residual_scale: float = 0.15  # rad at action +-1 (joint_residual mode)
     # The motion the env was asked for (its configuration, not its state): a policy that

@@ -1,7 +1,7 @@
 """The detection track's scoring rule, the one place it is written down.
 
-The benchmark (:mod:`pushbench.envs.metrics`, from episode records), the tuning commands
-(``pushbench tune-classifier``) and the learned detector's threshold choice
+The benchmark (:mod:`pushbench.baselines.evaluation.metrics`, from episode records), the
+tuning commands (``pushbench tune-classifier``) and the learned detector's threshold choice
 (:mod:`pushbench.baselines.learned_detector`) all score with these functions, so a detector
 is tuned on exactly the rule it is scored by.
 

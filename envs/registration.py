@@ -7,11 +7,17 @@ import gymnasium as gym
 ENTRY_POINT = "pushbench.envs.push_env:PushRecoveryEnv"
 # gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point"): N robots, one process.
 VECTOR_ENTRY_POINT = "pushbench.envs.vector_env:make_vector_env"
+ENV_IDS: dict[str, str] = {
+    "stand": "pushbench/Stand-v0",
+    "walk": "pushbench/Walk-v0",
+    "kick": "pushbench/Kick-v0",
+}
+"""The Gymnasium id of each motion: the one place the ids are spelled."""
 # id -> (kwargs, max_episode_steps at the 10 ms control period)
 ENV_SPECS: dict[str, tuple[dict, int]] = {
-    "pushbench/Stand-v0": ({"motion": "stand"}, 1000),
-    "pushbench/Walk-v0": ({"motion": "walk", "command": (0.1, 0.0, 0.0)}, 1000),
-    "pushbench/Kick-v0": ({"motion": "kick", "kick_leg": "left"}, 600),
+    ENV_IDS["stand"]: ({"motion": "stand"}, 1000),
+    ENV_IDS["walk"]: ({"motion": "walk", "command": (0.1, 0.0, 0.0)}, 1000),
+    ENV_IDS["kick"]: ({"motion": "kick", "kick_leg": "left"}, 600),
 }
 
 

@@ -31,7 +31,10 @@ from pushbench.envs.motion_engine import KICK_LEGS, MOTIONS
 if TYPE_CHECKING:
     from importlib.resources.abc import Traversable
 
-TRACKS: tuple[str, ...] = ("recovery", "detection", "both")
+TRACKS: tuple[str, ...] = ("recovery", "detection")
+"""The two tracks a run is scored on: closed-loop recovery, open-loop detection."""
+SUITE_TRACKS: tuple[str, ...] = (*TRACKS, "both")
+"""What a suite's ``track`` field may say: the track(s) it is published for."""
 SPLITS: tuple[str, ...] = ("eval", "train")
 TRAIN_SEED_START = 1_000_000
 """Eval seeds lie in ``[0, TRAIN_SEED_START)``, train seeds at or above it, so no agent or
@@ -292,8 +295,8 @@ def parse_suite(data: Any, source: str = "<suite>", expected_name: str | None = 
         where.fail(f"must be an integer >= 0, got {version!r}", "version")
     if int(match["version"]) != version:
         where.fail(f"{version} does not match the name {name!r}", "version")
-    if data["track"] not in TRACKS:
-        where.fail(f"must be one of {TRACKS}, got {data['track']!r}", "track")
+    if data["track"] not in SUITE_TRACKS:
+        where.fail(f"must be one of {SUITE_TRACKS}, got {data['track']!r}", "track")
     split = data["split"]
     if split not in SPLITS:
         where.fail(f"must be one of {SPLITS}, got {split!r}", "split")
@@ -429,6 +432,7 @@ def content_hash(suite: Suite) -> str:
 
 __all__ = [
     "SPLITS",
+    "SUITE_TRACKS",
     "TRACKS",
     "TRAIN_SEED_START",
     "Suite",

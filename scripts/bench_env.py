@@ -41,6 +41,7 @@ import numpy as np
 from mujoco import rollout
 
 import pushbench  # noqa: F401  (registers the ids)
+from pushbench.envs.registration import ENV_IDS
 from pushbench.envs.vector_env import PushVectorEnv, _chunks, _stack_infos
 from pushbench.scripts.cli_support import ArgumentParser
 
@@ -48,7 +49,7 @@ TARGET_VECTOR = 0.85  # native vector env, N = 64, 1 thread, against bare mj_ste
 TARGET_THREADS = 1.6  # 2 threads against 1
 TARGET_SINGLE = 0.70  # single env against bare mj_step
 WARMUP_STEPS = 30  # past the walk's start transition
-ENV_ID = "pushbench/Walk-v0"
+ENV_ID = ENV_IDS["walk"]
 _SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 
 

@@ -26,12 +26,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from pushbench.envs.motion_config import CONTROL_DT
 from pushbench.envs.push_env import build_env_model
 from pushbench.envs.robots.kidsize import SPEC
 from pushbench.envs.simulation import HumanoidSim
 from pushbench.scripts.cli_support import ArgumentParser
-
-CONTROL_PERIOD = 0.01
 
 
 @dataclass(frozen=True)
@@ -82,7 +81,7 @@ class VariantRun:
         sim = self.sim
         sim.reset(np.random.default_rng(seed), motion=motion, command=command)
         n_sub = sim.n_substeps
-        for _ in range(round(duration / CONTROL_PERIOD)):
+        for _ in range(round(duration / CONTROL_DT)):
             sim.data.ctrl[:] = sim.engine.step()
             t0 = time.perf_counter()
             mujoco.mj_step(sim.model, sim.data, nstep=n_sub)

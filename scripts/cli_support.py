@@ -58,7 +58,8 @@ def fail(prog: str, message: str) -> int:
 
 
 def add_backend_options(parser: argparse.ArgumentParser) -> None:
-    """``--backend process|ray`` and ``--address`` (:mod:`pushbench.baselines.backends`)."""
+    """``--backend process|ray`` and ``--address``
+    (:mod:`pushbench.baselines.evaluation.backends`)."""
     parser.add_argument(
         "--backend",
         choices=("process", "ray"),
@@ -76,7 +77,7 @@ def add_backend_options(parser: argparse.ArgumentParser) -> None:
 
 def backend_checked(prog: str, backend: str, workers: int, address: str | None) -> bool:
     """True when the backend options are usable; else False after one line saying why."""
-    from pushbench.baselines.backends import check_backend
+    from pushbench.baselines.evaluation.backends import check_backend
 
     try:
         check_backend(backend, workers, address)

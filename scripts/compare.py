@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
         paired,
         paired_lines,
     )
-    from pushbench.baselines.plots import compare
+    from pushbench.baselines.evaluation.plots import compare
 
     try:
         runs = [load_run(r) for r in args.runs]

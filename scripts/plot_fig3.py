@@ -25,10 +25,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from pushbench.baselines.classifier import ClassifierParams
+from pushbench.envs.motion_config import CONTROL_DT
 from pushbench.scripts.classifier_trace import classifier_trace
 from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
-DT = 0.01
 # The paper's Fig. 3 starts the neutral at N_L,0 = 0 with the filter already running: a robot
 # switched on, its filter settled on the miscalibrated reading, then the classifier started.
 # Started together from zero, the offset reaches L only through the filter's accelerometer
@@ -157,8 +157,9 @@ def make_figure(
     ax.legend(loc="lower right", fontsize=8.5)
     fig.suptitle(
         f"Fig. 3 from simulation: standing robot, accelerometer x axis {offset:g} m/s² off\n"
-        f"the adaptive neutral (β = {beta:g}, τ = {DT / beta:.2f} s) takes the wrong angle as "
-        f"the new upright\n(classifier started after {warmup:g} s of filtering, as in the paper)",
+        f"the adaptive neutral (β = {beta:g}, τ = {CONTROL_DT / beta:.2f} s) takes the wrong "
+        f"angle as the new upright\n(classifier started after {warmup:g} s of filtering, "
+        "as in the paper)",
         fontsize=11,
     )
     out_dir.mkdir(parents=True, exist_ok=True)

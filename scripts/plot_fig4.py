@@ -24,10 +24,10 @@ import numpy as np
 from matplotlib.collections import LineCollection
 
 from pushbench.baselines.classifier import ClassifierParams
+from pushbench.envs.motion_config import CONTROL_DT
 from pushbench.scripts.classifier_trace import classifier_trace
 from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
-DT = 0.01
 COMMAND = (0.1, 0.0, 0.0)
 # (force N, duration s, direction deg, start s): 0.6 N*s backward, 0.5 N*s to the left
 PUSHES = ((6.0, 0.1, 180.0, 3.0), (5.0, 0.1, 90.0, 6.0))
@@ -176,7 +176,7 @@ def _lead_over_attitude(rec: dict) -> dict[str, float]:
         b = rec["L"][:, k] - rec["L"][:, k].mean()
         lags = range(0, 40)
         cc = [float(np.dot(a[lag:], b[: len(b) - lag])) for lag in lags]
-        out[name] = DT * int(np.argmax(cc))
+        out[name] = CONTROL_DT * int(np.argmax(cc))
     return out
 
 

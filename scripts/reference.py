@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from pushbench.baselines.comparison import headline_rows, headline_text, load_run
     from pushbench.baselines.evaluation import evaluate
-    from pushbench.baselines.plots import compare
+    from pushbench.baselines.evaluation.plots import compare
 
     t0 = time.perf_counter()
     runs = []

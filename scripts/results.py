@@ -100,7 +100,7 @@ def build_tables(out: Path, workers: int, options: dict[str, Any] | None = None)
     """(terminal text, Markdown) of the results: recovery headline and detection table.
 
     ``options``: ``episodes`` (first N of each suite), ``backend`` / ``address``
-    (:mod:`~pushbench.baselines.backends`) and ``bisect`` (``bisect_samples``,
+    (:mod:`~pushbench.baselines.evaluation.backends`) and ``bisect`` (``bisect_samples``,
     ``bisect_rel_tol`` of :func:`~pushbench.baselines.evaluation.evaluate`)."""
     options = options or {}
     from pushbench.baselines import comparison as cmp

@@ -30,7 +30,7 @@ import os
 import subprocess
 import sys
 
-from pushbench.envs.registration import ENV_SPECS
+from pushbench.envs.registration import ENV_IDS, ENV_SPECS
 from pushbench.scripts.cli_support import ArgumentParser
 
 ALGOS = ("ppo", "sac", "td3", "residual-reflex", "capture-step")
@@ -39,7 +39,7 @@ ALGOS = ("ppo", "sac", "td3", "residual-reflex", "capture-step")
 def _parser() -> argparse.ArgumentParser:
     p = ArgumentParser(prog="pushbench train", description=__doc__)
     p.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
-    p.add_argument("--env", default="pushbench/Walk-v0", help=f"one of {', '.join(ENV_SPECS)}")
+    p.add_argument("--env", default=ENV_IDS["walk"], help=f"one of {', '.join(ENV_SPECS)}")
     p.add_argument("--seed", type=int, default=0, help="the zoo's --seed (default 0)")
     p.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the file")
     p.add_argument("--log-dir", default="logs", help="the zoo's -f (runs: LOG_DIR/ALGO/ENV_N)")

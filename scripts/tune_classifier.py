@@ -49,8 +49,8 @@ from typing import Any
 import numpy as np
 from scipy.signal import lfilter
 
-from pushbench.baselines.backends import make_executor
 from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
+from pushbench.baselines.evaluation.backends import make_executor
 from pushbench.baselines.threshold_detector import ThresholdDetector, ThresholdParams
 from pushbench.baselines.tuning_study import (
     Outcome,
@@ -65,6 +65,7 @@ from pushbench.baselines.tuning_study import (
     trials_to_reach,
 )
 from pushbench.envs import detection_scoring
+from pushbench.envs.motion_config import CONTROL_DT
 from pushbench.scripts.cli_support import (
     ArgumentParser,
     add_backend_options,
@@ -76,7 +77,6 @@ from pushbench.scripts.cli_support import (
 
 PROG = "pushbench tune-classifier"
 SUITES: tuple[str, str] = ("train-push-v0", "train-undisturbed-v0")
-DT = 0.01
 FA_PER_MIN_MAX = 0.2
 LEAD_MEDIAN_MIN_S = 0.15
 TPR_TARGET = 0.9
@@ -96,7 +96,7 @@ def _rollout(job: tuple[str, int]) -> dict:
     env = make_env(EpisodeSpec.from_suite(suite, index, "no-reflex")).unwrapped
     obs, info = env.reset(seed=ep.seed)
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
-    n = round(suite.episode_duration_s / DT)
+    n = round(suite.episode_duration_s / CONTROL_DT)
     rows, times = [], []
     for _ in range(n):
         obs, _, terminated, truncated, info = env.step(zero)
@@ -148,7 +148,7 @@ def _cache_path(cache_dir: Path, jobs: list[tuple[str, int]]) -> Path:
     from pushbench.envs.suites import content_hash, load_suite
 
     # The cached observations are the filter's output: a new default Q/R is a new cache.
-    gain = gain_for(DT, None, None).tolist()
+    gain = gain_for(CONTROL_DT, None, None).tolist()
     key = json.dumps([[content_hash(load_suite(s)) for s in SUITES], jobs, gain])
     return cache_dir / f"rollouts_{hashlib.sha256(key.encode()).hexdigest()[:12]}.npz"
 
@@ -233,7 +233,7 @@ def windows(data: Data) -> Windows:
     """:func:`pushbench.envs.detection_scoring.windows` of the rollouts, and the steps of
     pushed episodes outside their fall window (alarms there are reported, not scored)."""
     rule = detection_scoring.windows(
-        data.t, data.start, data.stop, data.fall_time, data.pushes, data.undisturbed, DT
+        data.t, data.start, data.stop, data.fall_time, data.pushes, data.undisturbed, CONTROL_DT
     )
     near = np.zeros(len(data.t), dtype=bool)
     for i, (a, b) in enumerate(zip(data.start, data.stop, strict=True)):
@@ -241,7 +241,7 @@ def windows(data: Data) -> Windows:
             near[a:b] = True
     for lo, hi in zip(rule.w_start, rule.w_stop, strict=True):
         near[lo:hi] = False
-    return Windows(rule, near, near.sum() * DT / 60.0)
+    return Windows(rule, near, near.sum() * CONTROL_DT / 60.0)
 
 
 def evaluate_scores(
@@ -488,7 +488,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"wrote {args.best_out}")
     for kind, (p, best) in chosen.items():
         make_detector = InstabilityClassifier if kind == "classifier" else ThresholdDetector
-        chk = check_with_detector(lambda p=p, d=make_detector: d(p, DT), data, w)
+        chk = check_with_detector(lambda p=p, d=make_detector: d(p, CONTROL_DT), data, w)
         print(f"\n{type(p).__name__}(**{asdict(p)!r})")
         print(_fmt("  study    ", best.user_attrs["info"]))
         print(_fmt("  detector ", chk))
@@ -500,9 +500,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         ("default ThresholdParams", ThresholdParams()),
     ):
         factory = (
-            (lambda p=p: InstabilityClassifier(p, DT))
+            (lambda p=p: InstabilityClassifier(p, CONTROL_DT))
             if isinstance(p, ClassifierParams)
-            else (lambda p=p: ThresholdDetector(p, DT))
+            else (lambda p=p: ThresholdDetector(p, CONTROL_DT))
         )
         print(_fmt(f"\n{name}", check_with_detector(factory, data, w)))
     print(f"\ntotal run time: {time.perf_counter() - t0:.1f} s")

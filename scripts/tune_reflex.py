@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from pushbench.baselines.backends import make_executor
+from pushbench.baselines.evaluation.backends import make_executor
 from pushbench.baselines.tuning_study import (
     Outcome,
     Param,

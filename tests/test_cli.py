@@ -17,7 +17,7 @@ import pytest
 
 import pushbench
 from pushbench.baselines import evaluation
-from pushbench.baselines.evaluation import read_jsonl, strip_timing
+from pushbench.baselines.evaluation import read_jsonl, runner, strip_timing
 from pushbench.baselines.imu_log import sample_log_path
 from pushbench.scripts.cli import COMMANDS, main
 from pushbench.tests.test_evaluation import write_suite
@@ -123,7 +123,7 @@ def test_ctrl_c_exits_130_and_the_run_resumes(
             raise KeyboardInterrupt
         return real(task)
 
-    monkeypatch.setattr(evaluation, "run_episode", interrupted_on_second)
+    monkeypatch.setattr(runner, "run_episode", interrupted_on_second)
     assert main(argv) == 130
     err = capsys.readouterr().err
     assert "Traceback" not in err
@@ -132,7 +132,7 @@ def test_ctrl_c_exits_130_and_the_run_resumes(
         "rerun the same command to resume"
     )
     assert len(read_jsonl(out / "episodes.jsonl")) == 1
-    monkeypatch.setattr(evaluation, "run_episode", real)
+    monkeypatch.setattr(runner, "run_episode", real)
     assert main(argv) == 0
     resumed = {r["id"]: strip_timing(r) for r in read_jsonl(out / "episodes.jsonl")}
     fresh = tmp_path / "fresh"
@@ -285,12 +285,12 @@ def test_results_block_uses_the_headline_table(
         raise KeyboardInterrupt
 
     real = evaluation.run_episode
-    monkeypatch.setattr(evaluation, "run_episode", interrupt)
+    monkeypatch.setattr(runner, "run_episode", interrupt)
     assert main(argv) == 130
     err = capsys.readouterr().err
     assert "Traceback" not in err
     assert "interrupted: 0 of 3 episodes (and 0 of 8 bisections) saved" in err
-    monkeypatch.setattr(evaluation, "run_episode", real)
+    monkeypatch.setattr(runner, "run_episode", real)
     assert main(argv) == 0
     printed = capsys.readouterr().out
     table = printed[printed.index("policy") : printed.index("Significant")]

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from pushbench.baselines import comparison, evaluation
-from pushbench.envs import metrics
+from pushbench.baselines.evaluation import metrics
 
 N_EPISODES = 192
 DIRS = [45.0 * k for k in range(8)]
@@ -61,7 +61,7 @@ def _fake_run(folder: Path, policy: str, survived: list[bool], impulses: dict[fl
         for j in range(len(impulses[d]))
     ]
     done = {
-        evaluation._bisection_key(c): {"config": c, "max_impulse": impulses[c["direction_deg"]][
+        evaluation.bisection_key(c): {"config": c, "max_impulse": impulses[c["direction_deg"]][
             c["sample"]]}
         for c in configs
     }  # fmt: skip

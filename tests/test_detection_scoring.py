@@ -1,7 +1,7 @@
 """One scoring rule: the benchmark, the tuning command and the learned detector agree.
 
 The same per-step scores are scored three ways: as the runner's records by
-``envs.metrics`` (what the benchmark reports), by ``tune-classifier``'s vectorised sweep and
+``evaluation.metrics`` (what the benchmark reports), by ``tune-classifier``'s vectorised sweep and
 by the learned detector's threshold figures. The episodes are built to hit every clause of
 the rule: an alarm before the push (not a detection), a fall without a push (window from
 0), an undisturbed fall (its alarms are not false alarms), a survived push with alarms (not
@@ -15,8 +15,9 @@ import math
 import numpy as np
 import pytest
 
+from pushbench.baselines.evaluation import metrics
 from pushbench.baselines.learned_detector import DetectorEpisode, detection_figures
-from pushbench.envs import detection_scoring, metrics
+from pushbench.envs import detection_scoring
 from pushbench.scripts import tune_classifier
 
 DT = 0.01

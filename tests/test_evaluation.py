@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 
 from pushbench.baselines import evaluation
-from pushbench.baselines.evaluation import evaluate, read_jsonl, strip_timing
+from pushbench.baselines.evaluation import evaluate, read_jsonl, runner, strip_timing
 from pushbench.baselines.policies import POLICY_NAMES, make_policy
 from pushbench.baselines.policy_api import PolicyContext
 
@@ -117,7 +117,7 @@ def test_resume_reruns_only_the_missing_episode(
         ran.append(task.episode_id)
         return real(task)
 
-    monkeypatch.setattr(evaluation, "run_episode", counting)
+    monkeypatch.setattr(runner, "run_episode", counting)
     evaluate("no-reflex", str(suite_file), out, workers=1, progress=False)
     assert ran == [dropped]
     assert _summary(out) == _summary(baseline)

@@ -7,7 +7,7 @@ from typing import Any
 
 import pytest
 
-from pushbench.envs import metrics
+from pushbench.baselines.evaluation import metrics
 
 
 def rec(

@@ -28,7 +28,7 @@ import matplotlib
 matplotlib.use("Agg")  # files only; never open a window (headless workers, CI)
 import matplotlib.pyplot as plt
 
-from pushbench.baselines.evaluation import SCALAR_COLUMNS, fmt_value, table_row
+from pushbench.baselines.evaluation.report import SCALAR_COLUMNS, fmt_value, table_row
 
 
 def load_summary(run_dir: Path | str) -> dict[str, Any]:

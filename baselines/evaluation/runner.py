@@ -1,0 +1,219 @@
+"""The runner: a policy over a suite into a results folder, then its summary and plots.
+
+Episodes are seeded and independent, so the records do not depend on the worker count, the
+backend they run on (:mod:`~pushbench.baselines.evaluation.backends`) or the order episodes
+finish in; the summary sorts them by suite index.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import pushbench
+from pushbench.baselines.evaluation import metrics
+from pushbench.baselines.evaluation.backends import check_backend, make_executor
+from pushbench.baselines.evaluation.bisection import (
+    BISECT_REL_TOL,
+    BISECT_SAMPLES,
+    BisectionTask,
+    bisection_configs,
+    bisection_key,
+    bisection_values,
+    capturability_summary,
+    run_bisection,
+)
+from pushbench.baselines.evaluation.episode import run_episode
+from pushbench.baselines.evaluation.protocol import (
+    RECORD_VERSION,
+    EpisodeSpec,
+    EpisodeTask,
+    canonical_env_kwargs,
+    make_env,
+    resolve_env_kwargs,
+)
+from pushbench.baselines.evaluation.report import Summary, interval_values, write_summary_files
+from pushbench.baselines.evaluation.store import (
+    BISECTION_FILE,
+    EPISODES_FILE,
+    append_record,
+    check_identity,
+    policy_file_hash,
+    prepare_out,
+    read_jsonl,
+)
+from pushbench.baselines.policies import make_policy
+from pushbench.baselines.policy_api import PolicyContext
+from pushbench.envs.suites import Suite, content_hash, load_suite
+
+
+class EvaluationInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`evaluate`: what is saved stays saved; rerun to resume. A
+    ``KeyboardInterrupt``, so nothing that catches ``Exception`` swallows it."""
+
+    def __init__(
+        self, saved: int, total: int, out: Path, bisections: tuple[int, int] = (0, 0)
+    ) -> None:
+        self.saved, self.total, self.out, self.bisections = saved, total, out, bisections
+        extra = f" (and {bisections[0]} of {bisections[1]} bisections)" if bisections[1] else ""
+        super().__init__(
+            f"interrupted: {saved} of {total} episodes{extra} saved in {out}; "
+            "rerun the same command to resume"
+        )
+
+
+def evaluate(
+    policy: str,
+    suite: str | Suite,
+    out: Path | str,
+    workers: int = 1,
+    episodes: int | None = None,
+    detection: bool = False,
+    progress: bool = True,
+    env_kwargs: Mapping[str, Any] | None = None,
+    bisect: bool = False,
+    bisect_range: tuple[float, float] = (0.0, 8.0),
+    bisect_samples: int = BISECT_SAMPLES,
+    bisect_rel_tol: float = BISECT_REL_TOL,
+    backend: str = "process",
+    address: str | None = None,
+) -> Summary:
+    """Evaluate ``policy`` on ``suite`` (name, file path or :class:`Suite`) into ``out``.
+
+    ``episodes`` runs only the suite's first N episodes (file order); ``detection`` selects
+    the detection track (zero actions to the env, detector still run); ``bisect`` adds the
+    8-direction bisection (recovery track only), ``bisect_samples`` gait phases / seeds per
+    direction, each to a resolution of ``bisect_rel_tol`` of its value. ``env_kwargs``
+    default to the checkpoint's training record (:func:`resolve_env_kwargs`). Writes
+    ``episodes.jsonl`` (resumable), ``summary.json/.md/.csv`` and the plots; returns the
+    :class:`Summary`. Ctrl-C raises :class:`EvaluationInterrupted` (nothing saved is lost).
+    ``backend`` runs the episodes and bisections in a process pool of ``workers`` or as Ray
+    tasks (:mod:`pushbench.baselines.evaluation.backends`; ``address``: join that Ray cluster); the
+    records are the same either way.
+    """
+    check_backend(backend, workers, address)
+    if episodes is not None and not (isinstance(episodes, int) and episodes >= 1):
+        raise ValueError(f"episodes must be an int >= 1 or None, got {episodes!r}")
+    if bisect and detection:
+        raise ValueError("bisection measures recovery; it cannot run on the detection track")
+    if not (math.isfinite(bisect_rel_tol) and 0.0 < bisect_rel_tol < 1.0):
+        raise ValueError(f"bisect_rel_tol must be in (0, 1), got {bisect_rel_tol!r}")
+    suite_obj = suite if isinstance(suite, Suite) else load_suite(suite)
+    kwargs = canonical_env_kwargs(resolve_env_kwargs(policy, env_kwargs))
+    track = "detection" if detection else "recovery"
+    identity = {
+        "record_version": RECORD_VERSION,
+        "suite": suite_obj.name,
+        "suite_hash": content_hash(suite_obj),
+        "policy": policy,
+        "policy_sha256": policy_file_hash(policy),
+        "track": track,
+        "env_kwargs": kwargs,
+        "pushbench_version": pushbench.__version__,
+    }
+    selected = list(enumerate(suite_obj.episodes))[: episodes or len(suite_obj)]
+    tasks = [
+        EpisodeTask(
+            index=i,
+            episode_id=ep.id,
+            tags=dict(ep.tags),
+            identity=identity,
+            spec=EpisodeSpec.from_suite(suite_obj, i, policy, detection, kwargs),
+        )
+        for i, ep in selected
+    ]
+    bis_configs = (
+        bisection_configs(suite_obj, *bisect_range, bisect_samples, bisect_rel_tol)
+        if bisect
+        else []
+    )
+    # Fail fast (before any pool or file) on a policy that cannot be built for this env.
+    probe = make_env(tasks[0].spec)
+    try:
+        make_policy(policy, PolicyContext.from_env(probe))
+    finally:
+        probe.close()
+
+    out = prepare_out(out)
+    ep_path = out / EPISODES_FILE
+    existing = read_jsonl(ep_path)
+    check_identity(ep_path, existing, identity)
+    done = {r["id"]: r for r in existing}
+    todo = [t for t in tasks if t.episode_id not in done]
+
+    bis_path = out / BISECTION_FILE
+    bis_done: dict[tuple[str, int], dict[str, Any]] = {}
+    if bisect:
+        old = read_jsonl(bis_path)
+        check_identity(bis_path, old, identity)
+        for rec in old:
+            if rec.get("config") in bis_configs:
+                bis_done[bisection_key(rec["config"])] = rec
+    bis_todo = [c for c in bis_configs if bisection_key(c) not in bis_done]
+
+    jobs: list[tuple[Callable[[Any], dict[str, Any]], Any]] = [(run_episode, t) for t in todo]
+    jobs += [(run_bisection, BisectionTask(identity, c)) for c in bis_todo]
+    from tqdm import tqdm
+
+    wanted = {t.episode_id for t in tasks}
+    n_total = len(tasks) + len(bis_configs)
+
+    def n_saved() -> int:
+        return sum(1 for i in done if i in wanted) + len(bis_done)
+
+    def n_episodes_saved() -> int:
+        return sum(1 for i in done if i in wanted)
+
+    what = f"{len(tasks)} episodes" + (f" + {len(bis_configs)} bisections" if bisect else "")
+    bar = tqdm(
+        total=n_total,
+        initial=n_saved(),
+        disable=not progress,
+        desc=f"{policy} on {suite_obj.name} ({what})",
+        unit="run",
+    )
+
+    def on_result(i: int, rec: dict[str, Any]) -> None:
+        if i < len(todo):
+            append_record(ep_path, rec)
+            done[rec["id"]] = rec
+        else:
+            append_record(bis_path, rec)
+            bis_done[bisection_key(rec["config"])] = rec
+        bar.update(1)
+
+    try:
+        with make_executor(backend, workers, address) as executor:
+            executor.run(jobs, on_result)
+    except KeyboardInterrupt:
+        bar.close()
+        raise EvaluationInterrupted(
+            n_episodes_saved(), len(tasks), out, (len(bis_done), len(bis_configs))
+        ) from None
+    finally:
+        bar.close()
+
+    records = sorted((r for r in done.values() if r["id"] in wanted), key=lambda r: r["index"])
+    values: dict[str, Any] = {
+        **identity,
+        "episodes_requested": len(tasks),
+        "complete": len(records) == len(tasks),
+        **metrics.summarize(records),
+        **interval_values(records),
+        "max_impulse_bisection_mean": None,
+        "max_impulse_bisection_mean_ci95": None,
+    }
+    if bisect:
+        values.update(bisection_values(bis_configs, bis_done))
+        values.update(capturability_summary(values["max_impulse_bisection_by_direction"]))
+    write_summary_files(out, values)
+    # matplotlib only where a summary is plotted (pool workers import this package too)
+    from pushbench.baselines.evaluation.plots import plot_summary
+
+    plot_summary(out)
+    return Summary(values=values, out=out, records=tuple(records))
+
+
+__all__ = ["EvaluationInterrupted", "evaluate"]
