@@ -12,8 +12,7 @@ from typing import Any
 
 import pytest
 
-from pushbench.baselines import backends
-from pushbench.baselines.evaluation import evaluate, read_jsonl, strip_timing
+from pushbench.baselines.evaluation import backends, evaluate, read_jsonl, strip_timing
 from pushbench.scripts.cli import main
 from pushbench.tests.test_evaluation import write_suite
 
