@@ -1,7 +1,14 @@
 """Disturbance events and random schedules, as validated data.
 
 Everything here is plain data: a suite file or a user's script lists events, the env's
-:class:`~pushbench.envs.disturbances.DisturbanceManager` carries them out. Directions are in
+:class:`~pushbench.envs.disturbances.DisturbanceManager` carries them out.
+
+Every event type is one subclass of :class:`Disturbance`, and defining it registers it
+(:data:`EVENT_TYPES`): the class carries its ``tag`` (the ``type`` of its dicts, suite
+entries and ``info["disturbances"]`` records), whether it is ``mechanical`` (it acts on the
+body, so an episode with one counts as disturbed), which record fields its per-episode
+summary keeps, when it starts and how it is carried out (:meth:`Disturbance.begin`). A new
+disturbance is one such class; the env, the suites and the runner need no edit. Directions are in
 the robot's *heading frame* (horizontal, x forward, y left), in degrees counter-clockwise from
 forward, and name where the robot is pushed *towards*: 0 = pushed forward, 90 = pushed to its
 left, 180 = pushed backwards.
@@ -12,9 +19,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
-from typing import Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal, Protocol
 
 from pushbench.envs.validation import check_fields
+
+if TYPE_CHECKING:
+    from pushbench.envs.disturbances import DisturbanceManager
 
 Range = tuple[float, float]
 SENSOR_FAULT_KINDS: tuple[str, ...] = ("acc_offset", "gyro_drift", "noise", "dropout")
@@ -49,8 +59,103 @@ def check_range(
     return lo, hi
 
 
+class DisturbanceRun(Protocol):
+    """An event in progress that the manager advances once per control period."""
+
+    def advance(self, t: float) -> bool:
+        """Carry the event on through the period starting at ``t``; False once it is over
+        (it has then set its record's ``end_time``)."""
+        ...
+
+
+EVENT_TYPES: dict[str, type[Disturbance]] = {}
+"""tag -> event class, filled as :class:`Disturbance` subclasses are defined."""
+
+
+class Disturbance:
+    """Base of the event types (frozen dataclasses); subclassing registers the type.
+
+    A subclass sets the class attributes ``tag``, ``mechanical`` and ``summary_fields``,
+    has a ``start_time`` field (s after reset), and implements :meth:`begin`; it may
+    override :meth:`start_in` (when it starts) and :meth:`unmet_requirement` (what the
+    manager must have for it).
+    """
+
+    tag: ClassVar[str]
+    """The ``type`` of its dicts and records."""
+    mechanical: ClassVar[bool]
+    """It acts on the body (a push, a ball): what makes an episode "disturbed" for the
+    metrics, as opposed to a sensor fault."""
+    summary_fields: ClassVar[tuple[tuple[str, str], ...]] = ()
+    """``(summary key, record key)`` pairs an episode summary keeps after ``type``,
+    ``start_time`` and ``end_time``."""
+    start_time: float
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        tag = cls.__dict__.get("tag")
+        if not (isinstance(tag, str) and tag):
+            raise TypeError(f"{cls.__name__}.tag must be a non-empty string, got {tag!r}")
+        if not isinstance(cls.__dict__.get("mechanical"), bool):
+            raise TypeError(f"{cls.__name__}.mechanical must be a bool")
+        old = EVENT_TYPES.get(tag)
+        if old is not None and (old.__module__, old.__qualname__) != (
+            cls.__module__,
+            cls.__qualname__,
+        ):  # the same class defined again (a reloaded module) replaces itself
+            raise TypeError(f"disturbance tag {tag!r} is taken by {old.__qualname__}")
+        EVENT_TYPES[tag] = cls
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict with the ``type`` tag (the inverse of :func:`event_from_dict`)."""
+        return {"type": self.tag, **asdict(self)}  # type: ignore[call-overload]
+
+    @classmethod
+    def summarize(cls, record: Mapping[str, Any]) -> dict[str, Any]:
+        """What an episode summary keeps of one of its ``info["disturbances"]`` records."""
+        out = {k: record[k] for k in ("type", "start_time", "end_time") if k in record}
+        for key, source in cls.summary_fields:
+            out[key] = record.get(source)
+        return out
+
+    def unmet_requirement(self, manager: DisturbanceManager) -> str | None:
+        """Why ``manager`` cannot carry this event out (None: it can)."""
+        return None
+
+    def start_in(self, manager: DisturbanceManager, t: float, phase: float | None) -> float | None:
+        """When the event starts if that is in the period starting at ``t``, else None: by
+        default inside the period that contains ``start_time``."""
+        return manager.start_within_period(self.start_time, t)
+
+    def begin(self, manager: DisturbanceManager, t: float, start: float) -> DisturbanceRun | None:
+        """Start the event at ``start`` (in the period starting at ``t``): write its record
+        (``manager.new_record``) and act on the model, the data or the IMU. Return a
+        :class:`DisturbanceRun` the manager advances each period, or None when the event
+        needs no more calls (it ends at once, or a manager channel carries it on)."""
+        raise NotImplementedError(f"{type(self).__name__}.begin")
+
+
+def event_type(tag: str) -> type[Disturbance]:
+    """The registered class of ``tag``; ``ValueError`` naming the registered tags."""
+    cls = EVENT_TYPES.get(tag)
+    if cls is None:
+        raise ValueError(f"unknown disturbance type {tag!r}; allowed: {sorted(EVENT_TYPES)}")
+    return cls
+
+
+def is_mechanical(tag: str) -> bool:
+    """Whether events of type ``tag`` act on the body (pushes, balls; not sensor faults)."""
+    return event_type(tag).mechanical
+
+
+def event_type_names() -> str:
+    """The registered classes' names for messages: ``"Push, Collision or SensorFault"``."""
+    names = [cls.__name__ for cls in EVENT_TYPES.values()]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " or " + names[-1]
+
+
 @dataclass(frozen=True)
-class Push:
+class Push(Disturbance):
     """A force on the trunk for ``duration`` seconds; the impulse reported is force x duration.
 
     It starts at ``start_time`` (s after reset) or, if ``start_phase`` is given, at the first
@@ -58,7 +163,12 @@ class Push:
     ``height`` is the point of application above the trunk origin on the trunk's z axis (m).
     """
 
-    kind: ClassVar[str] = "push"
+    tag: ClassVar[str] = "push"
+    mechanical: ClassVar[bool] = True
+    summary_fields: ClassVar[tuple[tuple[str, str], ...]] = (
+        ("direction_deg", "direction_deg"),
+        ("impulse", "impulse"),
+    )
     force: float
     duration: float
     direction_deg: float
@@ -84,9 +194,17 @@ class Push:
         """N*s: what the benchmark reports and bisects on."""
         return self.force * self.duration
 
+    def start_in(self, manager: DisturbanceManager, t: float, phase: float | None) -> float | None:
+        if self.start_phase is not None:
+            return manager.phase_crossing(self, t, phase)
+        return manager.start_within_period(self.start_time, t)
+
+    def begin(self, manager: DisturbanceManager, t: float, start: float) -> None:
+        manager.start_push(self, start)
+
 
 @dataclass(frozen=True)
-class Collision:
+class Collision(Disturbance):
     """A free ball of ``mass`` launched at ``speed`` so that contact does the pushing.
 
     It starts ``distance`` m from the trunk, on the side opposite ``direction_deg``, at
@@ -95,7 +213,14 @@ class Collision:
     transfers depends on the contact and is measured, not assumed.
     """
 
-    kind: ClassVar[str] = "collision"
+    tag: ClassVar[str] = "collision"
+    mechanical: ClassVar[bool] = True
+    summary_fields: ClassVar[tuple[tuple[str, str], ...]] = (
+        ("direction_deg", "direction_deg"),
+        ("momentum", "momentum"),
+        ("impulse", "transferred_impulse"),
+        ("hit", "hit"),
+    )
     mass: float
     speed: float
     direction_deg: float
@@ -117,9 +242,20 @@ class Collision:
     def momentum(self) -> float:
         return self.mass * self.speed
 
+    def unmet_requirement(self, manager: DisturbanceManager) -> str | None:
+        if manager.has_ball:
+            return None
+        return (
+            "is a Collision but the model has no 'projectile' body; "
+            "build it with load_model_with_projectile()"
+        )
+
+    def begin(self, manager: DisturbanceManager, t: float, start: float) -> None:
+        manager.launch_ball(self, t)
+
 
 @dataclass(frozen=True)
-class SensorFault:
+class SensorFault(Disturbance):
     """An IMU fault from ``start_time`` for ``duration`` s (None: to the end of the episode).
 
     ``magnitude`` by kind: ``acc_offset`` m/s^2 added to the accelerometer's x and y (a
@@ -128,7 +264,12 @@ class SensorFault:
     a sample is lost (the last one repeats).
     """
 
-    kind_name: ClassVar[str] = "sensor_fault"
+    tag: ClassVar[str] = "sensor_fault"
+    mechanical: ClassVar[bool] = False
+    summary_fields: ClassVar[tuple[tuple[str, str], ...]] = (
+        ("kind", "kind"),
+        ("magnitude", "magnitude"),
+    )
     kind: Literal["acc_offset", "gyro_drift", "noise", "dropout"]
     magnitude: float
     start_time: float = 0.0
@@ -154,15 +295,25 @@ class SensorFault:
         if self.duration is not None:
             _positive(self, "duration")
 
+    def unmet_requirement(self, manager: DisturbanceManager) -> str | None:
+        return None if manager.imu is not None else "is a SensorFault but the manager has no imu"
 
-Event = Push | Collision | SensorFault
-EVENT_TYPES: dict[str, type] = {"push": Push, "collision": Collision, "sensor_fault": SensorFault}
+    def start_in(self, manager: DisturbanceManager, t: float, phase: float | None) -> float | None:
+        # On at the first period start at or after start_time: it affects the IMU samples
+        # taken after that period's substeps.
+        return manager.start_at_period_start(self.start_time, t)
+
+    def begin(self, manager: DisturbanceManager, t: float, start: float) -> None:
+        manager.start_fault(self, t)
+
+
+Event = Disturbance
+"""Any registered event type (kept as the name the env and the suites annotate with)."""
 
 
 def event_to_dict(event: Event) -> dict[str, Any]:
     """JSON-ready dict with a ``type`` tag (the inverse of :func:`event_from_dict`)."""
-    tag = "sensor_fault" if isinstance(event, SensorFault) else event.kind
-    return {"type": tag, **asdict(event)}
+    return event.to_dict()
 
 
 def event_from_dict(data: Mapping[str, Any]) -> Event:
@@ -170,9 +321,7 @@ def event_from_dict(data: Mapping[str, Any]) -> Event:
     if not isinstance(data, Mapping) or "type" not in data:
         raise ValueError(f"a disturbance event must be a mapping with a 'type', got {data!r}")
     tag = data["type"]
-    if tag not in EVENT_TYPES:
-        raise ValueError(f"unknown disturbance type {tag!r}; allowed: {sorted(EVENT_TYPES)}")
-    cls = EVENT_TYPES[tag]
+    cls = event_type(tag)
     allowed = {f.name for f in fields(cls)}
     extra = sorted(set(data) - allowed - {"type"})
     if extra:

@@ -29,10 +29,13 @@ import numpy as np
 from pushbench.envs.disturbance_events import (
     SENSOR_FAULT_KINDS,
     Collision,
+    Disturbance,
+    DisturbanceRun,
     Event,
     Push,
     RandomPushes,
     SensorFault,
+    event_type_names,
 )
 from pushbench.envs.imu import ImuModel
 from pushbench.envs.motion_config import CONTROL_DT
@@ -171,6 +174,13 @@ class DisturbanceManager:
             data.ctrl[:] = ...; mujoco.mj_step(model, data, nstep=n_substeps)
             imu.sample(...)                # sensor faults set in apply hit this sample
 
+    What an event does is its class's (:class:`~pushbench.envs.disturbance_events.Disturbance`:
+    when it starts, :meth:`~pushbench.envs.disturbance_events.Disturbance.begin`); the
+    manager offers the channels the built-in types use (a trunk wrench summed over the
+    active pushes, the one ball, the IMU's combined faults) and advances any
+    :class:`~pushbench.envs.disturbance_events.DisturbanceRun` an event's ``begin`` returns,
+    once per period after those channels.
+
     ``imu`` receives the sensor faults; it may be None if no event is a :class:`SensorFault`.
     The model must come from :func:`load_model_with_projectile` for :class:`Collision` events.
 
@@ -232,35 +242,50 @@ class DisturbanceManager:
             if self._ball_geom < 0 or model.geom_bodyid[self._ball_geom] != pid:
                 raise ValueError(f"body {PROJECTILE_BODY!r} must carry geom {PROJECTILE_GEOM!r}")
         self._scratch: mujoco.MjData | None = None  # for mj_setConst at launch
+        # Episode state, set by reset().
+        self._pending: list[Event] = []
+        self._pushes: list[_PushRun] = []
+        self._ball_run: _CollisionRun | None = None
+        self._faults: list[_FaultRun] = []
+        self._runs: list[DisturbanceRun] = []  # runs of event types outside the channels
+        self._records: list[dict[str, Any]] = []
+        self._prev_phase: tuple[float, float] | None = None  # (t, phase) at the last apply
+        self._xfrc_owned = False
+        self._fault_state: dict[str, float] = {}
         self.reset([])
+
+    @property
+    def trunk(self) -> int:
+        """Body id of the trunk (where pushes act)."""
+        return self._trunk
+
+    @property
+    def has_ball(self) -> bool:
+        """Whether the model carries the collision ball (:func:`add_projectile`)."""
+        return self._ball >= 0
 
     # ------------------------------------------------------------------ episode
     def reset(self, events: Sequence[Event]) -> None:
         """Forget the last episode, park the ball, clear faults, schedule ``events``."""
         events = list(events)
         for i, ev in enumerate(events):
-            if not isinstance(ev, Push | Collision | SensorFault):
-                raise ValueError(
-                    f"events[{i}] must be a Push, Collision or SensorFault, got {ev!r}"
-                )
-            if isinstance(ev, Collision) and self._ball < 0:
-                raise ValueError(
-                    f"events[{i}] is a Collision but the model has no {PROJECTILE_BODY!r} body; "
-                    "build it with load_model_with_projectile()"
-                )
-            if isinstance(ev, SensorFault) and self.imu is None:
-                raise ValueError(f"events[{i}] is a SensorFault but the manager has no imu")
-        self._pending: list[Event] = events
-        self._pushes: list[_PushRun] = []
-        self._ball_run: _CollisionRun | None = None
-        self._faults: list[_FaultRun] = []
-        self._records: list[dict[str, Any]] = []
-        self._prev_phase: tuple[float, float] | None = None  # (t, phase) at the last apply
+            if not isinstance(ev, Disturbance):
+                raise ValueError(f"events[{i}] must be a {event_type_names()}, got {ev!r}")
+            problem = ev.unmet_requirement(self)
+            if problem is not None:
+                raise ValueError(f"events[{i}] {problem}")
+        self._pending = events
+        self._pushes = []
+        self._ball_run = None
+        self._faults = []
+        self._runs = []
+        self._records = []
+        self._prev_phase = None
         self._xfrc_owned = False
         self.data.xfrc_applied[self._trunk] = 0.0
         if self._ball >= 0:
             self._park()
-        self._fault_state: dict[str, float] = {}
+        self._fault_state = {}
         if self.imu is not None:
             for kind in SENSOR_FAULT_KINDS:
                 self.imu.clear_fault(kind)
@@ -268,7 +293,7 @@ class DisturbanceManager:
     @property
     def active(self) -> bool:
         """Whether any event is in progress (push force on, ball in flight, fault on)."""
-        return bool(self._pushes or self._ball_run is not None or self._faults)
+        return bool(self._pushes or self._ball_run is not None or self._faults or self._runs)
 
     def events_so_far(self) -> list[dict[str, Any]]:
         """One JSON-ready dict per started event, in start order (copies).
@@ -300,7 +325,7 @@ class DisturbanceManager:
         due: list[tuple[Event, float]] = []
         keep: list[Event] = []
         for ev in self._pending:
-            start = self._start_time(ev, t, phase)
+            start = ev.start_in(self, t, phase)
             if start is None:
                 keep.append(ev)
             else:
@@ -309,35 +334,30 @@ class DisturbanceManager:
         if phase is not None:
             self._prev_phase = (t, float(phase))
         for ev, start in due:
-            if isinstance(ev, Push):
-                self._start_push(ev, start)
-            elif isinstance(ev, Collision):
-                self._launch(ev, t)
-            else:
-                self._start_fault(ev, t)
+            run = ev.begin(self, t, start)
+            if run is not None:
+                self._runs.append(run)
         self._apply_pushes(t, self.control_dt)
         if self._ball_run is not None:
             self._track_ball(t)
         self._update_faults(t)
+        if self._runs:
+            self._runs = [run for run in self._runs if run.advance(t)]
 
     # ------------------------------------------------------------------ starting
-    def _start_time(self, ev: Event, t: float, phase: float | None) -> float | None:
-        """When ``ev`` starts if that is in the period starting at ``t``, else None.
-
-        Pushes and collisions start inside the period that contains their start time (a push
-        at its exact time, a ball placed on its path as of ``t``); a sensor fault switches on
-        at the first period start at or after its start time, so it affects the IMU samples
-        taken after that period's substeps.
-        """
-        if isinstance(ev, SensorFault):
-            return t if t >= ev.start_time - _EPS_T else None
-        if isinstance(ev, Push) and ev.start_phase is not None:
-            return self._phase_start(ev, t, phase)
-        if ev.start_time < t + self.control_dt - _EPS_T:
-            return max(float(ev.start_time), t)
+    def start_within_period(self, start_time: float, t: float) -> float | None:
+        """An event due at ``start_time`` starts inside the period starting at ``t`` that
+        contains it (a push at its exact time, a ball placed on its path as of ``t``); one
+        already overdue starts at ``t``. None: not in this period."""
+        if start_time < t + self.control_dt - _EPS_T:
+            return max(float(start_time), t)
         return None
 
-    def _phase_start(self, ev: Push, t: float, phase: float | None) -> float | None:
+    def start_at_period_start(self, start_time: float, t: float) -> float | None:
+        """An event due at ``start_time`` starts at the first period start at or after it."""
+        return t if t >= start_time - _EPS_T else None
+
+    def phase_crossing(self, ev: Push, t: float, phase: float | None) -> float | None:
         """When in this period the gait phase crosses ``start_phase`` (None: not in it).
 
         The phase rate is estimated from the last two periods, so the crossing is predicted
@@ -361,17 +381,20 @@ class DisturbanceManager:
             return tau
         return None
 
-    def _new_record(self, event_type: str, start: float, **extra: Any) -> dict[str, Any]:
+    def new_record(self, event_type: str, start: float, **extra: Any) -> dict[str, Any]:
+        """Open the ``info["disturbances"]`` record of an event that starts at ``start``
+        (``end_time`` None until its run sets it); returns it for the run to update."""
         rec: dict[str, Any] = {"type": event_type, "start_time": float(start), "end_time": None}
         rec.update(extra)
         self._records.append(rec)
         return rec
 
-    def _start_push(self, ev: Push, start: float) -> None:
+    def start_push(self, ev: Push, start: float) -> None:
+        """The trunk-wrench channel: ``ev`` joins the pushes summed each period."""
         yaw = heading(self.data.xmat[self._trunk])
         psi = yaw + math.radians(ev.direction_deg)
         force = ev.force * np.array([math.cos(psi), math.sin(psi), 0.0])
-        rec = self._new_record(
+        rec = self.new_record(
             "push",
             start,
             force=float(ev.force),
@@ -440,8 +463,9 @@ class DisturbanceManager:
         d.xfrc_applied[self._ball] = 0.0
         self.model.body_gravcomp[self._ball] = 1.0
 
-    def _launch(self, ev: Collision, t: float) -> None:
-        """Put the ball on a ballistic path through the aim point at speed ``ev.speed``.
+    def launch_ball(self, ev: Collision, t: float) -> None:
+        """The ball channel: put the ball on a ballistic path through the aim point at speed
+        ``ev.speed``.
 
         The aim point is ``height`` up the trunk's z axis; the ball is ``distance`` m short
         of it (horizontally) at ``start_time`` and its vertical launch speed cancels the drop
@@ -467,7 +491,7 @@ class DisturbanceManager:
         d.qpos[q : q + 7] = [*pos, 1.0, 0.0, 0.0, 0.0]
         d.qvel[v : v + 3] = v0 + grav * tau
         d.qvel[v + 3 : v + 6] = 0.0
-        rec = self._new_record(
+        rec = self.new_record(
             "collision",
             ev.start_time,
             mass=float(ev.mass),
@@ -539,9 +563,10 @@ class DisturbanceManager:
         self._park()
 
     # ------------------------------------------------------------------ sensor faults
-    def _start_fault(self, ev: SensorFault, t: float) -> None:
+    def start_fault(self, ev: SensorFault, t: float) -> None:
+        """The IMU channel: ``ev`` joins the faults combined each period."""
         end = math.inf if ev.duration is None else t + ev.duration
-        rec = self._new_record(
+        rec = self.new_record(
             "sensor_fault", t, kind=ev.kind, magnitude=float(ev.magnitude), duration=ev.duration
         )
         self._faults.append(_FaultRun(ev, t, end, record=rec))

@@ -15,13 +15,12 @@ from gymnasium import spaces
 
 from pushbench.envs import validation
 from pushbench.envs.disturbance_events import (
+    EVENT_TYPES,
     TRAIN_PUSHES,
-    Collision,
+    Disturbance,
     DomainRandomization,
     Event,
-    Push,
     RandomPushes,
-    SensorFault,
     event_from_dict,
 )
 from pushbench.envs.disturbances import (
@@ -693,15 +692,15 @@ def _parse_disturbances(value: Any) -> RandomPushes | list[Any]:
     events = []
     for i, item in enumerate(value):
         name = f"disturbances[{i}]"
-        if isinstance(item, Push | Collision | SensorFault):
+        if isinstance(item, Disturbance):
             events.append(validation.config(name, item, type(item)))
         elif isinstance(item, dict):
             with validation.argument(name):
                 events.append(event_from_dict(item))
         else:
+            types = ", ".join(c.__name__ for c in EVENT_TYPES.values())
             raise validation.ArgumentTypeError(
-                f"{name} must be a Push, Collision, SensorFault or event dict, "
-                f"got {validation.describe(item)}"
+                f"{name} must be a {types} or event dict, got {validation.describe(item)}"
             )
     return events
 

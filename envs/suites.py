@@ -24,7 +24,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, NoReturn
 
-from pushbench.envs.disturbance_events import Event, Push, event_from_dict, event_to_dict
+from pushbench.envs.disturbance_events import Event, event_from_dict, event_to_dict
 from pushbench.envs.motion_config import WalkConfig
 from pushbench.envs.motion_engine import KICK_LEGS, MOTIONS
 
@@ -251,7 +251,7 @@ def _parse_episode(
                 f"starts at {event.start_time} s, at or after the episode end "
                 f"({duration} s), so it would never happen",
             )
-        if isinstance(event, Push) and event.start_phase is not None and motion != "walk":
+        if getattr(event, "start_phase", None) is not None and motion != "walk":
             fail(name, f"start_phase needs a gait phase (motion 'walk'), motion is {motion!r}")
         events.append(event)
 

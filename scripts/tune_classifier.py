@@ -65,6 +65,7 @@ from pushbench.baselines.tuning_study import (
     trials_to_reach,
 )
 from pushbench.envs import detection_scoring
+from pushbench.envs.disturbance_events import is_mechanical
 from pushbench.envs.motion_config import CONTROL_DT
 from pushbench.scripts.cli_support import (
     ArgumentParser,
@@ -105,7 +106,7 @@ def _rollout(job: tuple[str, int]) -> dict:
         if terminated or truncated:
             break
     env.close()
-    pushes = [d["start_time"] for d in info["disturbances"] if d["type"] in ("push", "collision")]
+    pushes = [d["start_time"] for d in info["disturbances"] if is_mechanical(d["type"])]
     return {
         "suite": suite_name,
         "id": ep.id,

@@ -47,6 +47,7 @@ from scipy.linalg import solve_discrete_are
 from scipy.optimize import differential_evolution, minimize
 from scipy.signal import lfilter, ss2tf
 
+from pushbench.envs.disturbance_events import is_mechanical
 from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
 from pushbench.envs.imu import ImuModel, ImuParams
 from pushbench.envs.imu_calibration import ImuCalibration, tilt_and_rate_counts
@@ -130,9 +131,7 @@ def record_episode(job: tuple[str, int, str]) -> Episode:
         if terminated or truncated:
             break
     env.close()
-    pushes = tuple(
-        float(d["start_time"]) for d in info["disturbances"] if d["type"] in ("push", "collision")
-    )
+    pushes = tuple(float(d["start_time"]) for d in info["disturbances"] if is_mechanical(d["type"]))
     return Episode(
         id=ep.id,
         group=group,

@@ -18,6 +18,7 @@ from pushbench.baselines.evaluation import metrics
 from pushbench.baselines.evaluation.protocol import EpisodeSpec, EpisodeTask, make_env
 from pushbench.baselines.policies import make_policy
 from pushbench.baselines.policy_api import PolicyContext
+from pushbench.envs.disturbance_events import event_type, is_mechanical
 
 
 class _ScoreTrace:
@@ -65,22 +66,16 @@ def _t(seconds: Any) -> float:
 
 
 def _event_summary(event: Mapping[str, Any]) -> dict[str, Any]:
-    keep = ("type", "start_time", "end_time", "direction_deg", "kind", "magnitude")
-    out = {k: event[k] for k in keep if k in event}
+    """What the record keeps of one ``info["disturbances"]`` entry (its type's choice)."""
+    out = event_type(event["type"]).summarize(event)
     for k in ("start_time", "end_time"):
         if out.get(k) is not None:
             out[k] = _t(out[k])
-    if event.get("type") == "push":
-        out["impulse"] = event.get("impulse")
-    elif event.get("type") == "collision":
-        out["momentum"] = event.get("momentum")
-        out["impulse"] = event.get("transferred_impulse")
-        out["hit"] = event.get("hit")
     return out
 
 
 def _mechanical(events: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
-    return [e for e in events if e.get("type") in ("push", "collision")]
+    return [e for e in events if is_mechanical(e["type"])]
 
 
 def _resumed(motion: str, command: Sequence[float], final: str, survived: bool) -> bool:
@@ -145,7 +140,7 @@ def simulate(
     events = [_event_summary(e) for e in info["disturbances"]]
     mech = _mechanical(events)
     first_push = mech[0] if mech else None
-    scheduled_mech = sum(1 for e in spec.events if e.get("type") in ("push", "collision"))
+    scheduled_mech = len(_mechanical(spec.events))
     fall_time = _t(info["fall_time"]) if fell else None
     return {
         "motion": spec.motion,
