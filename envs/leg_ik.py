@@ -27,7 +27,6 @@ _AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([
 _EXPECTED_AXES = ("z", "x", "y", "y", "y", "x")
 _TOL = 1e-9
 _REACH_CLAMP = 0.999  # a clamped leg stops just short of straight (a singular knee)
-_LAST_CLAMPED = [False]
 Mat3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
 
@@ -171,14 +170,6 @@ def leg_ik(
     return solve_leg_ik(geom, p, r_foot, check_limits=check_limits)
 
 
-def mat_mul(a: Mat3, b: Mat3) -> Mat3:
-    """3x3 product on nested tuples: ~20x faster than numpy at this size."""
-    return tuple(
-        tuple(a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j] for j in range(3))
-        for i in range(3)
-    )  # type: ignore[return-value]
-
-
 def euler_zyx(yaw: float, pitch: float, roll: float) -> Mat3:
     """Rz(yaw) Ry(pitch) Rx(roll) as nested tuples."""
     cy, sy = math.cos(yaw), math.sin(yaw)
@@ -207,7 +198,7 @@ def solve_leg_ik(
         p = p.tolist()
     if isinstance(r_foot, np.ndarray):
         r_foot = r_foot.tolist()
-    return np.array(solve_leg_ik_tuple(geom, p, r_foot, check_limits=check_limits))
+    return np.array(solve_leg_ik_tuple(geom, p, r_foot, check_limits=check_limits)[0])
 
 
 def solve_leg_ik_tuple(
@@ -217,14 +208,15 @@ def solve_leg_ik_tuple(
     *,
     check_limits: bool = True,
     clamp: bool = False,
-) -> tuple[float, ...]:
-    """The IK on Python floats, returning a tuple: the motion engine's every-10-ms path,
-    where numpy's per-call overhead on 3-vectors would cost more than the arithmetic.
+) -> tuple[tuple[float, ...], bool]:
+    """The IK on Python floats: ``(q, clamped)``, the joint angles as a tuple and whether
+    they had to be clamped. The motion engine's every-10-ms path, where numpy's per-call
+    overhead on 3-vectors would cost more than the arithmetic.
 
     ``clamp=True`` is for reactive motions that must not stop mid-step (the lunge): a target
     beyond the reach is pulled in along the hip-ankle line to the reach, and angles beyond
-    the joint ranges are set to the range ends, instead of raising; :func:`ik_clamped`
-    tells the caller it happened, so it is counted, never silent.
+    the joint ranges are set to the range ends, instead of raising; ``clamped`` tells the
+    caller it happened, so it is counted, never silent (always False without ``clamp``).
     """
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r_foot
     a, b, h = geom.thigh, geom.shin, geom.sole_offset
@@ -290,10 +282,4 @@ def solve_leg_ik_tuple(
             raise IKUnreachableError(
                 f"{geom.side} foot target {np.round(p, 4).tolist()} needs {msg}"
             )
-    _LAST_CLAMPED[0] = clamped
-    return q
-
-
-def ik_clamped() -> bool:
-    """Whether the last :func:`solve_leg_ik_tuple` call with ``clamp=True`` had to clamp."""
-    return _LAST_CLAMPED[0]
+    return q, clamped

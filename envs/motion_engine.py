@@ -19,7 +19,6 @@ from pushbench.envs.leg_ik import (
     IKUnreachableError,
     LegGeometry,
     euler_zyx,
-    ik_clamped,
     solve_leg_ik_tuple,
 )
 from pushbench.envs.motion_config import (
@@ -504,8 +503,9 @@ class MotionEngine:
                     r1,
                     (sl * r0[0] + cl * r2[0], sl * r0[1] + cl * r2[1], sl * r0[2] + cl * r2[2]),
                 )
-            q.extend(solve_leg_ik_tuple(geom, sole, r_t, clamp=clamp))
-            clamped_any = clamp and (ik_clamped() or clamped_any)
+            q_leg, leg_clamped = solve_leg_ik_tuple(geom, sole, r_t, clamp=clamp)
+            q.extend(q_leg)
+            clamped_any = clamped_any or leg_clamped
         if clamped_any:
             self.ik_clamped_steps += 1
         self._ctrl[self._both_legs_act] = q

@@ -24,6 +24,7 @@ from pushbench.envs.leg_ik import (
     leg_ik,
     rot_z,
     solve_leg_ik,
+    solve_leg_ik_tuple,
 )
 from pushbench.envs.robot_spec import SIDES
 from pushbench.envs.robots.kidsize import SPEC
@@ -314,6 +315,30 @@ def test_unreachable_targets_raise(geoms: dict[str, LegGeometry], side: str) -> 
         leg_ik(geom, home, rot_z(1.0))
     q = leg_ik(geom, home, rot_z(1.0), check_limits=False)
     assert q[0] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("side", SIDES)
+def test_clamped_ik_says_when_it_clamped(geoms: dict[str, LegGeometry], side: str) -> None:
+    """If this fails, the lunge's clamped IK either reports a clamp it did not make (the
+    env's ``ik_clamped_steps`` overcounts) or hides one it made (a clamped step looks like
+    the step that was asked for), or a clamped pose is not the reach / range end."""
+    geom = geoms[side]
+    eye = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    home = tuple(_home_sole(geom).tolist())
+    q, clamped = solve_leg_ik_tuple(geom, home, eye, clamp=True)
+    assert not clamped
+    assert np.array_equal(q, leg_ik(geom, np.array(home)))
+    too_far = (0.0, 0.0, -(geom.max_reach + geom.sole_offset + 0.01))
+    q, clamped = solve_leg_ik_tuple(geom, too_far, eye, clamp=True)
+    assert clamped
+    sole, _ = leg_fk(geom, np.array(q))
+    ankle_to_hip = np.linalg.norm(sole + np.array([0.0, 0.0, geom.sole_offset]))
+    assert ankle_to_hip == pytest.approx(0.999 * (geom.thigh + geom.shin), rel=1e-9)
+    yawed = ((np.cos(1.0), -np.sin(1.0), 0.0), (np.sin(1.0), np.cos(1.0), 0.0), (0.0, 0.0, 1.0))
+    q, clamped = solve_leg_ik_tuple(geom, home, yawed, clamp=True)
+    assert clamped and q[0] == pytest.approx(geom.upper_list[0])
+    # Without clamp, nothing is clamped (and an unreachable pose still raises).
+    assert solve_leg_ik_tuple(geom, home, eye)[1] is False
 
 
 @pytest.mark.parametrize(
