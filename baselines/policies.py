@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from pushbench.baselines.extras import install_hint
-from pushbench.baselines.policy_api import NoReflexPolicy, Policy, PolicyContext
+from pushbench.baselines.policy_api import Detector, NoReflexPolicy, Policy, PolicyContext
 from pushbench.envs.registration import ENV_IDS
 
 POLICY_NAMES: tuple[str, ...] = (
@@ -178,17 +178,9 @@ def make_policy(name: str, context: PolicyContext) -> Policy:
     if name == "no-reflex":
         return NoReflexPolicy(context)
     if name in _REFLEX_DETECTORS:
-        try:
-            from pushbench.baselines.reflex import ReflexPolicy
-        except ModuleNotFoundError as exc:
-            if exc.name != "pushbench.baselines.reflex":
-                raise
-            raise ValueError(
-                f"policy {name!r} is not available yet: pushbench.baselines.reflex is missing"
-            ) from None
-        if name == "paper-lunge":
-            from pushbench.baselines.reflex import PAPER_LUNGE_PARAMS
+        from pushbench.baselines.reflex import PAPER_LUNGE_PARAMS, ReflexPolicy
 
+        if name == "paper-lunge":
             if context.step_executor != "lunge":
                 raise ValueError(
                     "policy 'paper-lunge' needs the env's step_executor='lunge', got "
@@ -264,7 +256,7 @@ def _obs_normalizer(file: Path) -> Any:
     return None if path is None else zoo.load_obs_normalizer(path)
 
 
-def _learned_detector(name: str) -> Any:
+def _learned_detector(name: str) -> Detector:
     """The paper's lunge reflex driven by a learned detector: a fresh one from the file
     (missing or corrupt: ValueError naming it; the file is parsed once per process)."""
     path = name[len(LEARNED_DETECTOR_PREFIX) :]

@@ -86,6 +86,23 @@ class DetectorOutput:
 
 
 @runtime_checkable
+class Detector(Protocol):
+    """An instability detector the reflex can drive (the paper's classifier, the threshold
+    baseline, the learned detector, or a user's): one ``update`` per control period with
+    the filtered attitude (rad) and rates (rad/s)."""
+
+    def reset(self) -> None:
+        """Forget the episode (a fresh detector's state)."""
+        ...
+
+    def update(
+        self, roll: float, pitch: float, roll_rate: float, pitch_rate: float
+    ) -> DetectorOutput:
+        """This period's verdict."""
+        ...
+
+
+@runtime_checkable
 class Policy(Protocol):
     def predict(
         self,

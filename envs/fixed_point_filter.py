@@ -63,7 +63,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any, Literal, NamedTuple
+from typing import Any, Literal, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -74,6 +74,7 @@ from .kalman_gain import DEFAULT_DT, DEFAULT_Q, DEFAULT_R, attitude_gain
 __all__ = [
     "GAIN_FORMS",
     "INT32_MAX",
+    "AttitudeFilter",
     "FilterOutput",
     "FixedPointKalmanFilter",
     "FixedPointState",
@@ -100,6 +101,21 @@ class FilterOutput(NamedTuple):
 
     angle: NDArray[np.float64]
     rate: NDArray[np.float64]
+
+
+@runtime_checkable
+class AttitudeFilter(Protocol):
+    """What every attitude estimator offers the env (this module's integer filter and the
+    float references of :mod:`pushbench.envs.reference_filters`): N robots' raw ADC counts
+    in, their roll/pitch angle and rate out, one control period per ``update``."""
+
+    def reset(self, initial_angle: ArrayLike | None = None) -> FilterOutput:
+        """Start from ``initial_angle`` (rad, broadcast to (N, 2); default 0), zero rate."""
+        ...
+
+    def update(self, acc_counts: ArrayLike, gyro_counts: ArrayLike) -> FilterOutput:
+        """One period from (N, 3) or (N, 2) integer counts (x, y[, z])."""
+        ...
 
 
 class FixedPointState(NamedTuple):

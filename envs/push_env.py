@@ -31,7 +31,7 @@ from pushbench.envs.disturbances import (
 )
 from pushbench.envs.domain_randomization import DomainRandomizer, LatencyBuffer
 from pushbench.envs.falls import FallCriteria, add_ground_contact_sensors
-from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
+from pushbench.envs.fixed_point_filter import AttitudeFilter, FixedPointKalmanFilter
 from pushbench.envs.imu import ImuModel, ImuParams, MujocoImuReader, attitude_from_site
 from pushbench.envs.motion_config import (
     CONTROL_DT,
@@ -529,7 +529,7 @@ class PushRecoveryEnv(gym.Env):
             self._renderer = None
 
     # ------------------------------------------------------------------ internals
-    def _make_filter(self) -> Any:
+    def _make_filter(self) -> AttitudeFilter:
         if self._imu_filter == "fixed_point":
             return FixedPointKalmanFilter(1, calibration=self._calibration, dt=CONTROL_DT)
         if self._imu_filter == "float":

@@ -51,6 +51,7 @@ from scipy.signal import lfilter
 
 from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
 from pushbench.baselines.evaluation.backends import make_executor
+from pushbench.baselines.policy_api import Detector
 from pushbench.baselines.threshold_detector import ThresholdDetector, ThresholdParams
 from pushbench.baselines.tuning_study import (
     Outcome,
@@ -364,7 +365,7 @@ def threshold_params(p: dict[str, float], scale: float) -> ThresholdParams:
     )
 
 
-def check_with_detector(detector_factory, data: Data, w: Windows) -> dict:
+def check_with_detector(detector_factory: Callable[[], Detector], data: Data, w: Windows) -> dict:
     """The figures of a real per-step detector on the cached rollouts (the rule above)."""
     score = np.empty(len(data.t))
     for a, b in zip(data.start, data.stop, strict=True):

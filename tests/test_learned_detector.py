@@ -23,7 +23,7 @@ from pushbench.baselines.learned_detector import (
     train_detector,
 )
 from pushbench.baselines.policies import check_policy_name, make_policy
-from pushbench.baselines.policy_api import PolicyContext
+from pushbench.baselines.policy_api import Detector, DetectorOutput, PolicyContext
 
 SHIPPED = (
     Path(__file__).resolve().parents[1] / "baselines" / "checkpoints" / "learned_detector_v0.npz"
@@ -290,3 +290,22 @@ def test_shipped_detector_loads_and_drives_the_reflex() -> None:
         fall[1], fall[3] = 0.01 * 1.1**k, 0.1 * 1.1**k
         action, _ = policy.predict(fall)
     assert policy.detection.unstable and float(action[0]) == 1.0 and float(action[1]) > 0.0
+
+
+def test_every_shipped_detector_is_a_detector() -> None:
+    """If this fails, a detector the reflex drives lost the ``Detector`` interface
+    (``reset`` / ``update(roll, pitch, roll_rate, pitch_rate) -> DetectorOutput``), so the
+    reflex or a user's code written against the protocol would break on it."""
+    from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
+    from pushbench.baselines.threshold_detector import ThresholdDetector, ThresholdParams
+
+    for det in (
+        InstabilityClassifier(ClassifierParams(), DT),
+        ThresholdDetector(ThresholdParams(), DT),
+        LearnedDetector.load(SHIPPED),
+    ):
+        assert isinstance(det, Detector), type(det).__name__
+        det.reset()
+        quiet, tipping = det.update(0.0, 0.0, 0.0, 0.0), det.update(0.0, 1.2, 0.0, 3.0)
+        assert isinstance(quiet, DetectorOutput) and not quiet.unstable, type(det).__name__
+        assert isinstance(tipping, DetectorOutput) and tipping.score > quiet.score

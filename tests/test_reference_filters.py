@@ -9,7 +9,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter, ImuCalibration
+from pushbench.envs.fixed_point_filter import (
+    AttitudeFilter,
+    FilterOutput,
+    FixedPointKalmanFilter,
+    ImuCalibration,
+)
 from pushbench.envs.reference_filters import (
     AccelerometerEstimator,
     FloatKalmanFilter,
@@ -202,3 +207,27 @@ def test_float_filter_rejects_bad_gain() -> None:
     """If this fails a malformed override gain is used silently."""
     with pytest.raises(ValueError, match="gain must be a finite 2x2 matrix"):
         FloatKalmanFilter(gain=np.eye(3))
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: FixedPointKalmanFilter(2, calibration=CAL, dt=DT),
+        lambda: FloatKalmanFilter(2, calibration=CAL, dt=DT),
+        lambda: AccelerometerEstimator(2, calibration=CAL, dt=DT, rate_source="gyro"),
+        lambda: GyroIntegrator(2, calibration=CAL, dt=DT),
+    ],
+)
+def test_every_estimator_is_an_attitude_filter(make: Any) -> None:
+    """If this fails, an estimator lost the interface the env drives through
+    ``AttitudeFilter`` (``imu_filter=...`` would break at reset or step), or its output is
+    not N rows of (roll, pitch)."""
+    filt = make()
+    assert isinstance(filt, AttitudeFilter)
+    for out in (
+        filt.reset(np.zeros((2, 2))),
+        filt.update(np.repeat(ZERO, 2, 0), ZERO[:, :2].repeat(2, 0)),
+    ):
+        assert isinstance(out, FilterOutput)
+        assert out.angle.shape == out.rate.shape == (2, 2)
+        assert np.all(np.isfinite(out.angle)) and np.all(np.isfinite(out.rate))
