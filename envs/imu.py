@@ -348,6 +348,10 @@ class ImuModel:
         # bit-identical (numpy fills an (N, 13) array exactly like N fills of 13).
         self._drop_threshold = float(ndtri(p.drop_probability))
         self._faults: dict[str, float] = {}
+        # What the samplers use: the unit's numbers with the faults on (_apply_faults).
+        self._offset_eff: list[float] = []
+        self._noise_eff: list[float] = []
+        self._drop_threshold_eff = self._drop_threshold
         self.reset(rng)
 
     def _normals(self, n: int) -> list[float]:

@@ -363,6 +363,9 @@ class PushRecoveryEnv(gym.Env):
         self._action_delay = LatencyBuffer(0, np.zeros(self._nu))
         self._sensor_delay: LatencyBuffer | None = None
         self._fallen = False
+        self._fall_time = 0.0  # s; read only once _fallen
+        self._fall_cause: str | None = None
+        self._attitude: tuple[float, float] = (0.0, 0.0)  # the filter's roll, pitch (rad)
 
     @property
     def action_mode(self) -> str:

@@ -4,7 +4,7 @@ Run: ``pushbench train-detector --out baselines/checkpoints/learned_detector_v0.
 [--episodes N] [--workers 2] [--cache runs/tune_cache]``.
 
 1. Detection-track rollouts (open loop, zero actions) of ``train-push-v0`` and
-   ``train-undisturbed-v0`` only, recorded by :func:`pushbench.scripts.tune_classifier.record`
+   ``train-undisturbed-v0`` only, recorded by :func:`pushbench.baselines.detection_rollouts.record`
    into the same cache the classifier's tuning uses (so a cache made by either serves both).
 2. :func:`pushbench.baselines.learned_detector.train_detector`: logistic regression on a
    window of the neutral-relative filtered IMU, label "falls within ``--horizon`` s",
@@ -56,8 +56,9 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def episodes_from_data(data: object) -> list:
-    """tune_classifier's concatenated :class:`Data` as per-episode DetectorEpisodes
-    (diverged-physics episodes carry no fall label and stay in as non-falls)."""
+    """The recorded rollouts' concatenated :class:`~pushbench.baselines.detection_rollouts.Data`
+    as per-episode DetectorEpisodes (diverged-physics episodes carry no fall label and stay
+    in as non-falls)."""
     from pushbench.baselines.learned_detector import DetectorEpisode
 
     out = []
@@ -122,9 +123,9 @@ def main(argv: list[str] | None = None) -> int:
         return fail(f"--negative-fraction must be in (0, 1], got {args.negative_fraction}")
 
     import pushbench
+    from pushbench.baselines.detection_rollouts import SUITES, record
     from pushbench.baselines.learned_detector import train_detector
     from pushbench.envs.suites import content_hash, load_suite
-    from pushbench.scripts.tune_classifier import SUITES, record
 
     t0 = time.perf_counter()
     data, t_rec, cached = record(args.episodes, args.workers, args.cache)

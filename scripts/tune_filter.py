@@ -506,8 +506,8 @@ def detection_figures(episodes: Sequence[Episode], outputs: Outputs) -> dict[str
     alarms per minute of undisturbed motion. The recording is open loop, so every filter
     sees the same falls; this tells whether the classifier's bounds still fit a new filter
     without looking at any evaluation suite."""
+    from pushbench.baselines import detection_rollouts as tc
     from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
-    from pushbench.scripts import tune_classifier as tc
 
     lengths = np.array([len(e.t) for e in episodes])
     stop = np.cumsum(lengths)

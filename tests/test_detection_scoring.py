@@ -15,10 +15,10 @@ import math
 import numpy as np
 import pytest
 
+from pushbench.baselines import detection_rollouts
 from pushbench.baselines.evaluation import metrics
 from pushbench.baselines.learned_detector import DetectorEpisode, detection_figures
 from pushbench.envs import detection_scoring
-from pushbench.scripts import tune_classifier
 
 DT = 0.01
 
@@ -86,7 +86,7 @@ def test_benchmark_tuning_and_learned_detector_score_alike() -> None:
 
     lengths = np.array([len(e["t"]) for e in eps])
     stop = np.cumsum(lengths)
-    data = tune_classifier.Data(
+    data = detection_rollouts.Data(
         obs=np.zeros((int(stop[-1]), 4)),
         t=np.concatenate([e["t"] for e in eps]),
         start=stop - lengths,
@@ -98,8 +98,8 @@ def test_benchmark_tuning_and_learned_detector_score_alike() -> None:
         motions=["walk"] * len(eps),
     )
     score = np.concatenate([e["score"] for e in eps])
-    tuned = tune_classifier.evaluate_scores(
-        score, data, tune_classifier.windows(data), np.array([1.0])
+    tuned = detection_rollouts.evaluate_scores(
+        score, data, detection_rollouts.windows(data), np.array([1.0])
     )
     learned = detection_figures(
         [e["score"] for e in eps],
