@@ -25,8 +25,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from pushbench.baselines.classifier import ClassifierParams
+from pushbench.baselines.classifier_trace import classifier_trace
 from pushbench.envs.motion_config import CONTROL_DT
-from pushbench.scripts.classifier_trace import classifier_trace
 from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
 # The paper's Fig. 3 starts the neutral at N_L,0 = 0 with the filter already running: a robot

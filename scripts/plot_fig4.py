@@ -24,8 +24,8 @@ import numpy as np
 from matplotlib.collections import LineCollection
 
 from pushbench.baselines.classifier import ClassifierParams
+from pushbench.baselines.classifier_trace import classifier_trace
 from pushbench.envs.motion_config import CONTROL_DT
-from pushbench.scripts.classifier_trace import classifier_trace
 from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
 COMMAND = (0.1, 0.0, 0.0)
