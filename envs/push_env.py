@@ -15,13 +15,12 @@ from gymnasium import spaces
 
 from pushbench.envs import validation
 from pushbench.envs.disturbance_events import (
+    EVENT_TYPES,
     TRAIN_PUSHES,
-    Collision,
+    Disturbance,
     DomainRandomization,
     Event,
-    Push,
     RandomPushes,
-    SensorFault,
     event_from_dict,
 )
 from pushbench.envs.disturbances import (
@@ -32,7 +31,7 @@ from pushbench.envs.disturbances import (
 )
 from pushbench.envs.domain_randomization import DomainRandomizer, LatencyBuffer
 from pushbench.envs.falls import FallCriteria, add_ground_contact_sensors
-from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
+from pushbench.envs.fixed_point_filter import AttitudeFilter, FixedPointKalmanFilter
 from pushbench.envs.imu import ImuModel, ImuParams, MujocoImuReader, attitude_from_site
 from pushbench.envs.motion_config import (
     CONTROL_DT,
@@ -364,6 +363,9 @@ class PushRecoveryEnv(gym.Env):
         self._action_delay = LatencyBuffer(0, np.zeros(self._nu))
         self._sensor_delay: LatencyBuffer | None = None
         self._fallen = False
+        self._fall_time = 0.0  # s; read only once _fallen
+        self._fall_cause: str | None = None
+        self._attitude: tuple[float, float] = (0.0, 0.0)  # the filter's roll, pitch (rad)
 
     @property
     def action_mode(self) -> str:
@@ -530,7 +532,7 @@ class PushRecoveryEnv(gym.Env):
             self._renderer = None
 
     # ------------------------------------------------------------------ internals
-    def _make_filter(self) -> Any:
+    def _make_filter(self) -> AttitudeFilter:
         if self._imu_filter == "fixed_point":
             return FixedPointKalmanFilter(1, calibration=self._calibration, dt=CONTROL_DT)
         if self._imu_filter == "float":
@@ -693,15 +695,15 @@ def _parse_disturbances(value: Any) -> RandomPushes | list[Any]:
     events = []
     for i, item in enumerate(value):
         name = f"disturbances[{i}]"
-        if isinstance(item, Push | Collision | SensorFault):
+        if isinstance(item, Disturbance):
             events.append(validation.config(name, item, type(item)))
         elif isinstance(item, dict):
             with validation.argument(name):
                 events.append(event_from_dict(item))
         else:
+            types = ", ".join(c.__name__ for c in EVENT_TYPES.values())
             raise validation.ArgumentTypeError(
-                f"{name} must be a Push, Collision, SensorFault or event dict, "
-                f"got {validation.describe(item)}"
+                f"{name} must be a {types} or event dict, got {validation.describe(item)}"
             )
     return events
 

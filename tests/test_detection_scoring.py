@@ -1,7 +1,7 @@
 """One scoring rule: the benchmark, the tuning command and the learned detector agree.
 
 The same per-step scores are scored three ways: as the runner's records by
-``envs.metrics`` (what the benchmark reports), by ``tune-classifier``'s vectorised sweep and
+``evaluation.metrics`` (what the benchmark reports), by ``tune-classifier``'s vectorised sweep and
 by the learned detector's threshold figures. The episodes are built to hit every clause of
 the rule: an alarm before the push (not a detection), a fall without a push (window from
 0), an undisturbed fall (its alarms are not false alarms), a survived push with alarms (not
@@ -15,9 +15,10 @@ import math
 import numpy as np
 import pytest
 
+from pushbench.baselines import detection_rollouts
+from pushbench.baselines.evaluation import metrics
 from pushbench.baselines.learned_detector import DetectorEpisode, detection_figures
-from pushbench.envs import detection_scoring, metrics
-from pushbench.scripts import tune_classifier
+from pushbench.envs import detection_scoring
 
 DT = 0.01
 
@@ -85,7 +86,7 @@ def test_benchmark_tuning_and_learned_detector_score_alike() -> None:
 
     lengths = np.array([len(e["t"]) for e in eps])
     stop = np.cumsum(lengths)
-    data = tune_classifier.Data(
+    data = detection_rollouts.Data(
         obs=np.zeros((int(stop[-1]), 4)),
         t=np.concatenate([e["t"] for e in eps]),
         start=stop - lengths,
@@ -97,8 +98,8 @@ def test_benchmark_tuning_and_learned_detector_score_alike() -> None:
         motions=["walk"] * len(eps),
     )
     score = np.concatenate([e["score"] for e in eps])
-    tuned = tune_classifier.evaluate_scores(
-        score, data, tune_classifier.windows(data), np.array([1.0])
+    tuned = detection_rollouts.evaluate_scores(
+        score, data, detection_rollouts.windows(data), np.array([1.0])
     )
     learned = detection_figures(
         [e["score"] for e in eps],
