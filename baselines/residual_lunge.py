@@ -4,8 +4,9 @@ The env adds the policy's offsets to its open-loop motion's joint targets. To st
 reflex keeps two copies of that open-loop engine in lockstep with the env's (same robot,
 same configuration, reset with the same motion and command, stepped once per action):
 ``nominal`` mirrors what the env's engine commands, ``actual`` is the motion wanted, with
-the recovery steps in it, carried out by the same ``MotionEngine.request_step`` and the same
-executor (``context.step_executor``) as the env's step action. The action is
+the recovery steps in it, asked for through the same
+:class:`~pushbench.envs.step_controller.StepController` and carried out by the same executor
+(``context.step_executor``) as the env's step action. The action is
 ``(actual - nominal) / residual_scale``; offsets beyond the residual range are clipped by
 the action space and counted in ``clipped_steps``, so a run says when ``residual_scale``
 was too small to express the step.
@@ -18,6 +19,7 @@ import numpy as np
 from pushbench.baselines.policy_api import PolicyContext
 from pushbench.envs.motion_engine import MotionEngine
 from pushbench.envs.robots.kidsize import SPEC
+from pushbench.envs.step_controller import StepController
 
 
 class ResidualLunge:
@@ -32,6 +34,7 @@ class ResidualLunge:
         kw = {"dt": context.control_dt, "step_executor": context.step_executor}
         self.nominal = MotionEngine(model, spec, **kw)
         self.actual = MotionEngine(model, spec, **kw)
+        self.steps = StepController(self.actual, context.max_step_offset)
         self.reset()
 
     def reset(self) -> None:
@@ -52,10 +55,8 @@ class ResidualLunge:
         ``attitude`` is the filtered (roll, pitch) of the observation: the same onboard
         estimate the env hands its own lunge executor (flying foot level, hip strategy).
         """
-        self.actual.attitude_estimate = attitude
-        if trigger:
-            self.actual.request_step(dx, dy)
-        offset = (self.actual.step() - self.nominal.step()) / self.context.residual_scale
+        self.steps.request(trigger, dx, dy, attitude=attitude)
+        offset = (self.steps.ctrl(attitude) - self.nominal.step()) / self.context.residual_scale
         if np.any(np.abs(offset) > 1.0):
             self.clipped_steps += 1
         return np.clip(offset, -1.0, 1.0).astype(np.float32)

@@ -2,8 +2,12 @@
 
 The engine produces joint targets for the position servos every control period (10 ms). Leg
 targets come from foot poses through the analytic leg IK; arms and head hold the spec's nominal
-posture. Nothing here reads the robot's sensors: like the paper's motion generator, it is
-decoupled from balance control, which is what the reflex and the RL agents add on top.
+posture. Like the paper's motion generator, the open-loop motions read no sensor: balance is
+what the reflex and the RL agents add on top. Only the step executors take one input from
+the robot's sensing, the onboard attitude estimate, and the caller passes it in as an
+argument of :meth:`MotionEngine.step` and :meth:`MotionEngine.request_step`
+(:class:`pushbench.envs.step_controller.StepController` is that caller for the env and the
+reflex).
 """
 
 from __future__ import annotations
@@ -152,9 +156,9 @@ class MotionEngine:
         self._settle: tuple[float, dict[str, list[float]]] | None = None  # (start, offsets)
         self._swing_target: dict[str, tuple[float, float] | None] = dict.fromkeys(SIDES)
         self._attitude_neutral: list[float] | None = None  # running mean of the estimate
-        # (roll, pitch) from the robot's own IMU filter, if the caller provides it each step:
-        # the lunge keeps its flying foot level with it. None: feet level with the trunk.
-        self.attitude_estimate: tuple[float, float] | None = None
+        # (roll, pitch) from the robot's own IMU filter, as the caller passed it with the
+        # last step() / request_step(): the executors level the flying foot with it.
+        self._attitude: tuple[float, float] | None = None
         self.ik_clamped_steps = 0  # lunge steps whose pose the IK had to clamp
         if motion == "walk":
             self.start_walking(command)
@@ -210,7 +214,14 @@ class MotionEngine:
         """True from a capture-step request until ``release_time`` after the last one."""
         return self._recovery is not None
 
-    def request_step(self, dx: float, dy: float) -> None:
+    @property
+    def attitude_estimate(self) -> tuple[float, float] | None:
+        """The onboard (roll, pitch) estimate passed with the last step() / request_step()."""
+        return self._attitude
+
+    def request_step(
+        self, dx: float, dy: float, attitude: tuple[float, float] | None = None
+    ) -> None:
         """A step request (m, heading frame: x forward, y left), as the step action makes it.
 
         The configured executor carries it out: ``"capture"`` re-aims the gait's swing
@@ -218,9 +229,12 @@ class MotionEngine:
         :class:`CaptureStepConfig`); ``"lunge"`` starts the paper's one-shot lunge, or
         re-aims its foot while it is in the air. Send it every period for as long as the
         step is wanted: a capture-step recovery ends ``release_time`` after the last one.
+        ``attitude`` is the onboard (roll, pitch) estimate of this period (None: none), the
+        same the period's :meth:`step` gets; the first step's leg depends on it.
         """
         if not (math.isfinite(dx) and math.isfinite(dy)):
             raise ValueError(f"step request must be finite, got ({dx!r}, {dy!r})")
+        self._attitude = attitude
         if self.step_executor == "lunge":
             if self.can_lunge:
                 self.start_lunge(self.choose_lunge_leg(dy), dx, dy)
@@ -267,9 +281,9 @@ class MotionEngine:
         fall = 0.0  # > 0: falling to the left
         if abs(dy) > cfg.min_lateral:
             fall = dy
-        elif self.attitude_estimate is not None and self._attitude_neutral is not None:
+        elif self._attitude is not None and self._attitude_neutral is not None:
             # roll > 0 lifts the left side: the robot falls to its right
-            fall = -(self.attitude_estimate[0] - self._attitude_neutral[0])
+            fall = -(self._attitude[0] - self._attitude_neutral[0])
         if fall == 0.0:
             return "right"
         falling_side = "left" if fall > 0 else "right"
@@ -307,7 +321,7 @@ class MotionEngine:
     def _track_attitude(self) -> None:
         """Running mean of the onboard attitude estimate while not stepping: the posture the
         motion holds, from which a recovery step's tilt is measured."""
-        est = self.attitude_estimate
+        est = self._attitude
         if est is None:
             return
         if self._attitude_neutral is None:
@@ -320,7 +334,7 @@ class MotionEngine:
 
     def _tilt(self) -> tuple[float, float] | None:
         """(roll, pitch) of the trunk away from its held posture, times ``level_gain``."""
-        est, n = self.attitude_estimate, self._attitude_neutral
+        est, n = self._attitude, self._attitude_neutral
         g = self.capture_config.level_gain
         if est is None or n is None or g == 0.0:
             return None
@@ -397,7 +411,7 @@ class MotionEngine:
             back=back,
             lean=self._last_lean,
             resume=resume,
-            attitude0=self.attitude_estimate,
+            attitude0=self._attitude,
             direction=_unit(dx, dy),
             unshift_y=toward_stance * cfg.shift,
         )
@@ -477,8 +491,13 @@ class MotionEngine:
         return self._amplitude
 
     # ------------------------------------------------------------------ stepping
-    def step(self) -> np.ndarray:
-        """Advance one control period and return the actuator targets (nu,)."""
+    def step(self, attitude: tuple[float, float] | None = None) -> np.ndarray:
+        """Advance one control period and return the actuator targets (nu,).
+
+        ``attitude``: the onboard (roll, pitch) estimate of this period (the robot's own IMU
+        filter, never ground truth), or None: the step executors then keep the flying foot
+        level with the trunk."""
+        self._attitude = attitude
         # The lunge's last (settle) step ends it, and after a walking lunge the gait needs a
         # cycle to bring the feet back: clamp those too.
         self._update_recovery()
@@ -760,9 +779,9 @@ class MotionEngine:
             foot = _swing(lg.shifted[lg.leg], lg.target, t / cfg.swing_time, cfg.lift)
             # Keep the flying sole parallel to the floor as the trunk tilts, so it lands flat
             # instead of on an edge (from the onboard attitude estimate, if the env gives one).
-            if self.attitude_estimate is not None and lg.attitude0 is not None:
-                foot.roll = -(self.attitude_estimate[0] - lg.attitude0[0])
-                foot.pitch = -(self.attitude_estimate[1] - lg.attitude0[1])
+            if self._attitude is not None and lg.attitude0 is not None:
+                foot.roll = -(self._attitude[0] - lg.attitude0[0])
+                foot.pitch = -(self._attitude[1] - lg.attitude0[1])
             lg.landed = foot
             feet[lg.leg] = foot
             return feet, lg.lean
@@ -800,9 +819,9 @@ class MotionEngine:
         tilt from the onboard estimate (pitched back: lean forward), moving the upper body's
         mass back over the feet. Without an estimate, the lean the lunge started with."""
         lg, cfg = self._lunge, self.lunge_config
-        if self.attitude_estimate is None or lg is None or lg.attitude0 is None:
+        if self._attitude is None or lg is None or lg.attitude0 is None:
             return lean
-        error = self.attitude_estimate[1] - lg.attitude0[1]
+        error = self._attitude[1] - lg.attitude0[1]
         return lean - max(-cfg.max_hip_lean, min(cfg.max_hip_lean, cfg.hip_gain * error))
 
     def _finish_lunge(self) -> None:

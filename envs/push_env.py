@@ -48,6 +48,7 @@ from pushbench.envs.robot_spec import RobotSpec
 from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
 from pushbench.envs.robots.kidsize import TRACKING_CAMERA
 from pushbench.envs.simulation import HumanoidSim, ResetNoise
+from pushbench.envs.step_controller import StepController
 
 IMU_FILTERS: tuple[str, ...] = ("fixed_point", "float", "none")
 OBS_MODES: tuple[str, ...] = ("minimal", "proprio")
@@ -331,6 +332,7 @@ class PushRecoveryEnv(gym.Env):
         check_motion_reachable(self.sim.engine, motion, command, kick_leg)
         check_lunge_phases(lunge_config, self.sim.control_dt)
         self.model, self.data = self.sim.model, self.sim.data
+        self._steps = StepController(self.sim.engine, max_step_offset)
         self._nu = self.model.nu
         self._imu_site = self.model.site(robot.imu_site).id
         self._imu_reader = MujocoImuReader.from_spec(self.model, robot)
@@ -451,12 +453,11 @@ class PushRecoveryEnv(gym.Env):
     def _begin_step(self, action: list[float]) -> None:
         """Everything before the physics: step request, disturbances, engine, ctrl."""
         engine = self.sim.engine
-        engine.attitude_estimate = self._attitude  # the onboard filter's, never ground truth
-        if self._action_mode == "step" and action[0] > 0.0:
-            m = self._max_step_offset
-            engine.request_step(action[1] * m, action[2] * m)
+        attitude = self._attitude  # the onboard filter's, never ground truth
+        if self._action_mode == "step":
+            self._steps.request(*self._steps.decode(action), attitude=attitude)
         self.disturbances.apply(self.data.time, engine.phase if engine.motion == "walk" else None)
-        ctrl = engine.step()
+        ctrl = self._steps.ctrl(attitude)
         if self._action_mode == "joint_residual":
             ctrl = ctrl + np.asarray(action) * self._residual_scale
         self.data.ctrl[:] = self._action_delay.push(ctrl)

@@ -193,16 +193,15 @@ def test_first_step_from_standing_is_the_unloaded_leg_unless_mostly_sideways(
     request, else from the trunk's roll against its held posture); sideways ones step out."""
     engine = MotionEngine(model, SPEC)
     engine.reset("stand")
-    engine.attitude_estimate = (0.0, 0.0)
     for _ in range(20):
-        engine.step()
-    engine.attitude_estimate = (roll, 0.02)
+        engine.step((0.0, 0.0))
+    attitude = (roll, 0.02)
+    engine.request_step(dx, dy, attitude=attitude)
     assert engine.first_step_leg(dx, dy) == leg
-    engine.request_step(dx, dy)
     ground = _feet(engine)
     for _ in range(6):
-        engine.request_step(dx, dy)
-        engine.step()
+        engine.request_step(dx, dy, attitude=attitude)
+        engine.step(attitude)
     other = "left" if leg == "right" else "right"
     assert _feet(engine)[leg][2] - ground[leg][2] > 0.01
     assert abs(_feet(engine)[other][2] - ground[other][2]) < 1e-9

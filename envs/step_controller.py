@@ -1,0 +1,52 @@
+"""Where a step request meets the motion engine: the one path for every caller.
+
+The env's ``step`` action mode and the reflex's ``joint_residual`` mode (which runs its own
+copy of the open-loop engine, :mod:`pushbench.baselines.residual_lunge`) both ask for
+recovery steps through a :class:`StepController`, so the step action means the same thing
+in both and the trigger is decided in one place. The onboard attitude estimate the
+executor levels the swing foot with is an argument of each call, never written into the
+engine from outside.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from pushbench.envs.motion_engine import MotionEngine
+
+Attitude = tuple[float, float] | None
+"""(roll, pitch) in rad from the robot's own IMU filter, or None (feet level with the trunk)."""
+
+
+class StepController:
+    """Step requests and joint targets of one motion engine, one control period at a time.
+
+    Each period: :meth:`request` (before the period's disturbances are applied: a recovery
+    that starts from standing resets the gait phase they read), then :meth:`ctrl` for the
+    servo targets. ``max_offset`` (m) is the step length at step action ±1.
+    """
+
+    def __init__(self, engine: MotionEngine, max_offset: float) -> None:
+        if not (math.isfinite(max_offset) and max_offset > 0):
+            raise ValueError(f"max_offset must be a finite number of m > 0, got {max_offset!r}")
+        self.engine = engine
+        self.max_offset = max_offset
+
+    def decode(self, action: Sequence[float]) -> tuple[bool, float, float]:
+        """The step action ``(trigger, dx, dy)`` as (step wanted, dx m, dy m): a step is
+        wanted while ``trigger > 0``, to (dx, dy)·``max_offset`` in the heading frame."""
+        m = self.max_offset
+        return action[0] > 0.0, action[1] * m, action[2] * m
+
+    def request(self, wanted: bool, dx: float, dy: float, attitude: Attitude) -> None:
+        """Ask the engine's executor for a step to (dx, dy) m this period if ``wanted``
+        (send it every period for as long as the step is wanted)."""
+        if wanted:
+            self.engine.request_step(dx, dy, attitude=attitude)
+
+    def ctrl(self, attitude: Attitude) -> np.ndarray:
+        """Advance the engine one period; the actuator targets."""
+        return self.engine.step(attitude)

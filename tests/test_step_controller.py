@@ -1,0 +1,52 @@
+"""The step controller: the one path by which the env and the reflex ask for steps."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import pushbench  # noqa: F401  (registers the envs)
+from pushbench.envs.motion_engine import MotionEngine
+from pushbench.envs.robots.kidsize import SPEC
+from pushbench.envs.step_controller import StepController
+
+
+@pytest.fixture(scope="module")
+def model():
+    return SPEC.load_model()
+
+
+def test_decode_scales_the_step_action_by_max_offset(model) -> None:
+    steps = StepController(MotionEngine(model, SPEC), 0.1)
+    assert steps.decode([1.0, 0.5, -0.25]) == (True, 0.05, -0.025)
+    assert steps.decode([0.0, 0.5, -0.25])[0] is False  # trigger must be > 0
+    assert steps.decode([-1.0, 1.0, 1.0])[0] is False
+
+
+def test_request_reaches_the_engine_only_when_wanted(model) -> None:
+    engine = MotionEngine(model, SPEC)
+    engine.reset("stand")
+    steps = StepController(engine, 0.1)
+    steps.request(False, 0.03, 0.0, attitude=None)
+    steps.ctrl(None)
+    assert not engine.stepping
+    steps.request(True, 0.03, 0.0, attitude=(0.0, 0.0))
+    assert engine.stepping and engine.attitude_estimate == (0.0, 0.0)
+
+
+def test_the_attitude_is_the_argument_of_the_period(model) -> None:
+    """The engine keeps no attitude of its own between calls: each period's is the one passed."""
+    engine = MotionEngine(model, SPEC)
+    engine.reset("stand")
+    steps = StepController(engine, 0.1)
+    steps.ctrl((0.01, 0.02))
+    assert engine.attitude_estimate == (0.01, 0.02)
+    steps.ctrl(None)
+    assert engine.attitude_estimate is None
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.1, math.inf, math.nan])
+def test_max_offset_must_be_positive_and_finite(model, bad) -> None:
+    with pytest.raises(ValueError, match="max_offset"):
+        StepController(MotionEngine(model, SPEC), bad)
