@@ -1,8 +1,11 @@
-"""The kid-size humanoid's MJCF against the numbers the benchmark asks of it.
+"""The shipped humanoids' MJCF against the numbers the benchmark asks of each.
 
 Each test's docstring says what would be wrong with the robot (or the spec) if it failed: the
 reflex, the IK and the benchmark's numbers are only comparable to the paper's when the model
-has a kid-size robot's height, mass, servos and timing.
+has a kid-size robot's height, mass, servos and timing, and the teen-size robot's only mean
+something when it is a teen-size robot (0.9-1.0 m, 7-9 kg) with servos of its size. The
+model tests run for every registered robot; the spec-validation tests at the end derive
+broken specs from the kid-size one.
 """
 
 from __future__ import annotations
@@ -15,16 +18,30 @@ import mujoco
 import numpy as np
 import pytest
 
+from pushbench.envs.leg_ik import LegGeometry
 from pushbench.envs.motion_config import CONTROL_DT
 from pushbench.envs.robot_spec import LEG_JOINT_ROLES, SIDES, LegSpec, RobotSpec, actuator_for_joint
-from pushbench.envs.robots import kidsize
+from pushbench.envs.robots import ROBOTS, get_robot, kidsize
 from pushbench.envs.robots.kidsize import SPEC
 
-HEIGHT_RANGE = (0.50, 0.60)  # m, top of the head above the floor
-MASS_RANGE = (3.0, 4.5)  # kg
-RX28_FORCE = (2.5, 3.7)  # N*m, RX-28 class (12 V .. 16 V)
-RX64_FORCE = 6.4  # N*m, RX-64 class stall torque
-RX64_TOL = 0.3  # N*m, "about 6.4"
+
+@dataclasses.dataclass(frozen=True)
+class Expected:
+    """What a robot of its class must measure."""
+
+    height: tuple[float, float]  # m, top of the head above the floor at home
+    mass: tuple[float, float]  # kg
+    high_load_force: tuple[float, float]  # N*m, servos of the high-load leg joints
+    other_force: tuple[float, float]  # N*m, every other servo
+    arm_joints: int  # per arm
+
+
+EXPECTED = {
+    # RX-64 class (about 6.4 N*m) on the loaded leg joints, RX-28 (2.5-3.7 N*m) elsewhere.
+    "kidsize": Expected((0.50, 0.60), (3.0, 4.5), (6.1, 6.7), (2.5, 3.7), 3),
+    # The kid-size servos scaled by mass x leg length (MJCF comment): 25-30 N*m loaded.
+    "teensize": Expected((0.90, 1.00), (7.0, 9.0), (25.0, 30.0), (7.5, 16.0), 4),
+}
 HIGH_LOAD_ROLES = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 TIMESTEP = 0.002  # s
 PAPER_CONTROL_PERIOD = 0.010  # s, the paper's delta t
@@ -32,15 +49,36 @@ MIN_FOOT_FRICTION = 0.7
 SOLE_TOL = 1e-3  # m
 
 
+def test_every_registered_robot_has_expectations() -> None:
+    """A robot added to the registry without a line in EXPECTED would skip every model
+    test here."""
+    assert set(EXPECTED) == set(ROBOTS)
+
+
+@pytest.fixture(scope="module", params=sorted(ROBOTS))
+def robot(request: pytest.FixtureRequest) -> str:
+    return request.param
+
+
 @pytest.fixture(scope="module")
-def model() -> mujoco.MjModel:
+def spec(robot: str) -> RobotSpec:
+    return get_robot(robot).spec
+
+
+@pytest.fixture(scope="module")
+def expected(robot: str) -> Expected:
+    return EXPECTED[robot]
+
+
+@pytest.fixture(scope="module")
+def model(spec: RobotSpec) -> mujoco.MjModel:
     """The compiled scene, checked against the spec (every name the spec uses exists)."""
-    return SPEC.load_model()
+    return spec.load_model()
 
 
 def _home_data(model: mujoco.MjModel) -> mujoco.MjData:
     data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.key(SPEC.home_key).id)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)  # every robot's home key
     mujoco.mj_forward(model, data)
     return data
 
@@ -93,16 +131,19 @@ def _subtree_joints(model: mujoco.MjModel, root: int) -> list[int]:
 # --- size and mass -----------------------------------------------------------------------
 
 
-def test_standing_height_at_home(model: mujoco.MjModel) -> None:
-    """Standing height 0.50-0.60 m: otherwise the robot is not kid-size, and the push
-    impulses, the IMU's lever arm and the fall threshold that come from the paper's robot
+def test_standing_height_at_home(model: mujoco.MjModel, expected: Expected) -> None:
+    """Standing height in the robot's class (kid-size 0.50-0.60 m, teen-size 0.90-1.00 m):
+    otherwise the push impulses, the IMU's lever arm and the fall threshold scaled for it
     would not transfer."""
     height = _standing_height(model, _home_data(model))
-    assert HEIGHT_RANGE[0] <= height <= HEIGHT_RANGE[1], f"standing height {height:.4f} m"
+    lo, hi = expected.height
+    assert lo <= height <= hi, f"standing height {height:.4f} m"
 
 
-def test_stands_for_two_seconds_with_home_ctrl(model: mujoco.MjModel) -> None:
-    """Holding ctrl = home for 2 s keeps the robot upright on both feet at full height.
+def test_stands_for_five_seconds_with_home_ctrl(
+    model: mujoco.MjModel, spec: RobotSpec, expected: Expected
+) -> None:
+    """Holding ctrl = home for 5 s keeps the robot upright on both feet at full height.
 
     A failure means the home posture is not statically stable (CoM outside the support
     polygon), the servos are too weak for the robot's weight, or the physics step diverges,
@@ -110,18 +151,19 @@ def test_stands_for_two_seconds_with_home_ctrl(model: mujoco.MjModel) -> None:
     """
     data = _home_data(model)
     start_z = float(data.qpos[2])
-    trunk = model.body(SPEC.trunk_body).id
-    for _ in range(round(2.0 / model.opt.timestep)):
+    trunk = model.body(spec.trunk_body).id
+    for _ in range(round(5.0 / model.opt.timestep)):
         mujoco.mj_step(model, data)
     assert np.all(np.isfinite(data.qpos)), "simulation diverged"
     up = data.xmat[trunk].reshape(3, 3)[:, 2]
     tilt = np.degrees(np.arccos(np.clip(up[2], -1.0, 1.0)))
-    assert tilt < 5.0, f"trunk tilted {tilt:.2f} deg after 2 s"
+    assert tilt < 5.0, f"trunk tilted {tilt:.2f} deg after 5 s"
     assert abs(float(data.qpos[2]) - start_z) < 0.01, "trunk sank or rose more than 1 cm"
     height = _standing_height(model, data)
-    assert HEIGHT_RANGE[0] <= height <= HEIGHT_RANGE[1], f"height {height:.4f} m after 2 s"
+    lo, hi = expected.height
+    assert lo <= height <= hi, f"height {height:.4f} m after 5 s"
     floor = model.geom("floor").id
-    feet = {model.geom(SPEC.legs[s].foot_geom).id for s in SIDES}
+    feet = {model.geom(spec.legs[s].foot_geom).id for s in SIDES}
     touching = set()
     for c in data.contact[: data.ncon]:
         pair = {int(c.geom1), int(c.geom2)}
@@ -129,34 +171,37 @@ def test_stands_for_two_seconds_with_home_ctrl(model: mujoco.MjModel) -> None:
             other = (pair - {floor}).pop()
             assert other in feet, f"geom {model.geom(other).name!r} touches the floor"
             touching.add(other)
-    assert touching == feet, "both feet should be on the floor after 2 s"
+    assert touching == feet, "both feet should be on the floor after 5 s"
 
 
-def test_total_mass(model: mujoco.MjModel) -> None:
-    """Total mass 3.0-4.5 kg: a heavier or lighter robot changes how far a given push
-    impulse moves it, so the benchmark's push strengths would mean something else."""
-    mass = float(model.body_subtreemass[model.body(SPEC.trunk_body).id])
-    assert MASS_RANGE[0] <= mass <= MASS_RANGE[1], f"total mass {mass:.3f} kg"
+def test_total_mass(model: mujoco.MjModel, spec: RobotSpec, expected: Expected) -> None:
+    """Total mass in the robot's class (kid-size 3.0-4.5 kg, teen-size 7-9 kg): a heavier
+    or lighter robot changes how far a given push impulse moves it, so the push strengths
+    of its suites would mean something else."""
+    mass = float(model.body_subtreemass[model.body(spec.trunk_body).id])
+    lo, hi = expected.mass
+    assert lo <= mass <= hi, f"total mass {mass:.3f} kg"
 
 
 # --- joints and actuators ----------------------------------------------------------------
 
 
-def test_joint_structure(model: mujoco.MjModel) -> None:
-    """Exactly 6 hinges per leg in the IK's order and axes, 3 per arm, 2 in the head, every
-    one actuated. A failure means the spec and the MJCF disagree, or the leg is not the
-    yaw-roll-pitch / knee / pitch-roll chain the analytic IK solves."""
+def test_joint_structure(model: mujoco.MjModel, spec: RobotSpec, expected: Expected) -> None:
+    """Exactly 6 hinges per leg in the IK's order and axes, the robot's arm joints (3 per
+    arm kid-size, 4 teen-size), 2 in the head, every one actuated. A failure means the spec
+    and the MJCF disagree, or the leg is not the yaw-roll-pitch / knee / pitch-roll chain
+    the analytic IK solves."""
     hinges = _robot_hinges(model)
     assert len(hinges) >= 20
     assert all(model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE for j in hinges)
-    assert sorted(model.joint(j).name for j in hinges) == sorted(SPEC.all_joints())
-    trunk = model.body(SPEC.trunk_body).id
+    assert sorted(model.joint(j).name for j in hinges) == sorted(spec.all_joints())
+    trunk = model.body(spec.trunk_body).id
     axes = dict(zip(LEG_JOINT_ROLES, ("z", "x", "y", "y", "y", "x"), strict=True))
     unit = {"x": [1.0, 0, 0], "y": [0, 1.0, 0], "z": [0, 0, 1.0]}
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     for side in SIDES:
-        leg = SPEC.legs[side]
+        leg = spec.legs[side]
         foot_body = model.site_bodyid[model.site(leg.sole_site).id]
         chain = _chain_joints(model, foot_body, trunk)
         assert [model.joint(j).name for j in chain] == list(leg.joints), f"{side} leg chain"
@@ -164,25 +209,30 @@ def test_joint_structure(model: mujoco.MjModel) -> None:
             assert np.allclose(data.xaxis[j], unit[axes[role]], atol=1e-9), (
                 f"{model.joint(j).name} should turn about the trunk's {axes[role]} axis"
             )
-        arm = SPEC.arm_joints[side]
-        assert len(arm) == 3
+        arm = spec.arm_joints[side]
+        assert len(arm) == expected.arm_joints
         arm_root = model.jnt_bodyid[model.joint(arm[0]).id]
         assert [model.joint(j).name for j in _subtree_joints(model, arm_root)] == list(arm)
-    assert len(SPEC.head_joints) == 2
-    head_root = model.jnt_bodyid[model.joint(SPEC.head_joints[0]).id]
+    assert len(spec.head_joints) == 2
+    head_root = model.jnt_bodyid[model.joint(spec.head_joints[0]).id]
     head = [model.joint(j).name for j in _subtree_joints(model, head_root)]
-    assert head == list(SPEC.head_joints)
+    assert head == list(spec.head_joints)
     assert model.nu == len(hinges)
     for j in hinges:
         assert actuator_for_joint(model, model.joint(j).name) >= 0, model.joint(j).name
 
 
-def test_actuators_are_force_limited_position_servos(model: mujoco.MjModel) -> None:
-    """Every actuator is a position servo (ctrl = target angle) with an RX-28 (2.5-3.7 N*m)
-    or RX-64 (about 6.4 N*m) torque limit, RX-64 on the high-load leg joints. Otherwise the
-    controllers' commands mean something else, or the robot has torque a real kid-size
-    robot lacks and recovers from pushes it could not."""
-    high_load = {f"{side}_{role}" for side in SIDES for role in HIGH_LOAD_ROLES}
+def test_actuators_are_force_limited_position_servos(
+    model: mujoco.MjModel, spec: RobotSpec, expected: Expected
+) -> None:
+    """Every actuator is a position servo (ctrl = target angle) with a torque limit of its
+    class: kid-size RX-64 (about 6.4 N*m) on the high-load leg joints and RX-28 (2.5-3.7
+    N*m) elsewhere; teen-size those scaled by mass x leg length. Otherwise the controllers'
+    commands mean something else, or the robot has torque a real robot of its size lacks
+    and recovers from pushes it could not."""
+    high_load = {
+        spec.legs[side].joints[LEG_JOINT_ROLES.index(r)] for side in SIDES for r in HIGH_LOAD_ROLES
+    }
     for a in range(model.nu):
         name = model.actuator(a).name
         assert model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT, name
@@ -198,11 +248,11 @@ def test_actuators_are_force_limited_position_servos(model: mujoco.MjModel) -> N
         lo, hi = model.actuator_forcerange[a]
         assert lo == pytest.approx(-hi), f"{name}: asymmetric force range"
         joint = model.joint(model.actuator_trnid[a, 0]).name
-        rx64 = abs(hi - RX64_FORCE) <= RX64_TOL
-        rx28 = RX28_FORCE[0] - 1e-9 <= hi <= RX28_FORCE[1] + 1e-9
-        assert rx64 or rx28, f"{name}: force limit {hi} N*m is neither RX-28 nor RX-64 class"
+        strong = expected.high_load_force[0] - 1e-9 <= hi <= expected.high_load_force[1] + 1e-9
+        other = expected.other_force[0] - 1e-9 <= hi <= expected.other_force[1] + 1e-9
+        assert strong or other, f"{name}: force limit {hi} N*m is of neither servo class"
         if joint in high_load:
-            assert rx64, f"{name} drives high-load joint {joint} but is not RX-64 class ({hi})"
+            assert strong, f"{name} drives high-load joint {joint} with a weak servo ({hi})"
 
 
 def test_joint_passive_properties(model: mujoco.MjModel) -> None:
@@ -220,12 +270,12 @@ def test_joint_passive_properties(model: mujoco.MjModel) -> None:
         assert lo < hi, f"{name} range {lo}..{hi}"
 
 
-def test_imu_sensors(model: mujoco.MjModel) -> None:
+def test_imu_sensors(model: mujoco.MjModel, spec: RobotSpec) -> None:
     """The IMU site carries an accelerometer and a gyro: the paper's detector reads exactly
     these two, so without them there is nothing to classify."""
-    site = model.site(SPEC.imu_site).id
-    assert model.site_bodyid[site] == model.body(SPEC.trunk_body).id, "IMU not on the trunk"
-    acc, gyro = model.sensor(SPEC.accelerometer), model.sensor(SPEC.gyro)
+    site = model.site(spec.imu_site).id
+    assert model.site_bodyid[site] == model.body(spec.trunk_body).id, "IMU not on the trunk"
+    acc, gyro = model.sensor(spec.accelerometer), model.sensor(spec.gyro)
     assert acc.type[0] == mujoco.mjtSensor.mjSENS_ACCELEROMETER
     assert gyro.type[0] == mujoco.mjtSensor.mjSENS_GYRO
     for s in (acc, gyro):
@@ -236,22 +286,22 @@ def test_imu_sensors(model: mujoco.MjModel) -> None:
 # --- home keyframe -----------------------------------------------------------------------
 
 
-def test_home_soles_on_floor(model: mujoco.MjModel) -> None:
+def test_home_soles_on_floor(model: mujoco.MjModel, spec: RobotSpec) -> None:
     """At the home keyframe both soles touch the floor (|z| < 1 mm): otherwise every
     episode starts with a drop or with the feet pushed into the ground, an impulse the
     detector would see as a disturbance."""
     data = _home_data(model)
     floor_z = float(data.geom_xpos[model.geom("floor").id][2])
     for side in SIDES:
-        z = float(data.site(SPEC.legs[side].sole_site).xpos[2]) - floor_z
+        z = float(data.site(spec.legs[side].sole_site).xpos[2]) - floor_z
         assert abs(z) < SOLE_TOL, f"{side} sole at z = {z * 1000:.3f} mm"
 
 
-def test_home_ctrl_matches_home_qpos(model: mujoco.MjModel) -> None:
+def test_home_ctrl_matches_home_qpos(model: mujoco.MjModel, spec: RobotSpec) -> None:
     """The home ctrl equals the home joint angle of each actuator's joint (and lies inside
     the ranges): otherwise the servos pull the robot away from its initial posture at the
     first step."""
-    key = model.key(SPEC.home_key)
+    key = model.key(spec.home_key)
     for a in range(model.nu):
         j = model.actuator_trnid[a, 0]
         q = key.qpos[model.jnt_qposadr[j]]
@@ -274,12 +324,48 @@ def test_timestep_and_control_period(model: mujoco.MjModel) -> None:
     assert round(steps) == 5
 
 
-def test_foot_friction(model: mujoco.MjModel) -> None:
+def test_foot_friction(model: mujoco.MjModel, spec: RobotSpec) -> None:
     """Foot geoms have sliding friction >= 0.7: with less, the lunge step of the reflex
     slips and the benchmark measures slipping instead of balance."""
     for side in SIDES:
-        mu = model.geom_friction[model.geom(SPEC.legs[side].foot_geom).id][0]
+        mu = model.geom_friction[model.geom(spec.legs[side].foot_geom).id][0]
         assert mu >= MIN_FOOT_FRICTION, f"{side} foot friction {mu}"
+
+
+def _leg_and_foot(robot: str) -> tuple[float, float, float, float]:
+    """(thigh + shin, foot length, foot width, standing height) of a registered robot, m."""
+    spec = get_robot(robot).spec
+    model = spec.load_model()
+    geom = LegGeometry.from_model(model, spec, "left")
+    foot = model.geom_size[model.geom(spec.legs["left"].foot_geom).id]
+    height = _standing_height(model, _home_data(model))
+    return geom.thigh + geom.shin, 2 * float(foot[0]), 2 * float(foot[1]), height
+
+
+def test_teensize_has_its_own_proportions() -> None:
+    """The teen-size robot is not the kid-size one scaled up: its legs are longer and its
+    feet bigger relative to its height (by at least 10 % of the kid-size ratios). A failure
+    means the second robot tests nothing the first one does not."""
+    kid, teen = _leg_and_foot("kidsize"), _leg_and_foot("teensize")
+    for k, what in ((0, "thigh + shin"), (1, "foot length"), (2, "foot width")):
+        ratio = (teen[k] / teen[3]) / (kid[k] / kid[3])
+        assert ratio >= 1.1, f"{what} / height: teen-size {ratio:.3f} x the kid-size's"
+
+
+def test_teensize_servos_scale_with_its_weight_and_legs() -> None:
+    """Loaded leg servos, per unit of gravity torque (mass x g x leg length), within 20 % of
+    the kid-size robot's: weaker, and the teen-size robot sags and falls where the kid-size
+    one stands; much stronger, and it recovers from pushes no servo of its size could."""
+
+    def torque_per_load(robot: str) -> float:
+        spec = get_robot(robot).spec
+        model = spec.load_model()
+        mass = float(model.body_subtreemass[model.body(spec.trunk_body).id])
+        knee = actuator_for_joint(model, spec.legs["left"].joints[LEG_JOINT_ROLES.index("knee")])
+        return float(model.actuator_forcerange[knee, 1]) / (mass * 9.81 * _leg_and_foot(robot)[0])
+
+    ratio = torque_per_load("teensize") / torque_per_load("kidsize")
+    assert 0.8 <= ratio <= 1.2, f"teen-size knee torque per load {ratio:.2f} x the kid-size's"
 
 
 # --- spec validation ---------------------------------------------------------------------

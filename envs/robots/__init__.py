@@ -1,1 +1,127 @@
-"""Robot specs: one module per robot."""
+"""The robots pushbench ships: one module per robot, one registry line per module.
+
+A robot is a module ``pushbench.envs.robots.<name>`` holding ``ROBOT``, a :class:`Robot`
+(its :class:`~pushbench.envs.robot_spec.RobotSpec`, the tracking camera, its default walk,
+kick, lunge and capture-step configs, its fall criteria and the inputs of its capturability
+bounds), plus its MJCF in ``assets/<name>/`` (``robot.xml``, ``scene.xml`` with a ``home``
+key). :data:`ROBOTS` maps the name to the module; everything else (the env's ``robot=``
+kwarg, suites, the runner, the tuning and benchmark commands) looks robots up by name here.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import Any
+
+from pushbench.envs.falls import FallCriteria
+from pushbench.envs.motion_config import CaptureStepConfig, KickConfig, LungeConfig, WalkConfig
+from pushbench.envs.robot_spec import RobotSpec
+
+ROBOTS: dict[str, str] = {
+    "kidsize": "pushbench.envs.robots.kidsize",
+    "teensize": "pushbench.envs.robots.teensize",
+}
+"""Robot name -> the module that defines its ``ROBOT``. Adding a robot is one line here."""
+
+DEFAULT_ROBOT = "kidsize"
+
+
+@dataclass(frozen=True)
+class Robot:
+    """Everything pushbench needs to know about one robot beyond its MJCF.
+
+    Attributes:
+        spec: names of its joints, sites, sensors and the scene file.
+        tracking_camera: the MJCF camera ``render`` looks through.
+        walk, kick, lunge, capture: the motion engine's defaults for this robot (an env or
+            engine given ``None`` for a config uses these).
+        falls: its fall criteria (the trunk height below which it counts as fallen scales
+            with the robot).
+        max_step_offset: m of step request at a ``step`` action of +-1 (the env's default).
+        walk_command: the walking command its suites and ``bench-motion`` use (vx, vy, yaw).
+        push_height: m above the trunk origin where its suites push.
+        reflex: ``ReflexParams`` field -> value that differ from the kid-size defaults
+            (plain data: ``envs`` does not import ``baselines``).
+    """
+
+    spec: RobotSpec
+    tracking_camera: str
+    walk: WalkConfig = field(default_factory=WalkConfig)
+    kick: KickConfig = field(default_factory=KickConfig)
+    lunge: LungeConfig = field(default_factory=LungeConfig)
+    capture: CaptureStepConfig = field(default_factory=CaptureStepConfig)
+    falls: FallCriteria = field(default_factory=FallCriteria)
+    max_step_offset: float = 0.1
+    walk_command: tuple[float, float, float] = (0.1, 0.0, 0.0)
+    push_height: float = 0.08
+    reflex: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def step_time(self) -> float:
+        """s, the fastest step the robot makes: one swing of its gait (the capture-step
+        executor swings at once from standing, and while walking the swing is under way);
+        the step time of its capturability bounds."""
+        return self.walk.swing_fraction / self.walk.step_frequency
+
+    def capturability(self) -> Any:
+        """Its 0/1/2-step bounds per push direction (:mod:`pushbench.envs.capturability`)."""
+        from pushbench.envs.capturability import model_capturability
+
+        return model_capturability(self.spec, step_time=self.step_time)
+
+
+def robot_names() -> tuple[str, ...]:
+    return tuple(ROBOTS)
+
+
+def get_robot(name: Any, argument: str = "robot") -> Robot:
+    """The registered robot ``name``; a ValueError naming ``argument``, the value and the
+    registered names otherwise."""
+    if not isinstance(name, str) or name not in ROBOTS:
+        raise ValueError(
+            f"{argument} must be one of the registered robots {robot_names()} "
+            f"(pushbench.envs.robots.ROBOTS), got {name!r}"
+        )
+    robot = importlib.import_module(ROBOTS[name]).ROBOT
+    if robot.name != name:
+        raise ValueError(f"robot module {ROBOTS[name]!r} defines {robot.name!r}, not {name!r}")
+    return robot
+
+
+def robot_for_spec(spec: RobotSpec, argument: str = "robot") -> Robot:
+    """The registered robot whose spec has ``spec``'s name, carrying ``spec`` itself (a
+    modified spec of a registered robot keeps that robot's defaults)."""
+    import dataclasses
+
+    robot = get_robot(spec.name, f"{argument}.name")
+    return robot if robot.spec == spec else dataclasses.replace(robot, spec=spec)
+
+
+def resolve_robot(value: Any, argument: str = "robot") -> Robot:
+    """``value`` as a :class:`Robot`: a registered name, a :class:`RobotSpec` of one, or a
+    :class:`Robot`."""
+    if isinstance(value, Robot):
+        return value
+    if isinstance(value, RobotSpec):
+        return robot_for_spec(value, argument)
+    if isinstance(value, str):
+        return get_robot(value, argument)
+    from pushbench.envs.validation import ArgumentTypeError, describe
+
+    raise ArgumentTypeError(
+        f"{argument} must be a registered robot name {robot_names()} or a RobotSpec, "
+        f"got {describe(value)}"
+    )
+
+
+def default_configs(spec: RobotSpec) -> Robot | None:
+    """The registered robot named like ``spec`` (its motion defaults), or None when no robot
+    of that name is registered (then the configs' class defaults apply)."""
+    if spec.name not in ROBOTS:
+        return None
+    return get_robot(spec.name)

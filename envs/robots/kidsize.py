@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pushbench.envs.robot_spec import LEG_JOINT_ROLES, LegSpec, RobotSpec, asset_path
+from pushbench.envs.robots import Robot
 
 SCENE_XML = asset_path("kidsize", "scene.xml")
 TRUNK_BODY = "trunk"
@@ -48,3 +49,6 @@ SPEC = RobotSpec(
     nominal_posture=NOMINAL_ARMS,
     home_key=HOME_KEY,
 )
+
+# The motion configs' class defaults are the kid-size numbers (they were tuned on it first).
+ROBOT = Robot(spec=SPEC, tracking_camera=TRACKING_CAMERA)
