@@ -31,6 +31,7 @@ from pushbench.envs.motion_config import (
     WalkConfig,
 )
 from pushbench.envs.robot_spec import SIDES, RobotSpec, actuator_for_joint
+from pushbench.envs.robots import default_configs
 
 MOTIONS: tuple[str, ...] = ("stand", "walk", "kick")
 """Motions a caller can start; ``"lunge"`` is entered only through :meth:`start_lunge`."""
@@ -91,10 +92,13 @@ class MotionEngine:
         spec.validate_against(model)
         self.model = model
         self.spec = spec
-        self.walk_config = walk or WalkConfig()
-        self.kick_config = kick or KickConfig()
-        self.lunge_config = lunge or LungeConfig()
-        self.capture_config = capture or CaptureStepConfig()
+        # A config left None is the robot's own default (the registry's; class defaults for
+        # a spec no robot of that name registers).
+        robot = default_configs(spec)
+        self.walk_config = walk or (robot.walk if robot else WalkConfig())
+        self.kick_config = kick or (robot.kick if robot else KickConfig())
+        self.lunge_config = lunge or (robot.lunge if robot else LungeConfig())
+        self.capture_config = capture or (robot.capture if robot else CaptureStepConfig())
         if step_executor not in STEP_EXECUTORS:
             raise ValueError(
                 f"step_executor must be one of {STEP_EXECUTORS}, got {step_executor!r}"

@@ -1,4 +1,5 @@
-"""The Gymnasium environment: a kid-size humanoid that stands, walks or kicks while it is pushed."""
+"""The Gymnasium environment: a humanoid (kid-size by default) that stands, walks or kicks while
+it is pushed."""
 
 from __future__ import annotations
 
@@ -46,8 +47,7 @@ from pushbench.envs.motion_engine import KICK_LEGS, MOTIONS
 from pushbench.envs.motion_reach import check_lunge_phases, check_motion_reachable
 from pushbench.envs.reference_filters import AccelerometerEstimator, FloatKalmanFilter
 from pushbench.envs.robot_spec import RobotSpec
-from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
-from pushbench.envs.robots.kidsize import TRACKING_CAMERA
+from pushbench.envs.robots import DEFAULT_ROBOT, Robot, resolve_robot
 from pushbench.envs.simulation import HumanoidSim, ResetNoise
 
 IMU_FILTERS: tuple[str, ...] = ("fixed_point", "float", "none")
@@ -66,11 +66,12 @@ MAX_REWARD_WEIGHT = 1e6  # keeps every reward term finite (tilt^2 <= pi^2, effor
 
 
 class PushRecoveryEnv(gym.Env):
-    """Push recovery for a kid-size humanoid (Radkhah et al., CLAWAR 2010).
+    """Push recovery for a humanoid (Radkhah et al., CLAWAR 2010).
 
     ## Description
 
-    A 0.56 m, 3.7 kg humanoid with 20 position servos runs an open-loop motion (``stand``,
+    A humanoid (``robot``: the 0.56 m, 3.7 kg kid-size one with 20 position servos by
+    default, or the 0.95 m, 8.5 kg teen-size one with 22) runs an open-loop motion (``stand``,
     ``walk`` or ``kick``) from pushbench's motion engine while it is pushed, hit by a ball or
     its IMU fails. The policy sees what the paper's robot sees: a hip IMU (2-axis gyro and
     accelerometer, 10-bit ADC counts every 10 ms) filtered by the paper's fixed-point Kalman
@@ -85,6 +86,8 @@ class PushRecoveryEnv(gym.Env):
     | step | (3,) | 1 | step offset forward (x, heading frame) / max_step_offset | [-1, 1] | m |
     | step | (3,) | 2 | step offset left (y, heading frame) / max_step_offset | [-1, 1] | m |
     | joint_residual | (20,) | 0-19 | actuator target offset / residual_scale | [-1, 1] | rad |
+
+    (Joint counts are the kid-size robot's 20; the teen-size one has 22.)
 
     In ``joint_residual`` mode the offset target goes to the servo, which (like a real one)
     holds it within its joint range: MuJoCo clamps ``ctrl`` to ``ctrlrange``.
@@ -176,8 +179,8 @@ class PushRecoveryEnv(gym.Env):
     | domain_randomization | None | a DomainRandomization to draw model parameters at reset |
     | imu_params | None | ImuParams of the simulated sensor (None: defaults; adc_bits <= 24) |
     | reset_noise | None | ResetNoise on the home posture (None: defaults; <= 0.5 rad, 10 rad/s) |
-    | fall_criteria | None | FallCriteria (None: defaults) |
-    | max_step_offset | 0.1 | m in (0, 1], step offset at action ±1 (step mode) |
+    | fall_criteria | None | FallCriteria (None: the robot's) |
+    | max_step_offset | None | m in (0, 1] at action ±1 (step mode; None: the robot's, kid 0.1) |
     | residual_scale | 0.15 | rad in (0, π], joint offset at action ±1 (joint_residual mode) |
     | alive_reward | 1.0 | per step, in [0, 1e6] |
     | upright_weight | 1.0 | per rad², in [0, 1e6] |
@@ -187,12 +190,12 @@ class PushRecoveryEnv(gym.Env):
     | episode_horizon_s | 10.0 | s > 0 of random schedule drawn at reset (≥ time limit; see above) |
     | render_mode | None | "rgb_array" or "human" |
     | width, height | 640, 480 | rendered image size (px), integers in [16, 4096] |
-    | robot | KIDSIZE | RobotSpec of the MJCF humanoid (pushbench.envs.robots.kidsize.SPEC) |
-    | walk_config | None | WalkConfig of the walk (None: defaults; start transition ≤ 30 s) |
-    | kick_config | None | KickConfig of the kick (None: defaults; kick ≤ 30 s) |
-    | lunge_config | None | LungeConfig of the lunge executor (None: defaults) |
+    | robot | "kidsize" | registered robot name (envs.robots.ROBOTS) or its RobotSpec |
+    | walk_config | None | WalkConfig of the walk (None: the robot's; start transition ≤ 30 s) |
+    | kick_config | None | KickConfig of the kick (None: the robot's; kick ≤ 30 s) |
+    | lunge_config | None | LungeConfig of the lunge executor (None: the robot's) |
     | step_executor | "capture" | "capture" (capture steps) or "lunge" (the paper's lunge) |
-    | capture_config | None | CaptureStepConfig of the capture-step executor (None: defaults) |
+    | capture_config | None | CaptureStepConfig of the capture-step executor (None: the robot's) |
 
     ## Version history
 
@@ -221,7 +224,7 @@ class PushRecoveryEnv(gym.Env):
         imu_params: ImuParams | None = None,
         reset_noise: ResetNoise | None = None,
         fall_criteria: FallCriteria | None = None,
-        max_step_offset: float = 0.1,
+        max_step_offset: float | None = None,
         residual_scale: float = 0.15,
         alive_reward: float = 1.0,
         upright_weight: float = 1.0,
@@ -232,7 +235,7 @@ class PushRecoveryEnv(gym.Env):
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
-        robot: RobotSpec = KIDSIZE,
+        robot: str | RobotSpec = DEFAULT_ROBOT,
         walk_config: WalkConfig | None = None,
         kick_config: KickConfig | None = None,
         lunge_config: LungeConfig | None = None,
@@ -241,6 +244,10 @@ class PushRecoveryEnv(gym.Env):
     ) -> None:
         # Every argument is checked here, by name (envs/validation.py), so that a bad one
         # fails at make and never inside reset or step.
+        entry: Robot = resolve_robot(robot, "robot")  # its defaults fill the Nones below
+        robot = entry.spec
+        if max_step_offset is None:
+            max_step_offset = entry.max_step_offset
         motion = validation.choice("motion", motion, MOTIONS)
         kick_leg = validation.choice("kick_leg", kick_leg, KICK_LEGS)
         imu_filter = validation.choice("imu_filter", imu_filter, IMU_FILTERS)
@@ -270,11 +277,23 @@ class PushRecoveryEnv(gym.Env):
         }
         width = validation.integer("width", width, 16, 4096, unit="px")
         height = validation.integer("height", height, 16, 4096, unit="px")
-        walk_config = validation.config("walk_config", walk_config, WalkConfig)
-        kick_config = validation.config("kick_config", kick_config, KickConfig)
-        lunge_config = validation.config("lunge_config", lunge_config, LungeConfig)
-        capture_config = validation.config("capture_config", capture_config, CaptureStepConfig)
-        fall_criteria = validation.config("fall_criteria", fall_criteria, FallCriteria)
+        walk_config = validation.config(
+            "walk_config", entry.walk if walk_config is None else walk_config, WalkConfig
+        )
+        kick_config = validation.config(
+            "kick_config", entry.kick if kick_config is None else kick_config, KickConfig
+        )
+        lunge_config = validation.config(
+            "lunge_config", entry.lunge if lunge_config is None else lunge_config, LungeConfig
+        )
+        capture_config = validation.config(
+            "capture_config",
+            entry.capture if capture_config is None else capture_config,
+            CaptureStepConfig,
+        )
+        fall_criteria = validation.config(
+            "fall_criteria", entry.falls if fall_criteria is None else fall_criteria, FallCriteria
+        )
         imu_params = validation.config("imu_params", imu_params, ImuParams)
         reset_noise = validation.config("reset_noise", reset_noise, ResetNoise)
         if domain_randomization is not None:
@@ -294,7 +313,7 @@ class PushRecoveryEnv(gym.Env):
         schedule = _parse_disturbances(disturbances)
         if isinstance(schedule, RandomPushes):
             check_random_horizon(schedule, episode_horizon_s)
-        robot = validation.instance("robot", robot, RobotSpec)
+        self._robot = entry
         self._walk_config = walk_config
         self._motion = motion
         self._command = command
@@ -368,6 +387,11 @@ class PushRecoveryEnv(gym.Env):
     @property
     def action_mode(self) -> str:
         return self._action_mode
+
+    @property
+    def robot(self) -> str:
+        """The registered name of the robot the env simulates."""
+        return self._robot.name
 
     @property
     def max_step_offset(self) -> float:
@@ -520,7 +544,7 @@ class PushRecoveryEnv(gym.Env):
                 self.data,
                 width=self._width,
                 height=self._height,
-                camera_id=self.model.camera(TRACKING_CAMERA).id,
+                camera_id=self.model.camera(self._robot.tracking_camera).id,
             )
         return self._renderer.render(self.render_mode)
 

@@ -21,6 +21,7 @@ from pushbench.envs.motion_config import (
 )
 from pushbench.envs.motion_engine import MotionEngine
 from pushbench.envs.robot_spec import RobotSpec, heading
+from pushbench.envs.robots import default_configs
 from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
 from pushbench.envs.validation import check_fields
 
@@ -75,6 +76,9 @@ class HumanoidSim:
             capture=capture,
             step_executor=step_executor,
         )
+        robot = default_configs(spec)
+        if falls is None and robot is not None:
+            falls = robot.falls  # the robot's own fall height
         self.fall_detector = FallDetector(self.model, spec, falls)
         self.n_substeps = self.engine.n_substeps
         self.control_dt = control_dt
