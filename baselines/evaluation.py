@@ -914,7 +914,7 @@ def evaluate(
     if not (math.isfinite(bisect_rel_tol) and 0.0 < bisect_rel_tol < 1.0):
         raise ValueError(f"bisect_rel_tol must be in (0, 1), got {bisect_rel_tol!r}")
     suite_obj = suite if isinstance(suite, Suite) else load_suite(suite)
-    kwargs = _canonical_kwargs(resolve_env_kwargs(policy, env_kwargs))
+    kwargs = _canonical_kwargs(_with_suite_robot(suite_obj, resolve_env_kwargs(policy, env_kwargs)))
     track = "detection" if detection else "recovery"
     identity = {
         "record_version": RECORD_VERSION,
@@ -1020,7 +1020,11 @@ def evaluate(
     }
     if bisect:
         values.update(bisection_values(bis_configs, bis_done))
-        values.update(capturability_summary(values["max_impulse_bisection_by_direction"]))
+        values.update(
+            capturability_summary(
+                values["max_impulse_bisection_by_direction"], kwargs.get("robot", "kidsize")
+            )
+        )
     write_summary_files(out, values)
     from pushbench.baselines.plots import plot_summary
 
@@ -1028,23 +1032,30 @@ def evaluate(
     return Summary(values=values, out=out, records=tuple(records))
 
 
-@functools.lru_cache(maxsize=1)
-def _capturability() -> Any:
-    from pushbench.envs.capturability import model_capturability
-    from pushbench.envs.motion_config import WalkConfig
-    from pushbench.envs.robots.kidsize import SPEC
+@functools.lru_cache(maxsize=4)
+def _capturability(robot: str = "kidsize") -> Any:
+    from pushbench.envs.robots import get_robot
 
-    walk = WalkConfig()
-    # The fastest step the robot makes: one swing of its gait (the capture-step executor
-    # swings at once from standing, and while walking the swing is already under way).
-    return model_capturability(SPEC, step_time=walk.swing_fraction / walk.step_frequency)
+    # Step time: one swing of the robot's gait (Robot.step_time).
+    return get_robot(robot).capturability()
 
 
-def capturability_summary(bisection: Mapping[str, float]) -> dict[str, Any]:
+def _with_suite_robot(suite: Suite, env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """``env_kwargs`` with the suite's robot (``robot=`` may repeat it, not change it)."""
+    fixed = suite.env_kwargs
+    if "robot" in env_kwargs and env_kwargs["robot"] != fixed.get("robot", "kidsize"):
+        raise ValueError(
+            f"env_kwargs robot={env_kwargs['robot']!r}: suite {suite.name!r} runs on robot "
+            f"{suite.robot!r}"
+        )
+    return {**dict(env_kwargs), **fixed}
+
+
+def capturability_summary(bisection: Mapping[str, float], robot: str = "kidsize") -> dict[str, Any]:
     """The ceiling beside a run's bisection: ``capturability_bound_by_direction`` (direction
     → {"0", "1", "2"} steps → N·s, :mod:`pushbench.envs.capturability`), its step time, and
     the bisection values as fractions of the one-step bound (per direction and of the means)."""
-    cap = _capturability()
+    cap = _capturability(robot)
     bounds = {d: cap.bound_by_direction[d] for d in bisection if d in cap.bound_by_direction}
     frac = {d: bisection[d] / b["1"] for d, b in bounds.items()}
     mean_bis = sum(bisection[d] for d in bounds) / len(bounds) if bounds else None

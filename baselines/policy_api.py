@@ -33,6 +33,7 @@ class PolicyContext:
     command: tuple[float, float, float] = (0.0, 0.0, 0.0)
     kick_leg: str = "left"
     step_executor: str = "capture"  # how the env carries out a step request (step mode)
+    robot: str = "kidsize"  # the registered robot the env simulates (pushbench.envs.robots)
 
     @classmethod
     def from_env(cls, env: Any) -> PolicyContext:
@@ -48,6 +49,7 @@ class PolicyContext:
             command=tuple(u.command),
             kick_leg=u.kick_leg,
             step_executor=getattr(u, "step_executor", "capture"),
+            robot=getattr(u, "robot", "kidsize"),
         )
 
     def step_action(self, dx: float, dy: float) -> np.ndarray:

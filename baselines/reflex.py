@@ -19,6 +19,7 @@ adaptive neutral, so a miscalibrated accelerometer does not bias the step.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -109,6 +110,15 @@ trigger 0.9 x the alarm and 0.15 x the capture point, no capture-point trigger: 
 was re-tuned (``pushbench tune-reflex --sampler grid --executor lunge`` reruns that search)."""
 
 
+def robot_reflex_params(robot: str = "kidsize", **overrides: Any) -> ReflexParams:
+    """The reflex's defaults for a registered robot: ``ReflexParams()`` with the entries of
+    its module's ``Robot.reflex`` (pendulum height, trigger distances ...), then
+    ``overrides``."""
+    from pushbench.envs.robots import get_robot
+
+    return dataclasses.replace(ReflexParams(), **{**get_robot(robot).reflex, **overrides})
+
+
 DETECTORS = ("paper", "threshold")
 
 
@@ -144,7 +154,7 @@ class ReflexPolicy:
         if context.action_mode not in ("step", "joint_residual"):
             raise ValueError(f"unsupported action_mode {context.action_mode!r}")
         self.context = context
-        self.params = params or ReflexParams()
+        self.params = params or robot_reflex_params(context.robot)
         self.detector = (
             make_detector(detector, context.control_dt) if isinstance(detector, str) else detector
         )

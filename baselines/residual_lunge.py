@@ -17,11 +17,15 @@ import numpy as np
 
 from pushbench.baselines.policy_api import PolicyContext
 from pushbench.envs.motion_engine import MotionEngine
-from pushbench.envs.robots.kidsize import SPEC
+from pushbench.envs.robot_spec import RobotSpec
+from pushbench.envs.robots import get_robot
 
 
 class ResidualLunge:
-    def __init__(self, context: PolicyContext, spec=SPEC) -> None:
+    def __init__(self, context: PolicyContext, spec: RobotSpec | None = None) -> None:
+        """``spec`` defaults to the spec of the robot ``context`` names; the engines run with
+        that robot's default configs, as the env's engine does."""
+        spec = get_robot(context.robot, "context.robot").spec if spec is None else spec
         if context.action_shape != (len(spec.all_joints()),):
             raise ValueError(
                 f"joint_residual action shape {context.action_shape} does not match the "

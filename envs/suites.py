@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 from pushbench.envs.disturbance_events import Event, Push, event_from_dict, event_to_dict
 from pushbench.envs.motion_config import WalkConfig
 from pushbench.envs.motion_engine import KICK_LEGS, MOTIONS
+from pushbench.envs.robots import get_robot
 
 if TYPE_CHECKING:
     from importlib.resources.abc import Traversable
@@ -44,6 +45,10 @@ Scalar = str | int | float | bool | None
 _SUITE_FIELDS = frozenset(
     {"name", "version", "track", "split", "description", "episode_duration_s", "episodes"}
 )
+_SUITE_OPTIONAL = frozenset({"robot"})
+DEFAULT_ROBOT = "kidsize"
+"""The robot of a suite file without a ``robot`` field (every suite before the second
+robot); such a suite's dict and hash carry no ``robot`` key, so their hashes stay as they were."""
 _EPISODE_REQUIRED = frozenset({"id", "motion", "command", "kick_leg", "seed", "disturbances"})
 _EPISODE_OPTIONAL = frozenset({"tags"})
 
@@ -88,6 +93,7 @@ class Suite:
     description: str
     episode_duration_s: float
     episodes: tuple[SuiteEpisode, ...]
+    robot: str = DEFAULT_ROBOT  # the registered robot its episodes run on (the env's robot=)
 
     def __len__(self) -> int:
         return len(self.episodes)
@@ -116,7 +122,12 @@ class Suite:
             "description": self.description,
             "episode_duration_s": self.episode_duration_s,
             "episodes": [ep.to_dict() for ep in self.episodes],
-        }
+        } | ({} if self.robot == DEFAULT_ROBOT else {"robot": self.robot})
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        """The env kwargs the suite fixes for every episode (its robot, unless kid-size)."""
+        return {} if self.robot == DEFAULT_ROBOT else {"robot": self.robot}
 
 
 @dataclass(frozen=True)
@@ -277,7 +288,7 @@ def parse_suite(data: Any, source: str = "<suite>", expected_name: str | None = 
     the name inside the file, so ``walk-push-v0.json`` cannot quietly hold another suite.
     """
     where = _Where(source)
-    _check_fields(where, data, _SUITE_FIELDS)
+    _check_fields(where, data, _SUITE_FIELDS, _SUITE_OPTIONAL)
 
     name = data["name"]
     match = NAME_PATTERN.match(name) if isinstance(name, str) else None
@@ -306,7 +317,11 @@ def parse_suite(data: Any, source: str = "<suite>", expected_name: str | None = 
     if not (isinstance(raw_episodes, list) and raw_episodes):
         where.fail("must be a non-empty list", "episodes")
 
-    walk = WalkConfig()
+    robot = data.get("robot", DEFAULT_ROBOT)
+    try:
+        walk = get_robot(robot, "robot").walk  # commands must lie in that robot's limits
+    except ValueError as exc:
+        where.fail(str(exc), "robot")
     episodes: list[SuiteEpisode] = []
     ids: dict[str, int] = {}
     seeds: dict[int, int] = {}
@@ -329,6 +344,7 @@ def parse_suite(data: Any, source: str = "<suite>", expected_name: str | None = 
         description=data["description"],
         episode_duration_s=float(duration),
         episodes=tuple(episodes),
+        robot=robot,
     )
 
 

@@ -5,7 +5,13 @@ noise, and prints a Markdown table: falls, measured velocity against the command
 physics throughput of the model on one core. Exit status 1 if any row fails its criterion
 (zero falls; walking velocity within +-30 % of the command on each commanded axis).
 
+``--robot`` picks a registered robot (default kid-size). The scenarios' commands are the
+kid-size ones, scaled to the robot: velocities by its ``walk_command`` over the kid-size 0.1
+m/s, yaw rates by the inverse (Froude scaling: a longer leg walks faster and turns slower),
+each then capped to the robot's command ranges.
+
     python -m pushbench.scripts.bench_motion --seeds 10 --duration 60 --workers 2
+    pushbench bench-motion --robot teensize
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from pushbench.envs.robots import DEFAULT_ROBOT, Robot, get_robot, robot_names
 from pushbench.envs.simulation import HumanoidSim
 from pushbench.scripts.cli_support import ArgumentParser
 
@@ -56,8 +63,34 @@ class Outcome:
     cycles: int  # completed kicks or completed stop-start cycles
 
 
-def run_episode(scenario: Scenario, seed: int, duration: float) -> Outcome:
-    sim = HumanoidSim()
+KID_WALK_SPEED = 0.1  # m/s, the kid-size walk_command the scenarios are written for
+
+
+def scaled_command(robot: Robot, command: tuple[float, float, float]) -> tuple[float, ...]:
+    """A kid-size scenario command for ``robot`` (module docstring), within its ranges."""
+    k = robot.walk_command[0] / KID_WALK_SPEED
+    cfg = robot.walk
+    out = []
+    for value, factor, (low, high) in zip(
+        command, (k, k, 1.0 / k), (cfg.vx_range, cfg.vy_range, cfg.yaw_rate_range), strict=True
+    ):
+        out.append(round(min(max(value * factor, low), high), 4))
+    return tuple(out)
+
+
+def robot_scenarios(robot: Robot) -> tuple[Scenario, ...]:
+    """:data:`SCENARIOS` with their commands scaled to ``robot`` (names keep the kid-size
+    commands, the table prints the scaled ones)."""
+    return tuple(
+        Scenario(s.name, s.kind, scaled_command(robot, s.command), s.leg) for s in SCENARIOS
+    )
+
+
+def run_episode(
+    scenario: Scenario, seed: int, duration: float, robot: str = DEFAULT_ROBOT
+) -> Outcome:
+    entry = get_robot(robot)
+    sim = HumanoidSim(entry.spec)
     rng = np.random.default_rng(seed)
     motion = {"start-stop": "stand"}.get(scenario.kind, scenario.kind)
     sim.reset(rng, motion=motion, command=scenario.command, kick_leg=scenario.leg)
@@ -69,7 +102,10 @@ def run_episode(scenario: Scenario, seed: int, duration: float) -> Outcome:
     # start-stop: walk forward, stop, stand, walk backward, stop, stand, ...
     plan_t = 0.0
     plan_i = 0
-    plan = (((0.15, 0.0, 0.0), 6.0), ((-0.1, 0.0, 0.0), 6.0), ((0.0, 0.04, 0.3), 6.0))
+    plan = tuple(
+        (scaled_command(entry, cmd), t)
+        for cmd, t in (((0.15, 0.0, 0.0), 6.0), ((-0.1, 0.0, 0.0), 6.0), ((0.0, 0.04, 0.3), 6.0))
+    )
     walking = False
     stand_since: float | None = 0.0
     for i in range(steps):
@@ -104,15 +140,16 @@ def run_episode(scenario: Scenario, seed: int, duration: float) -> Outcome:
     return Outcome(None, None, tuple(vel_sum / max(vel_n, 1)), cycles)
 
 
-def physics_throughput(seconds: float = 20.0) -> tuple[float, float]:
+def physics_throughput(seconds: float = 20.0, robot: str = DEFAULT_ROBOT) -> tuple[float, float]:
     """Simulated seconds per wall second: bare ``mj_step`` standing, and sim + walk engine."""
-    sim = HumanoidSim()
+    entry = get_robot(robot)
+    sim = HumanoidSim(entry.spec)
     sim.reset(np.random.default_rng(0), motion="stand")
     n = round(seconds / sim.model.opt.timestep)
     t0 = time.perf_counter()
     mujoco.mj_step(sim.model, sim.data, nstep=n)
     bare = seconds / (time.perf_counter() - t0)
-    sim.reset(np.random.default_rng(0), motion="walk", command=(0.1, 0.0, 0.0))
+    sim.reset(np.random.default_rng(0), motion="walk", command=entry.walk_command)
     steps = round(seconds / sim.control_dt)
     t0 = time.perf_counter()
     for _ in range(steps):
@@ -121,9 +158,9 @@ def physics_throughput(seconds: float = 20.0) -> tuple[float, float]:
     return bare, engine
 
 
-def _job(args: tuple[Scenario, int, float]) -> tuple[str, int, Outcome]:
-    scenario, seed, duration = args
-    return scenario.name, seed, run_episode(scenario, seed, duration)
+def _job(args: tuple[Scenario, int, float, str]) -> tuple[str, int, Outcome]:
+    scenario, seed, duration, robot = args
+    return scenario.name, seed, run_episode(scenario, seed, duration, robot)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -131,24 +168,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--duration", type=float, default=60.0, help="seconds per episode")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--robot", choices=robot_names(), default=DEFAULT_ROBOT)
     args = parser.parse_args(argv)
     if args.seeds < 1 or args.duration <= 0 or args.workers < 1:
         parser.error("--seeds and --workers must be >= 1 and --duration > 0")
 
-    bare, with_engine = physics_throughput()
-    jobs = [(s, seed, args.duration) for s in SCENARIOS for seed in range(args.seeds)]
-    results: dict[str, list[Outcome]] = {s.name: [] for s in SCENARIOS}
+    scenarios = robot_scenarios(get_robot(args.robot))
+    bare, with_engine = physics_throughput(robot=args.robot)
+    jobs = [(s, seed, args.duration, args.robot) for s in scenarios for seed in range(args.seeds)]
+    results: dict[str, list[Outcome]] = {s.name: [] for s in scenarios}
     t0 = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
         for name, _seed, outcome in pool.map(_job, jobs):
             results[name].append(outcome)
     wall = time.perf_counter() - t0
 
-    print(f"## Undisturbed motions: {args.seeds} seeds x {args.duration:.0f} s each\n")
+    print(
+        f"## Undisturbed motions of {args.robot}: {args.seeds} seeds x {args.duration:.0f} s each\n"
+    )
     print("| motion | falls | command (vx, vy, yaw) | measured (seed mean) | error | cycles | ok |")
     print("|---|---|---|---|---|---|---|")
     all_ok = True
-    for s in SCENARIOS:
+    for s in scenarios:
         outs = results[s.name]
         falls = [o for o in outs if o.fell_at is not None]
         ok = not falls
