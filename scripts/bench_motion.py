@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from pushbench.envs.motion_config import KickConfig, WalkConfig
 from pushbench.envs.robots import DEFAULT_ROBOT, Robot, get_robot, robot_names
 from pushbench.envs.simulation import HumanoidSim
 from pushbench.scripts.cli_support import ArgumentParser
@@ -87,10 +88,16 @@ def robot_scenarios(robot: Robot) -> tuple[Scenario, ...]:
 
 
 def run_episode(
-    scenario: Scenario, seed: int, duration: float, robot: str = DEFAULT_ROBOT
+    scenario: Scenario,
+    seed: int,
+    duration: float,
+    robot: str = DEFAULT_ROBOT,
+    walk: WalkConfig | None = None,
+    kick: KickConfig | None = None,
 ) -> Outcome:
+    """One scenario on ``robot`` (``walk`` / ``kick``: configs to try instead of its own)."""
     entry = get_robot(robot)
-    sim = HumanoidSim(entry.spec)
+    sim = HumanoidSim(entry.spec, walk=walk, kick=kick)
     rng = np.random.default_rng(seed)
     motion = {"start-stop": "stand"}.get(scenario.kind, scenario.kind)
     sim.reset(rng, motion=motion, command=scenario.command, kick_leg=scenario.leg)

@@ -51,6 +51,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "pushbench.scripts.bench_lunge",
         "oracle benchmark: the lunge executor with a perfectly timed trigger",
     ),
+    "tune-motion": (
+        "pushbench.scripts.tune_motion",
+        "tune a robot's walk (WalkConfig) against bench-motion's criteria",
+    ),
     "tune-reflex": (
         "pushbench.scripts.tune_reflex",
         "tune the reflex's trigger and step size on the training split",

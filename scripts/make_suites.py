@@ -48,6 +48,10 @@ SEED_BASE = {
     "kick-push-v0": 50_000,
     "train-push-v0": TRAIN_SEED_START,
     "train-undisturbed-v0": TRAIN_SEED_START + 100_000,
+    "teensize-stand-push-v0": 60_000,
+    "teensize-walk-push-v0": 70_000,
+    "teensize-train-push-v0": TRAIN_SEED_START + 200_000,
+    "teensize-train-undisturbed-v0": TRAIN_SEED_START + 300_000,
 }
 
 # Kick keyframe segments (s after reset) of KickConfig as of v0, and a push start inside each
@@ -328,10 +332,11 @@ class _Draw:
                 return option
         return options[-1][0]
 
-    def command(self) -> tuple[float, float, float]:
-        """A command within the engine's declared limits (WalkConfig), rejection-sampled for
-        the combined limit; the range ends are whole mm/s, so rounding cannot leave them."""
-        walk = WalkConfig()
+    def command(self, walk: WalkConfig | None = None) -> tuple[float, float, float]:
+        """A command within the engine's declared limits (``walk``, default the kid-size
+        WalkConfig), rejection-sampled for the combined limit; the range ends are whole
+        mm/s, so rounding cannot leave them."""
+        walk = walk or WalkConfig()
         while True:
             cmd = (
                 round(self.uniform(*walk.vx_range), 3),
@@ -345,9 +350,11 @@ class _Draw:
             return cmd
 
 
-def _random_motion(draw: _Draw) -> tuple[str, tuple[float, float, float], str | None]:
+def _random_motion(
+    draw: _Draw, walk: WalkConfig | None = None
+) -> tuple[str, tuple[float, float, float], str | None]:
     motion = draw.weighted((("stand", 0.3), ("walk", 0.5), ("kick", 0.2)))
-    command = draw.command() if motion == "walk" else (0.0, 0.0, 0.0)
+    command = draw.command(walk) if motion == "walk" else (0.0, 0.0, 0.0)
     kick_leg = ("left", "right")[draw.index(2)] if motion == "kick" else None
     return motion, command, kick_leg
 
@@ -425,6 +432,168 @@ def train_undisturbed_v0() -> dict[str, Any]:
     )
 
 
+# ---------------------------------------------------------------------------- teen-size suites
+# The teen-size robot's suites are the kid-size ones with every impulse scaled by the mass
+# ratio (so a push changes its velocity as much), the push 8 cm x the leg-length ratio above
+# the trunk origin (the robot's push_height), its own walking command, and each suite its
+# own block of seeds under the same rule (eval < TRAIN_SEED_START <= train).
+TEENSIZE = "teensize"
+
+
+def _teen() -> Any:
+    from pushbench.envs.robots import get_robot
+
+    return get_robot(TEENSIZE)
+
+
+def mass_ratio(robot: str) -> float:
+    """The robot's mass over the kid-size robot's (the suites' push scale)."""
+    from pushbench.envs.robots import get_robot
+
+    def mass(name: str) -> float:
+        spec = get_robot(name).spec
+        model = spec.load_model()
+        return float(model.body_subtreemass[model.body(spec.trunk_body).id])
+
+    return mass(robot) / mass("kidsize")
+
+
+def _scaled(impulses: Sequence[float], ratio: float) -> tuple[float, ...]:
+    return tuple(round(i * ratio, 3) for i in impulses)
+
+
+def _with_robot(data: dict[str, Any], robot: str) -> dict[str, Any]:
+    return {**data, "robot": robot}
+
+
+def teensize_stand_push_v0() -> dict[str, Any]:
+    name = "teensize-stand-push-v0"
+    robot, ratio = _teen(), mass_ratio(TEENSIZE)
+    impulses = _scaled(STAND_IMPULSES, ratio)
+    eps = []
+    for _ in range(2):
+        for direction in DIRECTIONS:
+            for impulse in impulses:
+                tags = {"direction_deg": direction, "impulse": impulse, "phase": None}
+                ev = [push(impulse, direction, start_time=2.0, height=robot.push_height)]
+                eps.append(episode(name, len(eps), "stand", events=ev, tags=tags))
+    data = suite(
+        name,
+        "both",
+        "eval",
+        f"The teen-size robot standing, pushed once on the trunk at 2.0 s: 8 directions x 8 "
+        f"impulses ({impulses[0]}..{impulses[-1]} N*s: stand-push-v0's x {ratio:.3f}, the mass "
+        f"ratio; 0.1 s, {robot.push_height} m above the trunk origin) x 2 seeds.",
+        6.0,
+        eps,
+    )
+    return _with_robot(data, TEENSIZE)
+
+
+def teensize_walk_push_v0() -> dict[str, Any]:
+    name = "teensize-walk-push-v0"
+    robot, ratio = _teen(), mass_ratio(TEENSIZE)
+    impulses = _scaled(WALK_IMPULSES, ratio)
+    command = robot.walk_command
+    eps = []
+    for direction in DIRECTIONS:
+        for impulse in impulses:
+            for phase in (0.0, 0.25, 0.5, 0.75):
+                tags = {"direction_deg": direction, "impulse": impulse, "phase": phase}
+                ev = [
+                    push(
+                        impulse,
+                        direction,
+                        start_time=3.0,
+                        start_phase=phase,
+                        height=robot.push_height,
+                    )
+                ]
+                eps.append(episode(name, len(eps), "walk", command=command, events=ev, tags=tags))
+    data = suite(
+        name,
+        "both",
+        "eval",
+        f"The teen-size robot walking at {tuple(command)} pushed once at the first crossing of "
+        f"a gait phase after 3.0 s: 8 directions x 6 impulses ({impulses[0]}..{impulses[-1]} "
+        f"N*s: walk-push-v0's x {ratio:.3f}, the mass ratio; 0.1 s, {robot.push_height} m above "
+        "the trunk origin) x 4 phases (0, 0.25, 0.5, 0.75).",
+        8.0,
+        eps,
+    )
+    return _with_robot(data, TEENSIZE)
+
+
+def teensize_train_push_v0() -> dict[str, Any]:
+    name = "teensize-train-push-v0"
+    robot, ratio = _teen(), mass_ratio(TEENSIZE)
+    duration = 10.0
+    draw = _Draw(SEED_BASE[name])
+    low, high = round(0.3 * ratio, 3), round(6.0 * ratio, 3)
+    top = round(0.12 / PUSH_HEIGHT * robot.push_height, 3)  # train-push-v0's 0.12 m, scaled
+    eps = []
+    for _ in range(512):
+        motion, command, kick_leg = _random_motion(draw, robot.walk)
+        events = []
+        n_pushes = 1 + draw.index(3)
+        t = draw.uniform(1.0, 3.0)
+        while len(events) < n_pushes and t < duration - 1.0:
+            impulse = round(draw.log_uniform(low, high), 3)
+            push_duration = round(draw.uniform(0.05, 0.15), 3)
+            phase = None
+            if motion == "walk" and draw.index(2):
+                phase = draw.index(1000) / 1000
+            events.append(
+                push(
+                    impulse,
+                    round(draw.uniform(0.0, 360.0), 1) % 360.0,
+                    start_time=round(t, 3),
+                    start_phase=phase,
+                    duration=push_duration,
+                    height=round(draw.uniform(0.0, top), 3),
+                )
+            )
+            t += draw.uniform(2.0, 3.5)
+        tags = {"n_pushes": len(events), "max_impulse": max(round(e.impulse, 3) for e in events)}
+        eps.append(
+            episode(
+                name, len(eps), motion, command=command, kick_leg=kick_leg, events=events, tags=tags
+            )
+        )
+    data = suite(
+        name,
+        "both",
+        "train",
+        "Training split for the teen-size robot: train-push-v0's recipe (512 episodes; stand "
+        "30%, walk 50% at a command within its engine's limits, kick 20%; 1-3 trunk pushes) "
+        f"with impulses log-uniform {low}..{high} N*s (x {ratio:.3f}, the mass ratio) and "
+        f"heights 0..{top} m.",
+        duration,
+        eps,
+    )
+    return _with_robot(data, TEENSIZE)
+
+
+def teensize_train_undisturbed_v0() -> dict[str, Any]:
+    name = "teensize-train-undisturbed-v0"
+    draw = _Draw(SEED_BASE[name])
+    walk = _teen().walk
+    eps = []
+    for _ in range(128):
+        motion, command, kick_leg = _random_motion(draw, walk)
+        eps.append(episode(name, len(eps), motion, command=command, kick_leg=kick_leg))
+    data = suite(
+        name,
+        "detection",
+        "train",
+        "Training split without disturbances for the teen-size robot: 128 episodes of random "
+        "motion (stand 30%, walk 50% at a command within its engine's limits, kick 20%), 20 s.",
+        20.0,
+        eps,
+    )
+    return _with_robot(data, TEENSIZE)
+
+
 BUILDERS: dict[str, Callable[[], dict[str, Any]]] = {
     "stand-push-v0": stand_push_v0,
     "walk-push-v0": walk_push_v0,
@@ -434,6 +603,10 @@ BUILDERS: dict[str, Callable[[], dict[str, Any]]] = {
     "kick-push-v0": kick_push_v0,
     "train-push-v0": train_push_v0,
     "train-undisturbed-v0": train_undisturbed_v0,
+    "teensize-stand-push-v0": teensize_stand_push_v0,
+    "teensize-walk-push-v0": teensize_walk_push_v0,
+    "teensize-train-push-v0": teensize_train_push_v0,
+    "teensize-train-undisturbed-v0": teensize_train_undisturbed_v0,
 }
 
 

@@ -45,6 +45,12 @@ PUBLISHED_HASHES = {
     "train-undisturbed-v0": "979cfbc0adf9bfdb61cb51ab38be1cc4e7b0d1bfe178e9b4f88d04ed7291dd86",
     "walk-push-v0": "d18d604a2e95c2a56db5750c6872311b9131f2c91df44e4b82281abd93510d37",
     "walk-undisturbed-v0": "1a3e6abbb3b4217b7d9f388cf067b4fe0c6d82d29a6e67e3a0f17566308e4a60",
+    "teensize-stand-push-v0": "2ec5617814b42924e34707cce219b2f6baf7a19adf6913937d09d918a7a3843b",
+    "teensize-train-push-v0": "2f0fc87ea36f21aff2c6867fc9a95f3d4f9ef02c1b22fe716812f35074892688",
+    "teensize-train-undisturbed-v0": (
+        "e9eec7013699bdce47ae0688a90ec7c32743d576a2109113976f98391fb820f1"
+    ),
+    "teensize-walk-push-v0": "a1768f67c39dbe01841340d75353bb632fbcff2b6fa28bfe96cdae94a22a534c",
 }
 # name: (split, track, episodes, episode duration s)
 EXPECTED = {
@@ -56,6 +62,10 @@ EXPECTED = {
     "kick-push-v0": ("eval", "both", 2 * 4 * 4 * 2, 6.0),
     "train-push-v0": ("train", "both", 512, 10.0),
     "train-undisturbed-v0": ("train", "detection", 128, 20.0),
+    "teensize-stand-push-v0": ("eval", "both", 8 * 8 * 2, 6.0),
+    "teensize-walk-push-v0": ("eval", "both", 8 * 6 * 4, 8.0),
+    "teensize-train-push-v0": ("train", "both", 512, 10.0),
+    "teensize-train-undisturbed-v0": ("train", "detection", 128, 20.0),
 }
 DIRECTIONS = {0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0}
 
@@ -427,3 +437,48 @@ def test_unreadable_files_are_rejected(tmp_path: Path) -> None:
         load_suite(path)
     with pytest.raises(ValueError, match="does not exist"):
         load_suite(tmp_path / "missing-v0.json")
+
+
+# ---------------------------------------------------------------------------- teen-size suites
+@pytest.mark.parametrize(
+    ("teen", "kid"),
+    [("teensize-stand-push-v0", "stand-push-v0"), ("teensize-walk-push-v0", "walk-push-v0")],
+)
+def test_teensize_suites_are_the_kidsize_grids_scaled_by_mass(teen: str, kid: str) -> None:
+    """The teen-size suites run on the teen-size robot (their env kwargs say so, and their
+    commands are within its limits) and are the kid-size grids cell by cell with the impulse
+    x the robot masses' ratio (read from both models), pushed at the robot's push height: a
+    push then changes either robot's velocity alike. A failure means the two robots' suites
+    are not the same experiment at their sizes."""
+    from pushbench.envs.robots import get_robot
+
+    def mass(name: str) -> float:
+        spec = get_robot(name).spec
+        model = spec.load_model()
+        return float(model.body_subtreemass[model.body(spec.trunk_body).id])
+
+    ratio = mass("teensize") / mass("kidsize")
+    teen_suite = load_suite(teen)
+    assert teen_suite.robot == "teensize" and teen_suite.env_kwargs == {"robot": "teensize"}
+    assert load_suite(kid).robot == "kidsize"
+    height = get_robot("teensize").push_height
+    for (t_tags, t_push), (k_tags, k_push) in zip(_pushes(teen), _pushes(kid), strict=True):
+        assert t_tags["direction_deg"] == k_tags["direction_deg"]
+        assert t_tags["phase"] == k_tags["phase"]
+        assert t_push.impulse == pytest.approx(k_push.impulse * ratio, abs=2e-3)
+        assert t_push.height == height and t_push.start_time == k_push.start_time
+    walk = get_robot("teensize").walk
+    for ep in teen_suite:
+        walk.check_command(*ep.command)
+
+
+def test_teensize_seeds_follow_the_seed_rule() -> None:
+    """Each teen-size suite owns its block of seeds, eval below TRAIN_SEED_START and train
+    above, none shared with any other suite: no agent is evaluated on a training seed."""
+    seen: dict[int, str] = {}
+    for name in suite_names():
+        suite = load_suite(name)
+        for seed in suite.seeds:
+            assert seed not in seen, f"seed {seed} in {name} and {seen[seed]}"
+            seen[seed] = name
+        assert all((seed >= TRAIN_SEED_START) == (suite.split == "train") for seed in suite.seeds)
