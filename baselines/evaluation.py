@@ -123,7 +123,7 @@ class EpisodeSpec:
             duration_s=suite.episode_duration_s,
             policy=policy,
             detection=detection,
-            env_kwargs=dict(env_kwargs or {}),
+            env_kwargs={**suite.env_kwargs, **dict(env_kwargs or {})},  # the suite's robot
         )
 
 

@@ -48,11 +48,8 @@ SEED_BASE = {
     "kick-push-v0": 50_000,
     "train-push-v0": TRAIN_SEED_START,
     "train-undisturbed-v0": TRAIN_SEED_START + 100_000,
-    "teensize-stand-push-v0": 60_000,
-    "teensize-walk-push-v0": 70_000,
-    "teensize-train-push-v0": TRAIN_SEED_START + 200_000,
-    "teensize-train-undisturbed-v0": TRAIN_SEED_START + 300_000,
 }
+# Other robots' suites take their seeds from their Robot.seed_block (robot_seed_bases).
 
 # Kick keyframe segments (s after reset) of KickConfig as of v0, and a push start inside each
 # that leaves the whole 0.1 s push inside the segment. Fixed numbers, not derived, so that
@@ -432,18 +429,13 @@ def train_undisturbed_v0() -> dict[str, Any]:
     )
 
 
-# ---------------------------------------------------------------------------- teen-size suites
-# The teen-size robot's suites are the kid-size ones with every impulse scaled by the mass
-# ratio (so a push changes its velocity as much), the push 8 cm x the leg-length ratio above
-# the trunk origin (the robot's push_height), its own walking command, and each suite its
-# own block of seeds under the same rule (eval < TRAIN_SEED_START <= train).
-TEENSIZE = "teensize"
-
-
-def _teen() -> Any:
-    from pushbench.envs.robots import get_robot
-
-    return get_robot(TEENSIZE)
+# ---------------------------------------------------------------------------- other robots
+# Every registered robot but the kid-size one gets its suites from its Robot entry: the
+# kid-size recipes with every impulse scaled by the mass ratio (so a push changes its
+# velocity as much), pushed at its push_height above the trunk origin, walking at its
+# walk_command, with commands in its WalkConfig's limits, and seeds from its seed_block
+# (eval: 40 000 + 20 000 x block, +10 000 for the walk; train: TRAIN_SEED_START + 200 000 x
+# block, +100 000 undisturbed) under the same rule (eval < TRAIN_SEED_START <= train).
 
 
 def mass_ratio(robot: str) -> float:
@@ -458,43 +450,63 @@ def mass_ratio(robot: str) -> float:
     return mass(robot) / mass("kidsize")
 
 
+def robot_seed_bases(robot: str) -> dict[str, int]:
+    """Suite name -> seed base of the robot's four suites (from its ``seed_block``)."""
+    from pushbench.envs.robots import get_robot
+
+    k = get_robot(robot).seed_block
+    return {
+        f"{robot}-stand-push-v0": 40_000 + 20_000 * k,
+        f"{robot}-walk-push-v0": 50_000 + 20_000 * k,
+        f"{robot}-train-push-v0": TRAIN_SEED_START + 200_000 * k,
+        f"{robot}-train-undisturbed-v0": TRAIN_SEED_START + 100_000 + 200_000 * k,
+    }
+
+
 def _scaled(impulses: Sequence[float], ratio: float) -> tuple[float, ...]:
     return tuple(round(i * ratio, 3) for i in impulses)
 
 
-def _with_robot(data: dict[str, Any], robot: str) -> dict[str, Any]:
-    return {**data, "robot": robot}
+def _on_robot(robot: str, name: str, eps: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``episode`` draws seeds from SEED_BASE; a robot's suites take theirs from its block."""
+    base = robot_seed_bases(robot)[name]
+    return [{**ep, "seed": base + i} for i, ep in enumerate(eps)]
 
 
-def teensize_stand_push_v0() -> dict[str, Any]:
-    name = "teensize-stand-push-v0"
-    robot, ratio = _teen(), mass_ratio(TEENSIZE)
+def robot_stand_push_v0(robot: str) -> dict[str, Any]:
+    from pushbench.envs.robots import get_robot
+
+    name = f"{robot}-stand-push-v0"
+    entry, ratio = get_robot(robot), mass_ratio(robot)
     impulses = _scaled(STAND_IMPULSES, ratio)
     eps = []
     for _ in range(2):
         for direction in DIRECTIONS:
             for impulse in impulses:
                 tags = {"direction_deg": direction, "impulse": impulse, "phase": None}
-                ev = [push(impulse, direction, start_time=2.0, height=robot.push_height)]
-                eps.append(episode(name, len(eps), "stand", events=ev, tags=tags))
+                ev = [push(impulse, direction, start_time=2.0, height=entry.push_height)]
+                eps.append(episode("stand-push-v0", 0, "stand", events=ev, tags=tags))
+    eps = [{**ep, "id": f"{name}/{i:04d}"} for i, ep in enumerate(eps)]
     data = suite(
         name,
         "both",
         "eval",
-        f"The teen-size robot standing, pushed once on the trunk at 2.0 s: 8 directions x 8 "
+        f"Robot {robot!r} standing, pushed once on the trunk at 2.0 s: 8 directions x 8 "
         f"impulses ({impulses[0]}..{impulses[-1]} N*s: stand-push-v0's x {ratio:.3f}, the mass "
-        f"ratio; 0.1 s, {robot.push_height} m above the trunk origin) x 2 seeds.",
+        f"ratio; 0.1 s, {entry.push_height} m above the trunk origin) x 2 seeds.",
         6.0,
-        eps,
+        _on_robot(robot, name, eps),
     )
-    return _with_robot(data, TEENSIZE)
+    return {**data, "robot": robot}
 
 
-def teensize_walk_push_v0() -> dict[str, Any]:
-    name = "teensize-walk-push-v0"
-    robot, ratio = _teen(), mass_ratio(TEENSIZE)
+def robot_walk_push_v0(robot: str) -> dict[str, Any]:
+    from pushbench.envs.robots import get_robot
+
+    name = f"{robot}-walk-push-v0"
+    entry, ratio = get_robot(robot), mass_ratio(robot)
     impulses = _scaled(WALK_IMPULSES, ratio)
-    command = robot.walk_command
+    command = entry.walk_command
     eps = []
     for direction in DIRECTIONS:
         for impulse in impulses:
@@ -506,34 +518,39 @@ def teensize_walk_push_v0() -> dict[str, Any]:
                         direction,
                         start_time=3.0,
                         start_phase=phase,
-                        height=robot.push_height,
+                        height=entry.push_height,
                     )
                 ]
-                eps.append(episode(name, len(eps), "walk", command=command, events=ev, tags=tags))
+                eps.append(
+                    episode("walk-push-v0", 0, "walk", command=command, events=ev, tags=tags)
+                )
+    eps = [{**ep, "id": f"{name}/{i:04d}"} for i, ep in enumerate(eps)]
     data = suite(
         name,
         "both",
         "eval",
-        f"The teen-size robot walking at {tuple(command)} pushed once at the first crossing of "
-        f"a gait phase after 3.0 s: 8 directions x 6 impulses ({impulses[0]}..{impulses[-1]} "
-        f"N*s: walk-push-v0's x {ratio:.3f}, the mass ratio; 0.1 s, {robot.push_height} m above "
-        "the trunk origin) x 4 phases (0, 0.25, 0.5, 0.75).",
+        f"Robot {robot!r} walking at {tuple(command)} pushed once at the first crossing of a "
+        f"gait phase after 3.0 s: 8 directions x 6 impulses ({impulses[0]}..{impulses[-1]} "
+        f"N*s: walk-push-v0's x {ratio:.3f}, the mass ratio; 0.1 s, {entry.push_height} m "
+        "above the trunk origin) x 4 phases (0, 0.25, 0.5, 0.75).",
         8.0,
-        eps,
+        _on_robot(robot, name, eps),
     )
-    return _with_robot(data, TEENSIZE)
+    return {**data, "robot": robot}
 
 
-def teensize_train_push_v0() -> dict[str, Any]:
-    name = "teensize-train-push-v0"
-    robot, ratio = _teen(), mass_ratio(TEENSIZE)
+def robot_train_push_v0(robot: str) -> dict[str, Any]:
+    from pushbench.envs.robots import get_robot
+
+    name = f"{robot}-train-push-v0"
+    entry, ratio = get_robot(robot), mass_ratio(robot)
     duration = 10.0
-    draw = _Draw(SEED_BASE[name])
+    draw = _Draw(robot_seed_bases(robot)[name])
     low, high = round(0.3 * ratio, 3), round(6.0 * ratio, 3)
-    top = round(0.12 / PUSH_HEIGHT * robot.push_height, 3)  # train-push-v0's 0.12 m, scaled
+    top = round(0.12 / PUSH_HEIGHT * entry.push_height, 3)  # train-push-v0's 0.12 m, scaled
     eps = []
     for _ in range(512):
-        motion, command, kick_leg = _random_motion(draw, robot.walk)
+        motion, command, kick_leg = _random_motion(draw, entry.walk)
         events = []
         n_pushes = 1 + draw.index(3)
         t = draw.uniform(1.0, 3.0)
@@ -557,41 +574,75 @@ def teensize_train_push_v0() -> dict[str, Any]:
         tags = {"n_pushes": len(events), "max_impulse": max(round(e.impulse, 3) for e in events)}
         eps.append(
             episode(
-                name, len(eps), motion, command=command, kick_leg=kick_leg, events=events, tags=tags
+                "train-push-v0",
+                0,
+                motion,
+                command=command,
+                kick_leg=kick_leg,
+                events=events,
+                tags=tags,
             )
         )
+    eps = [{**ep, "id": f"{name}/{i:04d}"} for i, ep in enumerate(eps)]
     data = suite(
         name,
         "both",
         "train",
-        "Training split for the teen-size robot: train-push-v0's recipe (512 episodes; stand "
+        f"Training split for robot {robot!r}: train-push-v0's recipe (512 episodes; stand "
         "30%, walk 50% at a command within its engine's limits, kick 20%; 1-3 trunk pushes) "
         f"with impulses log-uniform {low}..{high} N*s (x {ratio:.3f}, the mass ratio) and "
         f"heights 0..{top} m.",
         duration,
-        eps,
+        _on_robot(robot, name, eps),
     )
-    return _with_robot(data, TEENSIZE)
+    return {**data, "robot": robot}
 
 
-def teensize_train_undisturbed_v0() -> dict[str, Any]:
-    name = "teensize-train-undisturbed-v0"
-    draw = _Draw(SEED_BASE[name])
-    walk = _teen().walk
+def robot_train_undisturbed_v0(robot: str) -> dict[str, Any]:
+    from pushbench.envs.robots import get_robot
+
+    name = f"{robot}-train-undisturbed-v0"
+    draw = _Draw(robot_seed_bases(robot)[name])
+    walk = get_robot(robot).walk
     eps = []
     for _ in range(128):
         motion, command, kick_leg = _random_motion(draw, walk)
-        eps.append(episode(name, len(eps), motion, command=command, kick_leg=kick_leg))
+        eps.append(episode("train-undisturbed-v0", 0, motion, command=command, kick_leg=kick_leg))
+    eps = [{**ep, "id": f"{name}/{i:04d}"} for i, ep in enumerate(eps)]
     data = suite(
         name,
         "detection",
         "train",
-        "Training split without disturbances for the teen-size robot: 128 episodes of random "
+        f"Training split without disturbances for robot {robot!r}: 128 episodes of random "
         "motion (stand 30%, walk 50% at a command within its engine's limits, kick 20%), 20 s.",
         20.0,
-        eps,
+        _on_robot(robot, name, eps),
     )
-    return _with_robot(data, TEENSIZE)
+    return {**data, "robot": robot}
+
+
+ROBOT_SUITES = (
+    robot_stand_push_v0,
+    robot_walk_push_v0,
+    robot_train_push_v0,
+    robot_train_undisturbed_v0,
+)
+"""The suites every registered robot but the kid-size one gets (``<robot>-...-v0``)."""
+
+
+def _robot_builders() -> dict[str, Callable[[], dict[str, Any]]]:
+    import functools
+
+    from pushbench.envs.robots import robot_names
+
+    out: dict[str, Callable[[], dict[str, Any]]] = {}
+    for robot in robot_names():
+        if robot == "kidsize":
+            continue
+        for builder in ROBOT_SUITES:
+            name = builder.__name__.replace("robot", robot, 1).replace("_", "-")
+            out[name] = functools.partial(builder, robot)
+    return out
 
 
 BUILDERS: dict[str, Callable[[], dict[str, Any]]] = {
@@ -603,10 +654,7 @@ BUILDERS: dict[str, Callable[[], dict[str, Any]]] = {
     "kick-push-v0": kick_push_v0,
     "train-push-v0": train_push_v0,
     "train-undisturbed-v0": train_undisturbed_v0,
-    "teensize-stand-push-v0": teensize_stand_push_v0,
-    "teensize-walk-push-v0": teensize_walk_push_v0,
-    "teensize-train-push-v0": teensize_train_push_v0,
-    "teensize-train-undisturbed-v0": teensize_train_undisturbed_v0,
+    **_robot_builders(),
 }
 
 

@@ -77,25 +77,37 @@ CAPTURE_TRIGGERS = (0.05, 0.06, 0.08, math.inf)
 LEVEL_GAINS = (0.3, 0.5, 0.7)
 
 
+def train_suites(robot: str) -> tuple[str, str]:
+    """The robot's training suites: pushed, undisturbed (``<robot>-train-*`` but kid-size's)."""
+    if robot == "kidsize":
+        return SUITE, UNDISTURBED
+    return f"{robot}-{SUITE}", f"{robot}-{UNDISTURBED}"
+
+
 def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, int]:
-    """One training episode in closed loop: (survived, lunges). ``None``: no reflex."""
+    """One training episode in closed loop: (survived, lunges). ``None``: no reflex. The
+    suite names its robot; the reflex and capture defaults are that robot's."""
+    import dataclasses
+
     from pushbench.baselines.evaluation import EpisodeSpec, simulate
-    from pushbench.baselines.reflex import ReflexParams, ReflexPolicy
-    from pushbench.envs.motion_config import CaptureStepConfig
+    from pushbench.baselines.reflex import ReflexPolicy, robot_reflex_params
+    from pushbench.envs.robots import get_robot
     from pushbench.envs.suites import load_suite
 
     suite_name, index, params, executor = job
+    robot = load_suite(suite_name).robot
     policy = "paper-reflex" if params is not None else "no-reflex"
     params = dict(params) if params is not None else None
     env_kwargs: dict[str, Any] = {"step_executor": executor}
     level = params.pop("level_gain", None) if params is not None else None
     if level is not None:  # the capture-step executor's swing-foot levelling (env side)
-        env_kwargs["capture_config"] = CaptureStepConfig(level_gain=level)
+        capture = get_robot(robot).capture
+        env_kwargs["capture_config"] = dataclasses.replace(capture, level_gain=level)
     spec = EpisodeSpec.from_suite(load_suite(suite_name), index, policy, env_kwargs=env_kwargs)
     if params is None:
         record = simulate(spec)
     else:
-        reflex = ReflexParams(**params)
+        reflex = robot_reflex_params(robot, **params)
         record = simulate(spec, lambda context: ReflexPolicy(context, "paper", reflex))
     return bool(record["survived"]), int(record["lunges"])
 
@@ -109,8 +121,8 @@ def _indices(suite_name: str, motion: str, n: int | None) -> list[int]:
 
 def main(argv: list[str] | None = None) -> int:
     import pushbench
-    from pushbench.baselines.reflex import ReflexParams
-    from pushbench.envs.motion_config import CaptureStepConfig
+    from pushbench.baselines.reflex import robot_reflex_params
+    from pushbench.envs.robots import get_robot, robot_names
     from pushbench.envs.suites import load_suite
 
     parser = ArgumentParser(prog=PROG, description=__doc__)
@@ -129,6 +141,10 @@ def main(argv: list[str] | None = None) -> int:
         help="CaptureStepConfig.level_gain values (capture executor)",
     )  # fmt: skip
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument(
+        "--robot", default="kidsize", choices=robot_names(),
+        help="tune on this robot's training suites (<robot>-train-push-v0 ...)",
+    )  # fmt: skip
     add_study_options(parser)
     add_backend_options(parser)
     args = parser.parse_args(argv)
@@ -156,9 +172,10 @@ def main(argv: list[str] | None = None) -> int:
     if not backend_checked(PROG, args.backend, args.workers, args.address):
         return 2
     t0 = time.perf_counter()
-    pushed = _indices(SUITE, args.motion, args.episodes)
-    calm = _indices(UNDISTURBED, args.motion, args.episodes)
-    calm_min = len(calm) * load_suite(UNDISTURBED).episode_duration_s / 60.0
+    pushed_suite, calm_suite = train_suites(args.robot)
+    pushed = _indices(pushed_suite, args.motion, args.episodes)
+    calm = _indices(calm_suite, args.motion, args.episodes)
+    calm_min = len(calm) * load_suite(calm_suite).episode_duration_s / 60.0
     # Standing has its own capture-point trigger (no gait sway in it).
     ct_key = "stand_capture_trigger" if args.motion == "stand" else "capture_trigger"
     space = [
@@ -173,12 +190,12 @@ def main(argv: list[str] | None = None) -> int:
         "episodes": args.episodes,
         "executor": args.executor,
         "max_lunges_per_min": args.max_lunges_per_min,
-        "suites": [content_hash(load_suite(SUITE)), content_hash(load_suite(UNDISTURBED))],
+        "suites": [content_hash(load_suite(pushed_suite)), content_hash(load_suite(calm_suite))],
         "space": {p.name: list(p.grid) for p in space},
         # What is not searched comes from the defaults: new defaults make a new study.
         "defaults": {
-            "ReflexParams": asdict(ReflexParams()),
-            "CaptureStepConfig": asdict(CaptureStepConfig()),
+            "ReflexParams": asdict(robot_reflex_params(args.robot)),
+            "CaptureStepConfig": asdict(get_robot(args.robot).capture),
             "pushbench": pushbench.__version__,
         },
     }
@@ -191,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
         return fail(PROG, str(exc))
     n_trials = args.trials or grid_size(space)
     print(
-        f"{SUITE}: {len(pushed)} {args.motion} episodes; {UNDISTURBED}: {len(calm)} "
+        f"{pushed_suite}: {len(pushed)} {args.motion} episodes; {calm_suite}: {len(calm)} "
         f"({calm_min:.1f} min); executor {args.executor!r}; study {study.study_name!r} in "
         f"{args.storage} ({args.sampler}, {n_trials} trials of {len(pushed) + len(calm)} "
         f"episodes; {len(completed(study))} done)"
@@ -199,9 +216,9 @@ def main(argv: list[str] | None = None) -> int:
     with make_executor(args.backend, args.workers, args.address) as executor:
 
         def run(params: dict[str, float] | None) -> tuple[float, int, float]:
-            jobs = [(SUITE, i, params, args.executor) for i in pushed]
+            jobs = [(pushed_suite, i, params, args.executor) for i in pushed]
             out = executor.map(_episode, jobs)
-            quiet = executor.map(_episode, [(UNDISTURBED, i, params, args.executor) for i in calm])
+            quiet = executor.map(_episode, [(calm_suite, i, params, args.executor) for i in calm])
             survival = float(np.mean([ok for ok, _ in out]))
             falls = sum(not ok for ok, _ in quiet)
             return survival, falls, sum(n for _, n in quiet) / calm_min

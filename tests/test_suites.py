@@ -45,12 +45,12 @@ PUBLISHED_HASHES = {
     "train-undisturbed-v0": "979cfbc0adf9bfdb61cb51ab38be1cc4e7b0d1bfe178e9b4f88d04ed7291dd86",
     "walk-push-v0": "d18d604a2e95c2a56db5750c6872311b9131f2c91df44e4b82281abd93510d37",
     "walk-undisturbed-v0": "1a3e6abbb3b4217b7d9f388cf067b4fe0c6d82d29a6e67e3a0f17566308e4a60",
-    "teensize-stand-push-v0": "2ec5617814b42924e34707cce219b2f6baf7a19adf6913937d09d918a7a3843b",
-    "teensize-train-push-v0": "2f0fc87ea36f21aff2c6867fc9a95f3d4f9ef02c1b22fe716812f35074892688",
+    "teensize-stand-push-v0": "0e4637b1e4ffe6b9974a1771dd95be8b379056c89f315c0e64a068753b90e1fa",
+    "teensize-train-push-v0": "f92045a01ad9056e3f38bcb51e2a74d8ec3d66fef0848554d972a5dd8f2b8680",
     "teensize-train-undisturbed-v0": (
-        "e9eec7013699bdce47ae0688a90ec7c32743d576a2109113976f98391fb820f1"
+        "0c98a5db8e1b2393fae04ed34bd4a88538723bd8815639ef01d83507c1fd3e8e"
     ),
-    "teensize-walk-push-v0": "a1768f67c39dbe01841340d75353bb632fbcff2b6fa28bfe96cdae94a22a534c",
+    "teensize-walk-push-v0": "876fcf615c5bd3c7ef8b1b1051cbf8b06e47b5d43ca4b4a1f354c3328518a3ee",
 }
 # name: (split, track, episodes, episode duration s)
 EXPECTED = {

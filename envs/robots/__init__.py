@@ -41,6 +41,8 @@ class Robot:
         max_step_offset: m of step request at a ``step`` action of +-1 (the env's default).
         walk_command: the walking command its suites and ``bench-motion`` use (vx, vy, yaw).
         push_height: m above the trunk origin where its suites push.
+        seed_block: which block of seeds its generated suites use (``scripts/make_suites``;
+            0: the kid-size robot, whose suites are the original ones; each robot its own).
         reflex: ``ReflexParams`` field -> value that differ from the kid-size defaults
             (plain data: ``envs`` does not import ``baselines``).
     """
@@ -55,6 +57,7 @@ class Robot:
     max_step_offset: float = 0.1
     walk_command: tuple[float, float, float] = (0.1, 0.0, 0.0)
     push_height: float = 0.08
+    seed_block: int = 0
     reflex: dict[str, Any] = field(default_factory=dict)
 
     @property

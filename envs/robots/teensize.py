@@ -59,16 +59,20 @@ SPEC = RobotSpec(
 
 LEG_HEIGHT = 0.46  # m, hip point to sole at home and while walking (knees bent)
 
+# Froude-scaled first, then tuned: ``pushbench tune-motion --robot teensize --trials 30
+# --workers 2`` (TPE over +-20 % of the seven gait fields, seed 1000, 20 s per run of
+# bench-motion's walking scenarios; stopped after 16 trials): trial 14, the best admissible,
+# no fall and at most 17 % velocity error (the Froude-scaled start: 2 falls at vx 0.27 m/s).
 WALK = WalkConfig(
-    step_frequency=1.73,
-    swing_fraction=0.275,
-    foot_lift=0.06,
+    step_frequency=1.7535,
+    swing_fraction=0.2983,
+    foot_lift=0.0695,
     swing_ground_margin=0.085,
-    lateral_sway=0.0065,
-    foot_spread=0.035,
+    lateral_sway=0.00715,
+    foot_spread=0.0343,
     leg_height=LEG_HEIGHT,
-    trunk_lean=0.073,
-    lean_per_vx=0.096,
+    trunk_lean=0.0822,
+    lean_per_vx=0.0881,
     start_cycles=1.0,
     accel_limit=(0.4, 0.3, 0.8),
     vx_range=(-0.2, 0.27),
@@ -127,6 +131,7 @@ ROBOT = Robot(
     max_step_offset=0.185,
     walk_command=(0.14, 0.0, 0.0),
     push_height=0.15,
+    seed_block=1,
     # ReflexParams scaled like the configs (lengths x 1.85, times x 1.36); the CoM stands
     # 0.465 m high at home.
     reflex={
