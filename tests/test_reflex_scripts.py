@@ -82,3 +82,37 @@ def test_tune_reflex_rejects_bad_arguments(capsys) -> None:
         with pytest.raises(SystemExit):
             tune_reflex.main(argv)
         assert argv[0] in capsys.readouterr().err
+
+
+def test_tune_reflex_runs_on_the_teensize_training_suites(capsys, tmp_path) -> None:
+    """``--robot teensize`` tunes on that robot's own training suites (the kid-size ones
+    would run the kid-size robot). If this fails the tuning command works for one robot."""
+    argv = ["--robot", "teensize", "--episodes", "1", "--trigger-scales", "0.9"]
+    argv += ["--step-gains", "0.15", "--capture-triggers", "0.185", "--level-gains", "0.5"]
+    argv += ["--workers", "1", "--sampler", "grid", "--storage", f"sqlite:///{tmp_path / 't.db'}"]
+    assert tune_reflex.main(argv) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("teensize-train-push-v0: 1 walk episodes; teensize-train-undisturbed-v0")
+    assert sum(line.strip().startswith("trial ") for line in out.splitlines()) == 1
+
+
+def test_tune_motion_scores_walks_and_prints_the_best(capsys, tmp_path) -> None:
+    """tune-motion runs bench-motion's walking scenarios per candidate on the named robot
+    and prints one line per trial and the best admissible WalkConfig (or says there is
+    none); a wrong spread is refused by name."""
+    from pushbench.scripts import tune_motion
+
+    argv = ["--robot", "teensize", "--fields", "foot_lift", "--spread", "0.1", "--duration"]
+    argv += ["3", "--sampler", "grid", "--trials", "2", "--storage"]
+    argv += [f"sqlite:///{tmp_path / 'm.db'}"]
+    code = tune_motion.main(argv)
+    out = capsys.readouterr().out
+    trials = [line for line in out.splitlines() if line.startswith("trial ")]
+    assert len(trials) == 2 and all(" falls " in t and "/7 " in t for t in trials)
+    if code == 0:
+        assert "WalkConfig(foot_lift=" in out
+    else:
+        assert "no admissible walk found" in out
+    with pytest.raises(SystemExit):
+        tune_motion.main(["--spread", "1.5"])
+    assert "--spread" in capsys.readouterr().err
