@@ -46,9 +46,9 @@ PUBLISHED_HASHES = {
     "walk-push-v0": "d18d604a2e95c2a56db5750c6872311b9131f2c91df44e4b82281abd93510d37",
     "walk-undisturbed-v0": "1a3e6abbb3b4217b7d9f388cf067b4fe0c6d82d29a6e67e3a0f17566308e4a60",
     "teensize-stand-push-v0": "0e4637b1e4ffe6b9974a1771dd95be8b379056c89f315c0e64a068753b90e1fa",
-    "teensize-train-push-v0": "f92045a01ad9056e3f38bcb51e2a74d8ec3d66fef0848554d972a5dd8f2b8680",
+    "teensize-train-push-v0": "7b3df8f518f35f848f8a514ea029a1fd6c879f7e3109fda286276f07605c96d2",
     "teensize-train-undisturbed-v0": (
-        "0c98a5db8e1b2393fae04ed34bd4a88538723bd8815639ef01d83507c1fd3e8e"
+        "43bb262a08ed123c389246cf05fa6ab2cb922c241011bec65f4adf8bc492a233"
     ),
     "teensize-walk-push-v0": "876fcf615c5bd3c7ef8b1b1051cbf8b06e47b5d43ca4b4a1f354c3328518a3ee",
 }

@@ -63,6 +63,8 @@ LEG_HEIGHT = 0.46  # m, hip point to sole at home and while walking (knees bent)
 # --workers 2`` (TPE over +-20 % of the seven gait fields, seed 1000, 20 s per run of
 # bench-motion's walking scenarios; stopped after 16 trials): trial 14, the best admissible,
 # no fall and at most 17 % velocity error (the Froude-scaled start: 2 falls at vx 0.27 m/s).
+# bench-motion then still saw 2 of 10 seeds fall within 60 s at 0.27 m/s and none at 0.24
+# (10 x 60 s, bench-motion's seeds 0-9), so the forward range ends at 0.24.
 WALK = WalkConfig(
     step_frequency=1.7535,
     swing_fraction=0.2983,
@@ -75,7 +77,7 @@ WALK = WalkConfig(
     lean_per_vx=0.0881,
     start_cycles=1.0,
     accel_limit=(0.4, 0.3, 0.8),
-    vx_range=(-0.2, 0.27),
+    vx_range=(-0.2, 0.24),  # 0.27 (Froude-scaled): 2 of 10 fell within 60 s in bench-motion
     vy_range=(-0.11, 0.11),
     yaw_rate_range=(-0.6, 0.6),
     combined_limit=1.5,
