@@ -83,7 +83,9 @@ WALK = WalkConfig(
     combined_limit=1.5,
 )
 
-# (duration s, trunk shift m, kick foot x m, lift m, foot pitch rad, support roll rad)
+# (duration s, trunk shift m, kick foot x m, lift m, foot pitch rad, support roll rad):
+# the kid-size kick Froude-scaled, trunk shift to over the wider-set support foot; not
+# searched further (bench-motion --robot teensize: 200 kicks, no fall).
 KICK = KickConfig(
     leg_height=LEG_HEIGHT,
     keyframes=(
@@ -110,6 +112,8 @@ LUNGE = LungeConfig(
     max_offset=0.185,
 )
 
+# Lunge and capture steps: the kid-size configs Froude-scaled (level_gain, sweep, cadence,
+# retarget_until kept); not yet searched with ``pushbench tune-reflex --robot teensize``.
 CAPTURE = CaptureStepConfig(
     max_offset=0.185,
     min_width=0.15,  # the soles are 0.14 m wide
