@@ -265,23 +265,19 @@ def bisection_values(
     }
 
 
-@functools.lru_cache(maxsize=1)
-def _capturability() -> Any:
-    from pushbench.envs.capturability import model_capturability
-    from pushbench.envs.motion_config import WalkConfig
-    from pushbench.envs.robots.kidsize import SPEC
+@functools.lru_cache(maxsize=4)
+def _capturability(robot: str = "kidsize") -> Any:
+    from pushbench.envs.robots import get_robot
 
-    walk = WalkConfig()
-    # The fastest step the robot makes: one swing of its gait (the capture-step executor
-    # swings at once from standing, and while walking the swing is already under way).
-    return model_capturability(SPEC, step_time=walk.swing_fraction / walk.step_frequency)
+    # Step time: one swing of the robot's gait (Robot.step_time).
+    return get_robot(robot).capturability()
 
 
-def capturability_summary(bisection: Mapping[str, float]) -> dict[str, Any]:
+def capturability_summary(bisection: Mapping[str, float], robot: str = "kidsize") -> dict[str, Any]:
     """The ceiling beside a run's bisection: ``capturability_bound_by_direction`` (direction
     → {"0", "1", "2"} steps → N·s, :mod:`pushbench.envs.capturability`), its step time, and
     the bisection values as fractions of the one-step bound (per direction and of the means)."""
-    cap = _capturability()
+    cap = _capturability(robot)
     bounds = {d: cap.bound_by_direction[d] for d in bisection if d in cap.bound_by_direction}
     frac = {d: bisection[d] / b["1"] for d, b in bounds.items()}
     mean_bis = sum(bisection[d] for d in bounds) / len(bounds) if bounds else None

@@ -76,7 +76,7 @@ class EpisodeSpec:
             duration_s=suite.episode_duration_s,
             policy=policy,
             detection=detection,
-            env_kwargs=dict(env_kwargs or {}),
+            env_kwargs={**suite.env_kwargs, **dict(env_kwargs or {})},  # the suite's robot
         )
 
 
@@ -146,3 +146,14 @@ __all__ = [
     "resolve_env_kwargs",
     "strip_timing",
 ]
+
+
+def with_suite_robot(suite: Suite, env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """``env_kwargs`` with the suite's robot (``robot=`` may repeat it, not change it)."""
+    fixed = suite.env_kwargs
+    if "robot" in env_kwargs and env_kwargs["robot"] != fixed.get("robot", "kidsize"):
+        raise ValueError(
+            f"env_kwargs robot={env_kwargs['robot']!r}: suite {suite.name!r} runs on robot "
+            f"{suite.robot!r}"
+        )
+    return {**dict(env_kwargs), **fixed}

@@ -33,6 +33,7 @@ from pushbench.baselines.evaluation.protocol import (
     canonical_env_kwargs,
     make_env,
     resolve_env_kwargs,
+    with_suite_robot,
 )
 from pushbench.baselines.evaluation.report import Summary, interval_values, write_summary_files
 from pushbench.baselines.evaluation.store import (
@@ -101,7 +102,9 @@ def evaluate(
     if not (math.isfinite(bisect_rel_tol) and 0.0 < bisect_rel_tol < 1.0):
         raise ValueError(f"bisect_rel_tol must be in (0, 1), got {bisect_rel_tol!r}")
     suite_obj = suite if isinstance(suite, Suite) else load_suite(suite)
-    kwargs = canonical_env_kwargs(resolve_env_kwargs(policy, env_kwargs))
+    kwargs = canonical_env_kwargs(
+        with_suite_robot(suite_obj, resolve_env_kwargs(policy, env_kwargs))
+    )
     track = "detection" if detection else "recovery"
     identity = {
         "record_version": RECORD_VERSION,
@@ -207,7 +210,11 @@ def evaluate(
     }
     if bisect:
         values.update(bisection_values(bis_configs, bis_done))
-        values.update(capturability_summary(values["max_impulse_bisection_by_direction"]))
+        values.update(
+            capturability_summary(
+                values["max_impulse_bisection_by_direction"], kwargs.get("robot", "kidsize")
+            )
+        )
     write_summary_files(out, values)
     # matplotlib only where a summary is plotted (pool workers import this package too)
     from pushbench.baselines.evaluation.plots import plot_summary
