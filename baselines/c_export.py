@@ -51,7 +51,7 @@ from pushbench.baselines.integer_classifier import (
     RECIP_SHIFT,
     IntegerDetector,
 )
-from pushbench.envs.imu_calibration import ImuCalibration
+from pushbench.envs.sensing.imu_calibration import ImuCalibration
 
 __all__ = [
     "CFLAGS",
@@ -83,7 +83,7 @@ def load_params(path: str | os.PathLike[str] | None) -> tuple[dict[str, Any], Cl
 
     The file is ``{"filter": {...}, "classifier": {...}}``, both optional: ``filter`` takes
     ``dt``, ``Q``, ``R`` (2×2, SI), ``state_shift`` and ``calibration`` (the fields of
-    :class:`~pushbench.envs.imu_calibration.ImuCalibration`); ``classifier`` the fields of
+    :class:`~pushbench.envs.sensing.imu_calibration.ImuCalibration`); ``classifier`` the fields of
     :class:`~pushbench.baselines.classifier.ClassifierParams` (``"inf"`` for an off bound).
     Unknown keys are refused, naming them.
     """
@@ -293,7 +293,7 @@ _SOURCE = """\
 
 const char pushbench_params_sha256[] = PUSHBENCH_PARAMS_SHA256;
 
-/* filter (pushbench.envs.fixed_point_filter, gain="integer") */
+/* filter (pushbench.envs.sensing.fixed_point_filter, gain="integer") */
 #define FDT @FDT@
 #define HALF_FDT @HALF_FDT@
 #define OMEGA_SCALE @OMEGA_SCALE@

@@ -26,11 +26,12 @@ so the bound changes smoothly with the direction and is higher sideways (the rob
 tilt faster forwards than to fall over to its sides").
 
 Frame and signs (checked against the env by ``tests/test_classifier.py``): roll is positive
-with the left side up, pitch positive nose down (:func:`pushbench.envs.imu.attitude_ground_truth`).
+with the left side up, pitch positive nose down
+(:func:`pushbench.envs.sensing.imu.attitude_ground_truth`).
 A robot falling *forward* has D_pitch > 0, one falling to its *left* has D_roll < 0. In the
 paper's bird's-eye plot (x = L_roll, y = L_pitch, the robot looking along +y) +x is therefore
 the robot's right, and the fall direction in the heading frame (degrees counter-clockwise from
-forward, 0 forward, 90 left, as in :class:`~pushbench.envs.disturbance_events.Push`) is
+forward, 0 forward, 90 left, as in :class:`~pushbench.envs.disturbances.events.Push`) is
 ``atan2(−D_roll, D_pitch)``.
 
 The classifier is pure Python on floats: it runs every 10 ms inside rollouts, where numpy's

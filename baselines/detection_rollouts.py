@@ -5,7 +5,8 @@ Open loop (zero actions in ``action_mode="step"``, so no lunge ever starts) over
 never run here. Per step the filtered ``roll``, ``pitch``, ``roll_rate``, ``pitch_rate`` are
 recorded with the env's fall label and the actual push start times, into a cache file so
 reruns are fast. ``pushbench tune-classifier``, ``tune-filter`` and ``train-detector`` read
-them; the scoring is the benchmark's own rule (:mod:`pushbench.envs.detection_scoring`).
+them; the scoring is the benchmark's own rule
+(:mod:`pushbench.baselines.evaluation.detection_scoring`).
 """
 
 from __future__ import annotations
@@ -21,12 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pushbench.baselines.evaluation import EpisodeSpec, make_env
+from pushbench.baselines.evaluation import EpisodeSpec, detection_scoring, make_env
 from pushbench.baselines.evaluation.backends import make_executor
 from pushbench.baselines.policy_api import Detector
-from pushbench.envs import detection_scoring
-from pushbench.envs.disturbance_events import is_mechanical
-from pushbench.envs.motion_config import CONTROL_DT
+from pushbench.envs.disturbances.events import is_mechanical
+from pushbench.envs.robot.motion_config import CONTROL_DT
 from pushbench.envs.suites import content_hash, load_suite
 
 SUITES: tuple[str, str] = ("train-push-v0", "train-undisturbed-v0")
@@ -87,7 +87,7 @@ def rollout_jobs(episodes: int | None) -> list[tuple[str, int]]:
 
 
 def cache_path(cache_dir: Path, jobs: list[tuple[str, int]]) -> Path:
-    from pushbench.envs.fixed_point_filter import gain_for
+    from pushbench.envs.sensing.fixed_point_filter import gain_for
 
     # The cached observations are the filter's output: a new default Q/R is a new cache.
     gain = gain_for(CONTROL_DT, None, None).tolist()
@@ -171,8 +171,8 @@ class Windows:
 
 
 def windows(data: Data) -> Windows:
-    """:func:`pushbench.envs.detection_scoring.windows` of the rollouts, and the steps of
-    pushed episodes outside their fall window (alarms there are reported, not scored)."""
+    """:func:`pushbench.baselines.evaluation.detection_scoring.windows` of the rollouts, and the
+    steps of pushed episodes outside their fall window (alarms there are reported, not scored)."""
     rule = detection_scoring.windows(
         data.t, data.start, data.stop, data.fall_time, data.pushes, data.undisturbed, CONTROL_DT
     )

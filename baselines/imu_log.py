@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from pushbench.envs.imu_calibration import ImuCalibration
+from pushbench.envs.sensing.imu_calibration import ImuCalibration
 
 __all__ = [
     "COUNT_COLUMNS",

@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pushbench.baselines.classifier import PAPER_DT, ClassifierParams
-from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
+from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
 
 __all__ = [
     "ALPHA_BITS",

@@ -16,7 +16,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from pushbench.envs.motion_config import CONTROL_DT
+from pushbench.envs.robot.motion_config import CONTROL_DT
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ reflex keeps two copies of that open-loop engine in lockstep with the env's (sam
 same configuration, reset with the same motion and command, stepped once per action):
 ``nominal`` mirrors what the env's engine commands, ``actual`` is the motion wanted, with
 the recovery steps in it, asked for through the same
-:class:`~pushbench.envs.step_controller.StepController` and carried out by the same executor
+:class:`~pushbench.envs.robot.step_controller.StepController` and carried out by the same executor
 (``context.step_executor``) as the env's step action. The action is
 ``(actual - nominal) / residual_scale``; offsets beyond the residual range are clipped by
 the action space and counted in ``clipped_steps``, so a run says when ``residual_scale``
@@ -17,10 +17,10 @@ from __future__ import annotations
 import numpy as np
 
 from pushbench.baselines.policy_api import PolicyContext
-from pushbench.envs.motion_engine import MotionEngine
-from pushbench.envs.robot_spec import RobotSpec
+from pushbench.envs.robot.motion_engine import MotionEngine
+from pushbench.envs.robot.spec import RobotSpec
+from pushbench.envs.robot.step_controller import StepController
 from pushbench.envs.robots import get_robot
-from pushbench.envs.step_controller import StepController
 
 
 class ResidualLunge:

@@ -1,7 +1,7 @@
 """Domain randomization: model parameters drawn at reset, and latency buffers.
 
 A policy trained on one exact model learns its quirks; drawing link masses, friction, servo
-gains and latencies each episode (:class:`~pushbench.envs.disturbance_events.
+gains and latencies each episode (:class:`~pushbench.envs.disturbances.events.
 DomainRandomization`) makes it survive a real robot's spread. :class:`DomainRandomizer`
 edits the compiled ``MjModel`` in place and always starts from the nominal arrays it saved,
 so episodes never compound each other's draws.
@@ -15,8 +15,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from pushbench.envs.disturbance_events import DomainRandomization
-from pushbench.envs.robot_spec import subtree_bodies
+from pushbench.envs.disturbances.events import DomainRandomization
+from pushbench.envs.robot.spec import subtree_bodies
 
 __all__ = ["DomainRandomizer", "LatencyBuffer"]
 
@@ -102,7 +102,7 @@ class DomainRandomizer:
 
     @classmethod
     def from_spec(cls, model: mujoco.MjModel, spec: Any) -> DomainRandomizer:
-        """For a :class:`~pushbench.envs.robot_spec.RobotSpec` (trunk body, foot geoms)."""
+        """For a :class:`~pushbench.envs.robot.spec.RobotSpec` (trunk body, foot geoms)."""
         feet = tuple(spec.legs[s].foot_geom for s in ("left", "right"))
         return cls(model, trunk_body=spec.trunk_body, foot_geoms=feet)
 

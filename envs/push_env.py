@@ -15,7 +15,7 @@ import numpy as np
 from gymnasium import spaces
 
 from pushbench.envs import validation
-from pushbench.envs.disturbance_events import (
+from pushbench.envs.disturbances.events import (
     EVENT_TYPES,
     TRAIN_PUSHES,
     Disturbance,
@@ -24,17 +24,15 @@ from pushbench.envs.disturbance_events import (
     RandomPushes,
     event_from_dict,
 )
-from pushbench.envs.disturbances import (
+from pushbench.envs.disturbances.manager import (
     DisturbanceManager,
     add_projectile,
     check_random_horizon,
     draw_schedule,
 )
 from pushbench.envs.domain_randomization import DomainRandomizer, LatencyBuffer
-from pushbench.envs.falls import FallCriteria, add_ground_contact_sensors
-from pushbench.envs.fixed_point_filter import AttitudeFilter, FixedPointKalmanFilter
-from pushbench.envs.imu import ImuModel, ImuParams, MujocoImuReader, attitude_from_site
-from pushbench.envs.motion_config import (
+from pushbench.envs.robot.falls import FallCriteria, add_ground_contact_sensors
+from pushbench.envs.robot.motion_config import (
     CONTROL_DT,
     STEP_EXECUTORS,
     CaptureStepConfig,
@@ -42,13 +40,15 @@ from pushbench.envs.motion_config import (
     LungeConfig,
     WalkConfig,
 )
-from pushbench.envs.motion_engine import KICK_LEGS, MOTIONS
-from pushbench.envs.motion_reach import check_lunge_phases, check_motion_reachable
-from pushbench.envs.reference_filters import AccelerometerEstimator, FloatKalmanFilter
-from pushbench.envs.robot_spec import RobotSpec
+from pushbench.envs.robot.motion_engine import KICK_LEGS, MOTIONS
+from pushbench.envs.robot.motion_reach import check_lunge_phases, check_motion_reachable
+from pushbench.envs.robot.simulation import HumanoidSim, ResetNoise
+from pushbench.envs.robot.spec import RobotSpec
+from pushbench.envs.robot.step_controller import StepController
 from pushbench.envs.robots import DEFAULT_ROBOT, Robot, resolve_robot
-from pushbench.envs.simulation import HumanoidSim, ResetNoise
-from pushbench.envs.step_controller import StepController
+from pushbench.envs.sensing.fixed_point_filter import AttitudeFilter, FixedPointKalmanFilter
+from pushbench.envs.sensing.imu import ImuModel, ImuParams, MujocoImuReader, attitude_from_site
+from pushbench.envs.sensing.reference_filters import AccelerometerEstimator, FloatKalmanFilter
 
 IMU_FILTERS: tuple[str, ...] = ("fixed_point", "float", "none")
 OBS_MODES: tuple[str, ...] = ("minimal", "proprio")

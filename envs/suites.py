@@ -24,9 +24,9 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, NoReturn
 
-from pushbench.envs.disturbance_events import Event, event_from_dict, event_to_dict
-from pushbench.envs.motion_config import WalkConfig
-from pushbench.envs.motion_engine import KICK_LEGS, MOTIONS
+from pushbench.envs.disturbances.events import Event, event_from_dict, event_to_dict
+from pushbench.envs.robot.motion_config import WalkConfig
+from pushbench.envs.robot.motion_engine import KICK_LEGS, MOTIONS
 from pushbench.envs.robots import get_robot
 
 if TYPE_CHECKING:

@@ -54,10 +54,10 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
-from pushbench.envs.imu import sample_units
 from pushbench.envs.push_env import _RESTING_ACC, PushRecoveryEnv
 from pushbench.envs.registration import ENV_SPECS
+from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
+from pushbench.envs.sensing.imu import sample_units
 
 MAX_THREADS = 256
 MAX_NUM_ENVS = 100_000

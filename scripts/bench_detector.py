@@ -22,7 +22,7 @@ from pathlib import Path
 from pushbench.baselines.c_export import compile_driver, export_c
 from pushbench.baselines.imu_log import read_log, sample_log_path
 from pushbench.baselines.integer_classifier import IntegerDetector
-from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
+from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
 from pushbench.scripts.cli_support import ArgumentParser
 
 

@@ -13,8 +13,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
-from pushbench.envs.reference_filters import FloatKalmanFilter
+from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
+from pushbench.envs.sensing.reference_filters import FloatKalmanFilter
 from pushbench.scripts.cli_support import ArgumentParser
 
 BATCHES = (1, 64, 1024)

@@ -25,9 +25,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pushbench.envs.motion_config import KickConfig, WalkConfig
+from pushbench.envs.robot.motion_config import KickConfig, WalkConfig
+from pushbench.envs.robot.simulation import HumanoidSim
 from pushbench.envs.robots import DEFAULT_ROBOT, Robot, get_robot, robot_names
-from pushbench.envs.simulation import HumanoidSim
 from pushbench.scripts.cli_support import ArgumentParser
 
 VELOCITY_TOLERANCE = 0.30

@@ -26,10 +26,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pushbench.envs.motion_config import CONTROL_DT
 from pushbench.envs.push_env import build_env_model
+from pushbench.envs.robot.motion_config import CONTROL_DT
+from pushbench.envs.robot.simulation import HumanoidSim
 from pushbench.envs.robots.kidsize import SPEC
-from pushbench.envs.simulation import HumanoidSim
 from pushbench.scripts.cli_support import ArgumentParser
 
 

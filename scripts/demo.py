@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pushbench.envs.simulation import HumanoidSim
+from pushbench.envs.robot.simulation import HumanoidSim
 from pushbench.scripts.cli_support import ArgumentParser
 
 # (start time s, action, argument)

@@ -22,7 +22,7 @@ import numpy as np
 from pushbench.baselines.c_export import build_detector, load_params, params_hash
 from pushbench.baselines.imu_log import parse_column_map, read_log
 from pushbench.baselines.integer_classifier import NEUTRAL_BITS, OUTPUT_FIELDS, RATIO_ONE
-from pushbench.envs.imu_calibration import ImuCalibration
+from pushbench.envs.sensing.imu_calibration import ImuCalibration
 from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
 _CAL_OPTIONS = {

@@ -22,8 +22,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from pushbench.envs.disturbance_events import Collision, Push, SensorFault, event_to_dict
-from pushbench.envs.motion_config import WalkConfig
+from pushbench.envs.disturbances.events import Collision, Push, SensorFault, event_to_dict
+from pushbench.envs.robot.motion_config import WalkConfig
 from pushbench.envs.suites import TRAIN_SEED_START, parse_suite
 from pushbench.scripts.cli_support import ArgumentParser, out_folder
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from pushbench.baselines.classifier import ClassifierParams
 from pushbench.baselines.classifier_trace import classifier_trace
-from pushbench.envs.motion_config import CONTROL_DT
+from pushbench.envs.robot.motion_config import CONTROL_DT
 from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
 # The paper's Fig. 3 starts the neutral at N_L,0 = 0 with the filter already running: a robot
@@ -41,8 +41,8 @@ def simulate(
 ) -> dict[str, np.ndarray]:
     """Stand ``duration`` s with the accelerometer x offset; L, N_L, D and truth per step (rad),
     the classifier started after ``warmup`` s of filtering (see ``classifier_trace``)."""
-    from pushbench.envs.imu import ImuParams
     from pushbench.envs.push_env import PushRecoveryEnv
+    from pushbench.envs.sensing.imu import ImuParams
 
     env = PushRecoveryEnv(
         motion="stand",

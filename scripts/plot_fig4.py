@@ -25,7 +25,7 @@ from matplotlib.collections import LineCollection
 
 from pushbench.baselines.classifier import ClassifierParams
 from pushbench.baselines.classifier_trace import classifier_trace
-from pushbench.envs.motion_config import CONTROL_DT
+from pushbench.envs.robot.motion_config import CONTROL_DT
 from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
 COMMAND = (0.1, 0.0, 0.0)
@@ -35,7 +35,7 @@ PUSHES = ((6.0, 0.1, 180.0, 3.0), (5.0, 0.1, 90.0, 6.0))
 
 def simulate(duration: float, seed: int) -> dict:
     """Walk ``duration`` s with the two pushes; attitude, L, neutral, deviation, alarms."""
-    from pushbench.envs.disturbance_events import Push
+    from pushbench.envs.disturbances.events import Push
     from pushbench.envs.push_env import PushRecoveryEnv
 
     pushes = [Push(force=f, duration=d, direction_deg=a, start_time=s) for f, d, a, s in PUSHES]

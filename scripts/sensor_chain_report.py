@@ -1,10 +1,10 @@
 """Sensor-chain report: every attitude estimator against MuJoCo's ground truth (paper §2, Fig. 2).
 
 Run: ``pushbench sensor-report [--duration 60] [--seed 0]``. Simulates walking and standing,
-digitises the MuJoCo accelerometer and gyro with :class:`~pushbench.envs.imu.ImuModel` every
+digitises the MuJoCo accelerometer and gyro with :class:`~pushbench.envs.sensing.imu.ImuModel` every
 control step, runs the integer Kalman filter (both gain forms), the float64 filter (exact
 arcsin), the accelerometer-only and the gyro-only estimators on the *same* counts, and prints
-Markdown tables of their errors against :func:`~pushbench.envs.imu.attitude_ground_truth`.
+Markdown tables of their errors against :func:`~pushbench.envs.sensing.imu.attitude_ground_truth`.
 
 Conventions, so that every estimator is judged alike:
 
@@ -33,16 +33,16 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from pushbench.envs.fixed_point_filter import FilterOutput, FixedPointKalmanFilter, gain_for
-from pushbench.envs.imu import ImuModel, ImuParams, MujocoImuReader, attitude_ground_truth
-from pushbench.envs.imu_calibration import ImuCalibration
-from pushbench.envs.kalman_gain import DEFAULT_DT
-from pushbench.envs.reference_filters import (
+from pushbench.envs.robot.simulation import HumanoidSim
+from pushbench.envs.sensing.fixed_point_filter import FilterOutput, FixedPointKalmanFilter, gain_for
+from pushbench.envs.sensing.imu import ImuModel, ImuParams, MujocoImuReader, attitude_ground_truth
+from pushbench.envs.sensing.imu_calibration import ImuCalibration
+from pushbench.envs.sensing.kalman_gain import DEFAULT_DT
+from pushbench.envs.sensing.reference_filters import (
     AccelerometerEstimator,
     FloatKalmanFilter,
     GyroIntegrator,
 )
-from pushbench.envs.simulation import HumanoidSim
 from pushbench.scripts.cli_support import ArgumentParser
 
 WALK_COMMAND = (0.1, 0.0, 0.0)

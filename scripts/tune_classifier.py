@@ -18,12 +18,12 @@ Run: ``python -m pushbench.scripts.tune_classifier [--episodes N] [--workers 2]
    (scaling the bounds by s is alarming at score > s). The chosen parameters are re-checked
    with the real, per-step Python detectors.
 
-Scoring rule: the benchmark's own, :mod:`pushbench.envs.detection_scoring` (an alarm is an
-onset of ``unstable``; a fall is detected by an onset in ``[first push, fall)``, ``[0, fall)``
-without a push; false alarms are the onsets of undisturbed episodes that did not fall, per
-minute). Onsets after a push that did not make the robot fall are **not** false alarms:
-such a push may well need a reaction; the script prints how many there were, per minute of
-pushed motion outside fall windows, for information.
+Scoring rule: the benchmark's own, :mod:`pushbench.baselines.evaluation.detection_scoring` (an alarm
+is an onset of ``unstable``; a fall is detected by an onset in ``[first push, fall)``, ``[0, fall)``
+without a push; false alarms are the onsets of undisturbed episodes that did not fall, per minute).
+Onsets after a push that did not make the robot fall are **not** false alarms: such a push may well
+need a reaction; the script prints how many there were, per minute of pushed motion outside fall
+windows, for information.
 
 Target: ≥ 90 % detected, median lead ≥ 150 ms, < 0.2 false alarms per minute. The search
 asks for fewer false alarms than that, ``--fa-target`` (default 0.1/min, half the limit), as a
@@ -70,7 +70,7 @@ from pushbench.baselines.tuning_study import (
     trial_params,
     trials_to_reach,
 )
-from pushbench.envs.motion_config import CONTROL_DT
+from pushbench.envs.robot.motion_config import CONTROL_DT
 from pushbench.scripts.cli_support import (
     ArgumentParser,
     add_backend_options,

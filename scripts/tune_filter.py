@@ -10,7 +10,7 @@ The paper determines Q and R "experimentally" (§2.3); this is that experiment.
    episodes of ``train-push-v0`` — each step MuJoCo's IMU-site specific force and body
    rates (SI, before the ADC) and the true attitude. Cached under ``--cache``; the evaluation
    suites are never run.
-2. **Digitise offline** with :class:`~pushbench.envs.imu.ImuModel` (the benchmark's default
+2. **Digitise offline** with :class:`~pushbench.envs.sensing.imu.ImuModel` (the benchmark's default
    IMU, per-unit calibration residuals included, one unit per episode seeded from the
    episode's seed), so the filter is tuned for the sensor it will see.
 3. **Optimise offline.** The steady-state filter is linear time-invariant, so its angle and
@@ -25,7 +25,7 @@ The paper determines Q and R "experimentally" (§2.3); this is that experiment.
    current defaults' lag (+ ``--lag-slack-ms``) is penalised out (10° of RMSE per ms): a
    filter that smooths the angle but delays the fall signal is worse for this benchmark.
 4. **Check** the chosen Q and R with the real integer filter (``gain="paper"``, the env's)
-   on the same counts, and print the block to paste into ``envs/kalman_gain.py`` with the
+   on the same counts, and print the block to paste into ``envs/sensing/kalman_gain.py`` with the
    figures before (current defaults) and after.
 """
 
@@ -47,11 +47,11 @@ from scipy.linalg import solve_discrete_are
 from scipy.optimize import differential_evolution, minimize
 from scipy.signal import lfilter, ss2tf
 
-from pushbench.envs.disturbance_events import is_mechanical
-from pushbench.envs.fixed_point_filter import FixedPointKalmanFilter
-from pushbench.envs.imu import ImuModel, ImuParams
-from pushbench.envs.imu_calibration import ImuCalibration, tilt_and_rate_counts
-from pushbench.envs.kalman_gain import DEFAULT_DT, DEFAULT_Q, DEFAULT_R, attitude_gain
+from pushbench.envs.disturbances.events import is_mechanical
+from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
+from pushbench.envs.sensing.imu import ImuModel, ImuParams
+from pushbench.envs.sensing.imu_calibration import ImuCalibration, tilt_and_rate_counts
+from pushbench.envs.sensing.kalman_gain import DEFAULT_DT, DEFAULT_Q, DEFAULT_R, attitude_gain
 
 GROUPS: tuple[str, ...] = ("walk", "stand", "kick", "push")
 UNDISTURBED_SUITE = "train-undisturbed-v0"
@@ -104,7 +104,7 @@ def select_jobs(walk: int, stand: int, kick: int, push: int) -> list[tuple[str, 
 def record_episode(job: tuple[str, int, str]) -> Episode:
     """Simulate one training episode open loop and keep the SI sensor values and the truth."""
     from pushbench.baselines.evaluation import EpisodeSpec, make_env
-    from pushbench.envs.imu import MujocoImuReader
+    from pushbench.envs.sensing.imu import MujocoImuReader
     from pushbench.envs.suites import load_suite
 
     suite_name, index, group = job
@@ -422,7 +422,7 @@ def score(
 # ----------------------------------------------------------------------------- optimisation
 def dare_gain(Q: NDArray[np.float64], R: NDArray[np.float64]) -> NDArray[np.float64]:
     """The steady-state K from ``scipy.linalg.solve_discrete_are``: the same K as
-    :func:`~pushbench.envs.kalman_gain.attitude_gain` (its tests check that), without the
+    :func:`~pushbench.envs.sensing.kalman_gain.attitude_gain` (its tests check that), without the
     Riccati iteration's many steps for slow filters — the optimiser calls this thousands of
     times; the chosen Q and R go through ``attitude_gain`` like every default."""
     A = np.array([[1.0, DEFAULT_DT], [0.0, 1.0]])
@@ -769,7 +769,7 @@ def main(argv: list[str] | None = None) -> int:
             f"zero start, pitch): angle within 10 % after {ts_angle:.2f} s, neutral (β = "
             f"{params.beta:g}) after {ts_n:.2f} s"
         )
-    print("\nPaste into envs/kalman_gain.py:\n")
+    print("\nPaste into envs/sensing/kalman_gain.py:\n")
     print(f"DEFAULT_Q: NDArray[np.float64] = {_fmt_matrix(Q)}")
     print(f"DEFAULT_R: NDArray[np.float64] = {_fmt_matrix(R)}\n")
     if args.check_seeds:

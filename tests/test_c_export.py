@@ -3,7 +3,7 @@
 The C is compiled with the system compiler (``cc -std=c99 -Wall -Wextra -Werror -O2``) and
 run by a small driver on a recorded log of > 100 000 samples: the shipped simulated episode
 (walking, a push, a fall), synthetic IMU signals through the benchmark's
-:class:`~pushbench.envs.imu.ImuModel` (walking sway, pushes, falls onto the ground with gyro
+:class:`~pushbench.envs.sensing.imu.ImuModel` (walking sway, pushes, falls onto the ground with gyro
 and accelerometer saturation at the ADC rails, every sensor fault kind) and adversarial raw
 counts (uniform over the ADC range, rail to rail). If any output differed, a firmware built
 from the export would not be the detector the benchmark measured.
@@ -36,7 +36,7 @@ from pushbench.baselines.c_export import (
 from pushbench.baselines.classifier import ClassifierParams
 from pushbench.baselines.imu_log import ImuLog, read_log, sample_log_path, write_log
 from pushbench.baselines.integer_classifier import OUTPUT_FIELDS
-from pushbench.envs.imu import ImuModel, ImuParams
+from pushbench.envs.sensing.imu import ImuModel, ImuParams
 
 CC = find_c_compiler()
 needs_cc = pytest.mark.skipif(

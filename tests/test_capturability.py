@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from pushbench.envs.capturability import (
+from pushbench.envs.robot.capturability import (
     model_capturability,
     ray_to_hull,
     step_bounds,

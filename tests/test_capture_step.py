@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import pushbench  # noqa: F401  (registers the envs)
-from pushbench.envs.motion_config import CaptureStepConfig
-from pushbench.envs.motion_engine import MotionEngine
+from pushbench.envs.robot.motion_config import CaptureStepConfig
+from pushbench.envs.robot.motion_engine import MotionEngine
 from pushbench.envs.robots.kidsize import SPEC
 
 
@@ -156,7 +156,7 @@ def test_untilt_expresses_a_level_frame_pose_in_the_tilted_trunk_frame() -> None
     it, a pitched trunk would put the swing foot that much behind where it is aimed."""
     from scipy.spatial.transform import Rotation
 
-    from pushbench.envs.motion_engine import FootTarget, _untilt
+    from pushbench.envs.robot.motion_engine import FootTarget, _untilt
 
     L, theta = 0.25, 0.2
     f = _untilt(FootTarget(0.0, 0.0, -L), 0.0, theta)

@@ -133,7 +133,7 @@ def test_pushes_in_the_env_point_where_the_robot_falls(direction: float) -> None
     """A push on the standing robot (no reaction) must give an alarm whose direction_deg is
     the push direction within ±45°, for the classifier and the threshold baseline: failing
     means the sign convention disagrees with the env's IMU frame (or the env's push frame)."""
-    from pushbench.envs.disturbance_events import Push
+    from pushbench.envs.disturbances.events import Push
     from pushbench.envs.push_env import PushRecoveryEnv
 
     env = PushRecoveryEnv(

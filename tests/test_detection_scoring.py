@@ -16,9 +16,8 @@ import numpy as np
 import pytest
 
 from pushbench.baselines import detection_rollouts
-from pushbench.baselines.evaluation import metrics
+from pushbench.baselines.evaluation import detection_scoring, metrics
 from pushbench.baselines.learned_detector import DetectorEpisode, detection_figures
-from pushbench.envs import detection_scoring
 
 DT = 0.01
 

@@ -1,5 +1,5 @@
 """A disturbance type defined here, in this file only, runs through the env, a suite and the
-runner: the registry (:class:`~pushbench.envs.disturbance_events.Disturbance`) is the one
+runner: the registry (:class:`~pushbench.envs.disturbances.events.Disturbance`) is the one
 place an event type is declared."""
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import pytest
 
 import pushbench  # noqa: F401  (registers the ids)
 from pushbench.baselines.evaluation import evaluate, read_jsonl
-from pushbench.envs.disturbance_events import (
+from pushbench.envs.disturbances.events import (
     EVENT_TYPES,
     Disturbance,
     Push,
@@ -26,8 +26,8 @@ from pushbench.envs.disturbance_events import (
     event_to_dict,
     is_mechanical,
 )
-from pushbench.envs.disturbances import DisturbanceManager
-from pushbench.envs.robot_spec import heading
+from pushbench.envs.disturbances.manager import DisturbanceManager
+from pushbench.envs.robot.spec import heading
 
 
 @dataclass(frozen=True)

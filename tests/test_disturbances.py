@@ -1,4 +1,4 @@
-"""Tests for envs/disturbances.py: pushes, the collision ball, sensor faults, schedules.
+"""Tests for envs/disturbances/manager.py: pushes, the collision ball, sensor faults, schedules.
 
 The robot is stepped directly (``MjData`` + ``MotionEngine``) on the model with the ball, as
 the env will. Momentum is measured as the robot subtree's mass × centre-of-mass velocity.
@@ -16,8 +16,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pushbench.envs.disturbance_events import Collision, Push, RandomPushes, SensorFault
-from pushbench.envs.disturbances import (
+from pushbench.envs.disturbances.events import Collision, Push, RandomPushes, SensorFault
+from pushbench.envs.disturbances.manager import (
     FAULT_DURATION_RANGE,
     FAULT_MAGNITUDE_RANGES,
     PARK_POS,
@@ -27,9 +27,9 @@ from pushbench.envs.disturbances import (
     draw_schedule,
     load_model_with_projectile,
 )
-from pushbench.envs.imu import ImuModel, ImuParams
-from pushbench.envs.motion_engine import MotionEngine
+from pushbench.envs.robot.motion_engine import MotionEngine
 from pushbench.envs.robots.kidsize import SPEC
+from pushbench.envs.sensing.imu import ImuModel, ImuParams
 
 DT = 0.01
 N_SUB = 5
@@ -570,7 +570,7 @@ def test_random_event_bound_bounds_the_drawn_schedule(
     """random_event_bound must never be below what draw_schedule draws (else the horizon
     limit that keeps reset fast would not hold), and a horizon past the limit is refused by
     name before anything is drawn."""
-    from pushbench.envs.disturbances import (
+    from pushbench.envs.disturbances.manager import (
         MAX_RANDOM_EVENTS,
         check_random_horizon,
         random_event_bound,

@@ -6,10 +6,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from pushbench.envs.disturbance_events import DomainRandomization
-from pushbench.envs.disturbances import PROJECTILE_BODY, load_model_with_projectile
+from pushbench.envs.disturbances.events import DomainRandomization
+from pushbench.envs.disturbances.manager import PROJECTILE_BODY, load_model_with_projectile
 from pushbench.envs.domain_randomization import DomainRandomizer, LatencyBuffer
-from pushbench.envs.motion_engine import MotionEngine
+from pushbench.envs.robot.motion_engine import MotionEngine
 from pushbench.envs.robots.kidsize import SPEC
 
 DR = DomainRandomization(

@@ -21,8 +21,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import pushbench  # noqa: F401  (registers the ids)
-from pushbench.envs.disturbance_events import DomainRandomization, Push, RandomPushes
-from pushbench.envs.falls import FallCriteria
+from pushbench.envs.disturbances.events import DomainRandomization, Push, RandomPushes
 from pushbench.envs.push_env import (
     ACTION_MODES,
     IMU_FILTERS,
@@ -31,6 +30,7 @@ from pushbench.envs.push_env import (
     PushRecoveryEnv,
 )
 from pushbench.envs.registration import ENV_SPECS
+from pushbench.envs.robot.falls import FallCriteria
 
 ENV_IDS: list[str] = sorted(ENV_SPECS)
 PUBLIC_INFO_KEYS: tuple[str, ...] = (
@@ -588,8 +588,8 @@ def test_info_ground_truth_is_mujocos_site_attitude() -> None:
     """The env reads its ground-truth rates from MuJoCo's gyro sensor (cheap); they must be the
     site's own angular velocity from ``mj_objectVelocity`` (``attitude_ground_truth``), on a
     walking, pushed robot. A failure means info's truth is not MuJoCo's state."""
-    from pushbench.envs.disturbance_events import Push
-    from pushbench.envs.imu import attitude_ground_truth
+    from pushbench.envs.disturbances.events import Push
+    from pushbench.envs.sensing.imu import attitude_ground_truth
 
     env = gym.make(
         "pushbench/Walk-v0", disturbances=[Push(force=10.0, duration=0.1, direction_deg=90.0)]

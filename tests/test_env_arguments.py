@@ -35,19 +35,24 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import pushbench  # noqa: F401  (registers the ids)
-from pushbench.envs.disturbance_events import (
+from pushbench.envs.disturbances.events import (
     Collision,
     DomainRandomization,
     Push,
     RandomPushes,
     SensorFault,
 )
-from pushbench.envs.falls import FallCriteria
-from pushbench.envs.imu import ImuParams
-from pushbench.envs.motion_config import CaptureStepConfig, KickConfig, LungeConfig, WalkConfig
 from pushbench.envs.registration import ENV_SPECS
+from pushbench.envs.robot.falls import FallCriteria
+from pushbench.envs.robot.motion_config import (
+    CaptureStepConfig,
+    KickConfig,
+    LungeConfig,
+    WalkConfig,
+)
+from pushbench.envs.robot.simulation import ResetNoise
 from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
-from pushbench.envs.simulation import ResetNoise
+from pushbench.envs.sensing.imu import ImuParams
 
 N_EXAMPLES = int(os.environ.get("PUSHBENCH_ARG_FUZZ_EXAMPLES", "150"))
 N_STEPS = 300

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import pushbench  # noqa: F401  (registers the ids)
-from pushbench.envs.disturbance_events import DomainRandomization, RandomPushes
+from pushbench.envs.disturbances.events import DomainRandomization, RandomPushes
 
 N_STEPS = 1000
 Step = tuple[np.ndarray, float, bool, bool, dict[str, Any]]

@@ -1,7 +1,7 @@
 """The integer filter of paper §2.3: accuracy vs float64, int32 safety, batching, validation.
 
 Synthetic counts come from a local, deliberately minimal sensor model (below), not from
-``envs/imu.py``, so these tests check the filter against its own stated convention.
+``envs/sensing/imu.py``, so these tests check the filter against its own stated convention.
 """
 
 from __future__ import annotations
@@ -13,13 +13,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pushbench.envs.fixed_point_filter import (
+from pushbench.envs.sensing.fixed_point_filter import (
     GAIN_FORMS,
     INT32_MAX,
     FixedPointKalmanFilter,
     ImuCalibration,
 )
-from pushbench.envs.reference_filters import FloatKalmanFilter
+from pushbench.envs.sensing.reference_filters import FloatKalmanFilter
 
 CAL = ImuCalibration()
 DT = 0.01
@@ -501,7 +501,7 @@ def test_update_rows_equals_independent_one_robot_filters() -> None:
     """A vector env steps a subset of its robots' filters each step (the rest are resetting);
     each row must evolve exactly like a one-robot filter fed the same counts, or the vector
     env's robots would see other attitude estimates than the single env's."""
-    from pushbench.envs.imu import ImuParams
+    from pushbench.envs.sensing.imu import ImuParams
 
     cal = ImuParams().nominal_calibration()
     n = 5

@@ -1,4 +1,4 @@
-"""Tests for the IMU model (envs/imu.py) against MuJoCo's own sensors and state.
+"""Tests for the IMU model (envs/sensing/imu.py) against MuJoCo's own sensors and state.
 
 The robot model is not used here: a free-floating box carries the IMU so that the tests pin
 the conventions (signs, frames, rounding) independently of whichever humanoid is plugged in.
@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from pushbench.envs.imu import (
+from pushbench.envs.sensing.imu import (
     ImuModel,
     ImuParams,
     ImuSample,
@@ -25,7 +25,7 @@ from pushbench.envs.imu import (
     euler_rates,
     sample_units,
 )
-from pushbench.envs.imu_calibration import ImuCalibration
+from pushbench.envs.sensing.imu_calibration import ImuCalibration
 
 G = 9.81
 

@@ -22,7 +22,7 @@ from pushbench.baselines.imu_log import (
     write_log,
 )
 from pushbench.baselines.integer_classifier import OUTPUT_FIELDS, IntegerDetector
-from pushbench.envs.imu_calibration import ImuCalibration
+from pushbench.envs.sensing.imu_calibration import ImuCalibration
 from pushbench.scripts import cli
 from pushbench.scripts.detect import main as detect_main
 from pushbench.scripts.record_log import record_episode

@@ -8,7 +8,7 @@ import scipy.linalg
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from pushbench.envs.kalman_gain import (
+from pushbench.envs.sensing.kalman_gain import (
     DEFAULT_Q,
     DEFAULT_R,
     attitude_gain,

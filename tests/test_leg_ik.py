@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from pushbench.envs.leg_ik import (
+from pushbench.envs.robot.leg_ik import (
     IKUnreachableError,
     LegGeometry,
     leg_fk,
@@ -26,7 +26,7 @@ from pushbench.envs.leg_ik import (
     solve_leg_ik,
     solve_leg_ik_tuple,
 )
-from pushbench.envs.robot_spec import SIDES
+from pushbench.envs.robot.spec import SIDES
 from pushbench.envs.robots.kidsize import SPEC
 
 FK_TOL = 1e-9

@@ -7,12 +7,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pushbench.envs.leg_ik import leg_fk, rot_y
-from pushbench.envs.motion_config import CONTROL_DT, KickConfig, WalkConfig
-from pushbench.envs.motion_engine import MotionEngine
-from pushbench.envs.robot_spec import SIDES
+from pushbench.envs.robot.leg_ik import leg_fk, rot_y
+from pushbench.envs.robot.motion_config import CONTROL_DT, KickConfig, WalkConfig
+from pushbench.envs.robot.motion_engine import MotionEngine
+from pushbench.envs.robot.simulation import HumanoidSim
+from pushbench.envs.robot.spec import SIDES
 from pushbench.envs.robots.kidsize import SPEC
-from pushbench.envs.simulation import HumanoidSim
 
 
 @pytest.fixture(scope="module")

@@ -9,13 +9,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from pushbench.envs.fixed_point_filter import (
+from pushbench.envs.sensing.fixed_point_filter import (
     AttitudeFilter,
     FilterOutput,
     FixedPointKalmanFilter,
     ImuCalibration,
 )
-from pushbench.envs.reference_filters import (
+from pushbench.envs.sensing.reference_filters import (
     AccelerometerEstimator,
     FloatKalmanFilter,
     GyroIntegrator,

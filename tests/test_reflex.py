@@ -12,7 +12,7 @@ import pushbench  # noqa: F401  (registers the ids)
 from pushbench.baselines.policies import make_policy
 from pushbench.baselines.policy_api import DetectorOutput, PolicyContext
 from pushbench.baselines.reflex import ReflexParams, ReflexPolicy
-from pushbench.envs.disturbance_events import Push
+from pushbench.envs.disturbances.events import Push
 
 PUSH = Push(force=14.5, duration=0.1, direction_deg=180.0, start_time=1.0)
 

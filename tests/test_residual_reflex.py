@@ -19,8 +19,8 @@ from pushbench.baselines.residual_reflex import (
     ResidualReflexParams,
     ResidualReflexWrapper,
 )
-from pushbench.envs.disturbance_events import TRAIN_PUSHES, Push
-from pushbench.envs.disturbances import draw_schedule
+from pushbench.envs.disturbances.events import TRAIN_PUSHES, Push
+from pushbench.envs.disturbances.manager import draw_schedule
 from pushbench.envs.suites import load_suite
 
 PUSH = [Push(force=14.0, duration=0.1, direction_deg=0.0, start_time=1.5)]

@@ -18,9 +18,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from pushbench.envs.leg_ik import LegGeometry
-from pushbench.envs.motion_config import CONTROL_DT
-from pushbench.envs.robot_spec import LEG_JOINT_ROLES, SIDES, LegSpec, RobotSpec, actuator_for_joint
+from pushbench.envs.robot.leg_ik import LegGeometry
+from pushbench.envs.robot.motion_config import CONTROL_DT
+from pushbench.envs.robot.spec import LEG_JOINT_ROLES, SIDES, LegSpec, RobotSpec, actuator_for_joint
 from pushbench.envs.robots import ROBOTS, get_robot, kidsize
 from pushbench.envs.robots.kidsize import SPEC
 

@@ -19,8 +19,13 @@ import pytest
 import pushbench  # noqa: F401  (registers the envs)
 from pushbench.baselines.policies import make_policy
 from pushbench.baselines.policy_api import PolicyContext
-from pushbench.envs.falls import FallCriteria
-from pushbench.envs.motion_config import CaptureStepConfig, KickConfig, LungeConfig, WalkConfig
+from pushbench.envs.robot.falls import FallCriteria
+from pushbench.envs.robot.motion_config import (
+    CaptureStepConfig,
+    KickConfig,
+    LungeConfig,
+    WalkConfig,
+)
 from pushbench.envs.robots import ROBOTS, Robot, get_robot, resolve_robot
 from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
 from pushbench.envs.suites import content_hash, load_suite, parse_suite

@@ -13,7 +13,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from pushbench.baselines.sb3_vec_env import NativeSb3VecEnv
-from pushbench.envs.disturbance_events import RandomPushes
+from pushbench.envs.disturbances.events import RandomPushes
 from pushbench.envs.vector_env import PushVectorEnv
 
 ENV = "pushbench/Walk-v0"

@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from pushbench.envs.imu import ImuParams
+from pushbench.envs.sensing.imu import ImuParams
 from pushbench.scripts import plot_fig2, sensor_chain_report
 from pushbench.scripts.sensor_chain_report import (
     ACC_ONLY,

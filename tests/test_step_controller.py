@@ -7,9 +7,9 @@ import math
 import pytest
 
 import pushbench  # noqa: F401  (registers the envs)
-from pushbench.envs.motion_engine import MotionEngine
+from pushbench.envs.robot.motion_engine import MotionEngine
+from pushbench.envs.robot.step_controller import StepController
 from pushbench.envs.robots.kidsize import SPEC
-from pushbench.envs.step_controller import StepController
 
 
 @pytest.fixture(scope="module")

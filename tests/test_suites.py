@@ -20,8 +20,8 @@ from typing import Any
 
 import pytest
 
-from pushbench.envs.disturbance_events import Collision, Push, SensorFault
-from pushbench.envs.motion_config import KickConfig
+from pushbench.envs.disturbances.events import Collision, Push, SensorFault
+from pushbench.envs.robot.motion_config import KickConfig
 from pushbench.envs.suites import (
     TRAIN_SEED_START,
     canonical_json,

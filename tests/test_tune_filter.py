@@ -16,9 +16,9 @@ import pytest
 from scipy.linalg import solve_discrete_are
 
 from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
-from pushbench.envs.imu import ImuParams
-from pushbench.envs.kalman_gain import attitude_model
-from pushbench.envs.reference_filters import FloatKalmanFilter
+from pushbench.envs.sensing.imu import ImuParams
+from pushbench.envs.sensing.kalman_gain import attitude_model
+from pushbench.envs.sensing.reference_filters import FloatKalmanFilter
 from pushbench.scripts import tune_filter
 from pushbench.scripts.tune_filter import (
     Episode,

@@ -28,7 +28,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import pushbench  # noqa: F401
-from pushbench.envs.disturbance_events import (
+from pushbench.envs.disturbances.events import (
     Collision,
     DomainRandomization,
     Push,
@@ -278,9 +278,9 @@ def test_copied_model_steps_like_a_freshly_compiled_one() -> None:
     array would step differently from a model compiled from the MJCF now."""
     import mujoco
 
-    from pushbench.envs.disturbances import add_projectile
-    from pushbench.envs.falls import add_ground_contact_sensors
+    from pushbench.envs.disturbances.manager import add_projectile
     from pushbench.envs.push_env import build_env_model
+    from pushbench.envs.robot.falls import add_ground_contact_sensors
     from pushbench.envs.robots.kidsize import SPEC
 
     spec = mujoco.MjSpec.from_file(str(SPEC.scene_xml))

@@ -22,7 +22,7 @@ from pushbench.baselines import confidence
 from pushbench.baselines.evaluation import metrics
 from pushbench.baselines.evaluation.episode import simulate
 from pushbench.baselines.evaluation.protocol import EpisodeSpec
-from pushbench.envs.disturbance_events import Push, event_to_dict
+from pushbench.envs.disturbances.events import Push, event_to_dict
 from pushbench.envs.suites import Suite
 
 BISECT_DIRECTIONS: tuple[float, ...] = tuple(45.0 * k for k in range(8))
@@ -275,7 +275,7 @@ def _capturability(robot: str = "kidsize") -> Any:
 
 def capturability_summary(bisection: Mapping[str, float], robot: str = "kidsize") -> dict[str, Any]:
     """The ceiling beside a run's bisection: ``capturability_bound_by_direction`` (direction
-    → {"0", "1", "2"} steps → N·s, :mod:`pushbench.envs.capturability`), its step time, and
+    → {"0", "1", "2"} steps → N·s, :mod:`pushbench.envs.robot.capturability`), its step time, and
     the bisection values as fractions of the one-step bound (per direction and of the means)."""
     cap = _capturability(robot)
     bounds = {d: cap.bound_by_direction[d] for d in bisection if d in cap.bound_by_direction}

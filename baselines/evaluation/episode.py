@@ -18,7 +18,7 @@ from pushbench.baselines.evaluation import metrics
 from pushbench.baselines.evaluation.protocol import EpisodeSpec, EpisodeTask, make_env
 from pushbench.baselines.policies import make_policy
 from pushbench.baselines.policy_api import PolicyContext
-from pushbench.envs.disturbance_events import event_type, is_mechanical
+from pushbench.envs.disturbances.events import event_type, is_mechanical
 
 
 class _ScoreTrace:

@@ -16,9 +16,9 @@ from typing import Any
 import gymnasium as gym
 
 from pushbench.baselines.policies import checkpoint_env_kwargs, policy_env_kwargs
-from pushbench.envs.disturbance_events import event_from_dict
-from pushbench.envs.motion_config import CONTROL_DT
+from pushbench.envs.disturbances.events import event_from_dict
 from pushbench.envs.registration import ENV_IDS
+from pushbench.envs.robot.motion_config import CONTROL_DT
 from pushbench.envs.suites import TRACKS, Suite
 
 RECORD_VERSION = 2

@@ -1,7 +1,7 @@
 """The robots pushbench ships: one module per robot, one registry line per module.
 
 A robot is a module ``pushbench.envs.robots.<name>`` holding ``ROBOT``, a :class:`Robot`
-(its :class:`~pushbench.envs.robot_spec.RobotSpec`, the tracking camera, its default walk,
+(its :class:`~pushbench.envs.robot.spec.RobotSpec`, the tracking camera, its default walk,
 kick, lunge and capture-step configs, its fall criteria and the inputs of its capturability
 bounds), plus its MJCF in ``assets/<name>/`` (``robot.xml``, ``scene.xml`` with a ``home``
 key). :data:`ROBOTS` maps the name to the module; everything else (the env's ``robot=``
@@ -14,9 +14,14 @@ import importlib
 from dataclasses import dataclass, field
 from typing import Any
 
-from pushbench.envs.falls import FallCriteria
-from pushbench.envs.motion_config import CaptureStepConfig, KickConfig, LungeConfig, WalkConfig
-from pushbench.envs.robot_spec import RobotSpec
+from pushbench.envs.robot.falls import FallCriteria
+from pushbench.envs.robot.motion_config import (
+    CaptureStepConfig,
+    KickConfig,
+    LungeConfig,
+    WalkConfig,
+)
+from pushbench.envs.robot.spec import RobotSpec
 
 ROBOTS: dict[str, str] = {
     "kidsize": "pushbench.envs.robots.kidsize",
@@ -72,8 +77,8 @@ class Robot:
         return self.walk.swing_fraction / self.walk.step_frequency
 
     def capturability(self) -> Any:
-        """Its 0/1/2-step bounds per push direction (:mod:`pushbench.envs.capturability`)."""
-        from pushbench.envs.capturability import model_capturability
+        """Its 0/1/2-step bounds per push direction (:mod:`pushbench.envs.robot.capturability`)."""
+        from pushbench.envs.robot.capturability import model_capturability
 
         return model_capturability(self.spec, step_time=self.step_time)
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pushbench.envs.robot_spec import LEG_JOINT_ROLES, LegSpec, RobotSpec, asset_path
+from pushbench.envs.robot.spec import LEG_JOINT_ROLES, LegSpec, RobotSpec, asset_path
 from pushbench.envs.robots import Robot
 
 SCENE_XML = asset_path("kidsize", "scene.xml")

@@ -11,9 +11,14 @@ from __future__ import annotations
 
 import math
 
-from pushbench.envs.falls import FallCriteria
-from pushbench.envs.motion_config import CaptureStepConfig, KickConfig, LungeConfig, WalkConfig
-from pushbench.envs.robot_spec import LEG_JOINT_ROLES, LegSpec, RobotSpec, asset_path
+from pushbench.envs.robot.falls import FallCriteria
+from pushbench.envs.robot.motion_config import (
+    CaptureStepConfig,
+    KickConfig,
+    LungeConfig,
+    WalkConfig,
+)
+from pushbench.envs.robot.spec import LEG_JOINT_ROLES, LegSpec, RobotSpec, asset_path
 from pushbench.envs.robots import Robot
 
 SCENE_XML = asset_path("teensize", "scene.xml")

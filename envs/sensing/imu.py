@@ -7,7 +7,7 @@ hand the filter MuJoCo's exact floats: it needs the counts a real board would pr
 the defects the paper's filter and classifier exist to survive (gyro drift, accelerometer
 miscalibration as in Fig. 3, noise, saturation, quantization, dropped samples).
 
-Sensor convention (shared with ``envs/imu_calibration.py``, which the filters decode with)::
+Sensor convention (shared with ``envs/sensing/imu_calibration.py``, which the filters decode with)::
 
     count = round(zero + sensitivity * ((1 + scale_error) * value + offset + bias + noise))
 
@@ -20,7 +20,7 @@ rates in the site frame). With the ZYX (yaw-pitch-roll) convention used by
 ``f_y = g cos(pitch) sin(roll)`` (so ``f_y = g sin(roll)`` for a pure roll), which is the
 paper's ``Φ_x = arcsin(g_y / g)``, ``Φ_y = arcsin(g_x / g)`` up to the sign of the pitch axis.
 
-Faults (``envs/disturbances.py`` schedules them): :meth:`ImuModel.set_fault` switches on an
+Faults (``envs/disturbances/manager.py`` schedules them): :meth:`ImuModel.set_fault` switches on an
 accelerometer offset, extra gyro bias, a noise factor or sample dropout mid-episode and
 :meth:`ImuModel.clear_fault` switches it off. They change only the arithmetic on the draws,
 never the number of draws, so a faulty run and a healthy run share their noise.
@@ -42,8 +42,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import ndtri
 
-from .imu_calibration import ImuCalibration
-from .validation import check_fields
+from pushbench.envs.sensing.imu_calibration import ImuCalibration
+from pushbench.envs.validation import check_fields
 
 __all__ = [
     "FAULT_KINDS",

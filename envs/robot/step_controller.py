@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pushbench.envs.motion_engine import MotionEngine
+from pushbench.envs.robot.motion_engine import MotionEngine
 
 Attitude = tuple[float, float] | None
 """(roll, pitch) in rad from the robot's own IMU filter, or None (feet level with the trunk)."""

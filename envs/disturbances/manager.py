@@ -1,7 +1,7 @@
 """Carrying out disturbance events: pushes, collisions with a real ball, IMU faults.
 
-The events themselves are plain data (:mod:`pushbench.envs.disturbance_events`); this module
-turns them into MuJoCo forces, a flying body and :class:`~pushbench.envs.imu.ImuModel`
+The events themselves are plain data (:mod:`pushbench.envs.disturbances.events`); this module
+turns them into MuJoCo forces, a flying body and :class:`~pushbench.envs.sensing.imu.ImuModel`
 faults, once per control period, and records what actually happened for ``info``.
 
 Timing model. :meth:`DisturbanceManager.apply` runs once per control period, at the period's
@@ -11,7 +11,7 @@ and duration T is still delivered *exactly*: in each period it overlaps, the for
 ``F × (overlapping time) / (period)``, so ``Σ F_k · period = F · T`` to rounding while its start
 and end are smeared over at most one control period each. The reported impulse is F · T.
 
-Robot-agnostic: everything is found through the :class:`~pushbench.envs.robot_spec.RobotSpec`
+Robot-agnostic: everything is found through the :class:`~pushbench.envs.robot.spec.RobotSpec`
 (trunk body) and :func:`add_projectile` works on any scene MJCF whose robot geoms collide with
 free bodies of contype 1 (the kid-size convention: robot contype 2 / conaffinity 1).
 """
@@ -26,7 +26,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from pushbench.envs.disturbance_events import (
+from pushbench.envs.disturbances.events import (
     SENSOR_FAULT_KINDS,
     Collision,
     Disturbance,
@@ -37,9 +37,9 @@ from pushbench.envs.disturbance_events import (
     SensorFault,
     event_type_names,
 )
-from pushbench.envs.imu import ImuModel
-from pushbench.envs.motion_config import CONTROL_DT
-from pushbench.envs.robot_spec import RobotSpec, heading, subtree_bodies
+from pushbench.envs.robot.motion_config import CONTROL_DT
+from pushbench.envs.robot.spec import RobotSpec, heading, subtree_bodies
+from pushbench.envs.sensing.imu import ImuModel
 
 __all__ = [
     "FAULT_DURATION_RANGE",
@@ -174,11 +174,11 @@ class DisturbanceManager:
             data.ctrl[:] = ...; mujoco.mj_step(model, data, nstep=n_substeps)
             imu.sample(...)                # sensor faults set in apply hit this sample
 
-    What an event does is its class's (:class:`~pushbench.envs.disturbance_events.Disturbance`:
-    when it starts, :meth:`~pushbench.envs.disturbance_events.Disturbance.begin`); the
+    What an event does is its class's (:class:`~pushbench.envs.disturbances.events.Disturbance`:
+    when it starts, :meth:`~pushbench.envs.disturbances.events.Disturbance.begin`); the
     manager offers the channels the built-in types use (a trunk wrench summed over the
     active pushes, the one ball, the IMU's combined faults) and advances any
-    :class:`~pushbench.envs.disturbance_events.DisturbanceRun` an event's ``begin`` returns,
+    :class:`~pushbench.envs.disturbances.events.DisturbanceRun` an event's ``begin`` returns,
     once per period after those channels.
 
     ``imu`` receives the sensor faults; it may be None if no event is a :class:`SensorFault`.

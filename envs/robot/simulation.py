@@ -11,16 +11,16 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pushbench.envs.falls import FallCriteria, FallDetector
-from pushbench.envs.motion_config import (
+from pushbench.envs.robot.falls import FallCriteria, FallDetector
+from pushbench.envs.robot.motion_config import (
     CONTROL_DT,
     CaptureStepConfig,
     KickConfig,
     LungeConfig,
     WalkConfig,
 )
-from pushbench.envs.motion_engine import MotionEngine
-from pushbench.envs.robot_spec import RobotSpec, heading
+from pushbench.envs.robot.motion_engine import MotionEngine
+from pushbench.envs.robot.spec import RobotSpec, heading
 from pushbench.envs.robots import default_configs
 from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
 from pushbench.envs.validation import check_fields

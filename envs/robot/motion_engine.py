@@ -6,7 +6,7 @@ posture. Like the paper's motion generator, the open-loop motions read no sensor
 what the reflex and the RL agents add on top. Only the step executors take one input from
 the robot's sensing, the onboard attitude estimate, and the caller passes it in as an
 argument of :meth:`MotionEngine.step` and :meth:`MotionEngine.request_step`
-(:class:`pushbench.envs.step_controller.StepController` is that caller for the env and the
+(:class:`pushbench.envs.robot.step_controller.StepController` is that caller for the env and the
 reflex).
 """
 
@@ -19,13 +19,13 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pushbench.envs.leg_ik import (
+from pushbench.envs.robot.leg_ik import (
     IKUnreachableError,
     LegGeometry,
     euler_zyx,
     solve_leg_ik_tuple,
 )
-from pushbench.envs.motion_config import (
+from pushbench.envs.robot.motion_config import (
     CONTROL_DT,
     STEP_EXECUTORS,
     CaptureStepConfig,
@@ -33,7 +33,7 @@ from pushbench.envs.motion_config import (
     LungeConfig,
     WalkConfig,
 )
-from pushbench.envs.robot_spec import SIDES, RobotSpec, actuator_for_joint
+from pushbench.envs.robot.spec import SIDES, RobotSpec, actuator_for_joint
 from pushbench.envs.robots import default_configs
 
 MOTIONS: tuple[str, ...] = ("stand", "walk", "kick")

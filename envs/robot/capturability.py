@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pushbench.envs.leg_ik import IKUnreachableError
-from pushbench.envs.robot_spec import SIDES, RobotSpec
+from pushbench.envs.robot.leg_ik import IKUnreachableError
+from pushbench.envs.robot.spec import SIDES, RobotSpec
 
 G = 9.81
 STEPS: tuple[int, ...] = (0, 1, 2)
@@ -126,7 +126,7 @@ def model_capturability(
     that foot as far along the push direction as the leg IK reaches with the trunk at the
     stand height (bisection to 1 mm), and ``l`` is how much that moves the hull's edge.
     """
-    from pushbench.envs.motion_engine import MotionEngine
+    from pushbench.envs.robot.motion_engine import MotionEngine
 
     model = spec.load_model() if model is None else model
     data = mujoco.MjData(model)

@@ -68,8 +68,8 @@ from typing import Any, Literal, NamedTuple, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .imu_calibration import ImuCalibration, tilt_and_rate_counts
-from .kalman_gain import DEFAULT_DT, DEFAULT_Q, DEFAULT_R, attitude_gain
+from pushbench.envs.sensing.imu_calibration import ImuCalibration, tilt_and_rate_counts
+from pushbench.envs.sensing.kalman_gain import DEFAULT_DT, DEFAULT_Q, DEFAULT_R, attitude_gain
 
 __all__ = [
     "GAIN_FORMS",
@@ -106,7 +106,7 @@ class FilterOutput(NamedTuple):
 @runtime_checkable
 class AttitudeFilter(Protocol):
     """What every attitude estimator offers the env (this module's integer filter and the
-    float references of :mod:`pushbench.envs.reference_filters`): N robots' raw ADC counts
+    float references of :mod:`pushbench.envs.sensing.reference_filters`): N robots' raw ADC counts
     in, their roll/pitch angle and rate out, one control period per ``update``."""
 
     def reset(self, initial_angle: ArrayLike | None = None) -> FilterOutput:

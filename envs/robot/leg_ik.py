@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pushbench.envs.robot_spec import RobotSpec
+from pushbench.envs.robot.spec import RobotSpec
 
 _AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
 _EXPECTED_AXES = ("z", "x", "y", "y", "y", "x")

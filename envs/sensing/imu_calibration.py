@@ -1,6 +1,6 @@
 """What the attitude filters *believe* about the IMU, and the shared count conventions.
 
-The IMU model (``envs/imu.py``) produces raw ADC counts::
+The IMU model (``envs/sensing/imu.py``) produces raw ADC counts::
 
     count = round(zero + sensitivity * value), saturated to [0, adc_max], int32
 
@@ -33,7 +33,7 @@ G = 9.81
 """Gravity used by the paper (§2.2) and by the nominal calibration, m/s²."""
 
 ADC_COUNTS_PER_VOLT = 1024.0 / 3.3
-"""10-bit ADC referenced to a 3.3 V supply (same figure as ``envs/imu.py``)."""
+"""10-bit ADC referenced to a 3.3 V supply (same figure as ``envs/sensing/imu.py``)."""
 
 # ADXL330 (±3 g): 300 mV/g typical → 0.3 * 310.3 / 9.81 ≈ 9.50 counts per m/s² (≈ 93 counts/g).
 _ACC_COUNTS_PER_MPS2 = 0.300 * ADC_COUNTS_PER_VOLT / G

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pushbench.envs.robot_spec import SIDES, RobotSpec, subtree_bodies
+from pushbench.envs.robot.spec import SIDES, RobotSpec, subtree_bodies
 from pushbench.envs.validation import check_fields
 
 

@@ -1,7 +1,7 @@
 """Float64 references beside the integer filter: the paper's Fig. 2 comparison, in code.
 
 * :class:`FloatKalmanFilter` — the same model and the same steady-state K as
-  :class:`~pushbench.envs.fixed_point_filter.FixedPointKalmanFilter`, in float64 with the
+  :class:`~pushbench.envs.sensing.fixed_point_filter.FixedPointKalmanFilter`, in float64 with the
   exact ``arcsin`` measurement (or the same linearisation, for apples-to-apples checks).
 * :class:`AccelerometerEstimator` — angle from the accelerometer alone: unbiased at rest,
   but every vibration and push acceleration goes straight into the angle ("very noisy").
@@ -26,14 +26,14 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .fixed_point_filter import (
+from pushbench.envs.sensing.fixed_point_filter import (
     FilterOutput,
     check_batch_size,
     check_initial_angle,
     gain_for,
 )
-from .imu_calibration import ImuCalibration, tilt_and_rate_counts
-from .kalman_gain import DEFAULT_DT, attitude_model
+from pushbench.envs.sensing.imu_calibration import ImuCalibration, tilt_and_rate_counts
+from pushbench.envs.sensing.kalman_gain import DEFAULT_DT, attitude_model
 
 __all__ = ["AccelerometerEstimator", "FloatKalmanFilter", "GyroIntegrator"]
 

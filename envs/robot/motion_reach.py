@@ -2,12 +2,12 @@
 
 The motion engine is open loop: what it asks of the leg IK while standing, walking at a fixed
 command or kicking depends only on its configs, never on the physics. So running the engine
-kinematically (no ``mj_step``) through the motion's start transition and then two full gait
-cycles at steady state (the whole kick, for a kick) visits every pose the motion will ask for
-in an episode, and an unreachable one raises :class:`~pushbench.envs.leg_ik.IKUnreachableError`
-there, when the env is made, instead of in ``step`` a few seconds into an episode. Lunges are
-not run here: the engine clamps their poses to the leg (and counts it) by design; only their
-phases must each last a control period (:func:`check_lunge_phases`).
+kinematically (no ``mj_step``) through the motion's start transition and then two full gait cycles
+at steady state (the whole kick, for a kick) visits every pose the motion will ask for in an
+episode, and an unreachable one raises :class:`~pushbench.envs.robot.leg_ik.IKUnreachableError`
+there, when the env is made, instead of in ``step`` a few seconds into an episode. Lunges are not
+run here: the engine clamps their poses to the leg (and counts it) by design; only their phases must
+each last a control period (:func:`check_lunge_phases`).
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ import dataclasses
 import math
 from typing import Any
 
-from pushbench.envs.motion_config import LungeConfig, WalkConfig
-from pushbench.envs.motion_engine import MotionEngine
+from pushbench.envs.robot.motion_config import LungeConfig, WalkConfig
+from pushbench.envs.robot.motion_engine import MotionEngine
 
 MAX_TRANSITION_S = 30.0
 """Longest start transition of the walk (``start_cycles`` periods, or the command's ramp at

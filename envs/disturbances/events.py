@@ -1,7 +1,7 @@
 """Disturbance events and random schedules, as validated data.
 
 Everything here is plain data: a suite file or a user's script lists events, the env's
-:class:`~pushbench.envs.disturbances.DisturbanceManager` carries them out.
+:class:`~pushbench.envs.disturbances.manager.DisturbanceManager` carries them out.
 
 Every event type is one subclass of :class:`Disturbance`, and defining it registers it
 (:data:`EVENT_TYPES`): the class carries its ``tag`` (the ``type`` of its dicts, suite
@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal, Protocol
 from pushbench.envs.validation import check_fields
 
 if TYPE_CHECKING:
-    from pushbench.envs.disturbances import DisturbanceManager
+    from pushbench.envs.disturbances.manager import DisturbanceManager
 
 Range = tuple[float, float]
 SENSOR_FAULT_KINDS: tuple[str, ...] = ("acc_offset", "gyro_drift", "noise", "dropout")

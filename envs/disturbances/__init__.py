@@ -1,0 +1,1 @@
+"""Disturbances: the event types (pushes, collisions, sensor faults) and their manager."""

@@ -1,0 +1,1 @@
+"""Sensing: the IMU model, its calibration, the Kalman gain and the attitude filters."""
