@@ -118,7 +118,8 @@ LUNGE = LungeConfig(
 )
 
 # Lunge and capture steps: the kid-size configs Froude-scaled (level_gain, sweep, cadence,
-# retarget_until kept); not yet searched with ``pushbench tune-reflex --robot teensize``.
+# retarget_until kept). The trigger search below held level_gain at 0.5; the rest of these
+# fields is not searched.
 CAPTURE = CaptureStepConfig(
     max_offset=0.185,
     min_width=0.15,  # the soles are 0.14 m wide
@@ -144,7 +145,13 @@ ROBOT = Robot(
     push_height=0.15,
     seed_block=1,
     # ReflexParams scaled like the configs (lengths x 1.85, times x 1.36); the CoM stands
-    # 0.465 m high at home.
+    # 0.465 m high at home. The triggers were then searched on its training split only:
+    # ``pushbench tune-reflex --robot teensize --sampler grid --episodes 40 --trigger-scales 0.9
+    # --step-gains 0.15 0.25 --capture-triggers 0.185 0.25 --level-gains 0.5`` kept the scaled
+    # walking ones (survival 0.500 against 0.375-0.450 and 0.350 without a reflex, 0.07 steps
+    # a minute undisturbed); ``--motion stand --step-gains 0.15 --capture-triggers 0.08 0.11
+    # 0.14`` chose 0.14 m standing (0.525 against 0.500 / 0.475 and 0.475 without: 2 of 40
+    # episodes, no step undisturbed).
     reflex={
         "pendulum_height": 0.465,
         "min_step": 0.055,
@@ -152,6 +159,6 @@ ROBOT = Robot(
         "neutral_time_constant": 0.68,
         "continue_offset": 0.037,
         "capture_trigger": 0.185,
-        "stand_capture_trigger": 0.11,
+        "stand_capture_trigger": 0.14,
     },
 )
