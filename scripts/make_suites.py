@@ -467,10 +467,20 @@ def _scaled(impulses: Sequence[float], ratio: float) -> tuple[float, ...]:
     return tuple(round(i * ratio, 3) for i in impulses)
 
 
-def _on_robot(robot: str, name: str, eps: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """``episode`` draws seeds from SEED_BASE; a robot's suites take theirs from its block."""
+def _robot_suite(
+    robot: str,
+    name: str,
+    track: str,
+    split: str,
+    description: str,
+    duration: float,
+    eps: list[dict[str, Any]],
+) -> dict[str, Any]:
+    """A robot's suite from its episodes: numbered ids, seeds from the robot's own block
+    (``episode`` draws them from SEED_BASE) and the suite naming its robot."""
     base = robot_seed_bases(robot)[name]
-    return [{**ep, "seed": base + i} for i, ep in enumerate(eps)]
+    eps = [{**ep, "id": f"{name}/{i:04d}", "seed": base + i} for i, ep in enumerate(eps)]
+    return {**suite(name, track, split, description, duration, eps), "robot": robot}
 
 
 def robot_stand_push_v0(robot: str) -> dict[str, Any]:
@@ -486,8 +496,8 @@ def robot_stand_push_v0(robot: str) -> dict[str, Any]:
                 tags = {"direction_deg": direction, "impulse": impulse, "phase": None}
                 ev = [push(impulse, direction, start_time=2.0, height=entry.push_height)]
                 eps.append(episode("stand-push-v0", 0, "stand", events=ev, tags=tags))
-    eps = [{**ep, "id": f"{name}/{i:04d}"} for i, ep in enumerate(eps)]
-    data = suite(
+    return _robot_suite(
+        robot,
         name,
         "both",
         "eval",
@@ -495,9 +505,8 @@ def robot_stand_push_v0(robot: str) -> dict[str, Any]:
         f"impulses ({impulses[0]}..{impulses[-1]} N*s: stand-push-v0's x {ratio:.3f}, the mass "
         f"ratio; 0.1 s, {entry.push_height} m above the trunk origin) x 2 seeds.",
         6.0,
-        _on_robot(robot, name, eps),
+        eps,
     )
-    return {**data, "robot": robot}
 
 
 def robot_walk_push_v0(robot: str) -> dict[str, Any]:
@@ -524,8 +533,8 @@ def robot_walk_push_v0(robot: str) -> dict[str, Any]:
                 eps.append(
                     episode("walk-push-v0", 0, "walk", command=command, events=ev, tags=tags)
                 )
-    eps = [{**ep, "id": f"{name}/{i:04d}"} for i, ep in enumerate(eps)]
-    data = suite(
+    return _robot_suite(
+        robot,
         name,
         "both",
         "eval",
@@ -534,9 +543,8 @@ def robot_walk_push_v0(robot: str) -> dict[str, Any]:
         f"N*s: walk-push-v0's x {ratio:.3f}, the mass ratio; 0.1 s, {entry.push_height} m "
         "above the trunk origin) x 4 phases (0, 0.25, 0.5, 0.75).",
         8.0,
-        _on_robot(robot, name, eps),
+        eps,
     )
-    return {**data, "robot": robot}
 
 
 def robot_train_push_v0(robot: str) -> dict[str, Any]:
@@ -583,8 +591,8 @@ def robot_train_push_v0(robot: str) -> dict[str, Any]:
                 tags=tags,
             )
         )
-    eps = [{**ep, "id": f"{name}/{i:04d}"} for i, ep in enumerate(eps)]
-    data = suite(
+    return _robot_suite(
+        robot,
         name,
         "both",
         "train",
@@ -593,9 +601,8 @@ def robot_train_push_v0(robot: str) -> dict[str, Any]:
         f"with impulses log-uniform {low}..{high} N*s (x {ratio:.3f}, the mass ratio) and "
         f"heights 0..{top} m.",
         duration,
-        _on_robot(robot, name, eps),
+        eps,
     )
-    return {**data, "robot": robot}
 
 
 def robot_train_undisturbed_v0(robot: str) -> dict[str, Any]:
@@ -608,17 +615,16 @@ def robot_train_undisturbed_v0(robot: str) -> dict[str, Any]:
     for _ in range(128):
         motion, command, kick_leg = _random_motion(draw, walk)
         eps.append(episode("train-undisturbed-v0", 0, motion, command=command, kick_leg=kick_leg))
-    eps = [{**ep, "id": f"{name}/{i:04d}"} for i, ep in enumerate(eps)]
-    data = suite(
+    return _robot_suite(
+        robot,
         name,
         "detection",
         "train",
         f"Training split without disturbances for robot {robot!r}: 128 episodes of random "
         "motion (stand 30%, walk 50% at a command within its engine's limits, kick 20%), 20 s.",
         20.0,
-        _on_robot(robot, name, eps),
+        eps,
     )
-    return {**data, "robot": robot}
 
 
 ROBOT_SUITES = (
