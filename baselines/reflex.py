@@ -68,7 +68,7 @@ class ReflexParams:
     step_gain: float = 0.15  # x capture-point offset
     min_step: float = 0.03  # m, never a step smaller than this once triggered
     neutral_time_constant: float = 0.5  # s, running mean of the held posture
-    min_lateral: float = 0.015  # m, lateral part that picks the stepping leg
+    min_lateral: float = 0.015  # m, capture point's sideways excursion: a sideways request
     trigger_scale: float = 0.9  # step when the detector's score exceeds this (1: its alarm)
     latency_s: float = 0.0  # s, capture point predicted this far ahead
     continue_offset: float = 0.02  # m, keep requesting while stepping and ξ is this far out
@@ -210,8 +210,12 @@ class ReflexPolicy:
         norm = math.hypot(dx, dy)
         if 0.0 < norm < p.min_step:
             dx, dy = dx * p.min_step / norm, dy * p.min_step / norm
-        if abs(dy) < p.min_lateral:
-            dy = 0.0  # sagittal: let the executor pick the leg
+        if abs(xi_y) < p.min_lateral:
+            # Sagittal: let the executor pick the leg. The test is on the capture point's
+            # own sideways excursion, not on the step_gain-scaled step: a capture point
+            # out past a foot's outer edge (8 cm) makes only 1.2 cm of step at gain 0.15,
+            # and treated as sagittal it took the unloaded leg, which cannot reach it.
+            dy = 0.0
         return dx, dy
 
     def predict(
@@ -262,7 +266,8 @@ class ReflexPolicy:
         else:
             dx = dy = 0.0
         if self._residual is not None:
-            return self._residual.action(trigger, dx, dy, (roll, pitch)), state
+            rates = (roll_rate, pitch_rate)
+            return self._residual.action(trigger, dx, dy, (roll, pitch), rates), state
         if trigger:
             return self.context.step_action(dx, dy), state
         return np.zeros(self.context.action_shape, dtype=np.float32), state

@@ -53,14 +53,17 @@ class ResidualLunge:
         dx: float,
         dy: float,
         attitude: tuple[float, float] | None = None,
+        rate: tuple[float, float] | None = None,
     ) -> np.ndarray:
         """Offsets for the env's next step; starts a lunge in ``actual`` on ``trigger``.
 
-        ``attitude`` is the filtered (roll, pitch) of the observation: the same onboard
-        estimate the env hands its own lunge executor (flying foot level, hip strategy).
+        ``attitude`` and ``rate`` are the filtered (roll, pitch) and their rates of the
+        observation: the same onboard estimate the env hands its own step executor (flying
+        foot level, first leg, hip strategy), predicted ahead by the same controller.
         """
-        self.steps.request(trigger, dx, dy, attitude=attitude)
-        offset = (self.steps.ctrl(attitude) - self.nominal.step()) / self.context.residual_scale
+        self.steps.request(trigger, dx, dy, attitude=attitude, rate=rate)
+        offset = self.steps.ctrl(attitude, rate) - self.nominal.step()
+        offset = offset / self.context.residual_scale
         if np.any(np.abs(offset) > 1.0):
             self.clipped_steps += 1
         return np.clip(offset, -1.0, 1.0).astype(np.float32)

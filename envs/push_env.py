@@ -204,6 +204,7 @@ class PushRecoveryEnv(gym.Env):
     | v0 | first release |
     | v0, pushbench 0.2 | capture steps by default (0.1: ``step_executor="lunge"``), IMU changes |
     | v0, pushbench 0.3 | default pushes ``"train"``, ``step_cost``; first step: unloaded leg |
+    | v0, pushbench 0.4 | a sideways first step: the loaded leg, after a push-off; attitude lead |
     """
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -387,6 +388,7 @@ class PushRecoveryEnv(gym.Env):
         self._fall_time = 0.0  # s; read only once _fallen
         self._fall_cause: str | None = None
         self._attitude: tuple[float, float] = (0.0, 0.0)  # the filter's roll, pitch (rad)
+        self._rate: tuple[float, float] = (0.0, 0.0)  # and its roll, pitch rates (rad/s)
 
     @property
     def action_mode(self) -> str:
@@ -477,11 +479,11 @@ class PushRecoveryEnv(gym.Env):
     def _begin_step(self, action: list[float]) -> None:
         """Everything before the physics: step request, disturbances, engine, ctrl."""
         engine = self.sim.engine
-        attitude = self._attitude  # the onboard filter's, never ground truth
+        attitude, rate = self._attitude, self._rate  # the onboard filter's, never ground truth
         if self._action_mode == "step":
-            self._steps.request(*self._steps.decode(action), attitude=attitude)
+            self._steps.request(*self._steps.decode(action), attitude=attitude, rate=rate)
         self.disturbances.apply(self.data.time, engine.phase if engine.motion == "walk" else None)
-        ctrl = self._steps.ctrl(attitude)
+        ctrl = self._steps.ctrl(attitude, rate)
         if self._action_mode == "joint_residual":
             ctrl = ctrl + np.asarray(action) * self._residual_scale
         self.data.ctrl[:] = self._action_delay.push(ctrl)
@@ -604,6 +606,7 @@ class PushRecoveryEnv(gym.Env):
         self, sample: Any, angle: Sequence[float], rate: Sequence[float], gyro_si: np.ndarray
     ) -> dict[str, Any]:
         self._attitude = (angle[0], angle[1])
+        self._rate = (rate[0], rate[1])
         truth = attitude_from_site(self.data.site_xmat[self._imu_site], gyro_si)
         return {"imu": sample, "angle": angle, "rate": rate, "truth": truth}
 

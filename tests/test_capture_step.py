@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 
 import pushbench  # noqa: F401  (registers the envs)
-from pushbench.envs.robot.motion_config import CaptureStepConfig
+from pushbench.envs.robot.motion_config import CaptureStepConfig, WalkConfig
 from pushbench.envs.robot.motion_engine import MotionEngine
 from pushbench.envs.robots.kidsize import SPEC
+
+SPEC_WALK_LIFT = WalkConfig().foot_lift  # m, the swing's apex above the floor
 
 
 @pytest.fixture(scope="module")
@@ -179,18 +181,21 @@ def test_untilt_expresses_a_level_frame_pose_in_the_tilted_trunk_frame() -> None
     [
         (0.03, 0.0, +0.01, "left"),  # forward, rolling right: the right foot is loaded
         (0.03, 0.0, -0.01, "right"),  # forward, rolling left
-        (-0.03, 0.02, 0.0, "right"),  # backward-left: mostly sagittal, the left foot is loaded
-        (0.01, -0.04, 0.0, "right"),  # mostly to the right: out with the falling-side leg
+        (-0.03, 0.02, 0.0, "right"),  # backward-left, mostly backward: the unloaded leg
+        (-0.01, 0.03, 0.0, "left"),  # backward-left, mostly sideways: out on the falling side
+        (0.03, 0.02, 0.0, "left"),  # forward-left: out on the falling side, after a push-off
+        (0.01, -0.04, 0.0, "right"),  # to the right: out with the falling-side leg
         (0.0, 0.04, 0.0, "left"),
         (0.03, 0.0, 0.0, "right"),  # no lateral sign at all: the paper's Fig. 5
     ],
 )
-def test_first_step_from_standing_is_the_unloaded_leg_unless_mostly_sideways(
+def test_first_step_from_standing_goes_out_on_the_falling_side_unless_sagittal_or_backward(
     model, dx, dy, roll, leg
 ) -> None:
-    """A push loads the foot on the falling side; lifting it drops the support under the
-    capture point. Sagittal requests step with the other leg (the fall's side from the
-    request, else from the trunk's roll against its held posture); sideways ones step out."""
+    """A request with a sideways part steps out with the leg on the falling side (the other
+    could reach the capture point only by crossing over), unless it is mostly backward;
+    sagittal requests step with the unloaded leg (the fall's side from the trunk's roll
+    against its held posture). The chosen leg lifts, the other stays down."""
     engine = MotionEngine(model, SPEC)
     engine.reset("stand")
     for _ in range(20):
@@ -205,6 +210,57 @@ def test_first_step_from_standing_is_the_unloaded_leg_unless_mostly_sideways(
     other = "left" if leg == "right" else "right"
     assert _feet(engine)[leg][2] - ground[leg][2] > 0.01
     assert abs(_feet(engine)[other][2] - ground[other][2]) < 1e-9
+
+
+def _first_swing_heights(model, dx: float, dy: float, cfg: CaptureStepConfig) -> list[float]:
+    """The stepping foot's target height above its standing height, period by period, over
+    the first recovery swing from standing (a request each period)."""
+    engine = MotionEngine(model, SPEC, capture=cfg)
+    engine.reset("stand")
+    for _ in range(20):
+        engine.step((0.0, 0.0))
+    leg = engine.first_step_leg(dx, dy)
+    ground = _feet(engine)[leg][2]
+    heights = []
+    for _ in range(12):
+        engine.request_step(dx, dy, attitude=(0.0, 0.0))
+        engine.step((0.0, 0.0))
+        heights.append(_feet(engine)[leg][2] - ground)
+    return heights
+
+
+def test_loaded_leg_pushes_off_before_it_lifts(model) -> None:
+    """The falling-side (loaded) leg's first swing starts with its foot target below the
+    floor (the leg extends and unloads the foot), then lifts to the swing's height; the
+    unloaded leg of a sagittal request lifts at once, and push_off_depth 0 turns it off."""
+    cfg = CaptureStepConfig()
+    loaded = _first_swing_heights(model, 0.0, 0.05, cfg)
+    # Sine bump of depth d over the first half of the swing, on top of the (1 - cos) lift:
+    # its lowest point is well below the floor, its first period already below it.
+    assert loaded[0] < 0.0
+    assert min(loaded) < -0.5 * cfg.push_off_depth
+    assert max(loaded) > 0.9 * SPEC_WALK_LIFT
+    unloaded = _first_swing_heights(model, 0.03, 0.0, cfg)
+    assert min(unloaded) >= -1e-12 and max(unloaded) > 0.9 * SPEC_WALK_LIFT
+    off = _first_swing_heights(model, 0.0, 0.05, CaptureStepConfig(push_off_depth=0.0))
+    assert min(off) >= -1e-12
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("push_off_depth", -0.01),
+        ("push_off_depth", 0.2),
+        ("push_off_fraction", 0.0),
+        ("push_off_fraction", 1.0),
+        ("attitude_lead_s", -0.01),
+        ("attitude_lead_s", 0.5),
+        ("attitude_lead_s", math.nan),
+    ],
+)
+def test_config_rejects_bad_push_off_and_lead(field, value) -> None:
+    with pytest.raises(ValueError, match=field):
+        CaptureStepConfig(**{field: value})
 
 
 def test_first_step_during_a_kick_is_the_kicking_leg(model) -> None:
@@ -224,12 +280,34 @@ def test_config_rejects_bad_unloaded_leg_ratio(ratio) -> None:
 def test_physics_mirrored_forward_diagonal_pushes_from_standing_are_both_caught(direction) -> None:
     """Pushed forward and to one side (1.8 N·s over 0.1 s, above the 1.45–1.98 N·s the robot
     survives without stepping), the standing robot's weight goes onto the foot on that side.
-    The paper reflex catches both mirror images only if it steps with the unloaded leg:
-    stepping with the loaded one (the rule before ``first_step_leg``, which took the right
-    leg for every sagittal request) caught 45° and fell at 315°."""
+    Both mirror images are caught (pushbench 0.2 stepped with the right leg for every
+    sagittal request, and fell at 315°; 0.3 with the unloaded leg; from 0.4 the loaded leg
+    steps out after its push-off)."""
     from pushbench.baselines.evaluation import push_spec, simulate
 
     spec = push_spec(
         "paper-reflex", "stand", direction, 4242, 1.8, 2.6, 0.1, 0.08, 4.6, None, None, False, {}
     )
     assert simulate(spec)["survived"]
+
+
+@pytest.mark.parametrize("direction", [90.0, 270.0])
+def test_physics_sideways_push_from_standing_is_caught_by_the_push_off_step(direction) -> None:
+    """A 2.0 N·s sideways push from standing (0.1 s): without a reflex the robot falls, and
+    so it does when the loaded leg just lifts (push_off_depth 0: the trunk rolls onto that
+    foot, which stays down); with the push-off the foot steps out and the robot stands."""
+    import dataclasses
+
+    from pushbench.baselines.evaluation import push_spec, simulate
+    from pushbench.envs.robots import get_robot
+
+    def survived(policy: str, **kw) -> bool:
+        spec = push_spec(
+            policy, "stand", direction, 4242, 2.0, 2.6, 0.1, 0.08, 4.6, None, None, False, kw
+        )
+        return bool(simulate(spec)["survived"])
+
+    off = dataclasses.replace(get_robot("kidsize").capture, push_off_depth=0.0)
+    assert not survived("no-reflex")
+    assert not survived("paper-reflex", capture_config=off)
+    assert survived("paper-reflex")

@@ -72,6 +72,27 @@ def test_capture_point_step_points_where_the_robot_falls() -> None:
     )
 
 
+def test_sideways_part_is_kept_when_the_capture_point_is_out_sideways() -> None:
+    """The sagittal test is on the capture point's own sideways excursion, not on the
+    gain-scaled step: a capture point 8 cm out to the right (past a foot's outer edge) at
+    the tuned gain 0.15 makes 1.2 cm of sideways step, below min_lateral, and must still
+    be a sideways request (else the executor steps with the unloaded, wrong leg). One
+    under min_lateral sideways stays sagittal."""
+    ctx = PolicyContext(
+        {"roll": 1, "pitch": 1, "roll_rate": 1, "pitch_rate": 1, "lunge_active": 1}, "step", (3,)
+    )
+    p = ReflexParams()
+    reflex = ReflexPolicy(ctx, detector=RateDetector(), params=p)
+    h, w0 = p.pendulum_height, math.sqrt(9.81 / p.pendulum_height)
+    roll = 0.08 / h  # left side up: the capture point 8 cm to the right
+    dx, dy = reflex.step_offset(roll, 0.0, 0.0, 0.0)
+    assert abs(p.step_gain * 0.08) < p.min_lateral  # what the old rule zeroed
+    assert dy < 0.0 and math.hypot(dx, dy) == pytest.approx(p.min_step)
+    small = 0.5 * p.min_lateral / h
+    dx, dy = reflex.step_offset(small, 0.05, 0.0, 0.5 * w0)
+    assert dy == 0.0 and dx > 0.0
+
+
 def test_step_mode_lunges_backwards_after_a_backward_push() -> None:
     """A backward push makes the detector fire and the env's lunge executor step: if this
     fails the policy's step request does not reach the executor, or points the wrong way."""

@@ -50,3 +50,32 @@ def test_the_attitude_is_the_argument_of_the_period(model) -> None:
 def test_max_offset_must_be_positive_and_finite(model, bad) -> None:
     with pytest.raises(ValueError, match="max_offset"):
         StepController(MotionEngine(model, SPEC), bad)
+
+
+def test_the_engine_gets_the_attitude_predicted_ahead_along_its_rate(model) -> None:
+    """The filter's angle trails the trunk's during a push: with a rate, the engine sees the
+    estimate ``attitude_lead_s`` ahead (exactly attitude + lead x rate); without a rate, or
+    with lead 0, the estimate itself."""
+    import dataclasses
+
+    from pushbench.envs.robot.motion_config import CaptureStepConfig
+
+    engine = MotionEngine(model, SPEC)
+    engine.reset("stand")
+    steps = StepController(engine, 0.1)
+    lead = engine.capture_config.attitude_lead_s
+    assert lead > 0.0
+    steps.ctrl((0.01, -0.02), (0.5, 2.0))
+    assert engine.attitude_estimate == (0.01 + lead * 0.5, -0.02 + lead * 2.0)
+    steps.request(True, 0.03, 0.0, attitude=(0.02, 0.03), rate=(-1.0, 1.0))
+    assert engine.attitude_estimate == (0.02 - lead, 0.03 + lead)
+    steps.ctrl((0.01, -0.02))
+    assert engine.attitude_estimate == (0.01, -0.02)
+    steps.ctrl(None, (1.0, 1.0))
+    assert engine.attitude_estimate is None
+    still = MotionEngine(
+        model, SPEC, capture=dataclasses.replace(CaptureStepConfig(), attitude_lead_s=0.0)
+    )
+    still.reset("stand")
+    StepController(still, 0.1).ctrl((0.01, -0.02), (0.5, 2.0))
+    assert still.attitude_estimate == (0.01, -0.02)

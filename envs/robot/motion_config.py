@@ -227,9 +227,15 @@ class CaptureStepConfig:
     Landing points are re-aimed until ``retarget_until`` of each swing, capped at
     ``max_offset`` m and cut sideways so the soles stay ``min_width`` m apart (the legs never
     cross). From standing or kicking the stepping starts at once, no weight shift first,
-    with the leg ``MotionEngine.first_step_leg`` picks: the unloaded one for a request at
-    least ``unloaded_leg_ratio`` times as long forward or backward as sideways, else the
-    one on the falling side (the kicking leg in a kick). ``release_time`` s
+    with the leg ``MotionEngine.first_step_leg`` picks (the kicking leg in a kick): the leg
+    on the falling side for a request with a sideways part, unless it is at least
+    ``unloaded_leg_ratio`` times as long backward as sideways; the unloaded leg for that
+    backward one and for a sagittal request. The falling-side leg carries the push's weight,
+    so its step starts with a push-off: over the first ``push_off_fraction`` of the swing its
+    foot target goes down by up to ``push_off_depth`` m (a sine bump) before it lifts. The
+    leg extends against the floor, which throws the trunk toward the other foot and unloads
+    it; lifting a loaded foot without it only rolls the trunk onto that side (the foot
+    stays down and the step lands 1-2 cm out). ``release_time`` s
     after the last request, or once ``max_steps`` recovery steps have landed, the recovery
     ends: the next swings land where the gait puts them, a robot that was standing puts its
     feet down and re-centres its trunk over them (``settle_time``), and for
@@ -244,7 +250,9 @@ class CaptureStepConfig:
     ``level_gain`` 0.5 was tuned with the reflex on the training split (``pushbench
     tune-reflex``, see ``ReflexParams``): levelling by half the estimated tilt beat 0.3 and
     0.7 (the filtered attitude lags and overshoots during the step, so the full tilt
-    over-corrects).
+    over-corrects). The executor takes that estimate ``attitude_lead_s`` ahead along its
+    filtered rate (:class:`~pushbench.envs.robot.step_controller.StepController`): during a
+    push the fixed-point filter's angle trails the trunk's by 30-40 ms.
     """
 
     max_offset: float = 0.1  # m
@@ -259,7 +267,10 @@ class CaptureStepConfig:
     min_lateral: float = 0.01  # m, a request's sideways part that picks the first leg
     level_gain: float = 0.5  # of the trunk's tilt (onboard estimate) taken out of the swing foot
     level_time_constant: float = 0.5  # s, running mean of the attitude the motion holds
-    unloaded_leg_ratio: float = 1.0  # from standing, |dx| >= this x |dy|: the unloaded leg
+    unloaded_leg_ratio: float = 1.0  # from standing, backward |dx| >= this x |dy|: unloaded leg
+    push_off_depth: float = 0.04  # m, the loaded leg's push-off before its first step (0: off)
+    push_off_fraction: float = 0.5  # of that swing, the push-off's length
+    attitude_lead_s: float = 0.04  # s, the attitude estimate predicted ahead along its rate
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -275,6 +286,13 @@ class CaptureStepConfig:
                     f"CaptureStepConfig.sweep must be (x, y) in [0, 1], got {self.sweep!r}"
                 )
         _check_positive(self, "level_time_constant", "unloaded_leg_ratio")
+        _check_range(self, "push_off_depth", 0.0, 0.1)
+        if not 0.0 < self.push_off_fraction < 1.0:
+            raise ValueError(
+                "CaptureStepConfig.push_off_fraction must be in (0, 1) of the swing, got "
+                f"{self.push_off_fraction!r}"
+            )
+        _check_range(self, "attitude_lead_s", 0.0, 0.2)
         if not (isinstance(self.max_steps, int) and self.max_steps >= 1):
             raise ValueError(
                 f"CaptureStepConfig.max_steps must be an int >= 1, got {self.max_steps!r}"

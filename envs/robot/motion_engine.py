@@ -157,6 +157,7 @@ class MotionEngine:
         self._clamp_until = -1.0
         self._recovery: _Recovery | None = None
         self._stepping_gait = False  # stepping started from standing or a kick (not walking)
+        self._push_off_leg: str | None = None  # the loaded leg whose first swing pushes off
         self._settle: tuple[float, dict[str, list[float]]] | None = None  # (start, offsets)
         self._swing_target: dict[str, tuple[float, float] | None] = dict.fromkeys(SIDES)
         self._attitude_neutral: list[float] | None = None  # running mean of the estimate
@@ -269,21 +270,23 @@ class MotionEngine:
     def first_step_leg(self, dx: float, dy: float) -> str:
         """The leg that takes the first recovery step from standing for a request (dx, dy).
 
-        A push loads the foot on the side the robot falls to, and a loaded foot cannot be
-        lifted without dropping the support under the capture point. A request that is
-        mostly forward or backward (``|dx| >= unloaded_leg_ratio·|dy|``) therefore steps with
-        the other, unloaded leg, which can still land on the capture point's sagittal line
-        (it is stopped ``min_width`` short of crossing). A mostly sideways one steps out
-        with the leg on the falling side: the unloaded leg would have to cross over. The
-        falling side is the request's when its sideways part exceeds ``min_lateral``, else
-        the side the trunk rolls to (the onboard attitude estimate against its held
-        posture); with neither, the right leg (the paper's Fig. 5). During a kick the
-        kicking leg steps: it is the unloaded one."""
+        The falling side is the request's when its sideways part exceeds ``min_lateral``,
+        else the side the trunk rolls to (the onboard attitude estimate against its held
+        posture). A request with a sideways part steps out with the leg on that side, the
+        one the push loads (its step starts with a push-off, see :class:`CaptureStepConfig`;
+        the other leg could only land on the capture point by crossing over), unless it is
+        at least ``unloaded_leg_ratio`` times as long backward as sideways: stepping back
+        with the loaded leg tips the robot over it, and the unloaded leg still reaches the
+        capture point's sagittal line (stopped ``min_width`` short of crossing). A sagittal
+        request steps with the unloaded leg, lifting the loaded one would drop the support
+        under the capture point. With no lateral sign at all, the right leg (the paper's
+        Fig. 5). During a kick the kicking leg steps: it is the unloaded one."""
         if self.motion == "kick":
             return self._kick_leg
         cfg = self.capture_config
+        sideways = abs(dy) > cfg.min_lateral
         fall = 0.0  # > 0: falling to the left
-        if abs(dy) > cfg.min_lateral:
+        if sideways:
             fall = dy
         elif self._attitude is not None and self._attitude_neutral is not None:
             # roll > 0 lifts the left side: the robot falls to its right
@@ -291,8 +294,9 @@ class MotionEngine:
         if fall == 0.0:
             return "right"
         falling_side = "left" if fall > 0 else "right"
-        if abs(dx) >= cfg.unloaded_leg_ratio * abs(dy):
-            return "right" if falling_side == "left" else "left"
+        unloaded = "right" if falling_side == "left" else "left"
+        if not sideways or -dx >= cfg.unloaded_leg_ratio * abs(dy):
+            return unloaded
         return falling_side
 
     def _start_stepping(self, dx: float, dy: float) -> None:
@@ -300,6 +304,11 @@ class MotionEngine:
         from where the feet are now, without a weight shift first."""
         cfg = self.walk_config
         leg = self.first_step_leg(dx, dy)
+        # The falling-side leg carries the push's weight (never so in a kick: the kicking
+        # leg is in the air): its first swing pushes off before it lifts.
+        loaded = self.motion != "kick" and abs(dy) > self.capture_config.min_lateral
+        loaded = loaded and (dy > 0) == (leg == "left")
+        self._push_off_leg = leg if loaded and self.capture_config.push_off_depth > 0 else None
         ground = min(f.z for f in self._last_feet.values())
         spread = self._spread()
         self._settle = None
@@ -669,7 +678,11 @@ class MotionEngine:
                     o[k] = lift_o[k] + (target[k] - lift_o[k]) * move
                 # (1 - cos) lifts and lands at zero vertical speed: no step in the knee's velocity.
                 lift = cfg.foot_lift * lift_amp * 0.5 * (1.0 - math.cos(2.0 * math.pi * s))
+                if side == self._push_off_leg:
+                    lift -= self._push_off(s)
             else:
+                if side == self._push_off_leg:
+                    self._push_off_leg = None  # its one push-off swing has landed
                 if rec is not None and prev_leg_phase < cfg.swing_fraction <= leg_phase:
                     rec.landed += 1  # a recovery step has touched down
                 for k in range(3):  # stance feet move backwards at the body velocity
@@ -694,6 +707,15 @@ class MotionEngine:
             self._keep_feet_apart(feet, swinging)
         lean = (cfg.trunk_lean + cfg.lean_per_vx * cmd[0]) * self._amplitude
         return feet, lean
+
+    def _push_off(self, s: float) -> float:
+        """How far (m) the push-off lowers the foot target at swing fraction ``s``: a sine
+        bump of ``push_off_depth`` over the first ``push_off_fraction`` of the swing (the
+        target goes back up to the swing's lift from there on)."""
+        cc = self.capture_config
+        if s >= cc.push_off_fraction:
+            return 0.0
+        return cc.push_off_depth * math.sin(math.pi * s / cc.push_off_fraction)
 
     def _landing_offset(
         self, side: str, offset: tuple[float, float], spread: float, base_y: float

@@ -5,7 +5,8 @@ copy of the open-loop engine, :mod:`pushbench.baselines.residual_lunge`) both as
 recovery steps through a :class:`StepController`, so the step action means the same thing
 in both and the trigger is decided in one place. The onboard attitude estimate the
 executor levels the swing foot with is an argument of each call, never written into the
-engine from outside.
+engine from outside; with its filtered rate, the controller hands the engine the estimate
+predicted ``CaptureStepConfig.attitude_lead_s`` ahead (the filter's lag during a push).
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ from pushbench.envs.robot.motion_engine import MotionEngine
 
 Attitude = tuple[float, float] | None
 """(roll, pitch) in rad from the robot's own IMU filter, or None (feet level with the trunk)."""
+Rate = tuple[float, float] | None
+"""(roll rate, pitch rate) in rad/s from the same filter, or None (no prediction)."""
 
 
 class StepController:
@@ -41,12 +44,24 @@ class StepController:
         m = self.max_offset
         return action[0] > 0.0, action[1] * m, action[2] * m
 
-    def request(self, wanted: bool, dx: float, dy: float, attitude: Attitude) -> None:
+    def predicted(self, attitude: Attitude, rate: Rate) -> Attitude:
+        """``attitude`` taken ``attitude_lead_s`` ahead along ``rate`` (as it is without a
+        rate or a lead): the fixed-point filter's angle trails the trunk's by 30-40 ms
+        while a push tips it, and the executor levels the swing foot and picks its first
+        leg with the estimate."""
+        lead = self.engine.capture_config.attitude_lead_s
+        if attitude is None or rate is None or lead == 0.0:
+            return attitude
+        return attitude[0] + lead * rate[0], attitude[1] + lead * rate[1]
+
+    def request(
+        self, wanted: bool, dx: float, dy: float, attitude: Attitude, rate: Rate = None
+    ) -> None:
         """Ask the engine's executor for a step to (dx, dy) m this period if ``wanted``
         (send it every period for as long as the step is wanted)."""
         if wanted:
-            self.engine.request_step(dx, dy, attitude=attitude)
+            self.engine.request_step(dx, dy, attitude=self.predicted(attitude, rate))
 
-    def ctrl(self, attitude: Attitude) -> np.ndarray:
+    def ctrl(self, attitude: Attitude, rate: Rate = None) -> np.ndarray:
         """Advance the engine one period; the actuator targets."""
-        return self.engine.step(attitude)
+        return self.engine.step(self.predicted(attitude, rate))
