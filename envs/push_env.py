@@ -476,12 +476,21 @@ class PushRecoveryEnv(gym.Env):
     # runs the very same code per robot and batches only the physics between them.
     def _begin_step(self, action: list[float]) -> None:
         """Everything before the physics: step request, disturbances, engine, ctrl."""
+        self._set_ctrl(action, self._steps.ctrl(self._request(action)))
+
+    # _begin_step in parts: the vector env runs the leg IK of all robots at once between
+    # them (motion_engine.EngineRows).
+    def _request(self, action: list[float]) -> tuple[float, float]:
+        """The period's step request and disturbances; the attitude the engine gets."""
         engine = self.sim.engine
         attitude = self._attitude  # the onboard filter's, never ground truth
         if self._action_mode == "step":
             self._steps.request(*self._steps.decode(action), attitude=attitude)
         self.disturbances.apply(self.data.time, engine.phase if engine.motion == "walk" else None)
-        ctrl = self._steps.ctrl(attitude)
+        return attitude
+
+    def _set_ctrl(self, action: list[float], ctrl: np.ndarray) -> None:
+        """The engine's actuator targets (plus the residual) through the action latency."""
         if self._action_mode == "joint_residual":
             ctrl = ctrl + np.asarray(action) * self._residual_scale
         self.data.ctrl[:] = self._action_delay.push(ctrl)

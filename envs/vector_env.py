@@ -14,8 +14,10 @@ i)`` stepped alone, bit for bit (a test checks it). What is batched:
 * with the default IMU chain (``imu_filter="fixed_point"``, period-mean accelerometer), the
   accelerometer's period mean and the fixed-point filter, as arrays over the robots
   (``FixedPointKalmanFilter.update_rows``), and the IMU boards' arithmetic
-  (``imu.sample_units``: each board keeps its own noise stream, faults and latency); the
-  motion engine, disturbances, fall check and rewards run per robot;
+  (``imu.sample_units``: each board keeps its own noise stream, faults and latency);
+* the leg IK of all robots' feet (``motion_engine.EngineRows``: numpy arithmetic, every
+  transcendental through ``math`` per element, so the scalar IK's numbers); the motion
+  engine up to its foot targets, disturbances, fall check and rewards run per robot;
 * action checking, time limits, autoreset and the assembly of observations, rewards,
   flags and infos as arrays.
 
@@ -56,6 +58,7 @@ from gymnasium.vector.utils import batch_space
 
 from pushbench.envs.push_env import _RESTING_ACC, PushRecoveryEnv
 from pushbench.envs.registration import ENV_SPECS
+from pushbench.envs.robot.motion_engine import EngineRows
 from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
 from pushbench.envs.sensing.imu import sample_units
 
@@ -122,6 +125,7 @@ class PushVectorEnv(VectorEnv):
             else None
         )
         self._reset_once = False
+        self._engines = EngineRows([env.sim.engine for env in self.envs])
         # Batched sensing (the default IMU chain): the accelerometer's period mean and the
         # fixed-point filter for all robots at once; other chains run per robot.
         self._batched = first._imu_filter == "fixed_point" and first._imu_params.acc_period_mean
@@ -186,8 +190,7 @@ class PushVectorEnv(VectorEnv):
             resetting = np.zeros(n, dtype=bool)
         active = [i for i in range(n) if not resetting[i]]
         envs = self.envs
-        for i in active:
-            envs[i]._begin_step(values[i])
+        self._begin(active, values)
         diverged = self._physics(active)
         sensed = self._sense(active, diverged) if self._batched else [None] * len(active)
         for i, d, sample in zip(active, diverged, sensed, strict=True):
@@ -308,6 +311,15 @@ class PushVectorEnv(VectorEnv):
             envs[i]._sensed(s, a, r, gy)
             for i, s, a, r, gy in zip(active, samples, angles, rates, gyros, strict=True)
         ]
+
+    def _begin(self, active: list[int], values: list[list[float]]) -> None:
+        """``PushRecoveryEnv._begin_step`` for the active robots: each robot's step request,
+        disturbances and motion engine up to the IK, then the leg IK of all of them at once
+        (``EngineRows``: the scalar IK's numbers), then each robot's ctrl."""
+        envs = self.envs
+        targets = [envs[i]._steps.advance(envs[i]._request(values[i])) for i in active]
+        for i, ctrl in zip(active, self._engines.ctrl(active, targets), strict=True):
+            envs[i]._set_ctrl(values[i], ctrl)
 
     def _physics(self, active: list[int]) -> list[bool]:
         """``mj_step`` for the ``active`` robots, chunked over the threads; divergence flags."""

@@ -291,8 +291,7 @@ def phase_shares(n: int, steps: int) -> dict[str, float]:
     for _ in range(steps):
         values = venv._check_actions(action)
         t0 = time.perf_counter()
-        for i in active:
-            envs[i]._begin_step(values[i])
+        venv._begin(active, values)
         t1 = time.perf_counter()
         diverged = venv._physics(active)
         t2 = time.perf_counter()

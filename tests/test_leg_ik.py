@@ -21,9 +21,11 @@ from pushbench.envs.robot.leg_ik import (
     IKUnreachableError,
     LegGeometry,
     leg_fk,
+    euler_zyx,
     leg_ik,
     rot_z,
     solve_leg_ik,
+    solve_leg_ik_rows,
     solve_leg_ik_tuple,
 )
 from pushbench.envs.robot.spec import SIDES
@@ -461,3 +463,55 @@ def test_from_model_rejects_rotated_foot_frame() -> None:
     model = mujoco.MjModel.from_xml_string(text)
     with pytest.raises(ValueError, match=r"left_(foot|ankle_roll)"):
         LegGeometry.from_model(model, SPEC, "left")
+
+
+def test_ik_rows_equal_the_scalar_ik_bit_for_bit(geoms: dict[str, LegGeometry]) -> None:
+    """The vector env's IK of many legs at once against :func:`solve_leg_ik_tuple`, leg by
+    leg: the same angles to the last bit (sign of zero included), the same clamp flags,
+    and the refused rows exactly those the scalar IK raises on. If this fails, a robot of
+    the native vector env gets other joint targets than the same robot in a single env.
+    Targets span reachable, beyond-reach, too-close and out-of-range poses, with and
+    without foot rotation and clamping, and non-finite input."""
+    rng = np.random.default_rng(1)
+    m = 3000
+    legs = [geoms[SIDES[i]] for i in rng.integers(0, 2, m)]
+    reach = legs[0].max_reach + legs[0].sole_offset
+    p = np.column_stack(
+        [rng.uniform(-0.12, 0.12, m), rng.uniform(-0.1, 0.1, m), rng.uniform(-1.1 * reach, 0, m)]
+    )
+    rotated = rng.random((m, 1)) < 0.5
+    angles = rng.uniform(-0.9, 0.9, (m, 3)) * rotated
+    r = np.array([np.array(euler_zyx(*a)).ravel() for a in angles])
+    p[:5] = [np.nan, 0.0, -0.2]  # non-finite rows: refused here, left to the scalar IK
+    r[5:10, 3] = np.inf
+    clamp = rng.random(m) < 0.5
+    q, clamped, failed = solve_leg_ik_rows(
+        np.array([g.thigh for g in legs]),
+        np.array([g.shin for g in legs]),
+        np.array([g.sole_offset for g in legs]),
+        np.array([g.lower for g in legs]),
+        np.array([g.upper for g in legs]),
+        p,
+        r,
+        clamp,
+    )
+    counts = {"solved": 0, "clamped": 0, "refused": 0}
+    for k in range(10, m):
+        rot = tuple(tuple(row) for row in r[k].reshape(3, 3).tolist())
+        try:
+            want, want_clamped = solve_leg_ik_tuple(
+                legs[k], p[k].tolist(), rot, clamp=bool(clamp[k])
+            )
+        except IKUnreachableError:
+            assert failed[k], k
+            counts["refused"] += 1
+            continue
+        assert not failed[k], k
+        assert clamped[k] == want_clamped, k
+        got = q[k].tolist()
+        assert got == list(want), (k, got, want)
+        assert [np.signbit(v) for v in got] == [np.signbit(v) for v in want], k
+        counts["clamped" if want_clamped else "solved"] += 1
+    assert failed[:10].all()
+    # Every kind of row must have occurred, or the comparison proves less than it says.
+    assert min(counts.values()) > 200, counts

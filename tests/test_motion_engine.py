@@ -7,9 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pushbench.envs.robot.leg_ik import leg_fk, rot_y
+from pushbench.envs.robot.leg_ik import IKUnreachableError, leg_fk, rot_y
 from pushbench.envs.robot.motion_config import CONTROL_DT, KickConfig, WalkConfig
-from pushbench.envs.robot.motion_engine import MotionEngine
+from pushbench.envs.robot.motion_engine import EngineRows, FootTarget, MotionEngine
 from pushbench.envs.robot.simulation import HumanoidSim
 from pushbench.envs.robot.spec import SIDES
 from pushbench.envs.robots.kidsize import SPEC
@@ -340,3 +340,44 @@ def test_physics_lunge_while_standing_stays_up(leg, offset):
         sim.step()
         assert sim.fall_cause() is None
     assert sim.engine.motion == "stand"
+
+
+def test_engine_rows_equal_each_engines_own_step(model):
+    """The native vector env's IK of many engines at once (``EngineRows``) against each
+    engine's own ``step``: the same actuator targets bit for bit and the same clamp counts,
+    through walking (with a turn: yawed feet), capture-step recoveries with a tilted
+    attitude (rotated swing feet, clamped IK) and standing; a pose the IK refuses raises
+    as the engine's own step does. If this fails, a vector env's robot gets other joint
+    targets than the same robot stepped alone."""
+    setups = [("walk", (0.1, 0.0, 0.0)), ("walk", (0.05, 0.02, 0.3)), ("stand", (0, 0, 0))]
+    engines = [MotionEngine(model, SPEC) for _ in range(6)]
+    twins = [MotionEngine(model, SPEC) for _ in range(6)]
+    for k, (a, b) in enumerate(zip(engines, twins)):
+        motion, command = setups[k % 3]
+        a.reset(motion, command=command)
+        b.reset(motion, command=command)
+    rows = EngineRows(engines)
+    rotated = clamped = 0
+    for t in range(300):
+        attitude = (0.08 * np.sin(0.05 * t), -0.05 * np.cos(0.03 * t))
+        for k, (a, b) in enumerate(zip(engines, twins)):
+            if k >= 3 and 50 <= t < 120:  # a recovery: dx, dy along the step request
+                for e in (a, b):
+                    e.request_step(0.3 * (k - 4), 0.1, attitude=attitude)
+        targets = [e.advance(attitude) for e in engines]
+        rotated += sum(
+            f.yaw != 0.0 or f.pitch != 0.0 or f.roll != 0.0
+            for feet, _, _ in targets
+            for f in feet.values()
+        )
+        got = rows.ctrl(range(len(engines)), targets)
+        for k, (a, b) in enumerate(zip(engines, twins)):
+            want = b.step(attitude)
+            assert got[k].tobytes() == want.tobytes(), (t, k)
+            assert a.ik_clamped_steps == b.ik_clamped_steps, (t, k)
+        clamped = sum(e.ik_clamped_steps for e in engines)
+    assert rotated > 100 and clamped > 0, (rotated, clamped)
+    # A subset of rows, and a pose no leg reaches: the engine's own error.
+    feet = {side: FootTarget(0.0, 0.0, -1.0) for side in SIDES}
+    with pytest.raises(IKUnreachableError, match="reach"):
+        rows.ctrl([2, 4], [engines[2].advance(None), (feet, 0.0, False)])

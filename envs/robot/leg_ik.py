@@ -283,3 +283,109 @@ def solve_leg_ik_tuple(
                 f"{geom.side} foot target {np.round(p, 4).tolist()} needs {msg}"
             )
     return q, clamped
+
+
+def solve_leg_ik_rows(
+    a: np.ndarray,
+    b: np.ndarray,
+    h: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    p: np.ndarray,
+    r: np.ndarray,
+    clamp: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`solve_leg_ik_tuple` (``check_limits=True``) for M legs at once, bit for bit.
+
+    Row ``k`` is one leg: ``a``, ``b``, ``h`` (M,) its thigh, shin and sole offset, ``lower``
+    and ``upper`` (M, 6) its joint ranges, ``p`` (M, 3) the sole target, ``r`` (M, 9) the
+    row-major foot rotation, ``clamp`` (M,) bool. Returns ``(q, clamped, failed)``: the
+    angles (M, 6), whether each leg was clamped, and the legs the scalar IK would refuse
+    (raise) or that got non-finite input; ``q`` of those rows is meaningless, and the caller
+    runs :func:`solve_leg_ik_tuple` on them (which raises, with its message).
+
+    The same IEEE operations in the same order as the scalar IK: + - * / and sqrt as numpy
+    arrays (exact in both), min/max/abs/copysign as the same selections, and every
+    transcendental through ``math`` per element, so each row equals the scalar IK's result
+    exactly (a test checks it, clamped and refused rows included).
+    """
+    m = len(a)
+    finite = np.isfinite(p).all(axis=1) & np.isfinite(r).all(axis=1)
+    if not finite.all():  # keep NaN/inf out of math.*; those rows go to the scalar IK
+        p, r = p.copy(), r.copy()
+        p[~finite] = (0.0, 0.0, -1.0)
+        r[~finite] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    px, py, pz = p[:, 0], p[:, 1], p[:, 2]
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = (r[:, j] for j in range(9))
+    ax, ay, az = px + r02 * h, py + r12 * h, pz + r22 * h
+    rx = -(r00 * ax + r10 * ay + r20 * az)
+    ry = -(r01 * ax + r11 * ay + r21 * az)
+    rz = -(r02 * ax + r12 * ay + r22 * az)
+    dist = np.sqrt(rx * rx + ry * ry + rz * rz)
+    clamped = np.zeros(m, dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        reach = (a + b) * _REACH_CLAMP
+        far = clamp & (dist > reach)
+        if far.any():
+            k = reach / dist
+            rx, ry, rz = (np.where(far, v * k, v) for v in (rx, ry, rz))
+            dist = np.where(far, reach, dist)
+            clamped |= far
+        fold = np.abs(a - b) + 2e-4
+        near = clamp & (dist < fold)
+        if near.any():
+            k = fold / np.maximum(dist, 1e-9)
+            rx, ry, rz = (np.where(near, v * k, v) for v in (rx, ry, rz))
+            dist = np.where(near, fold, dist)
+            clamped |= near
+    failed = ~finite | (dist > a + b + _TOL) | (dist < np.abs(a - b) + 1e-4)
+    # min(1.0, max(-1.0, x)) as Python evaluates it: max returns x only if x > -1.0.
+    x = (dist * dist - a * a - b * b) / (2 * a * b)
+    x = np.where(x > -1.0, x, -1.0)
+    cos_knee = np.where(x < 1.0, x, 1.0)
+    dist = np.where(failed, 1.0, dist)  # (a refused row may have a zero distance)
+    # The transcendentals through ``math``, element by element (libm's results, bit for bit
+    # the scalar IK's; numpy's vectorised ones may differ in the last ulp), in two loops
+    # around the matrix products that need their results.
+    asin, atan2, cos, sin, hypot, copysign = (
+        math.asin, math.atan2, math.cos, math.sin, math.hypot, math.copysign
+    )  # fmt: skip
+    acos, pi, half = math.acos, math.pi, math.pi / 2
+    angles = []
+    for ck, d, al, xl, yl, zl in zip(
+        cos_knee.tolist(), dist.tolist(), a.tolist(), rx.tolist(), ry.tolist(), rz.tolist()
+    ):
+        knee = acos(ck)
+        s = al * sin(knee) / d
+        alpha = asin(s if s < 1.0 else 1.0)
+        roll = atan2(yl, zl)
+        if roll > half:
+            roll -= pi
+        elif roll < -half:
+            roll += pi
+        pitch = -atan2(xl, copysign(hypot(yl, zl), zl)) - alpha
+        b_ = -(knee + pitch)
+        angles.append((knee, pitch, roll, cos(roll), sin(roll), cos(b_), sin(b_)))
+    q_knee, q_ankle_pitch, roll, cr, sr, cb, sb = np.array(angles).T
+    m01 = r01 * cr - r02 * sr  # (R_foot Rx(-roll) Ry(-pitch'))[i, j]: the hip's rotation
+    m11 = r11 * cr - r12 * sr
+    m21 = r21 * cr - r22 * sr
+    m2_2 = r21 * sr + r22 * cr  # (R Rx(-roll))[2, 2]
+    m20 = r20 * cb - m2_2 * sb
+    m22 = r20 * sb + m2_2 * cb
+    hip = []
+    for n01, v11, v21, n20, v22 in zip(
+        (-m01).tolist(), m11.tolist(), m21.tolist(), (-m20).tolist(), m22.tolist()
+    ):
+        yaw = atan2(n01, v11)
+        hip.append((yaw, atan2(v21, n01 * sin(yaw) + v11 * cos(yaw)), atan2(n20, v22)))
+    q_yaw, q_roll, q_pitch = np.array(hip).T
+    q = np.stack([q_yaw, q_roll, q_pitch, q_knee, q_ankle_pitch, roll], axis=1)
+    bad = ((q < lower - 1e-9) | (q > upper + 1e-9)).any(axis=1)
+    fix = bad & clamp
+    if fix.any():  # min(upper, max(lower, q)) as Python evaluates it
+        lo_q = np.where(q > lower, q, lower)
+        q = np.where(fix[:, None], np.where(lo_q < upper, lo_q, upper), q)
+        clamped |= fix
+    failed |= bad & ~clamp
+    return q, clamped & ~failed, failed

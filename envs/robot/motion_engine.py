@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -22,7 +23,9 @@ import numpy as np
 from pushbench.envs.robot.leg_ik import (
     IKUnreachableError,
     LegGeometry,
+    Mat3,
     euler_zyx,
+    solve_leg_ik_rows,
     solve_leg_ik_tuple,
 )
 from pushbench.envs.robot.motion_config import (
@@ -501,6 +504,15 @@ class MotionEngine:
         ``attitude``: the onboard (roll, pitch) estimate of this period (the robot's own IMU
         filter, never ground truth), or None: the step executors then keep the flying foot
         level with the trunk."""
+        feet, lean, clamp = self.advance(attitude)
+        return self.ctrl_from_feet(feet, lean, clamp=clamp)
+
+    def advance(
+        self, attitude: tuple[float, float] | None = None
+    ) -> tuple[dict[str, FootTarget], float, bool]:
+        """:meth:`step` up to the IK: advance one period and return its foot targets, lean
+        and whether the IK may clamp (``step`` = ``ctrl_from_feet(*advance(attitude))``;
+        the vector env runs the IK of all its robots at once, :class:`EngineRows`)."""
         self._attitude = attitude
         # The lunge's last (settle) step ends it, and after a walking lunge the gait needs a
         # cycle to bring the feet back: clamp those too.
@@ -519,7 +531,7 @@ class MotionEngine:
             feet, lean = self._stand_feet(self.walk_config.leg_height), 0.0
         self.time += self.dt
         self._last_feet, self._last_lean = feet, lean
-        return self.ctrl_from_feet(feet, lean, clamp=lunging)
+        return feet, lean, lunging
 
     def ctrl_from_feet(
         self, feet: dict[str, FootTarget], lean: float = 0.0, clamp: bool = False
@@ -535,20 +547,8 @@ class MotionEngine:
         q: list[float] = []
         clamped_any = False
         for side in SIDES:
-            f = feet[side]
             geom = self.legs[side]
-            hx, hy, hz = geom.hip_tuple
-            # Ry(lean)^T applied to the sole position and to the foot rotation.
-            sole = (cl * f.x - sl * f.z - hx, f.y - hy, sl * f.x + cl * f.z - hz)
-            if f.yaw == 0.0 and f.pitch == 0.0 and f.roll == 0.0:  # the common case
-                r_t = ((cl, 0.0, -sl), (0.0, 1.0, 0.0), (sl, 0.0, cl))
-            else:
-                r0, r1, r2 = euler_zyx(f.yaw, f.pitch, f.roll)
-                r_t = (
-                    (cl * r0[0] - sl * r2[0], cl * r0[1] - sl * r2[1], cl * r0[2] - sl * r2[2]),
-                    r1,
-                    (sl * r0[0] + cl * r2[0], sl * r0[1] + cl * r2[1], sl * r0[2] + cl * r2[2]),
-                )
+            sole, r_t = _leg_pose(geom, feet[side], cl, sl)
             q_leg, leg_clamped = solve_leg_ik_tuple(geom, sole, r_t, clamp=clamp)
             q.extend(q_leg)
             clamped_any = clamped_any or leg_clamped
@@ -926,3 +926,120 @@ def _swing(a: FootTarget, b: FootTarget, s: float, lift: float) -> FootTarget:
         + lift * 0.5 * (1.0 - math.cos(2.0 * math.pi * min(s, 1.0)))
     )
     return f
+
+
+def _leg_pose(
+    geom: LegGeometry, f: FootTarget, cl: float, sl: float
+) -> tuple[tuple[float, float, float], Mat3]:
+    """A foot target as the IK's input: the sole in the hip frame and the foot rotation,
+    both seen from the trunk pitched by the lean (``cl``, ``sl``: its cos and sin)."""
+    hx, hy, hz = geom.hip_tuple
+    # Ry(lean)^T applied to the sole position and to the foot rotation.
+    sole = (cl * f.x - sl * f.z - hx, f.y - hy, sl * f.x + cl * f.z - hz)
+    if f.yaw == 0.0 and f.pitch == 0.0 and f.roll == 0.0:  # the common case
+        return sole, ((cl, 0.0, -sl), (0.0, 1.0, 0.0), (sl, 0.0, cl))
+    r0, r1, r2 = euler_zyx(f.yaw, f.pitch, f.roll)
+    return sole, (
+        (cl * r0[0] - sl * r2[0], cl * r0[1] - sl * r2[1], cl * r0[2] - sl * r2[2]),
+        r1,
+        (sl * r0[0] + cl * r2[0], sl * r0[1] + cl * r2[1], sl * r0[2] + cl * r2[2]),
+    )
+
+
+class EngineRows:
+    """:meth:`MotionEngine.ctrl_from_feet` of many engines at once (the native vector env's
+    robots), bit for bit: each engine's targets, lean and clamp flag as it returned them
+    from :meth:`MotionEngine.advance`, both legs of every engine through one
+    :func:`solve_leg_ik_rows`, the foot poses as arrays (:func:`_leg_pose`'s operations; a
+    rotated foot, rare, through :func:`_leg_pose` itself). A leg the scalar IK would refuse
+    sends its engine through :meth:`MotionEngine.ctrl_from_feet`, which raises the same
+    error.
+
+    The engines' actuator-target buffers become the rows of one array here, so the IK's
+    angles reach all of them in one assignment (each engine still reads and writes its
+    own row); the engines must drive the same robot (one actuator layout).
+    """
+
+    def __init__(self, engines: Sequence[MotionEngine]) -> None:
+        self.engines = list(engines)
+        if not self.engines:
+            raise ValueError("engines must hold at least one MotionEngine, got none")
+        first = self.engines[0]
+        for k, e in enumerate(self.engines):
+            if e._ctrl.shape != first._ctrl.shape or not np.array_equal(
+                e._both_legs_act, first._both_legs_act
+            ):
+                raise ValueError(
+                    f"engines[{k}] drives another actuator layout than engines[0]; "
+                    "EngineRows needs engines of one robot"
+                )
+        legs = [e.legs[side] for e in self.engines for side in SIDES]
+        self._a = np.array([g.thigh for g in legs])
+        self._b = np.array([g.shin for g in legs])
+        self._h = np.array([g.sole_offset for g in legs])
+        self._lower = np.array([g.lower for g in legs]).reshape(len(legs), 6)
+        self._upper = np.array([g.upper for g in legs]).reshape(len(legs), 6)
+        self._hip = np.array([g.hip_point for g in legs]).reshape(len(legs), 3)
+        self._act = first._both_legs_act
+        self._all = np.stack([e._ctrl for e in self.engines])
+        for k, e in enumerate(self.engines):
+            e._ctrl = self._all[k]
+
+    def ctrl(
+        self, rows: Sequence[int], targets: Sequence[tuple[dict[str, FootTarget], float, bool]]
+    ) -> np.ndarray:
+        """Actuator targets (len(rows), nu) of engines ``rows``, one ``advance`` result
+        each (what ``engines[i].ctrl_from_feet(*targets[k])`` returns, row ``k``)."""
+        m = len(rows)
+        if m == 0:
+            return np.empty((0, self._all.shape[1]))
+        vals: list[float] = []
+        leans: list[float] = []
+        clamps: list[bool] = []
+        for feet, lean, clamp in targets:
+            for side in SIDES:
+                f = feet[side]
+                vals.extend((f.x, f.y, f.z, f.yaw, f.pitch, f.roll))
+            leans.append(lean)
+            clamps.append(clamp)
+        f = np.array(vals).reshape(2 * m, 6)
+        rows_arr = np.asarray(rows)
+        legs_of = np.repeat(2 * rows_arr, 2)
+        legs_of[1::2] += 1
+        cl = np.repeat(np.array(list(map(math.cos, leans))), 2)
+        sl = np.repeat(np.array(list(map(math.sin, leans))), 2)
+        hip = self._hip[legs_of]
+        fx, fz = f[:, 0], f[:, 2]
+        p = np.empty((2 * m, 3))
+        p[:, 0] = cl * fx - sl * fz - hip[:, 0]
+        p[:, 1] = f[:, 1] - hip[:, 1]
+        p[:, 2] = sl * fx + cl * fz - hip[:, 2]
+        r = np.zeros((2 * m, 9))  # Ry(lean)^T: the common case of an unrotated foot
+        r[:, 0], r[:, 2], r[:, 4], r[:, 6], r[:, 8] = cl, -sl, 1.0, sl, cl
+        rotated = np.flatnonzero((f[:, 3:] != 0.0).any(axis=1))
+        for j in rotated.tolist():  # yaw, pitch or roll: _leg_pose's general case
+            engine, side = self.engines[rows[j // 2]], SIDES[j % 2]
+            sole, r_t = _leg_pose(
+                engine.legs[side], targets[j // 2][0][side], cl[j].item(), sl[j].item()
+            )
+            p[j], r[j] = sole, [v for row in r_t for v in row]
+        q, clamped, failed = solve_leg_ik_rows(
+            self._a[legs_of],
+            self._b[legs_of],
+            self._h[legs_of],
+            self._lower[legs_of],
+            self._upper[legs_of],
+            p,
+            r,
+            np.repeat(np.array(clamps, dtype=bool), 2),
+        )
+        failed_any = failed[0::2] | failed[1::2]
+        ok = ~failed_any
+        self._all[rows_arr[ok, None], self._act] = q.reshape(m, 12)[ok]
+        out = self._all[rows_arr]
+        for k in np.flatnonzero(clamped[0::2] | clamped[1::2]).tolist():
+            self.engines[rows[k]].ik_clamped_steps += 1
+        for k in np.flatnonzero(failed_any).tolist():  # the scalar IK raises (or copes)
+            feet, lean, clamp = targets[k]
+            out[k] = self.engines[rows[k]].ctrl_from_feet(feet, lean, clamp=clamp)
+        return out

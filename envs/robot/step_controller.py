@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pushbench.envs.robot.motion_engine import MotionEngine
+from pushbench.envs.robot.motion_engine import FootTarget, MotionEngine
 
 Attitude = tuple[float, float] | None
 """(roll, pitch) in rad from the robot's own IMU filter, or None (feet level with the trunk)."""
@@ -50,3 +50,9 @@ class StepController:
     def ctrl(self, attitude: Attitude) -> np.ndarray:
         """Advance the engine one period; the actuator targets."""
         return self.engine.step(attitude)
+
+    def advance(self, attitude: Attitude) -> tuple[dict[str, FootTarget], float, bool]:
+        """:meth:`ctrl` up to the leg IK (``MotionEngine.advance``): the period's foot
+        targets, lean and clamp flag, for a caller that runs the IK of many robots at once
+        (``ctrl(a)`` is ``engine.ctrl_from_feet(*advance(a))``)."""
+        return self.engine.advance(attitude)
