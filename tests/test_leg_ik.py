@@ -20,8 +20,8 @@ import pytest
 from pushbench.envs.robot.leg_ik import (
     IKUnreachableError,
     LegGeometry,
-    leg_fk,
     euler_zyx,
+    leg_fk,
     leg_ik,
     rot_z,
     solve_leg_ik,

@@ -352,7 +352,7 @@ def test_engine_rows_equal_each_engines_own_step(model):
     setups = [("walk", (0.1, 0.0, 0.0)), ("walk", (0.05, 0.02, 0.3)), ("stand", (0, 0, 0))]
     engines = [MotionEngine(model, SPEC) for _ in range(6)]
     twins = [MotionEngine(model, SPEC) for _ in range(6)]
-    for k, (a, b) in enumerate(zip(engines, twins)):
+    for k, (a, b) in enumerate(zip(engines, twins, strict=True)):
         motion, command = setups[k % 3]
         a.reset(motion, command=command)
         b.reset(motion, command=command)
@@ -360,7 +360,7 @@ def test_engine_rows_equal_each_engines_own_step(model):
     rotated = clamped = 0
     for t in range(300):
         attitude = (0.08 * np.sin(0.05 * t), -0.05 * np.cos(0.03 * t))
-        for k, (a, b) in enumerate(zip(engines, twins)):
+        for k, (a, b) in enumerate(zip(engines, twins, strict=True)):
             if k >= 3 and 50 <= t < 120:  # a recovery: dx, dy along the step request
                 for e in (a, b):
                     e.request_step(0.3 * (k - 4), 0.1, attitude=attitude)
@@ -371,7 +371,7 @@ def test_engine_rows_equal_each_engines_own_step(model):
             for f in feet.values()
         )
         got = rows.ctrl(range(len(engines)), targets)
-        for k, (a, b) in enumerate(zip(engines, twins)):
+        for k, (a, b) in enumerate(zip(engines, twins, strict=True)):
             want = b.step(attitude)
             assert got[k].tobytes() == want.tobytes(), (t, k)
             assert a.ik_clamped_steps == b.ik_clamped_steps, (t, k)

@@ -353,7 +353,13 @@ def solve_leg_ik_rows(
     acos, pi, half = math.acos, math.pi, math.pi / 2
     angles = []
     for ck, d, al, xl, yl, zl in zip(
-        cos_knee.tolist(), dist.tolist(), a.tolist(), rx.tolist(), ry.tolist(), rz.tolist()
+        cos_knee.tolist(),
+        dist.tolist(),
+        a.tolist(),
+        rx.tolist(),
+        ry.tolist(),
+        rz.tolist(),
+        strict=True,
     ):
         knee = acos(ck)
         s = al * sin(knee) / d
@@ -375,7 +381,7 @@ def solve_leg_ik_rows(
     m22 = r20 * sb + m2_2 * cb
     hip = []
     for n01, v11, v21, n20, v22 in zip(
-        (-m01).tolist(), m11.tolist(), m21.tolist(), (-m20).tolist(), m22.tolist()
+        (-m01).tolist(), m11.tolist(), m21.tolist(), (-m20).tolist(), m22.tolist(), strict=True
     ):
         yaw = atan2(n01, v11)
         hip.append((yaw, atan2(v21, n01 * sin(yaw) + v11 * cos(yaw)), atan2(n20, v22)))
