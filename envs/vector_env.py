@@ -14,7 +14,7 @@ i)`` stepped alone, bit for bit (a test checks it). What is batched:
 * with the default IMU chain (``imu_filter="fixed_point"``, period-mean accelerometer), the
   accelerometer's period mean and the fixed-point filter, as arrays over the robots
   (``FixedPointKalmanFilter.update_rows``), and the IMU boards' arithmetic
-  (``imu.sample_units``: each board keeps its own noise stream, faults and latency);
+  (``imu.ImuRows``: each board keeps its own noise stream, faults and latency);
 * the leg IK of all robots' feet (``motion_engine.EngineRows``: numpy arithmetic, every
   transcendental through ``math`` per element, so the scalar IK's numbers); the motion
   engine up to its foot targets, disturbances, fall check and rewards run per robot;
@@ -60,7 +60,7 @@ from pushbench.envs.push_env import _RESTING_ACC, PushRecoveryEnv
 from pushbench.envs.registration import ENV_SPECS
 from pushbench.envs.robot.motion_engine import EngineRows
 from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
-from pushbench.envs.sensing.imu import sample_units
+from pushbench.envs.sensing.imu import ImuRows, attitude_from_site
 
 MAX_THREADS = 256
 MAX_NUM_ENVS = 100_000
@@ -139,6 +139,7 @@ class PushVectorEnv(VectorEnv):
             self._gravity = np.array(first.model.opt.gravity, dtype=np.float64)
             self._v0 = np.zeros((n, 3))
             self._R0 = np.zeros((n, 3, 3))
+            self._imu_rows = ImuRows([env._imu for env in self.envs])
 
     # ------------------------------------------------------------------ gym API
     def reset(
@@ -275,41 +276,46 @@ class PushVectorEnv(VectorEnv):
         if not active:  # every robot is resetting this step
             return []
         envs, site, g = self.envs, self._site, self._gyro_adr
-        ok = [i for i, d in zip(active, diverged, strict=True) if not d]
-        readings: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        if ok:
+        m = len(active)
+        acc_si = np.empty((m, 3))
+        gyro_si = np.zeros((m, 3))
+        ok_pos = [k for k, d in enumerate(diverged) if not d]
+        truths: dict[int, tuple[float, float, float, float]] = {}
+        if ok_pos:
+            ok = active if len(ok_pos) == m else [active[k] for k in ok_pos]
             rows = np.array(ok)
-            v1 = np.empty((len(ok), 3))
-            R1 = np.empty((len(ok), 3, 3))
+            vel = np.empty((len(ok), 6))
+            R1 = np.empty((len(ok), 9))
             gyro = np.empty((len(ok), 3))
-            vel6 = np.empty(6)
             for k, i in enumerate(ok):
-                data = envs[i].data
-                mujoco.mj_objectVelocity(
-                    envs[i].model, data, mujoco.mjtObj.mjOBJ_SITE, site, vel6, 0
-                )
-                v1[k] = vel6[3:]
-                R1[k] = data.site_xmat[site].reshape(3, 3)
+                env = envs[i]
+                data = env.data
+                mujoco.mj_objectVelocity(env.model, data, mujoco.mjtObj.mjOBJ_SITE, site, vel[k], 0)
+                R1[k] = data.site_xmat[site]
                 gyro[k] = data.sensordata[g : g + 3]
+            v1, R1 = vel[:, 3:], R1.reshape(len(ok), 3, 3)
             force = (v1 - self._v0[rows]) / self._period - self._gravity
             acc = (0.5 * np.swapaxes(self._R0[rows] + R1, 1, 2)) @ force[:, :, None]
             self._v0[rows], self._R0[rows] = v1, R1
-            for k, i in enumerate(ok):
-                readings[i] = (acc[k, :, 0], gyro[k])
-        rest = (_RESTING_ACC, np.zeros(3))
-        pairs = [readings.get(i, rest) for i in active]
-        gyros = [gy for _, gy in pairs]
-        boards = sample_units(
-            [envs[i]._imu for i in active],
-            np.array([acc for acc, _ in pairs]),
-            np.array(gyros),
-        )
-        samples = [envs[i]._delayed(b) for i, b in zip(active, boards, strict=True)]
-        est = self._kf.update_rows(active, *_counts(samples))
+            acc_si[ok_pos], gyro_si[ok_pos] = acc[:, :, 0], gyro
+            # The ground-truth attitude from the same numbers the robot's data holds.
+            for k, r, gy in zip(
+                ok_pos, R1.reshape(len(ok), 9).tolist(), gyro.tolist(), strict=True
+            ):
+                truths[k] = attitude_from_site(r, gy)
+        if len(ok_pos) < m:
+            acc_si[[k for k, d in enumerate(diverged) if d]] = _RESTING_ACC
+        boards, counts = self._imu_rows.sample(active, acc_si, gyro_si)
+        if any(envs[i]._sensor_delay is not None for i in active):
+            samples = [envs[i]._delayed(b) for i, b in zip(active, boards, strict=True)]
+            acc_counts, gyro_counts = _counts(samples)
+        else:
+            samples, acc_counts, gyro_counts = boards, counts[:, :3], counts[:, 3:]
+        est = self._kf.update_rows(active, acc_counts, gyro_counts)
         angles, rates = est.angle.tolist(), est.rate.tolist()
         return [
-            envs[i]._sensed(s, a, r, gy)
-            for i, s, a, r, gy in zip(active, samples, angles, rates, gyros, strict=True)
+            envs[i]._sensed(s, a, r, gyro_si[k], truths.get(k))
+            for k, (i, s, a, r) in enumerate(zip(active, samples, angles, rates, strict=True))
         ]
 
     def _begin(self, active: list[int], values: list[list[float]]) -> None:

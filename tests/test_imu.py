@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 from pushbench.envs.sensing.imu import (
     ImuModel,
     ImuParams,
+    ImuRows,
     ImuSample,
     MujocoImuReader,
     attitude_ground_truth,
@@ -594,3 +595,39 @@ def test_sample_units_equals_each_units_own_sample() -> None:
     assert any(u.faults for u in batch)
     with pytest.raises(ValueError, match="NaN"):
         sample_units(batch[:1], np.array([[np.nan, 0.0, 0.0]]), np.zeros((1, 3)))
+
+
+def test_imu_rows_keep_up_with_resets_faults_and_row_subsets() -> None:
+    """``ImuRows`` (the vector env's boards, sampled every period) keeps the units' numbers
+    as arrays between calls; if it missed a unit's reset or fault, or mixed up rows when
+    only some robots are sampled (the others resetting), that robot's sensor would differ
+    from its single env's. Each sample and the returned counts (the held ones when a
+    sample is dropped) must equal the unit's own ``sample``."""
+    params = [ImuParams(drop_probability=0.2), ImuParams()]
+    n = 5
+    batch = [ImuModel(params[k % 2], np.random.default_rng(k)) for k in range(n)]
+    alone = [ImuModel(params[k % 2], np.random.default_rng(k)) for k in range(n)]
+    rows_of = ImuRows(batch)
+    rng = np.random.default_rng(4)
+    dropped = 0
+    for t in range(300):
+        if t == 60:
+            for units in (batch, alone):
+                units[2].set_fault("acc_offset", 1.5)
+                units[0].set_fault("noise", 2.0)
+        if t == 150:
+            for units, seed in ((batch, 77), (alone, 77)):
+                units[2].reset(np.random.default_rng(seed))  # a new episode: healthy again
+        rows = [k for k in range(n) if rng.random() < 0.8] or [0]
+        acc = rng.normal(0.0, 5.0, (len(rows), 3)) + [0.0, 0.0, G]
+        gyro = rng.normal(0.0, 1.0, (len(rows), 3))
+        got, counts = rows_of.sample(rows, acc, gyro)
+        assert counts.dtype == np.int32 and counts.shape == (len(rows), 6)
+        for j, k in enumerate(rows):
+            ref = alone[k].sample(acc[j], gyro[j])
+            assert np.array_equal(got[j].acc_counts, ref.acc_counts), (t, k)
+            assert np.array_equal(got[j].gyro_counts, ref.gyro_counts), (t, k)
+            assert (got[j].dropped, got[j].saturated) == (ref.dropped, ref.saturated), (t, k)
+            assert counts[j].tolist() == [*ref.acc_counts.tolist(), *ref.gyro_counts.tolist()]
+            dropped += ref.dropped
+    assert dropped > 20 and not batch[2].faults and batch[0].faults

@@ -34,6 +34,7 @@ healthy sensor built from the same seed see the same noise (common random number
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -49,6 +50,7 @@ __all__ = [
     "FAULT_KINDS",
     "ImuModel",
     "ImuParams",
+    "ImuRows",
     "ImuSample",
     "ImuSequence",
     "MujocoImuReader",
@@ -352,6 +354,9 @@ class ImuModel:
         self._offset_eff: list[float] = []
         self._noise_eff: list[float] = []
         self._drop_threshold_eff = self._drop_threshold
+        # Counts every change of the numbers above (reset, faults): ImuRows keeps them as
+        # arrays and refreshes a unit's row when its version moves.
+        self._version = 0
         self.reset(rng)
 
     def _normals(self, n: int) -> list[float]:
@@ -457,6 +462,7 @@ class ImuModel:
             self._drop_threshold_eff = float(ndtri(p))
         else:
             self._drop_threshold_eff = self._drop_threshold
+        self._version += 1
 
     # -- read-only views of the realisation (ground truth for analysis, not for the policy)
     @property
@@ -590,43 +596,86 @@ def sample_units(
     order as :meth:`ImuModel.sample` (numpy's elementwise ops never fuse), so each unit's
     samples are bit-identical to calling its ``sample`` (a test checks it). Inputs with NaN,
     or an analog value that cannot be rounded, go through ``sample`` itself (its errors).
+    (:class:`ImuRows` is the same for a fixed set of units, stepped again and again.)
     """
-    x = np.concatenate([np.asarray(acc_si, np.float64), np.asarray(gyro_si, np.float64)], 1)
-    if x.shape != (len(units), 6) or np.isnan(x).any():
-        return [u.sample(a, g) for u, a, g in zip(units, acc_si, gyro_si, strict=True)]
-    z = np.array([u._normals(_N_Z_SAMPLE) for u in units])
-    bias = np.array([u._bias for u in units]) + np.array([u._walk for u in units]) * z[:, 6:12]
-    gain = np.array([u._gain for u in units])
-    off = np.array([u._offset_eff for u in units])
-    noise = np.array([u._noise_eff for u in units])
-    zero = np.array([u._zero for u in units])
-    sens = np.array([u._sens for u in units])
-    lo = np.array([u._lo for u in units], dtype=np.float64)
-    hi = np.array([u._hi for u in units], dtype=np.float64)
-    analog = zero + sens * (gain * x + off + bias + noise * z[:, :6])
-    if np.isnan(analog).any():  # round() would raise: let sample() say so, unit by unit
-        for u in units:  # put the draws back: sample() draws them itself
-            u._buffer_pos -= _N_Z_SAMPLE
-        return [u.sample(a, g) for u, a, g in zip(units, acc_si, gyro_si, strict=True)]
-    inf = np.isinf(analog)
-    c = np.rint(np.where(inf, 0.0, analog))
-    c = np.where(inf, np.where(analog > 0, hi, lo), c)
-    saturated = (inf | (c < lo) | (c > hi)).any(axis=1).tolist()
-    counts = np.clip(c, lo, hi).astype(np.int32)
-    drop = (z[:, _Z_DROP] < np.array([u._drop_threshold_eff for u in units])).tolist()
-    out = []
-    for k, u in enumerate(units):
-        u._bias = bias[k].tolist()
-        last = u._last
-        if last is not None and drop[k]:
-            out.append(
-                ImuSample(last.acc_counts.copy(), last.gyro_counts.copy(), True, last.saturated)
-            )
-            continue
-        acc_c, gyro_c = counts[k, :3].copy(), counts[k, 3:].copy()
-        u._last = ImuSample(acc_c.copy(), gyro_c.copy(), False, saturated[k])
-        out.append(ImuSample(acc_c, gyro_c, False, saturated[k]))
-    return out
+    return ImuRows(units).sample(range(len(units)), acc_si, gyro_si)[0]
+
+
+class ImuRows:
+    """:func:`sample_units` for a fixed list of units sampled every period (a vector env's
+    boards): the units' calibration, noise and fault numbers are kept as arrays, a unit's
+    row refreshed only when its reset or a fault changed them (``ImuModel._version``), and
+    :meth:`sample` also returns the delivered counts as one array (what the filter takes)."""
+
+    _FIELDS = ("_gain", "_offset_eff", "_noise_eff", "_zero", "_sens", "_lo", "_hi", "_walk")
+
+    def __init__(self, units: Sequence[ImuModel]) -> None:
+        self.units = list(units)
+        n = len(self.units)
+        self._versions: list[int | None] = [None] * n
+        self._par = np.zeros((len(self._FIELDS), n, 6))
+        self._thr = np.zeros(n)
+
+    def _refresh(self) -> None:
+        versions = [u._version for u in self.units]
+        if versions == self._versions:
+            return
+        for k, (u, v, old) in enumerate(zip(self.units, versions, self._versions, strict=True)):
+            if v != old:
+                for f, name in enumerate(self._FIELDS):
+                    self._par[f, k] = getattr(u, name)
+                self._thr[k] = u._drop_threshold_eff
+        self._versions = versions
+
+    def sample(
+        self, rows: Sequence[int], acc_si: NDArray[np.float64], gyro_si: NDArray[np.float64]
+    ) -> tuple[list[ImuSample], NDArray[np.int32]]:
+        """The samples of units ``rows`` (one reading each, (len(rows), 3) arrays) and their
+        delivered counts (len(rows), 6) int32 (acc, gyro; a dropped sample's are the held
+        ones). A sample's arrays are rows of shared arrays, one row per sample."""
+        units = [self.units[i] for i in rows]
+        x = np.concatenate([np.asarray(acc_si, np.float64), np.asarray(gyro_si, np.float64)], 1)
+        if x.shape != (len(units), 6) or np.isnan(x).any():
+            return _one_by_one(units, acc_si, gyro_si)
+        self._refresh()
+        idx = np.asarray(rows, dtype=np.intp)
+        gain, off, noise, zero, sens, lo, hi, walk = self._par[:, idx]
+        z = np.array([u._normals(_N_Z_SAMPLE) for u in units])
+        bias = np.array([u._bias for u in units]) + walk * z[:, 6:12]
+        analog = zero + sens * (gain * x + off + bias + noise * z[:, :6])
+        if np.isnan(analog).any():  # round() would raise: let sample() say so, unit by unit
+            for u in units:  # put the draws back: sample() draws them itself
+                u._buffer_pos -= _N_Z_SAMPLE
+            return _one_by_one(units, acc_si, gyro_si)
+        inf = np.isinf(analog)
+        c = np.rint(np.where(inf, 0.0, analog))
+        c = np.where(inf, np.where(analog > 0, hi, lo), c)
+        saturated = (inf | (c < lo) | (c > hi)).any(axis=1).tolist()
+        counts = np.clip(c, lo, hi).astype(np.int32)
+        held = counts.copy()  # each unit's private copy of what it delivers
+        drop = (z[:, _Z_DROP] < self._thr[idx]).tolist()
+        out = []
+        for k, (u, b) in enumerate(zip(units, bias.tolist(), strict=True)):
+            u._bias = b
+            last = u._last
+            if last is not None and drop[k]:
+                out.append(
+                    ImuSample(last.acc_counts.copy(), last.gyro_counts.copy(), True, last.saturated)
+                )
+                counts[k, :3], counts[k, 3:] = last.acc_counts, last.gyro_counts
+                continue
+            u._last = ImuSample(held[k, :3], held[k, 3:], False, saturated[k])
+            out.append(ImuSample(counts[k, :3], counts[k, 3:], False, saturated[k]))
+        return out, counts
+
+
+def _one_by_one(
+    units: list[ImuModel], acc_si: ArrayLike, gyro_si: ArrayLike
+) -> tuple[list[ImuSample], NDArray[np.int32]]:
+    """Each unit's own :meth:`ImuModel.sample` (its checks and errors), and their counts."""
+    out = [u.sample(a, g) for u, a, g in zip(units, acc_si, gyro_si, strict=True)]
+    counts = np.array([[*s.acc_counts, *s.gyro_counts] for s in out], dtype=np.int32)
+    return out, counts.reshape(len(out), 6)
 
 
 class MujocoImuReader:
