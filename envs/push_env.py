@@ -610,18 +610,10 @@ class PushRecoveryEnv(gym.Env):
         return sample
 
     def _sensed(
-        self,
-        sample: Any,
-        angle: Sequence[float],
-        rate: Sequence[float],
-        gyro_si: np.ndarray,
-        truth: tuple[float, float, float, float] | None = None,
+        self, sample: Any, angle: Sequence[float], rate: Sequence[float], gyro_si: np.ndarray
     ) -> dict[str, Any]:
-        """The step's sensing result; ``truth``: the ground-truth attitude if the caller
-        has it already (``attitude_from_site`` of this site's xmat and ``gyro_si``)."""
         self._attitude = (angle[0], angle[1])
-        if truth is None:
-            truth = attitude_from_site(self.data.site_xmat[self._imu_site], gyro_si)
+        truth = attitude_from_site(self.data.site_xmat[self._imu_site], gyro_si)
         return {"imu": sample, "angle": angle, "rate": rate, "truth": truth}
 
     def _observation(self, sample: dict[str, Any], diverged: bool = False) -> np.ndarray:

@@ -17,7 +17,11 @@ i)`` stepped alone, bit for bit (a test checks it). What is batched:
   (``imu.ImuRows``: each board keeps its own noise stream, faults and latency);
 * the leg IK of all robots' feet (``motion_engine.EngineRows``: numpy arithmetic, every
   transcendental through ``math`` per element, so the scalar IK's numbers); the motion
-  engine up to its foot targets, disturbances, fall check and rewards run per robot;
+  engine up to its foot targets and the disturbances run per robot;
+* with the default IMU chain, the end of the step (``vector_rows.finish_rows``): one loop
+  reads each robot's fall check, fall state, events and engine phase, and the rewards,
+  observations and info columns are arrays; a sub-env's info dict (``step_infos[i]``,
+  ``sub_infos[i]``) is built from the columns when read (``vector_rows.InfoRows``);
 * action checking, time limits, autoreset and the assembly of observations, rewards,
   flags and infos as arrays.
 
@@ -61,6 +65,7 @@ from pushbench.envs.registration import ENV_SPECS
 from pushbench.envs.robot.motion_engine import EngineRows
 from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
 from pushbench.envs.sensing.imu import ImuRows, attitude_from_site
+from pushbench.envs.vector_rows import InfoRows, Sensed, finish_rows
 
 MAX_THREADS = 256
 MAX_NUM_ENVS = 100_000
@@ -116,8 +121,9 @@ class PushVectorEnv(VectorEnv):
         self._elapsed = np.zeros(n, dtype=np.int64)
         self._needs_reset = np.zeros(n, dtype=bool)
         # Each sub-env's own info dict: after the last step (before a same-step reset) and now.
-        self.step_infos: list[dict[str, Any]] = [{} for _ in range(n)]
-        self.sub_infos: list[dict[str, Any]] = [{} for _ in range(n)]
+        # (An InfoRows after a batched step: the dicts are built from the columns when read.)
+        self.step_infos: Any = [{} for _ in range(n)]
+        self.sub_infos: Any = [{} for _ in range(n)]
         self._chunks = _chunks(n, self.num_threads)
         self._pool = (
             ThreadPoolExecutor(max_workers=self.num_threads - 1, thread_name_prefix="pushbench")
@@ -193,18 +199,23 @@ class PushVectorEnv(VectorEnv):
         envs = self.envs
         self._begin(active, values)
         diverged = self._physics(active)
-        sensed = self._sense(active, diverged) if self._batched else [None] * len(active)
-        for i, d, sample in zip(active, diverged, sensed, strict=True):
-            obs, reward, term, info = envs[i]._end_step(values[i], d, sample)
-            self._obs[i] = obs
-            rewards[i] = reward
-            terminated[i] = term
-            self.sub_infos[i] = info
+        if self._batched and active:
+            self._finish(active, values, diverged, resetting, rewards, terminated)
+        else:
+            for i, d in zip(active, diverged, strict=True):
+                obs, reward, term, info = envs[i]._end_step(values[i], d)
+                self._obs[i] = obs
+                rewards[i] = reward
+                terminated[i] = term
+                self.sub_infos[i] = info
         self._elapsed[active] += 1
         if self.max_episode_steps is not None:
             truncated[active] = self._elapsed[active] >= self.max_episode_steps
         ended = terminated | truncated
-        self.step_infos = list(self.sub_infos)
+        if isinstance(self.sub_infos, InfoRows):
+            self.step_infos = self.sub_infos.fork()
+        else:
+            self.step_infos = list(self.sub_infos)
         everyone = np.ones(n, dtype=bool)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and ended.any():
             ending = np.flatnonzero(ended)
@@ -214,12 +225,12 @@ class PushVectorEnv(VectorEnv):
                 final_obs[i] = self._obs[i].copy()
                 final_infos.append(self.sub_infos[i])
                 self._reset_one(int(i), None, None)
-            infos = _stack_infos(self.sub_infos, everyone)  # the reset rows carry the reset info
+            infos = _infos(self.sub_infos, everyone)  # the reset rows carry the reset info
             infos["final_obs"], infos["_final_obs"] = final_obs, ended.copy()
             infos["final_info"] = _stack_infos(final_infos, ended, rows=ending)
             infos["_final_info"] = ended.copy()
         else:
-            infos = _stack_infos(self.sub_infos, everyone)
+            infos = _infos(self.sub_infos, everyone)
             if self.autoreset_mode != AutoresetMode.SAME_STEP:
                 self._needs_reset = ended
         return self._obs.copy(), rewards, terminated, truncated, infos
@@ -268,7 +279,7 @@ class PushVectorEnv(VectorEnv):
             )
         return arr.tolist()
 
-    def _sense(self, active: list[int], diverged: list[bool]) -> list[dict[str, Any]]:
+    def _sense(self, active: list[int], diverged: list[bool]) -> Sensed:
         """``PushRecoveryEnv._sense`` for the active robots: the period-mean accelerometer
         (``MujocoImuReader.read_period_mean``) and the fixed-point filter as arrays, the
         per-robot IMU boards (own noise streams, faults, latency) in between; same
@@ -313,10 +324,34 @@ class PushVectorEnv(VectorEnv):
             samples, acc_counts, gyro_counts = boards, counts[:, :3], counts[:, 3:]
         est = self._kf.update_rows(active, acc_counts, gyro_counts)
         angles, rates = est.angle.tolist(), est.rate.tolist()
-        return [
-            envs[i]._sensed(s, a, r, gyro_si[k], truths.get(k))
-            for k, (i, s, a, r) in enumerate(zip(active, samples, angles, rates, strict=True))
-        ]
+        for i, a in zip(active, angles, strict=True):  # PushRecoveryEnv._sensed
+            envs[i]._attitude = (a[0], a[1])
+        for k in range(m):
+            if k not in truths:  # a diverged robot: its data's own numbers
+                env = envs[active[k]]
+                truths[k] = attitude_from_site(env.data.site_xmat[env._imu_site], gyro_si[k])
+        truth = [truths[k] for k in range(m)]
+        return Sensed(samples, acc_counts, gyro_counts, angles, rates, truth)
+
+    def _finish(
+        self,
+        active: list[int],
+        values: list[list[float]],
+        diverged: list[bool],
+        resetting: np.ndarray,
+        rewards: np.ndarray,
+        terminated: np.ndarray,
+    ) -> None:
+        """Sensing, fall checks, rewards, observations and infos of the active robots as
+        arrays (``vector_rows.finish_rows``); the resetting rows keep their reset info."""
+        sensed = self._sense(active, diverged)
+        cols = finish_rows(
+            self.envs, active, values, diverged, sensed, self._obs, rewards, terminated
+        )
+        rows = InfoRows(cols, self.num_envs)
+        for i in np.flatnonzero(resetting).tolist():
+            rows[i] = self.sub_infos[i]
+        self.sub_infos = rows
 
     def _begin(self, active: list[int], values: list[list[float]]) -> None:
         """``PushRecoveryEnv._begin_step`` for the active robots: each robot's step request,
@@ -402,6 +437,13 @@ def _chunks(n: int, k: int) -> list[tuple[int, int]]:
     k = max(1, min(k, n))
     bounds = [math.floor(j * n / k) for j in range(k + 1)]
     return [(bounds[j], bounds[j + 1]) for j in range(k)]
+
+
+def _infos(infos: Any, mask: np.ndarray) -> dict[str, Any]:
+    """The sub-envs' infos stacked (``InfoRows`` stacks its columns itself)."""
+    if isinstance(infos, InfoRows):
+        return infos.columns(mask)
+    return _stack_infos(infos, mask)
 
 
 def _stack_infos(

@@ -42,7 +42,8 @@ from mujoco import rollout
 
 import pushbench  # noqa: F401  (registers the ids)
 from pushbench.envs.registration import ENV_IDS
-from pushbench.envs.vector_env import PushVectorEnv, _chunks, _stack_infos
+from pushbench.envs.vector_env import PushVectorEnv, _chunks
+from pushbench.envs.vector_rows import InfoRows, finish_rows
 from pushbench.scripts.cli_support import ArgumentParser
 
 TARGET_VECTOR = 0.85  # native vector env, N = 64, 1 thread, against bare mj_step
@@ -288,6 +289,7 @@ def phase_shares(n: int, steps: int) -> dict[str, float]:
         venv.step(action)
     parts = dict.fromkeys(("engine + disturbances", "physics", "sensing", "rest of the step"), 0.0)
     envs, active = venv.envs, list(range(n))
+    rewards, term = np.zeros(n), np.zeros(n, dtype=bool)
     for _ in range(steps):
         values = venv._check_actions(action)
         t0 = time.perf_counter()
@@ -297,9 +299,8 @@ def phase_shares(n: int, steps: int) -> dict[str, float]:
         t2 = time.perf_counter()
         sensed = venv._sense(active, diverged)
         t3 = time.perf_counter()
-        for i, d, sample in zip(active, diverged, sensed, strict=True):
-            venv._obs[i], _, _, venv.sub_infos[i] = envs[i]._end_step(values[i], d, sample)
-        _stack_infos(venv.sub_infos, np.ones(n, dtype=bool))
+        cols = finish_rows(envs, active, values, diverged, sensed, venv._obs, rewards, term)
+        InfoRows(cols, n).columns(np.ones(n, dtype=bool))
         t4 = time.perf_counter()
         for key, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
             parts[key] += dt

@@ -75,6 +75,20 @@ def check_info(vinfo: dict[str, Any], i: int, info: dict[str, Any], where: str) 
             assert type(got) is type(value) or isinstance(got, np.generic), (where, key)
 
 
+def check_dict(got: dict[str, Any], want: dict[str, Any], where: str) -> None:
+    """A sub-env's own info dict (``venv.step_infos[i]``, what the SB3 adapter hands on)
+    against the single env's: same keys, values and Python types."""
+    assert list(got) == list(want), where
+    for key, value in want.items():
+        if isinstance(value, dict):
+            assert list(got[key]) == list(value), (where, key)
+            for sub, v in value.items():
+                assert same(got[key][sub], v) and got[key][sub].dtype == v.dtype, (where, key)
+        else:
+            assert same(got[key], value), (where, key, got[key], value)
+            assert type(got[key]) is type(value), (where, key, type(got[key]), type(value))
+
+
 def run_against_singles(
     env_id: str, n: int, steps: int, seed: int, vec_kwargs: dict[str, Any], **kwargs: Any
 ) -> dict[str, int]:
@@ -106,6 +120,7 @@ def run_against_singles(
             assert np.array_equal(obs[i], o), where
             assert rew[i] == r and term[i] == te and trunc[i] == tr, where
             check_info(vinfo, i, info, where)
+            check_dict(venv.step_infos[i], info, where)
             ends["terminated"] += te
             ends["truncated"] += tr and not te
     venv.close()
@@ -148,6 +163,14 @@ def test_64_robots_two_threads_match_single_envs() -> None:
             },
         ),
         ("pushbench/Walk-v0", {"imu_filter": "none", "disturbances": HARSH}),
+        (
+            "pushbench/Walk-v0",
+            {
+                "obs_mode": "proprio",
+                "disturbances": HARSH,
+                "domain_randomization": DomainRandomization(),
+            },
+        ),
         ("pushbench/Stand-v0", {"obs_mode": "proprio", "disturbances": HARSH}),
         ("pushbench/Kick-v0", {"action_mode": "joint_residual", "disturbances": HARSH}),
         (
@@ -162,7 +185,7 @@ def test_64_robots_two_threads_match_single_envs() -> None:
             },
         ),
     ],
-    ids=["residual-proprio-float-dr", "unfiltered", "stand", "kick", "events"],
+    ids=["residual-proprio-float-dr", "unfiltered", "proprio-dr", "stand", "kick", "events"],
 )
 def test_every_mode_matches_single_envs(env_id: str, kwargs: dict[str, Any]) -> None:
     run_against_singles(env_id, 7, 300, 3, {}, max_episode_steps=120, **kwargs)
@@ -301,3 +324,38 @@ def test_copied_model_steps_like_a_freshly_compiled_one() -> None:
             mujoco.mj_step(m, d, nstep=5)
     assert np.array_equal(datas[0].qpos, datas[1].qpos)
     assert np.array_equal(datas[0].sensordata, datas[1].sensordata)
+
+
+def test_diverged_physics_matches_single_envs() -> None:
+    """A robot whose physics diverges (NaN velocities: MuJoCo warns and resets its data)
+    reports it as the single env does (zero observation, fall penalty, the resting IMU
+    reading, ``physics_diverged``) while the others step on; if this fails, the vector
+    env's batched sensing and step end treat a diverged row differently."""
+    n, kwargs = 4, {"disturbances": "none", "max_episode_steps": 50}
+    venv = make_vec("pushbench/Walk-v0", n, **kwargs)
+    singles = [gym.make("pushbench/Walk-v0", **kwargs) for _ in range(n)]
+    obs, _ = venv.reset(seed=3)
+    for i, env in enumerate(singles):
+        env.reset(seed=3 + i)
+    act = np.zeros((n, 3), dtype=np.float32)
+    seen, pending = 0, [False] * n
+    for t in range(12):
+        if t in (5, 8):  # robot 1, then robots 2 and 3 together
+            for i in [1] if t == 5 else [2, 3]:
+                venv.envs[i].data.qvel[:] = np.nan
+                singles[i].unwrapped.data.qvel[:] = np.nan
+        obs, rew, term, _, vinfo = venv.step(act)
+        for i, env in enumerate(singles):
+            if pending[i]:  # the NEXT_STEP reset after the divergence
+                o, info = env.reset()
+                r, te = 0.0, False
+            else:
+                o, r, te, _, info = env.step(act[i])
+            pending[i] = te
+            where = f"step {t} env {i}"
+            assert np.array_equal(obs[i], o) and rew[i] == r and term[i] == te, where
+            check_info(vinfo, i, info, where)
+            check_dict(venv.step_infos[i], info, where)
+            seen += bool(info.get("physics_diverged"))
+    assert seen == 3
+    venv.close()
