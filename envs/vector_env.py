@@ -146,6 +146,11 @@ class PushVectorEnv(VectorEnv):
             self._v0 = np.zeros((n, 3))
             self._R0 = np.zeros((n, 3, 3))
             self._imu_rows = ImuRows([env._imu for env in self.envs])
+            # Views into each robot's MjData (its buffers live as long as the data does).
+            self._mjs = [(env.model, env.data) for env in self.envs]
+            self._xmat_of = [env.data.site_xmat[self._site] for env in self.envs]
+            g = self._gyro_adr
+            self._gyro_of = [env.data.sensordata[g : g + 3] for env in self.envs]
 
     # ------------------------------------------------------------------ gym API
     def reset(
@@ -284,9 +289,7 @@ class PushVectorEnv(VectorEnv):
         (``MujocoImuReader.read_period_mean``) and the fixed-point filter as arrays, the
         per-robot IMU boards (own noise streams, faults, latency) in between; same
         operations in the same order, so the same numbers."""
-        if not active:  # every robot is resetting this step
-            return []
-        envs, site, g = self.envs, self._site, self._gyro_adr
+        envs = self.envs
         m = len(active)
         acc_si = np.empty((m, 3))
         gyro_si = np.zeros((m, 3))
@@ -296,24 +299,35 @@ class PushVectorEnv(VectorEnv):
             ok = active if len(ok_pos) == m else [active[k] for k in ok_pos]
             rows = np.array(ok)
             vel = np.empty((len(ok), 6))
-            R1 = np.empty((len(ok), 9))
-            gyro = np.empty((len(ok), 3))
+            site, obj_velocity, kind = (
+                self._site,
+                mujoco.mj_objectVelocity,
+                mujoco.mjtObj.mjOBJ_SITE,
+            )
             for k, i in enumerate(ok):
-                env = envs[i]
-                data = env.data
-                mujoco.mj_objectVelocity(env.model, data, mujoco.mjtObj.mjOBJ_SITE, site, vel[k], 0)
-                R1[k] = data.site_xmat[site]
-                gyro[k] = data.sensordata[g : g + 3]
-            v1, R1 = vel[:, 3:], R1.reshape(len(ok), 3, 3)
+                model, data = self._mjs[i]
+                obj_velocity(model, data, kind, site, vel[k], 0)
+            R1 = np.stack([self._xmat_of[i] for i in ok])  # (m, 9) row-major site_xmat
+            gyro = np.stack([self._gyro_of[i] for i in ok])
+            v1, R = vel[:, 3:], R1.reshape(len(ok), 3, 3)
             force = (v1 - self._v0[rows]) / self._period - self._gravity
-            acc = (0.5 * np.swapaxes(self._R0[rows] + R1, 1, 2)) @ force[:, :, None]
-            self._v0[rows], self._R0[rows] = v1, R1
+            acc = (0.5 * np.swapaxes(self._R0[rows] + R, 1, 2)) @ force[:, :, None]
+            self._v0[rows], self._R0[rows] = v1, R
             acc_si[ok_pos], gyro_si[ok_pos] = acc[:, :, 0], gyro
-            # The ground-truth attitude from the same numbers the robot's data holds.
-            for k, r, gy in zip(
-                ok_pos, R1.reshape(len(ok), 9).tolist(), gyro.tolist(), strict=True
-            ):
-                truths[k] = attitude_from_site(r, gy)
+            # imu.attitude_from_site for these rows: atan2 and asin through math, the
+            # clamp min(1.0, max(-1.0, r6)) as Python evaluates it.
+            roll = map(math.atan2, R1[:, 7].tolist(), R1[:, 8].tolist())
+            r6 = R1[:, 6]
+            r6 = np.where(r6 > -1.0, r6, -1.0)
+            r6 = np.where(r6 < 1.0, r6, 1.0)
+            pitch = [-v for v in map(math.asin, r6.tolist())]
+            truths = dict(
+                zip(
+                    ok_pos,
+                    zip(roll, pitch, gyro[:, 0].tolist(), gyro[:, 1].tolist(), strict=True),
+                    strict=True,
+                )
+            )
         if len(ok_pos) < m:
             acc_si[[k for k, d in enumerate(diverged) if d]] = _RESTING_ACC
         boards, counts = self._imu_rows.sample(active, acc_si, gyro_si)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -946,6 +947,9 @@ def _leg_pose(
     )
 
 
+_FOOT_FIELDS = operator.attrgetter("x", "y", "z", "yaw", "pitch", "roll")
+
+
 class EngineRows:
     """:meth:`MotionEngine.ctrl_from_feet` of many engines at once (the native vector env's
     robots), bit for bit: each engine's targets, lean and clamp flag as it returned them
@@ -996,10 +1000,10 @@ class EngineRows:
         vals: list[float] = []
         leans: list[float] = []
         clamps: list[bool] = []
+        pose_of = _FOOT_FIELDS
         for feet, lean, clamp in targets:
             for side in SIDES:
-                f = feet[side]
-                vals.extend((f.x, f.y, f.z, f.yaw, f.pitch, f.roll))
+                vals.extend(pose_of(feet[side]))
             leans.append(lean)
             clamps.append(clamp)
         f = np.array(vals).reshape(2 * m, 6)

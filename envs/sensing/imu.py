@@ -598,7 +598,11 @@ def sample_units(
     or an analog value that cannot be rounded, go through ``sample`` itself (its errors).
     (:class:`ImuRows` is the same for a fixed set of units, stepped again and again.)
     """
-    return ImuRows(units).sample(range(len(units)), acc_si, gyro_si)[0]
+    out = ImuRows(units).sample(range(len(units)), acc_si, gyro_si)[0]
+    # Arrays of the caller's own (ImuRows hands out the held samples themselves).
+    return [
+        ImuSample(s.acc_counts.copy(), s.gyro_counts.copy(), s.dropped, s.saturated) for s in out
+    ]
 
 
 class ImuRows:
@@ -632,7 +636,8 @@ class ImuRows:
     ) -> tuple[list[ImuSample], NDArray[np.int32]]:
         """The samples of units ``rows`` (one reading each, (len(rows), 3) arrays) and their
         delivered counts (len(rows), 6) int32 (acc, gyro; a dropped sample's are the held
-        ones). A sample's arrays are rows of shared arrays, one row per sample."""
+        ones). A delivered sample is the unit's held sample itself (its arrays rows of one
+        shared array): read its counts, do not write them (copy first)."""
         units = [self.units[i] for i in rows]
         x = np.concatenate([np.asarray(acc_si, np.float64), np.asarray(gyro_si, np.float64)], 1)
         if x.shape != (len(units), 6) or np.isnan(x).any():
@@ -652,7 +657,7 @@ class ImuRows:
         c = np.where(inf, np.where(analog > 0, hi, lo), c)
         saturated = (inf | (c < lo) | (c > hi)).any(axis=1).tolist()
         counts = np.clip(c, lo, hi).astype(np.int32)
-        held = counts.copy()  # each unit's private copy of what it delivers
+        held = counts.copy()  # the units' own copy of what they deliver
         drop = (z[:, _Z_DROP] < self._thr[idx]).tolist()
         out = []
         for k, (u, b) in enumerate(zip(units, bias.tolist(), strict=True)):
@@ -664,8 +669,10 @@ class ImuRows:
                 )
                 counts[k, :3], counts[k, 3:] = last.acc_counts, last.gyro_counts
                 continue
-            u._last = ImuSample(held[k, :3], held[k, 3:], False, saturated[k])
-            out.append(ImuSample(counts[k, :3], counts[k, 3:], False, saturated[k]))
+            # A delivered sample is also the unit's held one (ImuSample is frozen; its
+            # arrays are rows of ``held``, which nothing writes): one object, not two.
+            u._last = sample = ImuSample(held[k, :3], held[k, 3:], False, saturated[k])
+            out.append(sample)
         return out, counts
 
 
