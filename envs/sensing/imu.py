@@ -619,6 +619,10 @@ class ImuRows:
         self._versions: list[int | None] = [None] * n
         self._par = np.zeros((len(self._FIELDS), n, 6))
         self._thr = np.zeros(n)
+        # The drifting bias as an array too, valid for a unit while its ``_bias`` is the
+        # list written here (every sampler and reset assigns a new list, never edits one).
+        self._bias = np.zeros((n, 6))
+        self._bias_of: list[list[float] | None] = [None] * n
 
     def _refresh(self) -> None:
         versions = [u._version for u in self.units]
@@ -646,7 +650,11 @@ class ImuRows:
         idx = np.asarray(rows, dtype=np.intp)
         gain, off, noise, zero, sens, lo, hi, walk = self._par[:, idx]
         z = np.array([u._normals(_N_Z_SAMPLE) for u in units])
-        bias = np.array([u._bias for u in units]) + walk * z[:, 6:12]
+        bias_of = self._bias_of
+        for i, u in zip(rows, units, strict=True):
+            if u._bias is not bias_of[i]:
+                self._bias[i] = u._bias
+        bias = self._bias[idx] + walk * z[:, 6:12]
         analog = zero + sens * (gain * x + off + bias + noise * z[:, :6])
         if np.isnan(analog).any():  # round() would raise: let sample() say so, unit by unit
             for u in units:  # put the draws back: sample() draws them itself
@@ -659,11 +667,14 @@ class ImuRows:
         counts = np.clip(c, lo, hi).astype(np.int32)
         held = counts.copy()  # the units' own copy of what they deliver
         drop = (z[:, _Z_DROP] < self._thr[idx]).tolist()
+        self._bias[idx] = bias
         out = []
-        for k, (u, b) in enumerate(zip(units, bias.tolist(), strict=True)):
-            u._bias = b
+        for k, (i, u, b, acc_c, gyro_c, sat, dropped) in enumerate(
+            zip(rows, units, bias.tolist(), held[:, :3], held[:, 3:], saturated, drop, strict=True)
+        ):
+            u._bias = bias_of[i] = b
             last = u._last
-            if last is not None and drop[k]:
+            if last is not None and dropped:
                 out.append(
                     ImuSample(last.acc_counts.copy(), last.gyro_counts.copy(), True, last.saturated)
                 )
@@ -671,7 +682,7 @@ class ImuRows:
                 continue
             # A delivered sample is also the unit's held one (ImuSample is frozen; its
             # arrays are rows of ``held``, which nothing writes): one object, not two.
-            u._last = sample = ImuSample(held[k, :3], held[k, 3:], False, saturated[k])
+            u._last = sample = ImuSample(acc_c, gyro_c, False, sat)
             out.append(sample)
         return out, counts
 
