@@ -1028,9 +1028,10 @@ class EngineRows:
 
     def _walk_plain(self, rows: list[int]) -> list[tuple[dict[str, FootTarget], float, bool]]:
         """``_walk_step`` (no lunge offset, no recovery, not stepping, walking requested) and
-        the rest of ``advance`` for engines ``rows``, as arrays: the same IEEE operations in
-        the same order, min/max as Python evaluates them, transcendentals through ``math``
-        per element; the engines' state written back as their own step would leave it."""
+        the rest of ``advance`` for engines ``rows``, as arrays (both legs at once, column
+        0 left, 1 right): the same IEEE operations in the same order, min/max as Python
+        evaluates them, transcendentals through ``math`` per element; the engines' state
+        written back as their own step would leave it."""
         engines = [self.engines[i] for i in rows]
         first = engines[0]
         cfg, dt = first.walk_config, first.dt
@@ -1038,91 +1039,84 @@ class EngineRows:
         state: list[float] = []
         for e in engines:
             o, lo = e._offsets, e._lift_offsets
-            state.extend(e.command)
-            state.extend(e._target_command)
-            state.extend(o["left"])
-            state.extend(o["right"])
-            state.extend(lo["left"])
-            state.extend(lo["right"])
-            state.extend((e._amplitude, e.phase))
+            state.extend(
+                (*e.command, *e._target_command, *o["left"], *o["right"], *lo["left"],
+                 *lo["right"], e._amplitude, e.phase)
+            )  # fmt: skip
         st = np.array(state).reshape(m, 20)
         cmd, tgt = st[:, 0:3], st[:, 3:6]
-        offs = {"left": st[:, 6:9], "right": st[:, 9:12]}
-        lifts = {"left": st[:, 12:15], "right": st[:, 15:18]}
+        o = st[:, 6:12].reshape(m, 2, 3)
+        lifts = st[:, 12:18].reshape(m, 2, 3)
         amp, phase = st[:, 18], st[:, 19]
         # Rate-limit the command: cmd[k] += min(lim, max(-lim, target - cmd)).
-        new_cmd = np.empty((m, 3))
-        for k in range(3):
-            lim = cfg.accel_limit[k] * dt
-            x = tgt[:, k] - cmd[:, k]
-            x = np.where(x > -lim, x, -lim)
-            new_cmd[:, k] = cmd[:, k] + np.where(x < lim, x, lim)
-        cmd = new_cmd
+        lim = np.array(cfg.accel_limit) * dt
+        x = tgt - cmd
+        x = np.where(x > -lim, x, -lim)
+        cmd = cmd + np.where(x < lim, x, lim)
         ramp = dt / (cfg.start_cycles * cfg.period)
         amp = amp + ramp
         amp = np.where(amp < 1.0, amp, 1.0)  # min(1.0, amplitude + ramp)
         prev_phase = phase
-        phase = np.remainder(phase + dt * cfg.step_frequency * 1.0, 1.0)
+        phase = np.remainder(phase + dt * cfg.step_frequency * 1.0, 1.0)  # (rate 1.0)
         half_stance = 0.5 * (1.0 - cfg.swing_fraction) * cfg.period
         two_pi = 2.0 * math.pi
         sway = cfg.lateral_sway * amp * np.array(list(map(math.sin, (two_pi * phase).tolist())))
         spread = cfg.foot_spread * amp
         sf, margin = cfg.swing_fraction, cfg.swing_ground_margin
-        sides: dict[str, Any] = {}
-        for j, side in enumerate(SIDES):
-            shift = 0.0 if side == "left" else 0.5
-            leg_phase = np.remainder(phase - shift, 1.0)
-            prev_leg = np.remainder(prev_phase - shift, 1.0)
-            o = offs[side]
-            swing = leg_phase < sf
-            lifting = swing & ((prev_leg >= sf) | (prev_leg > leg_phase))
-            lift_o = np.where(lifting[:, None], o, lifts[side])
-            s = leg_phase / sf
-            x = (s - margin) / (1.0 - 2.0 * margin)
-            x = np.where(0.0 > x, 0.0, x)  # smoothstep: min(max(x, 0.0), 1.0) ...
-            x = np.where(1.0 < x, 1.0, x)
-            move = x * x * (3.0 - 2.0 * x)
-            target = cmd * half_stance
-            aims = [engines[k]._swing_target[side] for k in range(m)]
-            aim = np.zeros((m, 2))
-            has_aim = np.zeros(m, dtype=bool)
-            for k, a in enumerate(aims):
-                if a is not None and not lifting[k]:
-                    aim[k], has_aim[k] = a, True
-            target[:, 0] = np.where(has_aim, target[:, 0] + aim[:, 0], target[:, 0])
-            target[:, 1] = np.where(has_aim, target[:, 1] + aim[:, 1], target[:, 1])
-            swung = lift_o + (target - lift_o) * move[:, None]
-            stood = o - cmd * dt
-            o_new = np.where(swing[:, None], swung, stood)
-            cos_s = np.array(list(map(math.cos, (two_pi * s).tolist())))
-            lift = np.where(swing, cfg.foot_lift * amp * 0.5 * (1.0 - cos_s), 0.0)
-            yaw_l = o_new[:, 2].tolist()
-            c = np.array(list(map(math.cos, yaw_l)))
-            s_ = np.array(list(map(math.sin, yaw_l)))
-            hip = self._hip[2 * np.asarray(rows) + j]
-            hx, hy, hz = hip[:, 0], hip[:, 1], hip[:, 2]
-            ny = hy + (spread if side == "left" else -spread)
-            fx = c * hx - s_ * ny + o_new[:, 0]
-            fy = s_ * hx + c * ny + o_new[:, 1] + sway
-            fz = hz - cfg.leg_height + lift
-            sides[side] = (lifting.tolist(), o_new.tolist(), fx.tolist(), fy.tolist(), fz.tolist())
+        shift = np.array([0.0, 0.5])
+        leg_phase = np.remainder(phase[:, None] - shift, 1.0)  # (m, 2)
+        prev_leg = np.remainder(prev_phase[:, None] - shift, 1.0)
+        swing = leg_phase < sf
+        lifting = swing & ((prev_leg >= sf) | (prev_leg > leg_phase))
+        lift_o = np.where(lifting[:, :, None], o, lifts)
+        s = leg_phase / sf
+        x = (s - margin) / (1.0 - 2.0 * margin)
+        x = np.where(0.0 > x, 0.0, x)  # smoothstep: min(max(x, 0.0), 1.0) ...
+        x = np.where(1.0 < x, 1.0, x)
+        move = x * x * (3.0 - 2.0 * x)
+        target = np.repeat((cmd * half_stance)[:, None, :], 2, axis=1)
+        lifting_l = lifting.tolist()
+        for k, e in enumerate(engines):  # a landing aim left from a recovery (rare)
+            aims = e._swing_target
+            for j, side in enumerate(SIDES):
+                a = aims[side]
+                if a is not None and not lifting_l[k][j]:
+                    target[k, j, 0] += a[0]
+                    target[k, j, 1] += a[1]
+        swung = lift_o + (target - lift_o) * move[:, :, None]
+        stood = o - (cmd * dt)[:, None, :]
+        o_new = np.where(swing[:, :, None], swung, stood)
+        cos_s = np.array(list(map(math.cos, (two_pi * s).ravel().tolist()))).reshape(m, 2)
+        lift = np.where(swing, cfg.foot_lift * amp[:, None] * 0.5 * (1.0 - cos_s), 0.0)
+        yaw = o_new[:, :, 2].ravel().tolist()
+        c = np.array(list(map(math.cos, yaw))).reshape(m, 2)
+        s_ = np.array(list(map(math.sin, yaw))).reshape(m, 2)
+        hip = self._hip[(2 * np.asarray(rows))[:, None] + np.arange(2)]  # (m, 2, 3)
+        hx, hy, hz = hip[:, :, 0], hip[:, :, 1], hip[:, :, 2]
+        ny = hy + np.stack([spread, -spread], axis=1)
+        fx = c * hx - s_ * ny + o_new[:, :, 0]
+        fy = s_ * hx + c * ny + o_new[:, :, 1] + sway[:, None]
+        fz = hz - cfg.leg_height + lift
         lean = ((cfg.trunk_lean + cfg.lean_per_vx * cmd[:, 0]) * amp).tolist()
         out = []
-        cmd_l, amp_l, phase_l = cmd.tolist(), amp.tolist(), phase.tolist()
-        for k, e in enumerate(engines):
-            c3 = e.command
-            c3[0], c3[1], c3[2] = cmd_l[k]
-            e._amplitude = amp_l[k]
-            e.phase = phase_l[k]
+        feet_l = np.stack([fx, fy, fz, o_new[:, :, 2]], axis=2).tolist()  # (m, 2, 4)
+        o_l = o_new.tolist()
+        for k, (e, c3, a_k, p_k) in enumerate(
+            zip(engines, cmd.tolist(), amp.tolist(), phase.tolist(), strict=True)
+        ):
+            e.command[:] = c3
+            e._amplitude = a_k
+            e.phase = p_k
             feet = {}
-            for side in SIDES:
-                lifting_l, o_l, fx_l, fy_l, fz_l = sides[side]
-                o = e._offsets[side]
-                if lifting_l[k]:  # lift-off: remember where the foot left from
-                    e._lift_offsets[side] = list(o)
+            offsets = e._offsets
+            for j, side in enumerate(SIDES):
+                off = offsets[side]
+                if lifting_l[k][j]:  # lift-off: remember where the foot left from
+                    e._lift_offsets[side] = list(off)
                     e._swing_target[side] = None
-                o[0], o[1], o[2] = o_l[k]
-                feet[side] = FootTarget(x=fx_l[k], y=fy_l[k], z=fz_l[k], yaw=o_l[k][2])
+                off[:] = o_l[k][j]
+                f = feet_l[k][j]
+                feet[side] = FootTarget(f[0], f[1], f[2], f[3])
             lunging = e.time < e._clamp_until  # (not stepping)
             e.time += e.dt
             e._last_feet, e._last_lean = feet, lean[k]
