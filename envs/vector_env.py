@@ -14,8 +14,15 @@ i)`` stepped alone, bit for bit (a test checks it). What is batched:
 * with the default IMU chain (``imu_filter="fixed_point"``, period-mean accelerometer), the
   accelerometer's period mean and the fixed-point filter, as arrays over the robots
   (``FixedPointKalmanFilter.update_rows``), and the IMU boards' arithmetic
-  (``imu.sample_units``: each board keeps its own noise stream, faults and latency); the
-  motion engine, disturbances, fall check and rewards run per robot;
+  (``imu.ImuRows``: each board keeps its own noise stream, faults and latency);
+* the leg IK of all robots' feet (``motion_engine.EngineRows``: numpy arithmetic, every
+  transcendental through ``math`` per element, so the scalar IK's numbers), and the gait of
+  the robots walking plainly (``EngineRows.advance``: no recovery, lunge or settling); the
+  other motions, the step requests and the disturbances run per robot;
+* with the default IMU chain, the end of the step (``vector_rows.finish_rows``): one loop
+  reads each robot's fall check, fall state, events and engine phase, and the rewards,
+  observations and info columns are arrays; a sub-env's info dict (``step_infos[i]``,
+  ``sub_infos[i]``) is built from the columns when read (``vector_rows.InfoRows``);
 * action checking, time limits, autoreset and the assembly of observations, rewards,
   flags and infos as arrays.
 
@@ -56,8 +63,10 @@ from gymnasium.vector.utils import batch_space
 
 from pushbench.envs.push_env import _RESTING_ACC, PushRecoveryEnv
 from pushbench.envs.registration import ENV_SPECS
+from pushbench.envs.robot.motion_engine import EngineRows
 from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
-from pushbench.envs.sensing.imu import sample_units
+from pushbench.envs.sensing.imu import ImuRows, attitude_from_site
+from pushbench.envs.vector_rows import InfoRows, Sensed, finish_rows
 
 MAX_THREADS = 256
 MAX_NUM_ENVS = 100_000
@@ -113,8 +122,9 @@ class PushVectorEnv(VectorEnv):
         self._elapsed = np.zeros(n, dtype=np.int64)
         self._needs_reset = np.zeros(n, dtype=bool)
         # Each sub-env's own info dict: after the last step (before a same-step reset) and now.
-        self.step_infos: list[dict[str, Any]] = [{} for _ in range(n)]
-        self.sub_infos: list[dict[str, Any]] = [{} for _ in range(n)]
+        # (An InfoRows after a batched step: the dicts are built from the columns when read.)
+        self.step_infos: Any = [{} for _ in range(n)]
+        self.sub_infos: Any = [{} for _ in range(n)]
         self._chunks = _chunks(n, self.num_threads)
         self._pool = (
             ThreadPoolExecutor(max_workers=self.num_threads - 1, thread_name_prefix="pushbench")
@@ -122,6 +132,9 @@ class PushVectorEnv(VectorEnv):
             else None
         )
         self._reset_once = False
+        self._engines = EngineRows([env.sim.engine for env in self.envs])
+        self._step_mode = first.action_mode == "step"
+        self._ctrl_of = [env.data.ctrl for env in self.envs]  # views into each MjData
         # Batched sensing (the default IMU chain): the accelerometer's period mean and the
         # fixed-point filter for all robots at once; other chains run per robot.
         self._batched = first._imu_filter == "fixed_point" and first._imu_params.acc_period_mean
@@ -135,6 +148,12 @@ class PushVectorEnv(VectorEnv):
             self._gravity = np.array(first.model.opt.gravity, dtype=np.float64)
             self._v0 = np.zeros((n, 3))
             self._R0 = np.zeros((n, 3, 3))
+            self._imu_rows = ImuRows([env._imu for env in self.envs])
+            # Views into each robot's MjData (its buffers live as long as the data does).
+            self._mjs = [(env.model, env.data) for env in self.envs]
+            self._xmat_of = [env.data.site_xmat[self._site] for env in self.envs]
+            g = self._gyro_adr
+            self._gyro_of = [env.data.sensordata[g : g + 3] for env in self.envs]
 
     # ------------------------------------------------------------------ gym API
     def reset(
@@ -186,21 +205,25 @@ class PushVectorEnv(VectorEnv):
             resetting = np.zeros(n, dtype=bool)
         active = [i for i in range(n) if not resetting[i]]
         envs = self.envs
-        for i in active:
-            envs[i]._begin_step(values[i])
+        self._begin(active, values)
         diverged = self._physics(active)
-        sensed = self._sense(active, diverged) if self._batched else [None] * len(active)
-        for i, d, sample in zip(active, diverged, sensed, strict=True):
-            obs, reward, term, info = envs[i]._end_step(values[i], d, sample)
-            self._obs[i] = obs
-            rewards[i] = reward
-            terminated[i] = term
-            self.sub_infos[i] = info
+        if self._batched and active:
+            self._finish(active, values, diverged, resetting, rewards, terminated)
+        else:
+            for i, d in zip(active, diverged, strict=True):
+                obs, reward, term, info = envs[i]._end_step(values[i], d)
+                self._obs[i] = obs
+                rewards[i] = reward
+                terminated[i] = term
+                self.sub_infos[i] = info
         self._elapsed[active] += 1
         if self.max_episode_steps is not None:
             truncated[active] = self._elapsed[active] >= self.max_episode_steps
         ended = terminated | truncated
-        self.step_infos = list(self.sub_infos)
+        if isinstance(self.sub_infos, InfoRows):
+            self.step_infos = self.sub_infos.fork()
+        else:
+            self.step_infos = list(self.sub_infos)
         everyone = np.ones(n, dtype=bool)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and ended.any():
             ending = np.flatnonzero(ended)
@@ -210,12 +233,12 @@ class PushVectorEnv(VectorEnv):
                 final_obs[i] = self._obs[i].copy()
                 final_infos.append(self.sub_infos[i])
                 self._reset_one(int(i), None, None)
-            infos = _stack_infos(self.sub_infos, everyone)  # the reset rows carry the reset info
+            infos = _infos(self.sub_infos, everyone)  # the reset rows carry the reset info
             infos["final_obs"], infos["_final_obs"] = final_obs, ended.copy()
             infos["final_info"] = _stack_infos(final_infos, ended, rows=ending)
             infos["_final_info"] = ended.copy()
         else:
-            infos = _stack_infos(self.sub_infos, everyone)
+            infos = _infos(self.sub_infos, everyone)
             if self.autoreset_mode != AutoresetMode.SAME_STEP:
                 self._needs_reset = ended
         return self._obs.copy(), rewards, terminated, truncated, infos
@@ -264,50 +287,105 @@ class PushVectorEnv(VectorEnv):
             )
         return arr.tolist()
 
-    def _sense(self, active: list[int], diverged: list[bool]) -> list[dict[str, Any]]:
+    def _sense(self, active: list[int], diverged: list[bool]) -> Sensed:
         """``PushRecoveryEnv._sense`` for the active robots: the period-mean accelerometer
         (``MujocoImuReader.read_period_mean``) and the fixed-point filter as arrays, the
         per-robot IMU boards (own noise streams, faults, latency) in between; same
         operations in the same order, so the same numbers."""
-        if not active:  # every robot is resetting this step
-            return []
-        envs, site, g = self.envs, self._site, self._gyro_adr
-        ok = [i for i, d in zip(active, diverged, strict=True) if not d]
-        readings: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        if ok:
+        envs = self.envs
+        m = len(active)
+        acc_si = np.empty((m, 3))
+        gyro_si = np.zeros((m, 3))
+        ok_pos = [k for k, d in enumerate(diverged) if not d]
+        truths: dict[int, tuple[float, float, float, float]] = {}
+        if ok_pos:
+            ok = active if len(ok_pos) == m else [active[k] for k in ok_pos]
             rows = np.array(ok)
-            v1 = np.empty((len(ok), 3))
-            R1 = np.empty((len(ok), 3, 3))
-            gyro = np.empty((len(ok), 3))
-            vel6 = np.empty(6)
+            vel = np.empty((len(ok), 6))
+            site, obj_velocity, kind = (
+                self._site,
+                mujoco.mj_objectVelocity,
+                mujoco.mjtObj.mjOBJ_SITE,
+            )
             for k, i in enumerate(ok):
-                data = envs[i].data
-                mujoco.mj_objectVelocity(
-                    envs[i].model, data, mujoco.mjtObj.mjOBJ_SITE, site, vel6, 0
-                )
-                v1[k] = vel6[3:]
-                R1[k] = data.site_xmat[site].reshape(3, 3)
-                gyro[k] = data.sensordata[g : g + 3]
+                model, data = self._mjs[i]
+                obj_velocity(model, data, kind, site, vel[k], 0)
+            R1 = np.stack([self._xmat_of[i] for i in ok])  # (m, 9) row-major site_xmat
+            gyro = np.stack([self._gyro_of[i] for i in ok])
+            v1, R = vel[:, 3:], R1.reshape(len(ok), 3, 3)
             force = (v1 - self._v0[rows]) / self._period - self._gravity
-            acc = (0.5 * np.swapaxes(self._R0[rows] + R1, 1, 2)) @ force[:, :, None]
-            self._v0[rows], self._R0[rows] = v1, R1
-            for k, i in enumerate(ok):
-                readings[i] = (acc[k, :, 0], gyro[k])
-        rest = (_RESTING_ACC, np.zeros(3))
-        pairs = [readings.get(i, rest) for i in active]
-        gyros = [gy for _, gy in pairs]
-        boards = sample_units(
-            [envs[i]._imu for i in active],
-            np.array([acc for acc, _ in pairs]),
-            np.array(gyros),
-        )
-        samples = [envs[i]._delayed(b) for i, b in zip(active, boards, strict=True)]
-        est = self._kf.update_rows(active, *_counts(samples))
+            acc = (0.5 * np.swapaxes(self._R0[rows] + R, 1, 2)) @ force[:, :, None]
+            self._v0[rows], self._R0[rows] = v1, R
+            acc_si[ok_pos], gyro_si[ok_pos] = acc[:, :, 0], gyro
+            # imu.attitude_from_site for these rows: atan2 and asin through math, the
+            # clamp min(1.0, max(-1.0, r6)) as Python evaluates it.
+            roll = map(math.atan2, R1[:, 7].tolist(), R1[:, 8].tolist())
+            r6 = R1[:, 6]
+            r6 = np.where(r6 > -1.0, r6, -1.0)
+            r6 = np.where(r6 < 1.0, r6, 1.0)
+            pitch = [-v for v in map(math.asin, r6.tolist())]
+            truths = dict(
+                zip(
+                    ok_pos,
+                    zip(roll, pitch, gyro[:, 0].tolist(), gyro[:, 1].tolist(), strict=True),
+                    strict=True,
+                )
+            )
+        if len(ok_pos) < m:
+            acc_si[[k for k, d in enumerate(diverged) if d]] = _RESTING_ACC
+        boards, counts = self._imu_rows.sample(active, acc_si, gyro_si)
+        if any(envs[i]._sensor_delay is not None for i in active):
+            samples = [envs[i]._delayed(b) for i, b in zip(active, boards, strict=True)]
+            acc_counts, gyro_counts = _counts(samples)
+        else:
+            samples, acc_counts, gyro_counts = boards, counts[:, :3], counts[:, 3:]
+        est = self._kf.update_rows(active, acc_counts, gyro_counts)
         angles, rates = est.angle.tolist(), est.rate.tolist()
-        return [
-            envs[i]._sensed(s, a, r, gy)
-            for i, s, a, r, gy in zip(active, samples, angles, rates, gyros, strict=True)
-        ]
+        for i, a, r in zip(active, angles, rates, strict=True):  # PushRecoveryEnv._sensed
+            envs[i]._attitude = (a[0], a[1])
+            envs[i]._rate = (r[0], r[1])
+        for k in range(m):
+            if k not in truths:  # a diverged robot: its data's own numbers
+                env = envs[active[k]]
+                truths[k] = attitude_from_site(env.data.site_xmat[env._imu_site], gyro_si[k])
+        truth = [truths[k] for k in range(m)]
+        return Sensed(samples, acc_counts, gyro_counts, angles, rates, truth)
+
+    def _finish(
+        self,
+        active: list[int],
+        values: list[list[float]],
+        diverged: list[bool],
+        resetting: np.ndarray,
+        rewards: np.ndarray,
+        terminated: np.ndarray,
+    ) -> None:
+        """Sensing, fall checks, rewards, observations and infos of the active robots as
+        arrays (``vector_rows.finish_rows``); the resetting rows keep their reset info."""
+        sensed = self._sense(active, diverged)
+        cols = finish_rows(
+            self.envs, active, values, diverged, sensed, self._obs, rewards, terminated
+        )
+        rows = InfoRows(cols, self.num_envs)
+        for i in np.flatnonzero(resetting).tolist():
+            rows[i] = self.sub_infos[i]
+        self.sub_infos = rows
+
+    def _begin(self, active: list[int], values: list[list[float]]) -> None:
+        """``PushRecoveryEnv._begin_step`` for the active robots: each robot's step request,
+        disturbances and motion engine up to the IK, then the leg IK of all of them at once
+        (``EngineRows``: the scalar IK's numbers), then each robot's ctrl."""
+        envs = self.envs
+        # (StepController.advance is the engine's; EngineRows runs the plain walks at once)
+        targets = self._engines.advance(active, [envs[i]._request(values[i]) for i in active])
+        plain = self._step_mode  # no residual: the engine's targets are the ctrl
+        ctrl_of = self._ctrl_of
+        for i, ctrl in zip(active, self._engines.ctrl(active, targets), strict=True):
+            env = envs[i]
+            if plain and env._action_delay.n_steps == 0:  # _set_ctrl without the latency
+                ctrl_of[i][:] = ctrl
+            else:
+                env._set_ctrl(values[i], ctrl)
 
     def _physics(self, active: list[int]) -> list[bool]:
         """``mj_step`` for the ``active`` robots, chunked over the threads; divergence flags."""
@@ -384,6 +462,13 @@ def _chunks(n: int, k: int) -> list[tuple[int, int]]:
     k = max(1, min(k, n))
     bounds = [math.floor(j * n / k) for j in range(k + 1)]
     return [(bounds[j], bounds[j + 1]) for j in range(k)]
+
+
+def _infos(infos: Any, mask: np.ndarray) -> dict[str, Any]:
+    """The sub-envs' infos stacked (``InfoRows`` stacks its columns itself)."""
+    if isinstance(infos, InfoRows):
+        return infos.columns(mask)
+    return _stack_infos(infos, mask)
 
 
 def _stack_infos(

@@ -7,9 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pushbench.envs.robot.leg_ik import leg_fk, rot_y
+from pushbench.envs.robot.leg_ik import IKUnreachableError, leg_fk, rot_y
 from pushbench.envs.robot.motion_config import CONTROL_DT, KickConfig, WalkConfig
-from pushbench.envs.robot.motion_engine import MotionEngine
+from pushbench.envs.robot.motion_engine import EngineRows, FootTarget, MotionEngine
 from pushbench.envs.robot.simulation import HumanoidSim
 from pushbench.envs.robot.spec import SIDES
 from pushbench.envs.robots.kidsize import SPEC
@@ -340,3 +340,55 @@ def test_physics_lunge_while_standing_stays_up(leg, offset):
         sim.step()
         assert sim.fall_cause() is None
     assert sim.engine.motion == "stand"
+
+
+def test_engine_rows_equal_each_engines_own_step(model):
+    """The native vector env's engines at once (``EngineRows``: the plain walks as arrays,
+    then the IK of all) against each engine's own ``step``: the same actuator targets bit
+    for bit, the same clamp counts and the same engine state,
+    through walking (with a turn: yawed feet), capture-step recoveries with a tilted
+    attitude (rotated swing feet, clamped IK) and standing; a pose the IK refuses raises
+    as the engine's own step does. If this fails, a vector env's robot gets other joint
+    targets than the same robot stepped alone."""
+    setups = [("walk", (0.1, 0.0, 0.0)), ("walk", (0.05, 0.02, 0.3)), ("stand", (0, 0, 0))]
+    engines = [MotionEngine(model, SPEC) for _ in range(6)]
+    twins = [MotionEngine(model, SPEC) for _ in range(6)]
+    for k, (a, b) in enumerate(zip(engines, twins, strict=True)):
+        motion, command = setups[k % 3]
+        a.reset(motion, command=command)
+        b.reset(motion, command=command)
+    rows = EngineRows(engines)
+    rotated = clamped = walked = 0
+    for t in range(300):
+        attitude = (0.08 * np.sin(0.05 * t), -0.05 * np.cos(0.03 * t))
+        if t == 200:  # a landing aim left from a recovery, on plainly walking engines
+            for e in (*engines[:2], *twins[:2]):
+                e._swing_target = {"left": (0.01, -0.004), "right": (-0.006, 0.003)}
+        for k, (a, b) in enumerate(zip(engines, twins, strict=True)):
+            if k >= 3 and 50 <= t < 120:  # a recovery: dx, dy along the step request
+                for e in (a, b):
+                    e.request_step(0.3 * (k - 4), 0.1, attitude=attitude)
+        plain = sum(e.motion == "walk" and e._walking_requested and not e.stepping for e in engines)
+        walked += plain
+        targets = rows.advance(range(len(engines)), [attitude] * len(engines))
+        rotated += sum(
+            f.yaw != 0.0 or f.pitch != 0.0 or f.roll != 0.0
+            for feet, _, _ in targets
+            for f in feet.values()
+        )
+        got = rows.ctrl(range(len(engines)), targets)
+        for k, (a, b) in enumerate(zip(engines, twins, strict=True)):
+            want = b.step(attitude)
+            assert got[k].tobytes() == want.tobytes(), (t, k)
+            assert a.ik_clamped_steps == b.ik_clamped_steps, (t, k)
+        clamped = sum(e.ik_clamped_steps for e in engines)
+    assert rotated > 100 and clamped > 0 and walked > 600, (rotated, clamped, walked)
+    for a, b in zip(engines, twins, strict=True):  # the state the plain walks leave
+        for name in ("time", "phase", "command", "_amplitude", "_offsets", "_lift_offsets"):
+            assert getattr(a, name) == getattr(b, name), name
+        assert a._swing_target == b._swing_target and a._last_lean == b._last_lean
+        assert a._last_feet == b._last_feet
+    # A subset of rows, and a pose no leg reaches: the engine's own error.
+    feet = {side: FootTarget(0.0, 0.0, -1.0) for side in SIDES}
+    with pytest.raises(IKUnreachableError, match="reach"):
+        rows.ctrl([2, 4], [engines[2].advance(None), (feet, 0.0, False)])

@@ -14,7 +14,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -22,7 +25,9 @@ import numpy as np
 from pushbench.envs.robot.leg_ik import (
     IKUnreachableError,
     LegGeometry,
+    Mat3,
     euler_zyx,
+    solve_leg_ik_rows,
     solve_leg_ik_tuple,
 )
 from pushbench.envs.robot.motion_config import (
@@ -510,6 +515,15 @@ class MotionEngine:
         ``attitude``: the onboard (roll, pitch) estimate of this period (the robot's own IMU
         filter, never ground truth), or None: the step executors then keep the flying foot
         level with the trunk."""
+        feet, lean, clamp = self.advance(attitude)
+        return self.ctrl_from_feet(feet, lean, clamp=clamp)
+
+    def advance(
+        self, attitude: tuple[float, float] | None = None
+    ) -> tuple[dict[str, FootTarget], float, bool]:
+        """:meth:`step` up to the IK: advance one period and return its foot targets, lean
+        and whether the IK may clamp (``step`` = ``ctrl_from_feet(*advance(attitude))``;
+        the vector env runs the IK of all its robots at once, :class:`EngineRows`)."""
         self._attitude = attitude
         # The lunge's last (settle) step ends it, and after a walking lunge the gait needs a
         # cycle to bring the feet back: clamp those too.
@@ -528,7 +542,7 @@ class MotionEngine:
             feet, lean = self._stand_feet(self.walk_config.leg_height), 0.0
         self.time += self.dt
         self._last_feet, self._last_lean = feet, lean
-        return self.ctrl_from_feet(feet, lean, clamp=lunging)
+        return feet, lean, lunging
 
     def ctrl_from_feet(
         self, feet: dict[str, FootTarget], lean: float = 0.0, clamp: bool = False
@@ -544,20 +558,8 @@ class MotionEngine:
         q: list[float] = []
         clamped_any = False
         for side in SIDES:
-            f = feet[side]
             geom = self.legs[side]
-            hx, hy, hz = geom.hip_tuple
-            # Ry(lean)^T applied to the sole position and to the foot rotation.
-            sole = (cl * f.x - sl * f.z - hx, f.y - hy, sl * f.x + cl * f.z - hz)
-            if f.yaw == 0.0 and f.pitch == 0.0 and f.roll == 0.0:  # the common case
-                r_t = ((cl, 0.0, -sl), (0.0, 1.0, 0.0), (sl, 0.0, cl))
-            else:
-                r0, r1, r2 = euler_zyx(f.yaw, f.pitch, f.roll)
-                r_t = (
-                    (cl * r0[0] - sl * r2[0], cl * r0[1] - sl * r2[1], cl * r0[2] - sl * r2[2]),
-                    r1,
-                    (sl * r0[0] + cl * r2[0], sl * r0[1] + cl * r2[1], sl * r0[2] + cl * r2[2]),
-                )
+            sole, r_t = _leg_pose(geom, feet[side], cl, sl)
             q_leg, leg_clamped = solve_leg_ik_tuple(geom, sole, r_t, clamp=clamp)
             q.extend(q_leg)
             clamped_any = clamped_any or leg_clamped
@@ -633,6 +635,7 @@ class MotionEngine:
                 for side in SIDES
             ):
                 self._stepping_gait = False
+                self._push_off_leg = None  # (its swing may land in this very period)
                 self._settle = (self.time, {sd: list(o) for sd, o in self._offsets.items()})
                 for side in SIDES:
                     self._offsets[side] = [0.0, 0.0, 0.0]
@@ -948,3 +951,256 @@ def _swing(a: FootTarget, b: FootTarget, s: float, lift: float) -> FootTarget:
         + lift * 0.5 * (1.0 - math.cos(2.0 * math.pi * min(s, 1.0)))
     )
     return f
+
+
+def _leg_pose(
+    geom: LegGeometry, f: FootTarget, cl: float, sl: float
+) -> tuple[tuple[float, float, float], Mat3]:
+    """A foot target as the IK's input: the sole in the hip frame and the foot rotation,
+    both seen from the trunk pitched by the lean (``cl``, ``sl``: its cos and sin)."""
+    hx, hy, hz = geom.hip_tuple
+    # Ry(lean)^T applied to the sole position and to the foot rotation.
+    sole = (cl * f.x - sl * f.z - hx, f.y - hy, sl * f.x + cl * f.z - hz)
+    if f.yaw == 0.0 and f.pitch == 0.0 and f.roll == 0.0:  # the common case
+        return sole, ((cl, 0.0, -sl), (0.0, 1.0, 0.0), (sl, 0.0, cl))
+    r0, r1, r2 = euler_zyx(f.yaw, f.pitch, f.roll)
+    return sole, (
+        (cl * r0[0] - sl * r2[0], cl * r0[1] - sl * r2[1], cl * r0[2] - sl * r2[2]),
+        r1,
+        (sl * r0[0] + cl * r2[0], sl * r0[1] + cl * r2[1], sl * r0[2] + cl * r2[2]),
+    )
+
+
+_FOOT_FIELDS = operator.attrgetter("x", "y", "z", "yaw", "pitch", "roll")
+
+
+class EngineRows:
+    """:meth:`MotionEngine.ctrl_from_feet` of many engines at once (the native vector env's
+    robots), bit for bit: each engine's targets, lean and clamp flag as it returned them
+    from :meth:`MotionEngine.advance`, both legs of every engine through one
+    :func:`solve_leg_ik_rows`, the foot poses as arrays (:func:`_leg_pose`'s operations; a
+    rotated foot, rare, through :func:`_leg_pose` itself). A leg the scalar IK would refuse
+    sends its engine through :meth:`MotionEngine.ctrl_from_feet`, which raises the same
+    error.
+
+    The engines' actuator-target buffers become the rows of one array here, so the IK's
+    angles reach all of them in one assignment (each engine still reads and writes its
+    own row); the engines must drive the same robot (one actuator layout).
+    """
+
+    def __init__(self, engines: Sequence[MotionEngine]) -> None:
+        self.engines = list(engines)
+        if not self.engines:
+            raise ValueError("engines must hold at least one MotionEngine, got none")
+        first = self.engines[0]
+        for k, e in enumerate(self.engines):
+            if e._ctrl.shape != first._ctrl.shape or not np.array_equal(
+                e._both_legs_act, first._both_legs_act
+            ):
+                raise ValueError(
+                    f"engines[{k}] drives another actuator layout than engines[0]; "
+                    "EngineRows needs engines of one robot"
+                )
+        legs = [e.legs[side] for e in self.engines for side in SIDES]
+        self._a = np.array([g.thigh for g in legs])
+        self._b = np.array([g.shin for g in legs])
+        self._h = np.array([g.sole_offset for g in legs])
+        self._lower = np.array([g.lower for g in legs]).reshape(len(legs), 6)
+        self._upper = np.array([g.upper for g in legs]).reshape(len(legs), 6)
+        self._hip = np.array([g.hip_point for g in legs]).reshape(len(legs), 3)
+        self._act = first._both_legs_act
+        self._all = np.stack([e._ctrl for e in self.engines])
+        for k, e in enumerate(self.engines):
+            e._ctrl = self._all[k]
+        # The plain walk of advance() as arrays needs one gait for all (the env's robots
+        # are built from the same kwargs; anything else goes through each engine's own).
+        self._walk_rows = all(
+            e.walk_config == first.walk_config and e.dt == first.dt for e in self.engines
+        )
+
+    def advance(
+        self, rows: Sequence[int], attitudes: Sequence[tuple[float, float] | None]
+    ) -> list[tuple[dict[str, FootTarget], float, bool]]:
+        """:meth:`MotionEngine.advance` of engines ``rows`` with their attitudes: the
+        engines walking plainly (walking requested, no recovery, lunge or settling) as
+        arrays (:meth:`_walk_plain`), every other one through its own ``advance``."""
+        engines = self.engines
+        out: list[Any] = [None] * len(rows)
+        plain: list[int] = []
+        for k, (i, att) in enumerate(zip(rows, attitudes, strict=True)):
+            e = engines[i]
+            if (
+                self._walk_rows
+                and e.motion == "walk"
+                and e._walking_requested
+                and e._recovery is None
+                and not e._stepping_gait
+                and e._settle is None
+                and e._lunge is None
+            ):
+                # MotionEngine.advance up to the gait (recovery is None: nothing to update)
+                e._attitude = att
+                e._track_attitude()
+                plain.append(k)
+            else:
+                out[k] = e.advance(att)
+        if plain:
+            for k, target in zip(plain, self._walk_plain([rows[k] for k in plain]), strict=True):
+                out[k] = target
+        return out
+
+    def _walk_plain(self, rows: list[int]) -> list[tuple[dict[str, FootTarget], float, bool]]:
+        """``_walk_step`` (no lunge offset, no recovery, not stepping, walking requested) and
+        the rest of ``advance`` for engines ``rows``, as arrays (both legs at once, column
+        0 left, 1 right): the same IEEE operations in the same order, min/max as Python
+        evaluates them, transcendentals through ``math`` per element; the engines' state
+        written back as their own step would leave it."""
+        engines = [self.engines[i] for i in rows]
+        first = engines[0]
+        cfg, dt = first.walk_config, first.dt
+        m = len(rows)
+        state: list[float] = []
+        for e in engines:
+            o, lo = e._offsets, e._lift_offsets
+            state.extend(
+                (*e.command, *e._target_command, *o["left"], *o["right"], *lo["left"],
+                 *lo["right"], e._amplitude, e.phase)
+            )  # fmt: skip
+        st = np.array(state).reshape(m, 20)
+        cmd, tgt = st[:, 0:3], st[:, 3:6]
+        o = st[:, 6:12].reshape(m, 2, 3)
+        lifts = st[:, 12:18].reshape(m, 2, 3)
+        amp, phase = st[:, 18], st[:, 19]
+        # Rate-limit the command: cmd[k] += min(lim, max(-lim, target - cmd)).
+        lim = np.array(cfg.accel_limit) * dt
+        x = tgt - cmd
+        x = np.where(x > -lim, x, -lim)
+        cmd = cmd + np.where(x < lim, x, lim)
+        ramp = dt / (cfg.start_cycles * cfg.period)
+        amp = amp + ramp
+        amp = np.where(amp < 1.0, amp, 1.0)  # min(1.0, amplitude + ramp)
+        prev_phase = phase
+        phase = np.remainder(phase + dt * cfg.step_frequency * 1.0, 1.0)  # (rate 1.0)
+        half_stance = 0.5 * (1.0 - cfg.swing_fraction) * cfg.period
+        two_pi = 2.0 * math.pi
+        sway = cfg.lateral_sway * amp * np.array(list(map(math.sin, (two_pi * phase).tolist())))
+        spread = cfg.foot_spread * amp
+        sf, margin = cfg.swing_fraction, cfg.swing_ground_margin
+        shift = np.array([0.0, 0.5])
+        leg_phase = np.remainder(phase[:, None] - shift, 1.0)  # (m, 2)
+        prev_leg = np.remainder(prev_phase[:, None] - shift, 1.0)
+        swing = leg_phase < sf
+        lifting = swing & ((prev_leg >= sf) | (prev_leg > leg_phase))
+        lift_o = np.where(lifting[:, :, None], o, lifts)
+        s = leg_phase / sf
+        x = (s - margin) / (1.0 - 2.0 * margin)
+        x = np.where(0.0 > x, 0.0, x)  # smoothstep: min(max(x, 0.0), 1.0) ...
+        x = np.where(1.0 < x, 1.0, x)
+        move = x * x * (3.0 - 2.0 * x)
+        target = np.repeat((cmd * half_stance)[:, None, :], 2, axis=1)
+        lifting_l = lifting.tolist()
+        for k, e in enumerate(engines):  # a landing aim left from a recovery (rare)
+            aims = e._swing_target
+            for j, side in enumerate(SIDES):
+                a = aims[side]
+                if a is not None and not lifting_l[k][j]:
+                    target[k, j, 0] += a[0]
+                    target[k, j, 1] += a[1]
+        swung = lift_o + (target - lift_o) * move[:, :, None]
+        stood = o - (cmd * dt)[:, None, :]
+        o_new = np.where(swing[:, :, None], swung, stood)
+        cos_s = np.array(list(map(math.cos, (two_pi * s).ravel().tolist()))).reshape(m, 2)
+        lift = np.where(swing, cfg.foot_lift * amp[:, None] * 0.5 * (1.0 - cos_s), 0.0)
+        yaw = o_new[:, :, 2].ravel().tolist()
+        c = np.array(list(map(math.cos, yaw))).reshape(m, 2)
+        s_ = np.array(list(map(math.sin, yaw))).reshape(m, 2)
+        hip = self._hip[(2 * np.asarray(rows))[:, None] + np.arange(2)]  # (m, 2, 3)
+        hx, hy, hz = hip[:, :, 0], hip[:, :, 1], hip[:, :, 2]
+        ny = hy + np.stack([spread, -spread], axis=1)
+        fx = c * hx - s_ * ny + o_new[:, :, 0]
+        fy = s_ * hx + c * ny + o_new[:, :, 1] + sway[:, None]
+        fz = hz - cfg.leg_height + lift
+        lean = ((cfg.trunk_lean + cfg.lean_per_vx * cmd[:, 0]) * amp).tolist()
+        out = []
+        feet_l = np.stack([fx, fy, fz, o_new[:, :, 2]], axis=2).tolist()  # (m, 2, 4)
+        o_l = o_new.tolist()
+        for k, (e, c3, a_k, p_k) in enumerate(
+            zip(engines, cmd.tolist(), amp.tolist(), phase.tolist(), strict=True)
+        ):
+            e.command[:] = c3
+            e._amplitude = a_k
+            e.phase = p_k
+            feet = {}
+            offsets = e._offsets
+            for j, side in enumerate(SIDES):
+                off = offsets[side]
+                if lifting_l[k][j]:  # lift-off: remember where the foot left from
+                    e._lift_offsets[side] = list(off)
+                    e._swing_target[side] = None
+                off[:] = o_l[k][j]
+                f = feet_l[k][j]
+                feet[side] = FootTarget(f[0], f[1], f[2], f[3])
+            lunging = e.time < e._clamp_until  # (not stepping)
+            e.time += e.dt
+            e._last_feet, e._last_lean = feet, lean[k]
+            out.append((feet, lean[k], lunging))
+        return out
+
+    def ctrl(
+        self, rows: Sequence[int], targets: Sequence[tuple[dict[str, FootTarget], float, bool]]
+    ) -> np.ndarray:
+        """Actuator targets (len(rows), nu) of engines ``rows``, one ``advance`` result
+        each (what ``engines[i].ctrl_from_feet(*targets[k])`` returns, row ``k``)."""
+        m = len(rows)
+        if m == 0:
+            return np.empty((0, self._all.shape[1]))
+        vals: list[float] = []
+        leans: list[float] = []
+        clamps: list[bool] = []
+        pose_of = _FOOT_FIELDS
+        for feet, lean, clamp in targets:
+            for side in SIDES:
+                vals.extend(pose_of(feet[side]))
+            leans.append(lean)
+            clamps.append(clamp)
+        f = np.array(vals).reshape(2 * m, 6)
+        rows_arr = np.asarray(rows)
+        legs_of = np.repeat(2 * rows_arr, 2)
+        legs_of[1::2] += 1
+        cl = np.repeat(np.array(list(map(math.cos, leans))), 2)
+        sl = np.repeat(np.array(list(map(math.sin, leans))), 2)
+        hip = self._hip[legs_of]
+        fx, fz = f[:, 0], f[:, 2]
+        p = np.empty((2 * m, 3))
+        p[:, 0] = cl * fx - sl * fz - hip[:, 0]
+        p[:, 1] = f[:, 1] - hip[:, 1]
+        p[:, 2] = sl * fx + cl * fz - hip[:, 2]
+        r = np.zeros((2 * m, 9))  # Ry(lean)^T: the common case of an unrotated foot
+        r[:, 0], r[:, 2], r[:, 4], r[:, 6], r[:, 8] = cl, -sl, 1.0, sl, cl
+        rotated = np.flatnonzero((f[:, 3:] != 0.0).any(axis=1))
+        for j in rotated.tolist():  # yaw, pitch or roll: _leg_pose's general case
+            engine, side = self.engines[rows[j // 2]], SIDES[j % 2]
+            sole, r_t = _leg_pose(
+                engine.legs[side], targets[j // 2][0][side], cl[j].item(), sl[j].item()
+            )
+            p[j], r[j] = sole, [v for row in r_t for v in row]
+        q, clamped, failed = solve_leg_ik_rows(
+            self._a[legs_of],
+            self._b[legs_of],
+            self._h[legs_of],
+            self._lower[legs_of],
+            self._upper[legs_of],
+            p,
+            r,
+            np.repeat(np.array(clamps, dtype=bool), 2),
+        )
+        failed_any = failed[0::2] | failed[1::2]
+        ok = ~failed_any
+        self._all[rows_arr[ok, None], self._act] = q.reshape(m, 12)[ok]
+        out = self._all[rows_arr]
+        for k in np.flatnonzero(clamped[0::2] | clamped[1::2]).tolist():
+            self.engines[rows[k]].ik_clamped_steps += 1
+        for k in np.flatnonzero(failed_any).tolist():  # the scalar IK raises (or copes)
+            feet, lean, clamp = targets[k]
+            out[k] = self.engines[rows[k]].ctrl_from_feet(feet, lean, clamp=clamp)
+        return out

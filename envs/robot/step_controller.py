@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pushbench.envs.robot.motion_engine import MotionEngine
+from pushbench.envs.robot.motion_engine import FootTarget, MotionEngine
 
 Attitude = tuple[float, float] | None
 """(roll, pitch) in rad from the robot's own IMU filter, or None (feet level with the trunk)."""
@@ -65,3 +65,11 @@ class StepController:
     def ctrl(self, attitude: Attitude, rate: Rate = None) -> np.ndarray:
         """Advance the engine one period; the actuator targets."""
         return self.engine.step(self.predicted(attitude, rate))
+
+    def advance(
+        self, attitude: Attitude, rate: Rate = None
+    ) -> tuple[dict[str, FootTarget], float, bool]:
+        """:meth:`ctrl` up to the leg IK (``MotionEngine.advance``): the period's foot
+        targets, lean and clamp flag, for a caller that runs the IK of many robots at once
+        (``ctrl(a, r)`` is ``engine.ctrl_from_feet(*advance(a, r))``)."""
+        return self.engine.advance(self.predicted(attitude, rate))
