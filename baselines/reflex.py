@@ -61,7 +61,11 @@ class ReflexParams:
     --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.04 0.05 0.06 --level-gains 0.5``
     (80 standing episodes of ``train-push-v0``, the 33 of ``train-undisturbed-v0``): survival
     0.375 without a reflex and with the plain alarm, 0.425 / 0.463 / 0.475 at 0.04 / 0.05 / 0.06
-    m, never a step or a fall undisturbed.
+    m, never a step or a fall undisturbed. Rerun at the defaults under pushbench 0.4 (the
+    loaded leg's push-off step, the executor's attitude lead, the sideways test on the
+    capture point): standing 0.512 (0.3: 0.463; push-off depths 0.02 to 0.05 m all 0.512),
+    walking (first 120 episodes) 0.367 with 0.13 steps per minute undisturbed (0.3: 0.358,
+    0.18), no undisturbed fall.
     """
 
     pendulum_height: float = 0.27  # m, CoM height of the pendulum model (at ``home``)

@@ -235,7 +235,11 @@ class CaptureStepConfig:
     foot target goes down by up to ``push_off_depth`` m (a sine bump) before it lifts. The
     leg extends against the floor, which throws the trunk toward the other foot and unloads
     it; lifting a loaded foot without it only rolls the trunk onto that side (the foot
-    stays down and the step lands 1-2 cm out). ``release_time`` s
+    stays down and the step lands 1-2 cm out). In per-direction bisections from standing
+    (seeds 11-14, 0.1 s pushes) the push-off step raised the sideways pushes survived from
+    1.77 N·s (as without a reflex) to 2.11 / 2.14 N·s and the forward-diagonal ones from
+    2.06 to 2.65-2.75 N·s; on the training split (``pushbench tune-reflex --motion
+    stand``) depths of 0.02 to 0.05 m survived alike. ``release_time`` s
     after the last request, or once ``max_steps`` recovery steps have landed, the recovery
     ends: the next swings land where the gait puts them, a robot that was standing puts its
     feet down and re-centres its trunk over them (``settle_time``), and for
