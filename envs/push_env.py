@@ -188,7 +188,7 @@ class PushRecoveryEnv(gym.Env):
     | fall_penalty | 10.0 | on falling, in [0, 1e6] |
     | step_cost | 0.0 | per period of an unprovoked step request (step mode), in [0, 1e6] |
     | episode_horizon_s | 10.0 | s > 0 of random schedule drawn at reset (≥ time limit; see above) |
-    | render_mode | None | "rgb_array" or "human" |
+    | render_mode | None | "rgb_array" or "human" (None: the model has no textures) |
     | width, height | 640, 480 | rendered image size (px), integers in [16, 4096] |
     | robot | "kidsize" | registered robot name (envs.robots.ROBOTS) or its RobotSpec |
     | walk_config | None | WalkConfig of the walk (None: the robot's; start transition ≤ 30 s) |
@@ -338,7 +338,8 @@ class PushRecoveryEnv(gym.Env):
         self._width, self._height = width, height
 
         with validation.argument("robot"):
-            model = build_env_model(robot)
+            # An env made to never render carries no textures (5 MB less per env).
+            model = build_env_model(robot, textures=render_mode is not None)
             self.sim = HumanoidSim(
                 robot,
                 walk=walk_config,
@@ -684,29 +685,39 @@ class PushRecoveryEnv(gym.Env):
         return info
 
 
-def build_env_model(robot: RobotSpec) -> mujoco.MjModel:
+def build_env_model(robot: RobotSpec, textures: bool = True) -> mujoco.MjModel:
     """The robot's scene plus the collision ball and the fall-check contact sensors.
 
     Compiled once per robot spec and process, then copied (``mj_copyModel``: the same
     arrays, so the same physics bit for bit): compiling costs ~150 ms, a copy about a tenth
     of that, which is what lets a vector env build hundreds of robots. Each env gets its own copy
     because disturbances and domain randomization write into their model.
+
+    ``textures=False`` leaves the scene's textures out (the skybox and the floor's checker:
+    about 5 MB of texture data per copy, most of a copy's memory). Only what is drawn
+    changes: every array the physics reads is the same (``tests/test_env.py`` checks it), so
+    an env that never renders gets the same episodes from it.
     """
     # The spec is a frozen dataclass of plain values (not hashable: it holds dicts), so its
     # repr names it completely.
-    key = repr(robot)
+    key = (repr(robot), textures)
     template = _MODEL_TEMPLATES.get(key)
     if template is None:
         spec = mujoco.MjSpec.from_file(str(robot.scene_xml))
         add_projectile(spec)
         add_ground_contact_sensors(spec, robot)
+        if not textures:
+            for texture in list(spec.textures):
+                spec.delete(texture)
+            for material in spec.materials:
+                material.textures = [""] * len(material.textures)
         template = spec.compile()
         robot.validate_against(template)
         _MODEL_TEMPLATES[key] = template
     return copy.copy(template)
 
 
-_MODEL_TEMPLATES: dict[str, mujoco.MjModel] = {}
+_MODEL_TEMPLATES: dict[tuple[str, bool], mujoco.MjModel] = {}
 
 
 _DISTURBANCES_ALLOWED = (

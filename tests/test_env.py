@@ -611,3 +611,35 @@ def test_info_ground_truth_is_mujocos_site_attitude() -> None:
         assert not terminated
     assert worst < 1e-9
     assert max(abs(info["true_roll_rate"]), abs(info["true_pitch_rate"])) > 0.0
+
+
+def test_an_env_made_without_render_mode_drops_only_the_textures() -> None:
+    """No render_mode: the model carries no textures (the ~5 MB skybox and floor checker),
+    and nothing the physics reads changes: every other model array is the same as the
+    rendering env's, and so is a pushed walk, step for step. If this fails, leaving the
+    textures out changed the benchmark's physics."""
+    from pushbench.envs.push_env import build_env_model
+    from pushbench.envs.robots import get_robot
+
+    spec = get_robot("kidsize").spec
+    drawn, bare = build_env_model(spec), build_env_model(spec, textures=False)
+    assert drawn.ntexdata > 1_000_000 and bare.ntex == 0 and bare.ntexdata == 0
+    for name in dir(drawn):
+        value = getattr(drawn, name)
+        if name.startswith(("tex", "mat_tex", "name", "_")) or not isinstance(value, np.ndarray):
+            continue  # the textures themselves and the name table that lists them
+        assert np.array_equal(value, getattr(bare, name), equal_nan=True), name
+    envs = [
+        gym.make("pushbench/Walk-v0", render_mode=mode, disturbances="train")
+        for mode in ("rgb_array", None)
+    ]
+    assert envs[0].unwrapped.model.ntexdata > 0 and envs[1].unwrapped.model.ntexdata == 0
+    obs = [env.reset(seed=7)[0] for env in envs]
+    assert np.array_equal(obs[0], obs[1])
+    action = np.array([1.0, 0.3, -0.2], dtype=np.float32)
+    for k in range(300):
+        a = action if 100 <= k < 110 else np.zeros(3, dtype=np.float32)
+        steps = [env.step(a) for env in envs]
+        assert np.array_equal(steps[0][0], steps[1][0]) and steps[0][1] == steps[1][1], k
+    for env in envs:
+        env.close()
