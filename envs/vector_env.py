@@ -16,9 +16,9 @@ i)`` stepped alone, bit for bit (a test checks it). What is batched:
   (``FixedPointKalmanFilter.update_rows``), and the IMU boards' arithmetic
   (``imu.ImuRows``: each board keeps its own noise stream, faults and latency);
 * the leg IK of all robots' feet (``motion_engine.EngineRows``: numpy arithmetic, every
-  transcendental through ``math`` per element, so the scalar IK's numbers), and the gait of
-  the robots walking plainly (``EngineRows.advance``: no recovery, lunge or settling); the
-  other motions, the step requests and the disturbances run per robot;
+  transcendental through ``math`` per element, so the scalar IK's numbers); the motion
+  engines up to the IK, the step requests and the disturbances run per robot (the gait
+  as arrays measured no faster: 111.4 against 111.1 µs per robot step at N = 64);
 * with the default IMU chain, the end of the step (``vector_rows.finish_rows``): one loop
   reads each robot's fall check, fall state, events and engine phase, and the rewards,
   observations and info columns are arrays; a sub-env's info dict (``step_infos[i]``,
@@ -376,8 +376,8 @@ class PushVectorEnv(VectorEnv):
         disturbances and motion engine up to the IK, then the leg IK of all of them at once
         (``EngineRows``: the scalar IK's numbers), then each robot's ctrl."""
         envs = self.envs
-        # (StepController.advance is the engine's; EngineRows runs the plain walks at once)
-        targets = self._engines.advance(active, [envs[i]._request(values[i]) for i in active])
+        # _request hands back the attitude already predicted: advance gets no rate.
+        targets = [envs[i]._steps.advance(envs[i]._request(values[i])) for i in active]
         plain = self._step_mode  # no residual: the engine's targets are the ctrl
         ctrl_of = self._ctrl_of
         for i, ctrl in zip(active, self._engines.ctrl(active, targets), strict=True):

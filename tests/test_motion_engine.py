@@ -343,9 +343,9 @@ def test_physics_lunge_while_standing_stays_up(leg, offset):
 
 
 def test_engine_rows_equal_each_engines_own_step(model):
-    """The native vector env's engines at once (``EngineRows``: the plain walks as arrays,
-    then the IK of all) against each engine's own ``step``: the same actuator targets bit
-    for bit, the same clamp counts and the same engine state,
+    """The native vector env's engines at once (``EngineRows``: each engine's own
+    ``advance``, then the IK of all) against each engine's own ``step``: the same actuator
+    targets bit for bit, the same clamp counts and the same engine state,
     through walking (with a turn: yawed feet), capture-step recoveries with a tilted
     attitude (rotated swing feet, clamped IK) and standing; a pose the IK refuses raises
     as the engine's own step does. If this fails, a vector env's robot gets other joint
@@ -358,19 +358,14 @@ def test_engine_rows_equal_each_engines_own_step(model):
         a.reset(motion, command=command)
         b.reset(motion, command=command)
     rows = EngineRows(engines)
-    rotated = clamped = walked = 0
+    rotated = clamped = 0
     for t in range(300):
         attitude = (0.08 * np.sin(0.05 * t), -0.05 * np.cos(0.03 * t))
-        if t == 200:  # a landing aim left from a recovery, on plainly walking engines
-            for e in (*engines[:2], *twins[:2]):
-                e._swing_target = {"left": (0.01, -0.004), "right": (-0.006, 0.003)}
         for k, (a, b) in enumerate(zip(engines, twins, strict=True)):
             if k >= 3 and 50 <= t < 120:  # a recovery: dx, dy along the step request
                 for e in (a, b):
                     e.request_step(0.3 * (k - 4), 0.1, attitude=attitude)
-        plain = sum(e.motion == "walk" and e._walking_requested and not e.stepping for e in engines)
-        walked += plain
-        targets = rows.advance(range(len(engines)), [attitude] * len(engines))
+        targets = [e.advance(attitude) for e in engines]
         rotated += sum(
             f.yaw != 0.0 or f.pitch != 0.0 or f.roll != 0.0
             for feet, _, _ in targets
@@ -382,8 +377,8 @@ def test_engine_rows_equal_each_engines_own_step(model):
             assert got[k].tobytes() == want.tobytes(), (t, k)
             assert a.ik_clamped_steps == b.ik_clamped_steps, (t, k)
         clamped = sum(e.ik_clamped_steps for e in engines)
-    assert rotated > 100 and clamped > 0 and walked > 600, (rotated, clamped, walked)
-    for a, b in zip(engines, twins, strict=True):  # the state the plain walks leave
+    assert rotated > 100 and clamped > 0, (rotated, clamped)
+    for a, b in zip(engines, twins, strict=True):  # the IK of all leaves the state alone
         for name in ("time", "phase", "command", "_amplitude", "_offsets", "_lift_offsets"):
             assert getattr(a, name) == getattr(b, name), name
         assert a._swing_target == b._swing_target and a._last_lean == b._last_lean
