@@ -3,9 +3,12 @@
 ``NativeSb3VecEnv(PushVectorEnv(...))`` steps N robots in one process and hands SB3 what
 its ``DummyVecEnv`` of ``gym.make`` envs would: per-env info dicts (the sub-env's own info
 plus ``TimeLimit.truncated``, and at an episode's end ``terminal_observation`` and
-``is_success`` = survived, as the env's own info has it), the
-reset observation in place of the last one, and seeds ``seed + i`` at the next reset after
-:meth:`seed`. Episode statistics come from SB3's ``VecMonitor`` around it, which sums an
+``is_success`` = survived, as the env's own info has it), the reset observation in place of
+the last one, and seeds ``seed + i`` at the next reset after :meth:`seed` (each through
+``seed_map`` when one is given: the zoo's :class:`~pushbench.baselines.zoo.TrainingSeeds` is
+:func:`~pushbench.baselines.zoo.training_seed`; ``pushbench train`` trains on it through
+:mod:`pushbench.baselines.zoo_native`). Episode statistics come from SB3's ``VecMonitor``
+around it, which sums an
 episode's return in float32 (SB3's ``Monitor`` of a single env sums float64), so the logged
 returns may differ from a SubprocVecEnv run's in the 7th digit; what the algorithm sees
 (observations, float32 rewards, dones, terminal observations) is identical.
@@ -13,7 +16,7 @@ returns may differ from a SubprocVecEnv run's in the 7th digit; what the algorit
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import numpy as np
@@ -24,9 +27,10 @@ from pushbench.envs.vector_env import PushVectorEnv
 
 
 class NativeSb3VecEnv(VecEnv):
-    """SB3 ``VecEnv`` over a :class:`PushVectorEnv` built with ``autoreset_mode="same_step"``."""
+    """SB3 ``VecEnv`` over a :class:`PushVectorEnv` built with ``autoreset_mode="same_step"``;
+    ``seed_map`` maps each seed of a seeded reset (None: the seeds as they are)."""
 
-    def __init__(self, venv: PushVectorEnv) -> None:
+    def __init__(self, venv: PushVectorEnv, seed_map: Callable[[int], int] | None = None) -> None:
         if not isinstance(venv, PushVectorEnv):
             raise TypeError(f"venv must be a PushVectorEnv, got {type(venv).__name__}")
         if venv.autoreset_mode != AutoresetMode.SAME_STEP:
@@ -34,12 +38,19 @@ class NativeSb3VecEnv(VecEnv):
                 f"venv must be built with autoreset_mode='same_step' (SB3 resets on the "
                 f"ending step), got {venv.autoreset_mode.name.lower()}"
             )
+        if seed_map is not None and not callable(seed_map):
+            raise TypeError(f"seed_map must be callable or None, got {type(seed_map).__name__}")
         self.venv = venv
+        self.seed_map = seed_map
+        self.spec = getattr(venv, "spec", None)  # VecMonitor's csv header names spec.id
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
         self._actions: np.ndarray | None = None
 
     def reset(self) -> np.ndarray:
-        seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
+        seeds: list[int | None] | None = None
+        if any(s is not None for s in self._seeds):
+            mapped = self.seed_map or (lambda s: s)
+            seeds = [None if s is None else mapped(s) for s in self._seeds]
         obs, _ = self.venv.reset(seed=seeds)
         self.reset_infos = [dict(info) for info in self.venv.sub_infos]
         self._reset_seeds()

@@ -12,7 +12,8 @@ This module holds the pieces the zoo does not have:
 * reading a zoo run back for the benchmark's evaluation: the training record
   (:func:`run_record`: ``<run>/<env>/config.yml`` and ``args.yml``) and the VecNormalize
   statistics (:func:`find_vecnormalize`, :func:`load_obs_normalizer`);
-* :func:`zoo_command`, the command line ``pushbench train`` runs.
+* :func:`zoo_command`, the command line ``pushbench train`` runs (on pushbench's native
+  vector env where the config allows it: :mod:`pushbench.baselines.zoo_native`).
 
 A zoo run folder, as the zoo writes it:
 
@@ -26,6 +27,9 @@ A zoo run folder, as the zoo writes it:
 | ``<env>/args.yml`` | the command line's arguments (seed, algo, env, n_timesteps ...) |
 | ``<env>/command.txt`` | the command that trained it |
 | ``<env>/vecnormalize.pkl`` | VecNormalize statistics, when ``normalize`` is on |
+
+(A Monitor file per training env; on the native vector env one VecMonitor ``0.monitor.csv``
+holds the episodes of all of them.)
 """
 
 from __future__ import annotations
@@ -140,21 +144,34 @@ def run_record(model_path: Path) -> dict[str, Any] | None:
     }
 
 
+def wrapper_entries(env_wrapper: Any) -> list[tuple[str, dict[str, Any]]]:
+    """``(class name, kwargs)`` of each entry of a zoo ``env_wrapper`` value (a dotted name,
+    ``{name: kwargs}``, or a list of those), in order; the name without its module."""
+    entries = env_wrapper or []
+    if not isinstance(entries, list):
+        entries = [entries]
+    out: list[tuple[str, dict[str, Any]]] = []
+    for entry in entries:
+        if isinstance(entry, str):
+            out.append((entry.rsplit(".", 1)[-1], {}))
+        elif isinstance(entry, dict) and len(entry) == 1:
+            (name, kwargs), = entry.items()  # fmt: skip
+            out.append((str(name).rsplit(".", 1)[-1], dict(kwargs or {})))
+        else:
+            raise ValueError(
+                f"env_wrapper entries must be a dotted name or {{name: kwargs}}, got {entry!r}"
+            )
+    return out
+
+
 def wrapper_kwargs(record: dict[str, Any] | None, class_name: str) -> dict[str, Any] | None:
     """The kwargs the record's ``env_wrapper`` list gives ``class_name`` ({} without any),
     or None when the run did not use that wrapper."""
     if record is None:
         return None
-    entries = record.get("env_wrapper") or []
-    if not isinstance(entries, list):
-        entries = [entries]
-    for entry in entries:
-        if isinstance(entry, str) and entry.rsplit(".", 1)[-1] == class_name:
-            return {}
-        if isinstance(entry, dict) and len(entry) == 1:
-            (name, kwargs), = entry.items()  # fmt: skip
-            if name.rsplit(".", 1)[-1] == class_name:
-                return dict(kwargs or {})
+    for name, kwargs in wrapper_entries(record.get("env_wrapper")):
+        if name == class_name:
+            return kwargs
     return None
 
 
@@ -249,6 +266,11 @@ def ship(
     return dest
 
 
+VEC_ENVS = ("native", "dummy", "subproc")
+"""``--vec-env`` choices: pushbench's native vector env (:mod:`pushbench.baselines.zoo_native`)
+and the zoo's own two."""
+
+
 def zoo_command(
     algo: str,
     env_id: str,
@@ -256,12 +278,19 @@ def zoo_command(
     seed: int,
     extra: Sequence[str] = (),
     python: str | None = None,
+    vec_env: str = "dummy",
 ) -> list[str]:
-    """``python -m rl_zoo3.train ...`` for ``pushbench train`` (the zoo does the rest)."""
+    """``python -m rl_zoo3.train ...`` for ``pushbench train`` (the zoo does the rest);
+    ``vec_env="native"``: ``python -m pushbench.baselines.zoo_train ... --vec-env native``,
+    the zoo's trainer on the native vector env."""
+    if vec_env not in VEC_ENVS:
+        raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {vec_env!r}")
+    module = "pushbench.baselines.zoo_train" if vec_env == "native" else "rl_zoo3.train"
+    tail = [] if vec_env == "dummy" else ["--vec-env", vec_env]  # dummy: the zoo's default
     return [
         python or sys.executable,
         "-m",
-        "rl_zoo3.train",
+        module,
         "--algo",
         algo,
         "--env",
@@ -273,6 +302,7 @@ def zoo_command(
         "--seed",
         str(seed),
         *extra,
+        *tail,
     ]
 
 
@@ -297,6 +327,7 @@ def format_command(argv: Sequence[str]) -> str:
 __all__ = [
     "CONF_FILES",
     "TRAIN_ENV_SEED_BASE",
+    "VEC_ENVS",
     "TrainingSeeds",
     "conf_file",
     "env_kwargs_args",
@@ -306,6 +337,7 @@ __all__ = [
     "run_record",
     "ship",
     "training_seed",
+    "wrapper_entries",
     "wrapper_kwargs",
     "zoo_command",
 ]

@@ -10,6 +10,16 @@ runs, and prints first::
 (the file's ``env_kwargs`` repeated: rl_zoo3 2.9 gives its evaluation env the file's kwargs
 only when the command line names them, :func:`pushbench.baselines.zoo.env_kwargs_args`).
 
+``--vec-env native`` (the default where valid) runs the same through
+``python -m pushbench.baselines.zoo_train ... --vec-env native``: the zoo's training and
+evaluation envs are pushbench's native vector env (N robots in one process, each bit-identical
+to ``gym.make``; ``TrainingSeeds`` as a seed map; one ``0.monitor.csv`` from VecMonitor; see
+:mod:`pushbench.baselines.zoo_native`). It is valid for ``ppo``, ``sac`` and ``td3``;
+``residual-reflex`` and ``capture-step`` wrap each single env in ``ResidualReflexWrapper``,
+which the native env cannot run, so they train on the zoo's DummyVecEnv (said on stderr;
+``--vec-env native`` with them is refused). ``--vec-env dummy`` (the zoo's ``DummyVecEnv``
+of ``gym.make`` envs, the command as before) and ``subproc`` stay selectable.
+
 ``ALGO`` is ``ppo``, ``sac``, ``td3``, ``residual-reflex`` (PPO on the residual reflex,
 ``hyperparams/ppo_residual_reflex.yml``) or ``capture-step`` (PPO on the capture-step action,
 ``hyperparams/ppo_capture_step.yml``); arguments after ``--`` go to the zoo unchanged
@@ -44,8 +54,31 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the file")
     p.add_argument("--log-dir", default="logs", help="the zoo's -f (runs: LOG_DIR/ALGO/ENV_N)")
     p.add_argument("--conf-file", default=None, help="default: the packaged file of --algo")
+    p.add_argument(
+        "--vec-env",
+        default=None,
+        help="native (default where the config allows it), dummy or subproc",
+    )
     p.add_argument("--dry-run", action="store_true", help="print the zoo command, run nothing")
     return p
+
+
+def vec_env_choice(args: argparse.Namespace, conf: str) -> tuple[str, str | None]:
+    """(the VecEnv to train on, a note for stderr or None); ValueError when ``--vec-env
+    native`` cannot run the config."""
+    from pushbench.baselines.zoo import VEC_ENVS
+    from pushbench.baselines.zoo_native import conf_native_refusal
+
+    if args.vec_env is not None and args.vec_env not in VEC_ENVS:
+        raise ValueError(f"--vec-env must be one of {VEC_ENVS}, got {args.vec_env!r}")
+    if args.vec_env in ("dummy", "subproc"):
+        return args.vec_env, None
+    reason = conf_native_refusal(conf, args.env)
+    if reason is None:
+        return "native", None
+    if args.vec_env == "native":
+        raise ValueError(f"--vec-env native: {reason}")
+    return "dummy", f"training on the zoo's DummyVecEnv, not the native vector env: {reason}"
 
 
 def zoo_argv(args: argparse.Namespace, extra: list[str]) -> list[str]:
@@ -58,7 +91,23 @@ def zoo_argv(args: argparse.Namespace, extra: list[str]) -> list[str]:
         more += env_kwargs_args(conf, args.env)
     if args.timesteps is not None:
         more += ["-n", str(args.timesteps)]
-    return zoo_command(algo, args.env, conf, args.seed, [*more, *extra])
+    vec_env = _zoo_vec_env(extra)
+    if vec_env is None:
+        vec_env = vec_env_choice(args, str(conf))[0]
+    else:  # the zoo's own --vec-env after "--" (as before): it decides
+        i = extra.index("--vec-env")
+        extra = extra[:i] + extra[i + 2 :]
+    return zoo_command(algo, args.env, conf, args.seed, [*more, *extra], vec_env=vec_env)
+
+
+def _zoo_vec_env(extra: list[str]) -> str | None:
+    """The value of a ``--vec-env`` among the zoo's arguments, or None."""
+    if "--vec-env" not in extra:
+        return None
+    i = extra.index("--vec-env")
+    if i + 1 >= len(extra):
+        raise ValueError("--vec-env after '--' needs a value")
+    return extra[i + 1]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -94,8 +143,18 @@ def main(argv: list[str] | None = None) -> int:
         from pushbench.baselines.extras import install_hint
 
         return fail(f"training runs rl-baselines3-zoo: {install_hint('rl')}")
-    cmd = zoo_argv(args, extra)
-    from pushbench.baselines.zoo import format_command
+    from pushbench.baselines.zoo import conf_file, format_command
+
+    if args.vec_env is not None and "--vec-env" in extra:
+        return fail("give --vec-env once: before '--' or among the zoo's arguments")
+    try:
+        if "--vec-env" not in extra:
+            note = vec_env_choice(args, str(args.conf_file or conf_file(args.algo)))[1]
+            if note is not None:
+                print(f"pushbench train: {note}", file=sys.stderr, flush=True)
+        cmd = zoo_argv(args, extra)
+    except ValueError as exc:
+        return fail(str(exc))
 
     print(format_command(cmd), flush=True)
     if args.dry_run:

@@ -88,3 +88,29 @@ def test_ppo_on_the_native_env_learns_the_same_weights_as_on_single_envs() -> No
     assert params[0].keys() == params[1].keys()
     for key in params[0]:
         assert np.array_equal(params[0][key], params[1][key]), key
+
+
+def test_seed_map_maps_every_seeded_reset() -> None:
+    """seed_map (the zoo's TrainingSeeds) applies to each sub-env's seed seed + i; unseeded
+    resets continue each env's stream, as a DummyVecEnv of TrainingSeeds-wrapped envs."""
+    from pushbench.baselines.zoo import TrainingSeeds, training_seed
+
+    native = NativeSb3VecEnv(
+        gym.make_vec(ENV, num_envs=2, vectorization_mode="vector_entry_point",
+                     autoreset_mode="same_step"),
+        seed_map=training_seed,
+    )  # fmt: skip
+    dummy = DummyVecEnv([lambda: TrainingSeeds(gym.make(ENV)) for _ in range(2)])
+    plain = gym.make(ENV)
+    for v in (native, dummy):
+        v.seed(2**32 - 1)  # seed + 1 passes 2**32: still mapped into the range
+    a, b = native.reset(), dummy.reset()
+    assert np.array_equal(a, b)
+    for i in range(2):
+        assert np.array_equal(a[i], plain.reset(seed=training_seed(2**32 - 1 + i))[0])
+    assert not np.array_equal(a[0], plain.reset(seed=2**32 - 1)[0])  # the map did apply
+    assert np.array_equal(native.reset(), dummy.reset())  # unseeded: the envs' own streams
+    with pytest.raises(TypeError, match="seed_map"):
+        NativeSb3VecEnv(native.venv, seed_map=3)  # type: ignore[arg-type]
+    native.close()
+    dummy.close()
