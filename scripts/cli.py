@@ -95,6 +95,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "pushbench.scripts.classifier_agreement",
         "how often the float and the integer classifiers disagree on suites",
     ),
+    "bench-train": (
+        "pushbench.scripts.bench_train",
+        "pushbench train's PPO env steps/s (updates included): DummyVecEnv vs native env",
+    ),
     "bench-env": (
         "pushbench.scripts.bench_env",
         "env steps/s: single, Sync/Async and native vector envs against bare physics",
