@@ -11,6 +11,7 @@ one core. Both runs start from the same seed, so they also end with the same wei
 (printed: a mismatch means the native env is not the single envs it stands for).
 
     pushbench bench-train --timesteps 16384
+    pushbench bench-train --timesteps 32768 --n-envs 16   # the same file at another n_envs
 """
 
 from __future__ import annotations
@@ -32,23 +33,27 @@ _MARK = "BENCH_TRAIN "
 
 def _parser() -> ArgumentParser:
     p = ArgumentParser(prog="pushbench bench-train", description=__doc__)
-    p.add_argument("--algo", default="ppo", help="ppo, sac or td3 (default ppo)")
-    p.add_argument("--env", default="pushbench/Walk-v0", help="env id (default Walk-v0)")
+    p.add_argument("--algo", default="ppo", help="ppo, sac or td3")
+    p.add_argument("--env", default="pushbench/Walk-v0", help="a pushbench env id")
     p.add_argument("--timesteps", type=int, default=16384, help="env steps per run")
-    p.add_argument("--seed", type=int, default=0, help="the zoo's --seed (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="the zoo's --seed")
+    p.add_argument("--n-envs", type=int, default=None, help="both runs' n_envs (None: the file's)")
     p.add_argument("--out", default=None, help="also write the figures as JSON here")
     return p
 
 
-def zoo_args(algo: str, env: str, seed: int, timesteps: int, kind: str, logs: str) -> list[str]:
+def zoo_args(args: Any, kind: str, logs: str) -> list[str]:
     """The zoo's arguments of ``pushbench train --vec-env KIND`` (after ``python -m ...``)."""
     import argparse
 
     from pushbench.scripts.train import zoo_argv
 
-    ns = argparse.Namespace(algo=algo, env=env, seed=seed, timesteps=timesteps, log_dir=logs,
-                            conf_file=None, vec_env=kind)  # fmt: skip
-    return zoo_argv(ns, ["--eval-freq", "-1", "--device", "cpu"])[3:]
+    ns = argparse.Namespace(algo=args.algo, env=args.env, seed=args.seed, log_dir=logs,
+                            timesteps=args.timesteps, conf_file=None, vec_env=kind)  # fmt: skip
+    extra = ["--eval-freq", "-1", "--device", "cpu"]
+    if args.n_envs is not None:
+        extra += ["--hyperparams", f"n_envs:{args.n_envs}"]
+    return zoo_argv(ns, extra)[3:]
 
 
 def _child(kind: str, argv: list[str]) -> None:  # `--child KIND -- ZOO ARGS` (internal)
@@ -72,7 +77,7 @@ def _child(kind: str, argv: list[str]) -> None:  # `--child KIND -- ZOO ARGS` (i
 
 
 def _run(kind: str, args: Any, logs: Path) -> dict[str, Any]:
-    argv = zoo_args(args.algo, args.env, args.seed, args.timesteps, kind, str(logs / kind))
+    argv = zoo_args(args, kind, str(logs / kind))
     cmd = [sys.executable, "-m", "pushbench.scripts.bench_train", "--child", kind, "--", *argv]
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     done = subprocess.run(cmd, capture_output=True, text=True, env=env)
@@ -114,6 +119,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"pushbench bench-train: --algo must be ppo, sac or td3, got {args.algo!r}",
               file=sys.stderr)  # fmt: skip
         return 2
+    if args.n_envs is not None and args.n_envs < 1:
+        parser.print_usage(sys.stderr)
+        print(f"pushbench bench-train: --n-envs must be >= 1, got {args.n_envs}", file=sys.stderr)
+        return 2
     if args.timesteps < 1:
         parser.print_usage(sys.stderr)
         print(f"pushbench bench-train: --timesteps must be >= 1, got {args.timesteps}",
@@ -124,14 +133,18 @@ def main(argv: list[str] | None = None) -> int:
         recs = {kind: _run(kind, args, logs) for kind in KINDS}
         same = _same_weights(logs, args.algo, args.env)
     d, n = recs["dummy"], recs["native"]
-    print(f"{args.algo} {args.env}, {d['steps']} env steps per run, seed {args.seed}, "
-          "1 torch thread, OMP_NUM_THREADS=1, EvalCallback off")  # fmt: skip
+    envs = f"n_envs {args.n_envs}" if args.n_envs else "the file's n_envs"
+    print(
+        f"{args.algo} {args.env} (packaged hyperparameters, {envs}), {d['steps']} env steps "
+        f"per run, seed {args.seed}, 1 torch thread, OMP_NUM_THREADS=1, EvalCallback off"
+    )
     for kind in KINDS:
         r = recs[kind]
         print(f"  {kind:7s} {r['rate']:8.1f} env steps/s  ({r['seconds']:.2f} s learn)")
     print(f"  native / dummy: {n['rate'] / d['rate']:.2f} x; same final weights: {same}")
     if args.out:
-        out = {"algo": args.algo, "env": args.env, "seed": args.seed, "runs": recs,
+        out = {"algo": args.algo, "env": args.env, "seed": args.seed, "n_envs": args.n_envs,
+               "runs": recs,
                "ratio": n["rate"] / d["rate"], "same_weights": same}  # fmt: skip
         Path(args.out).write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     return 0 if same else 1
