@@ -5,9 +5,12 @@ Each run is ``pushbench train``'s zoo command (the packaged file of ``--algo``, 
 ``n_envs``, ``--seed``, ``-n TIMESTEPS``) in a fresh process, once with ``--vec-env dummy``
 and once with ``--vec-env native``; EvalCallback is off (``--eval-freq -1``: training alone
 is timed). The rate is env steps per second of ``model.learn`` (the zoo's
-``ExperimentManager.learn``): rollouts and updates, not imports or env construction. One
-torch thread (the zoo's ``--num-threads 1``) and ``OMP_NUM_THREADS=1``, so each run uses
-one core. Both runs start from the same seed, so they also end with the same weights
+``ExperimentManager.learn``): rollouts and updates, not imports or env construction; the
+rollouts alone (``collect_rollouts``: env steps and the policy's forward passes) and the
+updates' seconds are printed beside it. ``--rounds R`` alternates R dummy/native pairs and
+prints the median run of each (the lower middle one for even R) and the median of the pairs'
+ratios. One torch thread (the zoo's ``--num-threads 1``) and ``OMP_NUM_THREADS=1``, so each
+run uses one core. Both runs start from the same seed, so they also end with the same weights
 (printed: a mismatch means the native env is not the single envs it stands for).
 
     pushbench bench-train --timesteps 16384
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -38,6 +42,7 @@ def _parser() -> ArgumentParser:
     p.add_argument("--timesteps", type=int, default=16384, help="env steps per run")
     p.add_argument("--seed", type=int, default=0, help="the zoo's --seed")
     p.add_argument("--n-envs", type=int, default=None, help="both runs' n_envs (None: the file's)")
+    p.add_argument("--rounds", type=int, default=1, help="dummy/native pairs, alternated")
     p.add_argument("--out", default=None, help="also write the figures as JSON here")
     return p
 
@@ -65,15 +70,30 @@ def _child(kind: str, argv: list[str]) -> None:  # `--child KIND -- ZOO ARGS` (i
     real = ExperimentManager.learn
 
     def timed(self: Any, model: Any) -> None:
+        spent = {"collect": 0.0, "train": 0.0}  # rollouts (env + policy) and updates apart
+        for part, name in (("collect", "collect_rollouts"), ("train", "train")):
+            setattr(model, name, _clock(getattr(model, name), spent, part))
         start = model.num_timesteps
         t0 = time.perf_counter()
         real(self, model)
         seconds = time.perf_counter() - t0
-        steps = model.num_timesteps - start
-        print(_MARK + json.dumps({"kind": kind, "seconds": seconds, "steps": steps}), flush=True)
+        rec = {"kind": kind, "seconds": seconds, "steps": model.num_timesteps - start}
+        rec.update({f"{k}_s": v for k, v in spent.items()})
+        print(_MARK + json.dumps(rec), flush=True)
 
     ExperimentManager.learn = timed  # type: ignore[method-assign]
     zoo_train.main(argv)  # its --vec-env native, or the zoo's own run
+
+
+def _clock(method: Any, spent: dict[str, float], part: str) -> Any:
+    def clocked(*a: Any, **k: Any) -> Any:
+        t = time.perf_counter()
+        try:
+            return method(*a, **k)
+        finally:
+            spent[part] += time.perf_counter() - t
+
+    return clocked
 
 
 def _run(kind: str, args: Any, logs: Path) -> dict[str, Any]:
@@ -105,7 +125,7 @@ def _same_weights(logs: Path, algo: str, env: str) -> bool:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv[:1] == ["--child"]:
+    if argv[:1] == ["--child"]:  # internal: one timed run (see _run)
         sep = argv.index("--")
         _child(argv[1], argv[sep + 1 :])
         return 0
@@ -123,31 +143,48 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_usage(sys.stderr)
         print(f"pushbench bench-train: --n-envs must be >= 1, got {args.n_envs}", file=sys.stderr)
         return 2
+    if args.rounds < 1:
+        parser.print_usage(sys.stderr)
+        print(f"pushbench bench-train: --rounds must be >= 1, got {args.rounds}", file=sys.stderr)
+        return 2
     if args.timesteps < 1:
         parser.print_usage(sys.stderr)
         print(f"pushbench bench-train: --timesteps must be >= 1, got {args.timesteps}",
               file=sys.stderr)  # fmt: skip
         return 2
+    rounds: list[dict[str, Any]] = []
+    same = True
     with tempfile.TemporaryDirectory(prefix="bench-train-") as tmp:
-        logs = Path(tmp)
-        recs = {kind: _run(kind, args, logs) for kind in KINDS}
-        same = _same_weights(logs, args.algo, args.env)
-    d, n = recs["dummy"], recs["native"]
+        for k in range(args.rounds):  # dummy, native, dummy, ...: load drift hits both
+            logs = Path(tmp) / f"round{k}"
+            rounds.append({kind: _run(kind, args, logs) for kind in KINDS})
+            same = same and _same_weights(logs, args.algo, args.env)
     envs = f"n_envs {args.n_envs}" if args.n_envs else "the file's n_envs"
     print(
-        f"{args.algo} {args.env} (packaged hyperparameters, {envs}), {d['steps']} env steps "
-        f"per run, seed {args.seed}, 1 torch thread, OMP_NUM_THREADS=1, EvalCallback off"
+        f"{args.algo} {args.env} (packaged hyperparameters, {envs}), "
+        f"{rounds[0]['dummy']['steps']} env steps per run, seed {args.seed}, 1 torch thread, "
+        f"OMP_NUM_THREADS=1, EvalCallback off, {args.rounds} round(s), medians"
     )
+    recs = {kind: _median([r[kind] for r in rounds]) for kind in KINDS}
     for kind in KINDS:
         r = recs[kind]
-        print(f"  {kind:7s} {r['rate']:8.1f} env steps/s  ({r['seconds']:.2f} s learn)")
-    print(f"  native / dummy: {n['rate'] / d['rate']:.2f} x; same final weights: {same}")
+        parts = ""
+        if r.get("collect_s"):
+            parts = (f"; rollouts {r['steps'] / r['collect_s']:.0f} steps/s, "
+                     f"updates {r['train_s']:.2f} s")  # fmt: skip
+        print(f"  {kind:7s} {r['rate']:8.1f} env steps/s ({r['seconds']:.2f} s learn{parts})")
+    ratio = statistics.median(r["native"]["rate"] / r["dummy"]["rate"] for r in rounds)
+    print(f"  native / dummy: {ratio:.2f} x; same final weights: {same}")
     if args.out:
         out = {"algo": args.algo, "env": args.env, "seed": args.seed, "n_envs": args.n_envs,
-               "runs": recs,
-               "ratio": n["rate"] / d["rate"], "same_weights": same}  # fmt: skip
+               "rounds": rounds, "ratio": ratio, "same_weights": same}  # fmt: skip
         Path(args.out).write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     return 0 if same else 1
+
+
+def _median(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """The run of median rate (all its figures from that one run)."""
+    return sorted(runs, key=lambda r: r["rate"])[(len(runs) - 1) // 2]
 
 
 if __name__ == "__main__":
