@@ -13,7 +13,13 @@ ratios. One torch thread (the zoo's ``--num-threads 1``) and ``OMP_NUM_THREADS=1
 run uses one core. Both runs start from the same seed, so they also end with the same weights
 (printed: a mismatch means the native env is not the single envs it stands for).
 
+``--vec-only`` times the two VecEnvs alone instead, without the zoo or learning: SB3's
+``DummyVecEnv`` of ``gym.make`` envs against ``VecMonitor(NativeSb3VecEnv)`` at each
+``--sizes`` N, the file's env kwargs, the same uniform random actions, ``--steps`` vector steps
+per run, ``--rounds`` alternated pairs (medians): where the native env starts to pay.
+
     pushbench bench-train --timesteps 16384
+    OMP_NUM_THREADS=1 pushbench bench-train --vec-only --sizes 1 2 8 32 --steps 300 --rounds 3
     pushbench bench-train --timesteps 32768 --n-envs 16   # the same file at another n_envs
 """
 
@@ -43,6 +49,9 @@ def _parser() -> ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="the zoo's --seed")
     p.add_argument("--n-envs", type=int, default=None, help="both runs' n_envs (None: the file's)")
     p.add_argument("--rounds", type=int, default=1, help="dummy/native pairs, alternated")
+    p.add_argument("--vec-only", action="store_true", help="time the VecEnvs alone")
+    p.add_argument("--sizes", type=int, nargs="+", default=[1, 2, 8, 32], help="--vec-only N")
+    p.add_argument("--steps", type=int, default=300, help="--vec-only vector steps per run")
     p.add_argument("--out", default=None, help="also write the figures as JSON here")
     return p
 
@@ -152,6 +161,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"pushbench bench-train: --timesteps must be >= 1, got {args.timesteps}",
               file=sys.stderr)  # fmt: skip
         return 2
+    if args.vec_only:
+        if args.steps < 1 or min(args.sizes) < 1:
+            parser.print_usage(sys.stderr)
+            print(f"pushbench bench-train: --steps and --sizes must be >= 1, got {args.steps}, "
+                  f"{args.sizes}", file=sys.stderr)  # fmt: skip
+            return 2
+        _vec_only(args)
+        return 0
     rounds: list[dict[str, Any]] = []
     same = True
     with tempfile.TemporaryDirectory(prefix="bench-train-") as tmp:
@@ -180,6 +197,56 @@ def main(argv: list[str] | None = None) -> int:
                "rounds": rounds, "ratio": ratio, "same_weights": same}  # fmt: skip
         Path(args.out).write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     return 0 if same else 1
+
+
+def _vec_rates(kind: str, env_id: str, kwargs: dict[str, Any], n: int, steps: int) -> float:
+    """Robot steps per second of ``steps`` vector steps of random actions."""
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from pushbench.baselines.zoo_native import native_vec_env
+
+    if kind == "native":
+        venv = native_vec_env([gym.Env] * n, env_id=env_id, env_kwargs=kwargs)
+    else:
+        venv = DummyVecEnv([lambda: gym.make(env_id, **kwargs) for _ in range(n)])
+    venv.seed(0)
+    venv.reset()
+    shape = (steps, n, *venv.action_space.shape)
+    actions = np.random.default_rng(0).uniform(-1.0, 1.0, shape).astype(np.float32)
+    t0 = time.perf_counter()
+    for a in actions:
+        venv.step(a)
+    rate = n * steps / (time.perf_counter() - t0)
+    venv.close()
+    return rate
+
+
+def _vec_only(args: Any) -> None:
+    import yaml
+
+    import pushbench  # noqa: F401  (registers the ids)
+    from pushbench.baselines.zoo import conf_file
+
+    entry = yaml.safe_load(conf_file(args.algo).read_text(encoding="utf-8"))[args.env]
+    kwargs = dict(entry.get("env_kwargs") or {})
+    print(f"{args.env} {kwargs}, {args.steps} vector steps of random actions per run, "
+          f"{args.rounds} alternated round(s), medians, native physics on 1 thread")  # fmt: skip
+    rows = {}
+    for n in args.sizes:
+        got: dict[str, list[float]] = {kind: [] for kind in KINDS}
+        for _ in range(args.rounds):
+            for kind in KINDS:
+                got[kind].append(_vec_rates(kind, args.env, kwargs, n, args.steps))
+        d, v = statistics.median(got["dummy"]), statistics.median(got["native"])
+        ratio = statistics.median(b / a for a, b in zip(got["dummy"], got["native"], strict=True))
+        rows[n] = {"dummy": got["dummy"], "native": got["native"], "ratio": ratio}
+        print(
+            f"  N={n:3d}  dummy {d:7.0f}  native {v:7.0f} robot steps/s  native/dummy {ratio:.2f} x"
+        )
+    if args.out:
+        Path(args.out).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
 
 
 def _median(runs: list[dict[str, Any]]) -> dict[str, Any]:
