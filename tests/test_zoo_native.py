@@ -37,19 +37,28 @@ TINY = ["--hyperparams", "n_steps:64", "batch_size:64", "n_epochs:1", "--eval-fr
         "--eval-episodes", "1", "--device", "cpu"]  # fmt: skip
 
 
-def _train(kind: str, logs: Path, capsys: pytest.CaptureFixture[str]) -> Path:
-    """``pushbench train --algo ppo --vec-env KIND`` for 512 steps; the run folder."""
+# SAC: 100 random-action steps (the model's action space, seeded by the model) before it
+# learns, a small buffer and batch, the same evaluation schedule.
+TINY_SAC = ["--hyperparams", "learning_starts:100", "buffer_size:1000", "batch_size:32",
+            "--eval-freq", "128", "--eval-episodes", "1", "--device", "cpu"]  # fmt: skip
+
+
+def _train(
+    kind: str, logs: Path, capsys: pytest.CaptureFixture[str], algo: str = "ppo", steps: int = 512
+) -> Path:
+    """``pushbench train --algo ALGO --vec-env KIND`` for ``steps`` steps; the run folder."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    argv = ["--algo", "ppo", "--seed", "3", "--timesteps", "512", "--log-dir", str(logs),
-            "--vec-env", kind, "--", *TINY]  # fmt: skip
+    argv = ["--algo", algo, "--seed", "3", "--timesteps", str(steps), "--log-dir", str(logs),
+            "--vec-env", kind, "--", *(TINY if algo == "ppo" else TINY_SAC)]  # fmt: skip
     assert train_cli.main(argv) == 0, capsys.readouterr()
-    return logs / "ppo" / f"{NAME}_1"
+    return logs / algo / f"{NAME}_1"
 
 
-def _weights(path: Path) -> dict[str, np.ndarray]:
-    from stable_baselines3 import PPO
+def _weights(path: Path, algo: str = "ppo") -> dict[str, np.ndarray]:
+    from stable_baselines3 import PPO, SAC
 
-    return {k: v.numpy() for k, v in PPO.load(path, device="cpu").policy.state_dict().items()}
+    model = {"ppo": PPO, "sac": SAC}[algo].load(path, device="cpu")
+    return {k: v.numpy() for k, v in model.policy.state_dict().items()}
 
 
 def _episodes(run: Path) -> list[tuple[int, str, float]]:
@@ -100,6 +109,23 @@ def test_native_run_trains_the_same_agent_as_the_dummy_run(
         "pushbench.baselines.zoo_train" in rec["command"] and "--vec-env native" in rec["command"]
     )
     assert zoo.run_record(dummy / "best_model.zip")["args"]["vec_env"] == "dummy"
+
+
+def test_native_sac_run_trains_the_same_agent_as_the_dummy_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Off-policy on one env: the random warm-up actions, the replay buffer's terminal
+    observations and the updates give the same SAC weights and observation statistics."""
+    native = _train("native", tmp_path / "native", capsys, "sac", 256)
+    dummy = _train("dummy", tmp_path / "dummy", capsys, "sac", 256)
+    for name in (f"{NAME}.zip", "best_model.zip"):
+        a, b = _weights(native / name, "sac"), _weights(dummy / name, "sac")
+        assert a.keys() == b.keys()
+        for key in a:
+            assert np.array_equal(a[key], b[key]), (name, key)
+    vn = [pickle.loads((run / NAME / "vecnormalize.pkl").read_bytes()) for run in (native, dummy)]
+    assert np.array_equal(vn[0].obs_rms.mean, vn[1].obs_rms.mean)
+    assert np.array_equal(vn[0].obs_rms.var, vn[1].obs_rms.var)
 
 
 # Records every seeded reset of every pushbench env in the zoo's process, then trains.
