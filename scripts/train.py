@@ -44,6 +44,9 @@ from pushbench.envs.registration import ENV_IDS, ENV_SPECS
 from pushbench.scripts.cli_support import ArgumentParser
 
 ALGOS = ("ppo", "sac", "td3", "residual-reflex", "capture-step")
+DEFAULT_VEC_ENV = "native"
+"""``--vec-env`` when none is given: ``native`` where the config allows it, else ``dummy``
+(``pushbench bench-train`` measures what it costs or gains at the file's ``n_envs``)."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -71,8 +74,9 @@ def vec_env_choice(args: argparse.Namespace, conf: str) -> tuple[str, str | None
 
     if args.vec_env is not None and args.vec_env not in VEC_ENVS:
         raise ValueError(f"--vec-env must be one of {VEC_ENVS}, got {args.vec_env!r}")
-    if args.vec_env in ("dummy", "subproc"):
-        return args.vec_env, None
+    wanted = args.vec_env or DEFAULT_VEC_ENV
+    if wanted in ("dummy", "subproc"):
+        return wanted, None
     reason = conf_native_refusal(conf, args.env)
     if reason is None:
         return "native", None
