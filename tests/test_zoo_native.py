@@ -209,3 +209,14 @@ def test_native_vec_env_refuses_what_vecmonitor_cannot_record() -> None:
         native_vec_env([gym.Env], env_id=ENV, monitor_kwargs={"reset_keywords": ("x",)})
     with pytest.raises(ValueError, match="env_fns"):
         native_vec_env([], env_id=ENV)
+
+
+def test_bench_train_refuses_bad_arguments(capsys: pytest.CaptureFixture[str]) -> None:
+    """pushbench bench-train names the bad argument and exits 2 before running anything."""
+    from pushbench.scripts import bench_train
+
+    for bad, msg in ((["--algo", "a2c"], "--algo must be"), (["--timesteps", "0"], "--timesteps"),
+                     (["--rounds", "0"], "--rounds"), (["--n-envs", "0"], "--n-envs"),
+                     (["--vec-only", "--sizes", "0"], "--sizes")):  # fmt: skip
+        assert bench_train.main(bad) == 2
+        assert msg in capsys.readouterr().err
