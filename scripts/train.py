@@ -10,15 +10,16 @@ runs, and prints first::
 (the file's ``env_kwargs`` repeated: rl_zoo3 2.9 gives its evaluation env the file's kwargs
 only when the command line names them, :func:`pushbench.baselines.zoo.env_kwargs_args`).
 
-``--vec-env native`` (the default where valid) runs the same through
+``--vec-env native`` runs the same through
 ``python -m pushbench.baselines.zoo_train ... --vec-env native``: the zoo's training and
 evaluation envs are pushbench's native vector env (N robots in one process, each bit-identical
 to ``gym.make``; ``TrainingSeeds`` as a seed map; one ``0.monitor.csv`` from VecMonitor; see
 :mod:`pushbench.baselines.zoo_native`). It is valid for ``ppo``, ``sac`` and ``td3``;
 ``residual-reflex`` and ``capture-step`` wrap each single env in ``ResidualReflexWrapper``,
-which the native env cannot run, so they train on the zoo's DummyVecEnv (said on stderr;
-``--vec-env native`` with them is refused). ``--vec-env dummy`` (the zoo's ``DummyVecEnv``
-of ``gym.make`` envs, the command as before) and ``subproc`` stay selectable.
+which the native env cannot run (``--vec-env native`` with them is refused). The default is
+``--vec-env dummy`` (the zoo's ``DummyVecEnv`` of ``gym.make`` envs), which at the packaged
+files' 1-2 envs is the faster (``pushbench bench-train``: the native env 0.70 x its env
+steps/s with ``ppo.yml``, 0.98 x at 16 envs); ``subproc`` stays selectable.
 
 ``ALGO`` is ``ppo``, ``sac``, ``td3``, ``residual-reflex`` (PPO on the residual reflex,
 ``hyperparams/ppo_residual_reflex.yml``) or ``capture-step`` (PPO on the capture-step action,
@@ -44,9 +45,10 @@ from pushbench.envs.registration import ENV_IDS, ENV_SPECS
 from pushbench.scripts.cli_support import ArgumentParser
 
 ALGOS = ("ppo", "sac", "td3", "residual-reflex", "capture-step")
-DEFAULT_VEC_ENV = "native"
-"""``--vec-env`` when none is given: ``native`` where the config allows it, else ``dummy``
-(``pushbench bench-train`` measures what it costs or gains at the file's ``n_envs``)."""
+DEFAULT_VEC_ENV = "dummy"
+"""``--vec-env`` when none is given (``native``: where the config allows it, else ``dummy``
+with a note). ``pushbench bench-train`` measures what the native env costs or gains at the
+file's ``n_envs``: at the packaged 2 it is slower, so the zoo's DummyVecEnv stays default."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -60,7 +62,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--vec-env",
         default=None,
-        help="native (default where the config allows it), dummy or subproc",
+        help="dummy (the zoo's DummyVecEnv, the default), native (pushbench's vector env) "
+        "or subproc",
     )
     p.add_argument("--dry-run", action="store_true", help="print the zoo command, run nothing")
     return p

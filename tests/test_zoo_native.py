@@ -171,7 +171,7 @@ def test_native_run_resets_every_env_on_training_seeds(seed: int, tmp_path: Path
 def test_native_path_is_refused_for_per_env_wrappers(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
-    """ResidualReflexWrapper configs keep the DummyVecEnv path (said on stderr); naming
+    """ResidualReflexWrapper configs keep the DummyVecEnv path (the default); naming
     --vec-env native for them is refused, by pushbench train and by the zoo entry point."""
     for name in ("ppo", "sac", "td3"):
         assert conf_native_refusal(zoo.conf_file(name), ENV) is None, name
@@ -179,17 +179,18 @@ def test_native_path_is_refused_for_per_env_wrappers(
         reason = conf_native_refusal(zoo.conf_file(name), ENV)
         assert reason is not None and "ResidualReflexWrapper" in reason
     assert "not 'CartPole-v1'" in (native_refusal("CartPole-v1", None) or "")
-    assert train_cli.main(["--algo", "ppo", "--dry-run"]) == 0
+    assert train_cli.main(["--algo", "ppo", "--vec-env", "native", "--dry-run"]) == 0
     out = capsys.readouterr().out
     assert " -m pushbench.baselines.zoo_train --algo ppo " in out and out.strip().endswith(
         "--vec-env native"
     )
-    assert train_cli.main(["--algo", "ppo", "--vec-env", "dummy", "--dry-run"]) == 0
-    out = capsys.readouterr().out
-    assert " -m rl_zoo3.train --algo ppo " in out and "--vec-env" not in out
+    for default in ([], ["--vec-env", "dummy"]):  # the default is the zoo's own command
+        assert train_cli.main(["--algo", "ppo", *default, "--dry-run"]) == 0
+        out = capsys.readouterr().out
+        assert " -m rl_zoo3.train --algo ppo " in out and "--vec-env" not in out
     assert train_cli.main(["--algo", "capture-step", "--dry-run"]) == 0
     got = capsys.readouterr()
-    assert " -m rl_zoo3.train " in got.out and "DummyVecEnv" in got.err
+    assert " -m rl_zoo3.train " in got.out and got.err == ""
     assert train_cli.main(["--algo", "residual-reflex", "--vec-env", "native", "--dry-run"]) == 2
     assert "--vec-env native: env_wrapper ['ResidualReflexWrapper']" in capsys.readouterr().err
     twice = ["--vec-env", "dummy", "--", "--vec-env", "subproc"]
