@@ -78,6 +78,7 @@ class ReflexParams:
     continue_offset: float = 0.02  # m, keep requesting while stepping and ξ is this far out
     tilt_source: str = "filter"  # "filter": angle - its running mean; "gyro": leaky ∫rate
     capture_trigger: float = 0.1  # m, also step when the capture point is this far out
+    capture_trigger_per_speed: float = 0.0  # m per m/s of walking command, added while walking
     stand_capture_trigger: float = 0.06  # m, the same while the env's motion is standing
 
     def __post_init__(self) -> None:
@@ -93,7 +94,9 @@ class ReflexParams:
             v = getattr(self, name)
             if not v > 0:
                 raise ValueError(f"ReflexParams.{name} must be > 0 m (inf: off), got {v!r}")
-        for name in ("min_step", "min_lateral", "latency_s", "continue_offset"):
+        for name in (
+            "min_step", "min_lateral", "latency_s", "continue_offset", "capture_trigger_per_speed"
+        ):  # fmt: skip
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"ReflexParams.{name} must be >= 0, got {v!r}")
@@ -174,6 +177,12 @@ class ReflexPolicy:
             if context.motion == "stand"
             else self.params.capture_trigger
         )
+        self._per_speed = 0.0 if context.motion == "stand" else self.params.capture_trigger_per_speed
+        if self._per_speed > 0.0 and "command" not in self._slices:
+            raise ValueError(
+                "ReflexParams.capture_trigger_per_speed > 0 reads the walking command: the "
+                f"observation has no 'command': {list(self._slices)}"
+            )
         self._residual = None
         if context.action_mode == "joint_residual":
             from pushbench.baselines.residual_lunge import ResidualLunge
@@ -190,6 +199,7 @@ class ReflexPolicy:
         self.last_step: tuple[float, float] | None = None
         self.proposed_step = (0.0, 0.0)  # the capture-point step of the last period
         self.capture_offset = 0.0
+        self.capture_threshold = self._capture_trigger  # m, the capture trigger of the period
         if self._residual is not None:
             self._residual.reset()
 
@@ -258,7 +268,13 @@ class ReflexPolicy:
         dx, dy = self.step_offset(roll, pitch, roll_rate, pitch_rate)
         self.proposed_step = (dx, dy)  # requested or not (the residual reflex reads it)
         alarm = self.detection.score > self.params.trigger_scale
-        alarm = alarm or self.capture_offset > self._capture_trigger
+        if self._per_speed > 0.0:
+            # The gait's own capture-point sway grows with its speed (at 0.2 m/s it reaches
+            # 0.1 m undisturbed): the trigger rides that far above it.
+            cmd = obs[s["command"]]
+            speed = math.hypot(float(cmd[0]), float(cmd[1]))
+            self.capture_threshold = self._capture_trigger + self._per_speed * speed
+        alarm = alarm or self.capture_offset > self.capture_threshold
         trigger = False
         if self.react and (alarm or lunging):
             if self.context.step_executor == "lunge":

@@ -92,10 +92,6 @@ class ReflexResidual:
         self.context = context
         self.params = params or ResidualReflexParams()
         self.reflex = ReflexPolicy(context, detector=self.params.detector)
-        p = self.reflex.params
-        self._capture_trigger = (
-            p.stand_capture_trigger if context.motion == "stand" else p.capture_trigger
-        )
         self._slices = context.slices()
         self._lunge = self._slices["lunge_active"]
         self.reset()
@@ -118,7 +114,7 @@ class ReflexResidual:
         det = self.reflex.detection
         score = det.score if det is not None else 0.0
         margin = max(score / self.reflex.params.trigger_scale, self.reflex.capture_offset /
-                     self._capture_trigger)  # fmt: skip
+                     self.reflex.capture_threshold)  # fmt: skip
         trigger = bool(action[0] > 0.0)
         lunging = float(obs[self._lunge][0]) > 0.5
         self._ref = (trigger, dx, dy, score, self.reflex.capture_offset, lunging)
@@ -147,7 +143,8 @@ class ReflexResidual:
         else:
             scale = 2.0 ** (-p.timing_range * float(a[0]))
             rp = self.reflex.params
-            alarm = score > rp.trigger_scale * scale or offset > self._capture_trigger * scale
+            threshold = self.reflex.capture_threshold
+            alarm = score > rp.trigger_scale * scale or offset > threshold * scale
             trigger = alarm or (lunging and ref_trigger)
         if not trigger:
             return np.zeros(3, dtype=np.float32)

@@ -59,6 +59,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "pushbench.scripts.tune_reflex",
         "tune the reflex's trigger and step size on the training split",
     ),
+    "trigger-envelope": (
+        "pushbench.scripts.trigger_envelope",
+        "the reflex's trigger signals in undisturbed training episodes, by walking speed",
+    ),
     "train": (
         "pushbench.scripts.train",
         "train an agent through rl-baselines3-zoo with the packaged hyperparameter files",

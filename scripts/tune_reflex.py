@@ -2,14 +2,15 @@
 
 Run: ``python -m pushbench.scripts.tune_reflex [--motion walk] [--episodes N]
 [--executor capture|lunge] [--trigger-scales 0.9 1.0] [--step-gains 0.15 0.25]
-[--capture-triggers 0.05 0.06 0.08 inf] [--level-gains 0.3 0.5 0.7] [--workers 2]
+[--capture-triggers 0.05 0.06 0.08 inf] [--capture-trigger-slopes 0 0.28] [--level-gains 0.3 0.5 0.7] [--workers 2]
 [--sampler tpe|cmaes|random|grid] [--trials N] [--storage sqlite:///tune.db]
 [--backend process|ray]``.
 
 The detector is fixed (tuned for detection by ``tune_classifier``); what is searched here is
 how the reflex uses it: ``trigger_scale`` (step when the detector's score exceeds it, below
 its alarm at 1), ``capture_trigger`` (also step when the capture-point estimate is that many
-m out; ``inf``: off), ``step_gain`` (× the capture-point offset of the step) and, for the
+m out; ``inf``: off; walking, plus ``capture_trigger_per_speed`` m per m/s of the command's
+speed, ``--capture-trigger-slopes``, which ``pushbench trigger-envelope`` measures), ``step_gain`` (× the capture-point offset of the step) and, for the
 capture-step executor, its ``level_gain`` (the swing foot levelled against the trunk's
 tilt). Each
 candidate runs, in closed loop (the paper classifier, step mode, the env's ``--executor``:
@@ -135,6 +136,11 @@ def main(argv: list[str] | None = None) -> int:
         "--capture-triggers", type=float, nargs="+", default=list(CAPTURE_TRIGGERS),
         help="m of capture-point excursion that also triggers a step (inf: off)",
     )  # fmt: skip
+    parser.add_argument(
+        "--capture-trigger-slopes", type=float, nargs="+", default=None,
+        help="ReflexParams.capture_trigger_per_speed values, m per m/s of walking command "
+        "(walking only; pushbench trigger-envelope measures the gait's; default: the robot's)",
+    )  # fmt: skip
     parser.add_argument("--executor", default="capture", choices=("capture", "lunge"))
     parser.add_argument(
         "--level-gains", type=float, nargs="+", default=list(LEVEL_GAINS),
@@ -161,6 +167,14 @@ def main(argv: list[str] | None = None) -> int:
     bad = [v for v in args.capture_triggers if not v > 0]
     if bad:
         parser.error(f"--capture-triggers must all be > 0 m (inf: off), got {bad}")
+    if args.capture_trigger_slopes is not None:
+        bad = [v for v in args.capture_trigger_slopes if not (math.isfinite(v) and v >= 0)]
+        if bad:
+            parser.error(f"--capture-trigger-slopes must all be >= 0 m per m/s, got {bad}")
+        if args.motion != "walk":
+            parser.error(
+                f"--capture-trigger-slopes applies to walking only, got --motion {args.motion}"
+            )
     if args.workers < 1:
         parser.error(f"--workers must be >= 1, got {args.workers}")
     if args.episodes is not None and args.episodes < 1:
@@ -183,6 +197,8 @@ def main(argv: list[str] | None = None) -> int:
         Param("step_gain", tuple(args.step_gains)),
         Param(ct_key, tuple(args.capture_triggers)),
     ]
+    if args.capture_trigger_slopes is not None:
+        space.append(Param("capture_trigger_per_speed", tuple(args.capture_trigger_slopes)))
     if args.executor == "capture":
         space.append(Param("level_gain", tuple(args.level_gains)))
     settings = {

@@ -78,6 +78,8 @@ def test_tune_reflex_rejects_bad_arguments(capsys) -> None:
         ["--step-gains", "nan"],
         ["--capture-triggers", "0"],
         ["--level-gains", "-1"],
+        ["--capture-trigger-slopes", "-0.1"],
+        ["--capture-trigger-slopes", "0.3", "--motion", "stand"],
     ):
         with pytest.raises(SystemExit):
             tune_reflex.main(argv)

@@ -1,0 +1,169 @@
+"""How far the reflex's trigger signals reach when nothing pushes the robot, by walking speed.
+
+Run: ``python -m pushbench.scripts.trigger_envelope [--motion walk] [--robot kidsize]
+[--episodes N] [--workers 2] [--json-out envelope.json]``.
+
+The reflex steps when the classifier's score exceeds ``trigger_scale`` or its capture-point
+estimate exceeds the capture trigger. Undisturbed, both still move with the gait: each step
+tilts the trunk, and the faster the walk the more (on the kid-size robot the capture-point
+estimate peaks at about 0.05 m walking in place and 0.10 m at 0.2 m/s). A trigger set above
+the fastest walk's sway waits needlessly long at every slower speed; one set low steps for
+nothing at the fast ones. This command measures that sway on the **training split only**
+(``train-undisturbed-v0``, the robot's own for other robots): each episode of the motion runs
+with the paper reflex watching but never stepping, and its largest score and capture-point
+excursion after the first :data:`WARM_UP_S` s (the running posture mean settling) are
+printed against the command's speed ``hypot(vx, vy)``. Then the least-squares line through
+the excursions, ``a + b·speed``, and the largest excursion above it: ``b`` is what
+``ReflexParams.capture_trigger_per_speed`` takes, ``a`` plus that residual the least
+``capture_trigger`` that no training episode crosses (``pushbench tune-reflex`` then
+searches the margin over it, with its admissibility rule).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pushbench.scripts.cli_support import ArgumentParser, add_backend_options, backend_checked
+
+PROG = "pushbench trigger-envelope"
+WARM_UP_S = 1.0  # s: the reflex's running posture mean starts at the first reading
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """A least-squares line ``intercept + slope·speed`` through per-episode peaks, and how
+    far the highest peak lies above it (``max_residual``, m or score units)."""
+
+    intercept: float
+    slope: float
+    max_residual: float
+
+    def bound(self, speed: float) -> float:
+        """The line shifted up to the highest peak: no episode's peak lies above it."""
+        return self.intercept + self.max_residual + self.slope * speed
+
+
+def fit_envelope(speeds: np.ndarray, peaks: np.ndarray) -> Envelope:
+    """Least-squares line of ``peaks`` over ``speeds`` and the largest residual above it."""
+    speeds = np.asarray(speeds, dtype=np.float64)
+    peaks = np.asarray(peaks, dtype=np.float64)
+    if speeds.shape != peaks.shape or speeds.ndim != 1:
+        raise ValueError(
+            f"speeds and peaks must be 1-D of one length, got {speeds.shape} and {peaks.shape}"
+        )
+    if len(speeds) < 2 or np.ptp(speeds) == 0.0:
+        raise ValueError(f"a line needs at least two distinct speeds, got {sorted(set(speeds))}")
+    if not (np.all(np.isfinite(speeds)) and np.all(np.isfinite(peaks))):
+        raise ValueError("speeds and peaks must be finite")
+    slope, intercept = np.polyfit(speeds, peaks, 1)
+    residual = peaks - (intercept + slope * speeds)
+    return Envelope(float(intercept), float(slope), float(residual.max()))
+
+
+def _episode(job: tuple[str, int]) -> dict[str, Any]:
+    """One undisturbed training episode watched by the paper reflex (it never steps)."""
+    from pushbench.baselines.evaluation import EpisodeSpec
+    from pushbench.baselines.evaluation.protocol import make_env
+    from pushbench.baselines.policy_api import PolicyContext
+    from pushbench.baselines.reflex import ReflexPolicy
+    from pushbench.envs.suites import load_suite
+
+    suite_name, index = job
+    suite = load_suite(suite_name)
+    spec = EpisodeSpec.from_suite(suite, index, "paper-reflex")
+    env = make_env(spec)
+    try:
+        policy = ReflexPolicy(PolicyContext.from_env(env), "paper", react=False)
+        obs, _ = env.reset(seed=spec.seed)
+        warm_up = round(WARM_UP_S / policy.context.control_dt)
+        score, offset, k, first, fell = 0.0, 0.0, 0, True, False
+        while True:
+            policy.predict(obs, episode_start=first)
+            first = False
+            if k >= warm_up:
+                score = max(score, policy.detection.score)
+                offset = max(offset, policy.capture_offset)
+            k += 1
+            obs, _, terminated, truncated, info = env.step(
+                np.zeros(env.action_space.shape, dtype=np.float32)
+            )
+            if terminated or truncated:
+                fell = bool(info["fallen"])
+                break
+    finally:
+        env.close()
+    command = [float(c) for c in spec.command]
+    return {
+        "episode": suite.episodes[index].id,
+        "command": command,
+        "speed": math.hypot(command[0], command[1]),
+        "max_score": score,
+        "max_capture_offset": offset,
+        "fell": fell,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    from pushbench.baselines.evaluation.backends import make_executor
+    from pushbench.envs.robots import robot_names
+    from pushbench.envs.suites import load_suite
+    from pushbench.scripts.tune_reflex import train_suites
+
+    parser = ArgumentParser(prog=PROG, description=__doc__)
+    parser.add_argument("--motion", default="walk", choices=("stand", "walk", "kick"))
+    parser.add_argument("--robot", default="kidsize", choices=robot_names())
+    parser.add_argument("--episodes", type=int, default=None, help="first N of the motion")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--json-out", default=None, help="write the per-episode peaks here")
+    add_backend_options(parser)
+    args = parser.parse_args(argv)
+    if args.workers < 1:
+        parser.error(f"--workers must be >= 1, got {args.workers}")
+    if args.episodes is not None and args.episodes < 2:
+        parser.error(f"--episodes must be >= 2 (a line needs two points), got {args.episodes}")
+    if not backend_checked(PROG, args.backend, args.workers, args.address):
+        return 2
+    t0 = time.perf_counter()
+    _, calm_suite = train_suites(args.robot)
+    suite = load_suite(calm_suite)
+    indices = [i for i, ep in enumerate(suite.episodes) if ep.motion == args.motion]
+    indices = indices[: args.episodes] if args.episodes else indices
+    with make_executor(args.backend, args.workers, args.address) as executor:
+        rows = executor.map(_episode, [(calm_suite, i) for i in indices])
+    rows = sorted(rows, key=lambda r: r["speed"])
+    print(f"{calm_suite}: {len(rows)} {args.motion} episodes, paper reflex watching (no step)")
+    print("| episode | vx | vy | yaw rate | speed m/s | max score | max capture offset m |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        vx, vy, wz = r["command"]
+        print(
+            f"| {r['episode']} | {vx:+.3f} | {vy:+.3f} | {wz:+.3f} | {r['speed']:.3f} | "
+            f"{r['max_score']:.3f} | {r['max_capture_offset']:.3f}{' (fell)' if r['fell'] else ''} |"
+        )
+    speeds = np.array([r["speed"] for r in rows])
+    if np.ptp(speeds) > 0.0:
+        for key, what in (("max_capture_offset", "capture offset m"), ("max_score", "score")):
+            env = fit_envelope(speeds, np.array([r[key] for r in rows]))
+            print(
+                f"{what}: {env.intercept:.4f} + {env.slope:.4f} x speed, largest peak "
+                f"{env.max_residual:+.4f} above the line (bound at 0 / 0.1 / 0.2 m/s: "
+                f"{env.bound(0.0):.3f} / {env.bound(0.1):.3f} / {env.bound(0.2):.3f})"
+            )
+    else:
+        print(f"every episode has speed {speeds[0]:.3f}: no line to fit")
+    if args.json_out:
+        with open(args.json_out, "w") as f:
+            json.dump(rows, f, indent=1)
+        print(f"wrote {args.json_out}")
+    print(f"run time {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
