@@ -39,9 +39,19 @@ class ReflexParams:
     held posture: the filtered angle minus its running mean over ``neutral_time_constant``,
     or with ``tilt_source="gyro"`` the filtered rate integrated with that leak), predicted
     ``latency_s`` ahead along the pendulum's divergence ``e^(ω₀·t)``. It is requested once
-    the detector's score exceeds ``trigger_scale`` or the capture point is
-    ``capture_trigger`` m out (the classifier's adaptive neutral absorbs a slow tip-over that
-    the capture point still sees), and, while the robot is stepping, for as long as the
+    the detector's score exceeds ``trigger_scale`` or the capture point is far out (the
+    classifier's adaptive neutral absorbs a slow tip-over that the capture point still sees):
+    ``stand_capture_trigger`` m standing, ``capture_trigger`` kicking, and walking
+    ``walk_capture_trigger + capture_trigger_per_speed x hypot(vx, vy)`` of the command the
+    gait follows (the observation's ``command``). Walking sways the capture-point estimate
+    the more the faster the gait: on the training split (``pushbench trigger-envelope``, the
+    68 undisturbed walking episodes of ``train-undisturbed-v0`` with the reflex watching)
+    its peak per episode is 0.039 + 0.282 x speed m, at most 0.014 m above that line, so the
+    walking trigger 0.053 + 0.28 x speed is that envelope: 0.081 m at 0.1 m/s and 0.109 m at
+    the walk's top speed of 0.2 m/s, where pushbench 0.4's constant 0.1 m stepped on the
+    gait's own sway (a 0.94 Hz pitch oscillation of about 0.13 rad at that speed: 0.84 steps
+    per minute on ``walk-undisturbed-v0``, all at 0.2 m/s; the training split holds one
+    episode as fast). While the robot is stepping the step is requested for as long as the
     capture point is ``continue_offset`` m or more out (the step controller releases the
     recovery when requests stop).
 
@@ -65,7 +75,16 @@ class ReflexParams:
     loaded leg's push-off step, the executor's attitude lead, the sideways test on the
     capture point): standing 0.512 (0.3: 0.463; push-off depths 0.02 to 0.05 m all 0.512),
     walking (first 120 episodes) 0.367 with 0.13 steps per minute undisturbed (0.3: 0.358,
-    0.18), no undisturbed fall.
+    0.18), no undisturbed fall. The walking speed term (pushbench 0.5): ``pushbench
+    tune-reflex --sampler grid --episodes 120 --trigger-scales 0.9 --step-gains 0.15
+    --capture-triggers 0.053 0.063 0.073 0.1 --capture-trigger-slopes 0 0.28 --level-gains
+    0.5``: the envelope (0.053 + 0.28 x speed) survives as often as the constant 0.1 m
+    (0.367, 0.18 against 0.13 steps per minute undisturbed), 0.01 to 0.047 m above it 0.350
+    with no undisturbed step, constants of 0.053 to 0.073 m step 3.8 to 20 times a minute
+    undisturbed. Survival of single pushes hardly tells them apart; the bisection does: over
+    training seeds (1000011-1000014, 8 directions x 4 gait phases at the suite's 0.1 m/s)
+    the largest survived push is 1.129 N·s without a reflex, 1.441 with the constant 0.1 m
+    trigger and 1.486 with the envelope.
     """
 
     pendulum_height: float = 0.27  # m, CoM height of the pendulum model (at ``home``)
@@ -77,8 +96,9 @@ class ReflexParams:
     latency_s: float = 0.0  # s, capture point predicted this far ahead
     continue_offset: float = 0.02  # m, keep requesting while stepping and ξ is this far out
     tilt_source: str = "filter"  # "filter": angle - its running mean; "gyro": leaky ∫rate
-    capture_trigger: float = 0.1  # m, also step when the capture point is this far out
-    capture_trigger_per_speed: float = 0.0  # m per m/s of walking command, added while walking
+    capture_trigger: float = 0.1  # m, also step when the capture point is this far out (kick)
+    walk_capture_trigger: float = 0.053  # m, the same while walking, at zero commanded speed
+    capture_trigger_per_speed: float = 0.28  # m per m/s of the walking command's speed
     stand_capture_trigger: float = 0.06  # m, the same while the env's motion is standing
 
     def __post_init__(self) -> None:
@@ -90,7 +110,7 @@ class ReflexParams:
             raise ValueError(
                 f"ReflexParams.tilt_source must be 'filter' or 'gyro', got {self.tilt_source!r}"
             )
-        for name in ("capture_trigger", "stand_capture_trigger"):
+        for name in ("capture_trigger", "walk_capture_trigger", "stand_capture_trigger"):
             v = getattr(self, name)
             if not v > 0:
                 raise ValueError(f"ReflexParams.{name} must be > 0 m (inf: off), got {v!r}")
@@ -109,6 +129,8 @@ PAPER_LUNGE_PARAMS = ReflexParams(
     latency_s=0.0,
     continue_offset=0.0,
     capture_trigger=math.inf,
+    walk_capture_trigger=math.inf,
+    capture_trigger_per_speed=0.0,
     stand_capture_trigger=math.inf,
 )
 """The paper's literal one-shot lunge (``paper-lunge``, the env's ``step_executor="lunge"``):
@@ -172,12 +194,13 @@ class ReflexPolicy:
             if key not in self._slices:
                 raise ValueError(f"the observation has no {key!r}: {list(self._slices)}")
         # Standing, the capture point is quiet (no gait sway): it can trigger sooner.
-        self._capture_trigger = (
-            self.params.stand_capture_trigger
-            if context.motion == "stand"
-            else self.params.capture_trigger
-        )
-        self._per_speed = 0.0 if context.motion == "stand" else self.params.capture_trigger_per_speed
+        # Walking, the gait sways it the more the faster it walks: see capture_threshold.
+        p = self.params
+        self._capture_trigger = {
+            "stand": p.stand_capture_trigger,
+            "walk": p.walk_capture_trigger,
+        }.get(context.motion, p.capture_trigger)
+        self._per_speed = p.capture_trigger_per_speed if context.motion == "walk" else 0.0
         if self._per_speed > 0.0 and "command" not in self._slices:
             raise ValueError(
                 "ReflexParams.capture_trigger_per_speed > 0 reads the walking command: the "

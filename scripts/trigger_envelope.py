@@ -142,9 +142,10 @@ def main(argv: list[str] | None = None) -> int:
     print("|---|---|---|---|---|---|---|")
     for r in rows:
         vx, vy, wz = r["command"]
+        fell = " (fell)" if r["fell"] else ""
         print(
             f"| {r['episode']} | {vx:+.3f} | {vy:+.3f} | {wz:+.3f} | {r['speed']:.3f} | "
-            f"{r['max_score']:.3f} | {r['max_capture_offset']:.3f}{' (fell)' if r['fell'] else ''} |"
+            f"{r['max_score']:.3f} | {r['max_capture_offset']:.3f}{fell} |"
         )
     speeds = np.array([r["speed"] for r in rows])
     if np.ptp(speeds) > 0.0:

@@ -2,17 +2,19 @@
 
 Run: ``python -m pushbench.scripts.tune_reflex [--motion walk] [--episodes N]
 [--executor capture|lunge] [--trigger-scales 0.9 1.0] [--step-gains 0.15 0.25]
-[--capture-triggers 0.05 0.06 0.08 inf] [--capture-trigger-slopes 0 0.28] [--level-gains 0.3 0.5 0.7] [--workers 2]
+[--capture-triggers 0.05 0.06 0.08 inf] [--capture-trigger-slopes 0 0.28]
+[--level-gains 0.3 0.5 0.7] [--workers 2]
 [--sampler tpe|cmaes|random|grid] [--trials N] [--storage sqlite:///tune.db]
 [--backend process|ray]``.
 
 The detector is fixed (tuned for detection by ``tune_classifier``); what is searched here is
 how the reflex uses it: ``trigger_scale`` (step when the detector's score exceeds it, below
-its alarm at 1), ``capture_trigger`` (also step when the capture-point estimate is that many
-m out; ``inf``: off; walking, plus ``capture_trigger_per_speed`` m per m/s of the command's
-speed, ``--capture-trigger-slopes``, which ``pushbench trigger-envelope`` measures), ``step_gain`` (× the capture-point offset of the step) and, for the
-capture-step executor, its ``level_gain`` (the swing foot levelled against the trunk's
-tilt). Each
+its alarm at 1), the capture trigger (also step when the capture-point estimate is that many
+m out; ``inf``: off; ``walk_capture_trigger`` walking, ``stand_capture_trigger`` standing,
+``capture_trigger`` kicking; walking, plus ``capture_trigger_per_speed`` m per m/s of the
+command's speed, ``--capture-trigger-slopes``, which ``pushbench trigger-envelope``
+measures), ``step_gain`` (× the capture-point offset of the step) and, for the capture-step
+executor, its ``level_gain`` (the swing foot levelled against the trunk's tilt). Each
 candidate runs, in closed loop (the paper classifier, step mode, the env's ``--executor``:
 the capture-step controller, or the paper's one-shot lunge), the episodes of one motion
 (walking by default) of
@@ -190,8 +192,10 @@ def main(argv: list[str] | None = None) -> int:
     pushed = _indices(pushed_suite, args.motion, args.episodes)
     calm = _indices(calm_suite, args.motion, args.episodes)
     calm_min = len(calm) * load_suite(calm_suite).episode_duration_s / 60.0
-    # Standing has its own capture-point trigger (no gait sway in it).
-    ct_key = "stand_capture_trigger" if args.motion == "stand" else "capture_trigger"
+    # Standing, walking and kicking have their own capture-point triggers (gait sway).
+    ct_key = {"stand": "stand_capture_trigger", "walk": "walk_capture_trigger"}.get(
+        args.motion, "capture_trigger"
+    )
     space = [
         Param("trigger_scale", tuple(args.trigger_scales)),
         Param("step_gain", tuple(args.step_gains)),

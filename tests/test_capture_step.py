@@ -311,3 +311,53 @@ def test_physics_sideways_push_from_standing_is_caught_by_the_push_off_step(dire
     assert not survived("no-reflex")
     assert not survived("paper-reflex", capture_config=off)
     assert survived("paper-reflex")
+
+
+@pytest.mark.parametrize("steer", [True, False])
+def test_walking_recovery_follows_the_requests_direction_until_its_first_step_lands(
+    model, steer: bool
+) -> None:
+    """Walking, the recovery's direction follows the requests until its first step has
+    landed, then only the length is re-aimed (``steer_walking_until_landed``; off: fixed by
+    the first request). If this fails an early request, turned by the gait's own sway, fixes
+    where every recovery step goes, or the steps' own tilt steers them after landing."""
+    cfg = CaptureStepConfig(steer_walking_until_landed=steer)
+    engine = MotionEngine(model, SPEC, capture=cfg)
+    engine.reset("walk", command=(0.1, 0.0, 0.0))
+    for _ in range(100):
+        engine.step()
+    engine.request_step(0.05, 0.0)
+    engine.step()
+    engine.request_step(0.0, -0.05)  # before any step landed
+    rec = engine._recovery
+    assert rec.landed == 0
+    if steer:
+        assert rec.direction == pytest.approx((0.0, -1.0))
+        assert rec.offset == pytest.approx((0.0, -0.05))
+    else:
+        assert rec.direction == pytest.approx((1.0, 0.0))
+        assert rec.offset == pytest.approx((0.0, 0.0))  # projected on the first direction
+    engine.request_step(0.0, 0.0)  # a zero request keeps the direction it has
+    assert rec.direction == pytest.approx((0.0, -1.0) if steer else (1.0, 0.0))
+    while rec.landed == 0:
+        engine.request_step(0.0, -0.05)
+        engine.step()
+    engine.request_step(0.05, 0.0)  # after landing: the length along the held direction
+    assert rec.direction == pytest.approx((0.0, -1.0) if steer else (1.0, 0.0))
+    assert rec.offset == pytest.approx((0.0, 0.0) if steer else (0.05, 0.0))
+
+
+def test_a_step_from_standing_keeps_its_first_direction(model) -> None:
+    """From standing the first request picks the leg and the direction, and steering is off
+    (it lowered what standing survives): a later request only re-aims the length."""
+    engine = MotionEngine(model, SPEC)
+    engine.reset("stand")
+    for _ in range(20):
+        engine.step()
+    engine.request_step(0.0, -0.05)
+    engine.step()
+    engine.request_step(0.05, 0.0)
+    rec = engine._recovery
+    assert rec.landed == 0
+    assert rec.direction == pytest.approx((0.0, -1.0))
+    assert rec.offset == pytest.approx((0.0, 0.0))

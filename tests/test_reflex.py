@@ -220,16 +220,19 @@ def _walking_obs(pitch: float, vx: float, vy: float = 0.0) -> np.ndarray:
     return np.array([0.0, pitch, 0.0, 0.0, vx, vy, 0.0, 0.0], dtype=np.float32)
 
 
-@pytest.mark.parametrize(("vx", "vy", "steps"), [(0.0, 0.0, True), (0.2, 0.0, False),
-                                                 (0.0, -0.2, False), (0.05, 0.0, True)])  # fmt: skip
+SPEEDS = [(0.0, 0.0, True), (0.2, 0.0, False), (0.0, -0.2, False), (0.05, 0.0, True)]
+
+
+@pytest.mark.parametrize(("vx", "vy", "steps"), SPEEDS)
 def test_walking_capture_trigger_rides_above_the_gaits_sway_at_its_speed(vx, vy, steps) -> None:
-    """While walking the capture trigger is ``capture_trigger + capture_trigger_per_speed x
-    hypot(vx, vy)`` of the command in the observation: a 7 cm excursion steps walking in
-    place (trigger 5 cm) and at 0.05 m/s (6.5 cm) but not at 0.2 m/s either way (11 cm).
+    """While walking the capture trigger is ``walk_capture_trigger +
+    capture_trigger_per_speed x hypot(vx, vy)`` of the command in the observation: a 7 cm
+    excursion steps walking in place (trigger 5 cm) and at 0.05 m/s (6.5 cm) but not at
+    0.2 m/s either way (11 cm).
     If this fails the reflex steps on the fast gait's own sway, or waits as long at every
     speed as at the fastest."""
     ctx = PolicyContext(WALK_LAYOUT, "step", (3,), motion="walk")
-    p = ReflexParams(capture_trigger=0.05, capture_trigger_per_speed=0.3)
+    p = ReflexParams(walk_capture_trigger=0.05, capture_trigger_per_speed=0.3)
     policy = ReflexPolicy(ctx, RateDetector(100.0), p)  # the score never triggers
     policy.predict(_walking_obs(0.0, vx, vy))  # the held posture: upright
     action, _ = policy.predict(_walking_obs(0.07 / p.pendulum_height, vx, vy))
@@ -239,14 +242,18 @@ def test_walking_capture_trigger_rides_above_the_gaits_sway_at_its_speed(vx, vy,
     assert (action[0] > 0) == steps
 
 
-def test_standing_capture_trigger_ignores_the_speed_term() -> None:
-    """Standing keeps its own trigger, with no speed term (it has no gait sway)."""
-    ctx = PolicyContext(WALK_LAYOUT, "step", (3,), motion="stand")
-    p = ReflexParams(stand_capture_trigger=0.06, capture_trigger_per_speed=0.3)
+@pytest.mark.parametrize(("motion", "trigger"), [("stand", 0.06), ("kick", 0.065)])
+def test_standing_and_kicking_capture_triggers_ignore_the_speed_term(motion, trigger) -> None:
+    """Standing and kicking keep their own triggers, with no speed term (no gait sway: a
+    kick's command is zero anyway, but the term must not even be read)."""
+    ctx = PolicyContext(WALK_LAYOUT, "step", (3,), motion=motion)
+    p = ReflexParams(
+        stand_capture_trigger=0.06, capture_trigger=0.065, capture_trigger_per_speed=0.3
+    )
     policy = ReflexPolicy(ctx, RateDetector(100.0), p)
     policy.predict(_walking_obs(0.0, 0.2))
     action, _ = policy.predict(_walking_obs(0.07 / p.pendulum_height, 0.2))
-    assert policy.capture_threshold == 0.06
+    assert policy.capture_threshold == trigger
     assert action[0] > 0
 
 
@@ -256,7 +263,7 @@ def test_speed_term_needs_the_command_and_a_valid_slope() -> None:
     ctx = PolicyContext(
         {"roll": 1, "pitch": 1, "roll_rate": 1, "pitch_rate": 1, "lunge_active": 1}, "step", (3,)
     )
-    with pytest.raises(ValueError, match="capture_trigger_per_speed.*'command'"):
+    with pytest.raises(ValueError, match=r"capture_trigger_per_speed.*'command'"):
         ReflexPolicy(ctx, RateDetector(), ReflexParams(capture_trigger_per_speed=0.3))
     ReflexPolicy(ctx, RateDetector(), ReflexParams(capture_trigger_per_speed=0.0))
     for bad in (-0.1, math.nan, math.inf):

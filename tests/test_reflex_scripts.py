@@ -56,10 +56,11 @@ def test_tune_reflex_scores_every_candidate_against_no_reflex(capsys, tmp_path) 
     out = capsys.readouterr().out
     lines = [line.strip() for line in out.splitlines()]
     assert any(line.startswith("no-reflex: survival") for line in lines)
-    grid = {"trigger_scale": 0.6, "step_gain": 0.25, "capture_trigger": 0.06, "level_gain": 0.5}
+    grid = {"trigger_scale": 0.6, "step_gain": 0.25, "walk_capture_trigger": 0.06}
+    grid["level_gain"] = 0.5
     trials = [line for line in lines if line.startswith("trial ")]
     assert len(trials) == 2
-    for params in (grid, grid | {"capture_trigger": float("inf")}):
+    for params in (grid, grid | {"walk_capture_trigger": float("inf")}):
         assert any(f"paper-reflex {params}: survival" in line for line in trials)
     assert all("lunges/min" in line for line in trials)
     best = next(line for line in lines if line.startswith("best: "))

@@ -159,6 +159,8 @@ ROBOT = Robot(
         "neutral_time_constant": 0.68,
         "continue_offset": 0.037,
         "capture_trigger": 0.185,
+        "walk_capture_trigger": 0.185,
+        "capture_trigger_per_speed": 0.0,
         "stand_capture_trigger": 0.14,
     },
 )
