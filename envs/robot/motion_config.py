@@ -223,14 +223,7 @@ class CaptureStepConfig:
     being stopped by a stiff, position-controlled leg (a swept step is a velocity burst of
     offset / half a stance phase, like walking out of the push; ``sweep = 0`` only moves the
     landing point). The direction is fixed by the first request and only the length is
-    re-aimed (the steps themselves tilt the robot sideways, which must not steer them);
-    walking, with ``steer_walking_until_landed``, the direction follows the requests until
-    the first recovery step has landed (the earlier trigger of the walking capture point
-    fires while the gait's own sway still turns the first request: over training seeds
-    1000011-1000014, 8 directions x 4 gait phases at 0.1 m/s, the largest survived push
-    rose from 1.486 to 1.548 N·s, most in the back-diagonal and forward-right directions;
-    from standing it lowered it, 2.074 to 2.031 N·s, so a step from standing or a kick
-    keeps its first direction).
+    re-aimed (the steps themselves tilt the robot sideways, which must not steer them).
     Landing points are re-aimed until ``retarget_until`` of each swing, capped at
     ``max_offset`` m and cut sideways so the soles stay ``min_width`` m apart (the legs never
     cross). From standing or kicking the stepping starts at once, no weight shift first,
@@ -282,7 +275,6 @@ class CaptureStepConfig:
     push_off_depth: float = 0.04  # m, the loaded leg's push-off before its first step (0: off)
     push_off_fraction: float = 0.5  # of that swing, the push-off's length
     attitude_lead_s: float = 0.04  # s, the attitude estimate predicted ahead along its rate
-    steer_walking_until_landed: bool = True  # walking: re-aim the direction until a step lands
 
     def __post_init__(self) -> None:
         check_fields(self)

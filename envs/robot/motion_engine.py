@@ -266,9 +266,6 @@ class MotionEngine:
             # Re-aim the length only, along the direction of the first request: the steps
             # themselves tilt the robot sideways, which must not steer them.
             rec = self._recovery
-            steer = cfg.steer_walking_until_landed and rec.landed == 0 and norm > 0.0
-            if steer and not self._stepping_gait:
-                rec.direction = _unit(dx, dy)  # walking: no step of it has tilted the robot yet
             ux, uy = rec.direction
             length = max(0.0, dx * ux + dy * uy)
             rec.offset = (length * ux, length * uy)
