@@ -15,6 +15,9 @@ from pushbench.baselines.reflex import ReflexParams, ReflexPolicy
 from pushbench.envs.disturbances.events import Push
 
 PUSH = Push(force=14.5, duration=0.1, direction_deg=180.0, start_time=1.0)
+# The IMU part of the observation alone: without the walking command the speed term of the
+# walking capture trigger has nothing to read, so these contexts stand (motion="stand").
+IMU_LAYOUT = {"roll": 1, "pitch": 1, "roll_rate": 1, "pitch_rate": 1, "lunge_active": 1}
 
 
 class RateDetector:
@@ -54,9 +57,7 @@ def _rollout(env: gym.Env, policy: ReflexPolicy, steps: int) -> list[dict]:
 def test_capture_point_step_points_where_the_robot_falls() -> None:
     """Nose down and pitching forward → step forward; left side up (falling right) → step
     right; if this fails the reflex steps away from the fall."""
-    ctx = PolicyContext(
-        {"roll": 1, "pitch": 1, "roll_rate": 1, "pitch_rate": 1, "lunge_active": 1}, "step", (3,)
-    )
+    ctx = PolicyContext(IMU_LAYOUT, "step", (3,), motion="stand")
     reflex = ReflexPolicy(ctx, detector=RateDetector(), params=ReflexParams(step_gain=1.0))
     dx, dy = reflex.step_offset(0.0, 0.1, 0.0, 1.0)
     assert dx > 0.05 and dy == 0.0
@@ -78,9 +79,7 @@ def test_sideways_part_is_kept_when_the_capture_point_is_out_sideways() -> None:
     the tuned gain 0.15 makes 1.2 cm of sideways step, below min_lateral, and must still
     be a sideways request (else the executor steps with the unloaded, wrong leg). One
     under min_lateral sideways stays sagittal."""
-    ctx = PolicyContext(
-        {"roll": 1, "pitch": 1, "roll_rate": 1, "pitch_rate": 1, "lunge_active": 1}, "step", (3,)
-    )
+    ctx = PolicyContext(IMU_LAYOUT, "step", (3,), motion="stand")
     p = ReflexParams()
     reflex = ReflexPolicy(ctx, detector=RateDetector(), params=p)
     h, w0 = p.pendulum_height, math.sqrt(9.81 / p.pendulum_height)
@@ -109,9 +108,7 @@ def test_step_mode_lunges_backwards_after_a_backward_push() -> None:
 def test_reflex_steps_above_its_trigger_scale_not_only_on_alarms(trigger_scale, steps) -> None:
     """``trigger_scale`` < 1 steps before the detector alarms (score in (scale, 1]); at 1 only
     the alarm does. If this fails the tuned trigger of the reflex is not the one it uses."""
-    ctx = PolicyContext(
-        {"roll": 1, "pitch": 1, "roll_rate": 1, "pitch_rate": 1, "lunge_active": 1}, "step", (3,)
-    )
+    ctx = PolicyContext(IMU_LAYOUT, "step", (3,), motion="stand")
     policy = ReflexPolicy(ctx, RateDetector(1.0), ReflexParams(trigger_scale=trigger_scale))
     obs = np.array([0.0, 0.02, 0.0, 0.7, 0.0], dtype=np.float32)  # score 0.7: no alarm
     action, _ = policy.predict(obs)
@@ -188,9 +185,7 @@ def test_gyro_tilt_follows_the_integrated_rate_and_leaks() -> None:
     """``tilt_source="gyro"``: the tilt is the filtered rate integrated with a leak of
     ``neutral_time_constant``, so a held rate gives rate·τ·(1 − e^(−t/τ)), not the lagging
     filtered angle."""
-    ctx = PolicyContext(
-        {"roll": 1, "pitch": 1, "roll_rate": 1, "pitch_rate": 1, "lunge_active": 1}, "step", (3,)
-    )
+    ctx = PolicyContext(IMU_LAYOUT, "step", (3,), motion="stand")
     p = ReflexParams(tilt_source="gyro", neutral_time_constant=0.5)
     policy = ReflexPolicy(ctx, RateDetector(100.0), p)
     obs = np.array([0.3, 0.3, 0.0, 0.4, 0.0], dtype=np.float32)  # the angle is ignored
@@ -260,9 +255,7 @@ def test_standing_and_kicking_capture_triggers_ignore_the_speed_term(motion, tri
 def test_speed_term_needs_the_command_and_a_valid_slope() -> None:
     """A speed term on an observation without the command, or a negative or non-finite
     slope, is refused by name."""
-    ctx = PolicyContext(
-        {"roll": 1, "pitch": 1, "roll_rate": 1, "pitch_rate": 1, "lunge_active": 1}, "step", (3,)
-    )
+    ctx = PolicyContext(IMU_LAYOUT, "step", (3,))
     with pytest.raises(ValueError, match=r"capture_trigger_per_speed.*'command'"):
         ReflexPolicy(ctx, RateDetector(), ReflexParams(capture_trigger_per_speed=0.3))
     ReflexPolicy(ctx, RateDetector(), ReflexParams(capture_trigger_per_speed=0.0))
