@@ -15,8 +15,11 @@ excursion after the first :data:`WARM_UP_S` s (the running posture mean settling
 printed against the command's speed ``hypot(vx, vy)``. Then the least-squares line through
 the excursions, ``a + b·speed``, and the largest excursion above it: ``b`` is what
 ``ReflexParams.capture_trigger_per_speed`` takes, ``a`` plus that residual the least
-``capture_trigger`` that no training episode crosses (``pushbench tune-reflex`` then
-searches the margin over it, with its admissibility rule).
+``walk_capture_trigger`` that no training episode crosses. That bound has no margin: peaks
+of other seeds and commands lie on both sides of it (on the kid-size robot walking or
+turning in place peaks at 0.049-0.055 m against its 0.053 m), so the trigger needs some
+above it; ``pushbench tune-reflex --capture-triggers ... --capture-trigger-slopes ...``
+searches it with its admissibility rule.
 """
 
 from __future__ import annotations
