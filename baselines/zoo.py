@@ -12,8 +12,8 @@ This module holds the pieces the zoo does not have:
 * reading a zoo run back for the benchmark's evaluation: the training record
   (:func:`run_record`: ``<run>/<env>/config.yml`` and ``args.yml``) and the VecNormalize
   statistics (:func:`find_vecnormalize`, :func:`load_obs_normalizer`);
-* :func:`zoo_command`, the command line ``pushbench train`` runs (on pushbench's native
-  vector env where the config allows it: :mod:`pushbench.baselines.zoo_native`).
+* :func:`zoo_command`, the command line ``pushbench train`` runs (``vec_env="native"``:
+  on pushbench's native vector env, :mod:`pushbench.baselines.zoo_native`).
 
 A zoo run folder, as the zoo writes it:
 

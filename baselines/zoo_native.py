@@ -3,7 +3,8 @@
 rl-baselines3-zoo builds its envs with SB3's ``make_vec_env``: a ``DummyVecEnv``
 (``--vec-env dummy``) or ``SubprocVecEnv`` of ``gym.make`` envs, each inside ``Monitor`` and
 the YAML's ``env_wrapper``. With ``--vec-env native`` (:mod:`pushbench.baselines.zoo_train`;
-``pushbench train``'s default where it is valid) each of those VecEnvs is instead one
+``pushbench train --vec-env native``, not the default: at the packaged files' 1-2 envs it is
+the slower, see ``pushbench bench-train``) each of those VecEnvs is instead one
 :class:`~pushbench.envs.vector_env.PushVectorEnv` of the same kwargs (N robots in one
 process, sub-env ``i`` bit-identical to ``gym.make`` reset with ``seed + i``) behind
 :class:`~pushbench.baselines.sb3_vec_env.NativeSb3VecEnv`, with
