@@ -519,16 +519,22 @@ class PushRecoveryEnv(gym.Env):
         check, rewards, observation, info."""
         if sample is None:
             sample = self._sense(diverged)
-        cause = None if diverged else self.sim.fall_cause()
+        cause = self._check_fall(diverged)
         terminated = diverged or cause is not None
-        if cause is not None and not self._fallen:
-            self._fallen, self._fall_time, self._fall_cause = True, float(self.data.time), cause
         requested = self._action_mode == "step" and action[0] > 0.0
         unprovoked = requested and not self.disturbances.events_so_far()
         rewards = self._rewards(sample, action, fell=terminated, unprovoked_step=unprovoked)
         obs = self._observation(sample, diverged)
         info = self._info(sample, diverged=diverged, rewards=rewards)
         return obs, sum(rewards.values()), terminated, info
+
+    def _check_fall(self, diverged: bool) -> str | None:
+        """This step's fall cause (None: standing, or the physics diverged), recorded as the
+        episode's fall the first time (the native vector env's step end calls it too)."""
+        cause = None if diverged else self.sim.fall_cause()
+        if cause is not None and not self._fallen:
+            self._fallen, self._fall_time, self._fall_cause = True, float(self.data.time), cause
+        return cause
 
     def _check_action(self, action: Any) -> list[float]:
         """The action as Python floats, or a ValueError naming what is wrong with it."""

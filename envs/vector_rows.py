@@ -86,10 +86,7 @@ def finish_rows(
     for k, i in enumerate(active):
         env = envs[i]
         d = diverged[k]
-        cause = None if d else env.sim.fall_cause()
-        if cause is not None and not env._fallen:
-            env._fallen, env._fall_time, env._fall_cause = True, float(env.data.time), cause
-        causes.append(cause)
+        causes.append(env._check_fall(d))
         ev = env.disturbances.events_so_far()
         events.append(ev)
         unprovoked.append(step_mode and values[i][0] > 0.0 and not ev)
