@@ -133,8 +133,6 @@ class PushVectorEnv(VectorEnv):
         )
         self._reset_once = False
         self._engines = EngineRows([env.sim.engine for env in self.envs])
-        self._step_mode = first.action_mode == "step"
-        self._ctrl_of = [env.data.ctrl for env in self.envs]  # views into each MjData
         # Batched sensing (the default IMU chain): the accelerometer's period mean and the
         # fixed-point filter for all robots at once; other chains run per robot.
         self._batched = first._imu_filter == "fixed_point" and first._imu_params.acc_period_mean
@@ -378,14 +376,8 @@ class PushVectorEnv(VectorEnv):
         envs = self.envs
         # _request hands back the attitude already predicted: advance gets no rate.
         targets = [envs[i]._steps.advance(envs[i]._request(values[i])) for i in active]
-        plain = self._step_mode  # no residual: the engine's targets are the ctrl
-        ctrl_of = self._ctrl_of
         for i, ctrl in zip(active, self._engines.ctrl(active, targets), strict=True):
-            env = envs[i]
-            if plain and env._action_delay.n_steps == 0:  # _set_ctrl without the latency
-                ctrl_of[i][:] = ctrl
-            else:
-                env._set_ctrl(values[i], ctrl)
+            envs[i]._set_ctrl(values[i], ctrl)
 
     def _physics(self, active: list[int]) -> list[bool]:
         """``mj_step`` for the ``active`` robots, chunked over the threads; divergence flags."""
