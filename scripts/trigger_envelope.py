@@ -69,46 +69,57 @@ def fit_envelope(speeds: np.ndarray, peaks: np.ndarray) -> Envelope:
     return Envelope(float(intercept), float(slope), float(residual.max()))
 
 
+class _Watch:
+    """The paper reflex watching an episode (it never steps): its largest classifier score
+    and capture-point excursion from the first :data:`WARM_UP_S` s on."""
+
+    def __init__(self, context: Any) -> None:
+        from pushbench.baselines.reflex import ReflexPolicy
+
+        self.reflex = ReflexPolicy(context, "paper", react=False)
+        self.warm_up = round(WARM_UP_S / context.control_dt)
+        self.periods = 0
+        self.max_score = 0.0
+        self.max_capture_offset = 0.0
+
+    @property
+    def detection(self) -> Any:
+        return self.reflex.detection
+
+    def predict(self, obs: Any, state: Any = None, episode_start: Any = None, **kw: Any) -> Any:
+        out = self.reflex.predict(obs, state, episode_start, **kw)
+        if self.periods >= self.warm_up:
+            self.max_score = max(self.max_score, self.reflex.detection.score)
+            self.max_capture_offset = max(self.max_capture_offset, self.reflex.capture_offset)
+        self.periods += 1
+        return out
+
+
 def _episode(job: tuple[str, int]) -> dict[str, Any]:
-    """One undisturbed training episode watched by the paper reflex (it never steps)."""
-    from pushbench.baselines.evaluation import EpisodeSpec
-    from pushbench.baselines.evaluation.protocol import make_env
-    from pushbench.baselines.policy_api import PolicyContext
-    from pushbench.baselines.reflex import ReflexPolicy
+    """One undisturbed training episode, the runner's own (``simulate``, detection mode: zero
+    actions), watched by the paper reflex."""
+    from pushbench.baselines.evaluation import EpisodeSpec, simulate
     from pushbench.envs.suites import load_suite
 
     suite_name, index = job
     suite = load_suite(suite_name)
-    spec = EpisodeSpec.from_suite(suite, index, "paper-reflex")
-    env = make_env(spec)
-    try:
-        policy = ReflexPolicy(PolicyContext.from_env(env), "paper", react=False)
-        obs, _ = env.reset(seed=spec.seed)
-        warm_up = round(WARM_UP_S / policy.context.control_dt)
-        score, offset, k, first, fell = 0.0, 0.0, 0, True, False
-        while True:
-            policy.predict(obs, episode_start=first)
-            first = False
-            if k >= warm_up:
-                score = max(score, policy.detection.score)
-                offset = max(offset, policy.capture_offset)
-            k += 1
-            obs, _, terminated, truncated, info = env.step(
-                np.zeros(env.action_space.shape, dtype=np.float32)
-            )
-            if terminated or truncated:
-                fell = bool(info["fallen"])
-                break
-    finally:
-        env.close()
+    spec = EpisodeSpec.from_suite(suite, index, "paper-reflex", detection=True)
+    watches: list[_Watch] = []
+
+    def watch_of(context: Any) -> _Watch:
+        watches.append(_Watch(context))
+        return watches[-1]
+
+    record = simulate(spec, watch_of)
+    (watch,) = watches
     command = [float(c) for c in spec.command]
     return {
         "episode": suite.episodes[index].id,
         "command": command,
         "speed": math.hypot(command[0], command[1]),
-        "max_score": score,
-        "max_capture_offset": offset,
-        "fell": fell,
+        "max_score": watch.max_score,
+        "max_capture_offset": watch.max_capture_offset,
+        "fell": bool(record["fell"]),
     }
 
 
