@@ -50,10 +50,10 @@ class ReflexParams:
     0.014 m above the line). The walking trigger 0.063 + 0.28 x speed lies 0.01 m above the
     highest training peak: 0.091 m at the suites' 0.1 m/s and 0.119 m at the walk's top speed
     of 0.2 m/s, where pushbench 0.4's constant 0.1 m stepped on the gait's own sway (a
-    0.94 Hz pitch oscillation of about 0.13 rad at that speed; the training split holds one
-    episode as fast). While the robot is stepping the step is requested for as long as the
-    capture point is ``continue_offset`` m or more out (the step controller releases the
-    recovery when requests stop).
+    pitch wobble of the walk at that speed; the training split holds one episode as fast,
+    at 0.19 m/s, peaking at 0.104 m). While the robot is stepping the step is requested for
+    as long as the capture point is ``continue_offset`` m or more out (the step controller
+    releases the recovery when requests stop).
 
     The defaults were **tuned on the training split only** with the grid of ``pushbench
     tune-reflex --sampler grid --episodes 120 --trigger-scales 0.9 --step-gains 0.15`` and
@@ -81,14 +81,12 @@ class ReflexParams:
     0.5``: at the envelope itself (0.053 + 0.28 x speed) survival 0.367 as with the constant
     0.1 m (0.18 against 0.13 steps per minute undisturbed), 0.01 to 0.047 m above it 0.350
     with no undisturbed step, constants of 0.053 to 0.073 m step 3.8 to 20 times a minute.
-    Over training seeds (1000011-1000014, 8 directions x 4 gait phases at 0.1 m/s) the
-    largest survived push is 1.129 N·s without a reflex, 1.441 with the constant 0.1 m,
-    1.486 at the envelope and 1.450 at 0.063 + 0.28 x speed. The envelope itself was tried
-    first and not kept: walking or turning in place peaks at 0.049 to 0.055 m (training
-    seeds), on both sides of its 0.053 m, and on ``walk-undisturbed-v0`` it stepped 2.44
-    times a minute, 25 of 26 steps turning in place at 0.5 rad/s. The 0.01 m margin (the next
-    grid point, no undisturbed step on the training split) was chosen after that held-out
-    run, so that suite's figure for it is not an untouched check.
+    The envelope itself was tried first and not kept: the training episodes near zero speed
+    already peak at 0.048 to 0.053 m (the trigger-envelope table), right at its 0.053 m, and
+    on ``walk-undisturbed-v0`` it stepped 2.44 times a minute, 25 of 26 steps turning in
+    place at 0.5 rad/s. The 0.01 m margin (the next grid point, no undisturbed step on the
+    training split) was chosen after that held-out run, so that suite's figure for it is not
+    an untouched check.
     """
 
     pendulum_height: float = 0.27  # m, CoM height of the pendulum model (at ``home``)

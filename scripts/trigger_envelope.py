@@ -6,7 +6,7 @@ Run: ``python -m pushbench.scripts.trigger_envelope [--motion walk] [--robot kid
 The reflex steps when the classifier's score exceeds ``trigger_scale`` or its capture-point
 estimate exceeds the capture trigger. Undisturbed, both still move with the gait: each step
 tilts the trunk, and the faster the walk the more (on the kid-size robot the capture-point
-estimate peaks at about 0.05 m walking in place and 0.10 m at 0.2 m/s). A trigger set above
+estimate peaks at about 0.05 m walking in place and 0.10 m at 0.19 m/s). A trigger set above
 the fastest walk's sway waits needlessly long at every slower speed; one set low steps for
 nothing at the fast ones. This command measures that sway on the **training split only**
 (``train-undisturbed-v0``, the robot's own for other robots): each episode of the motion runs
@@ -15,9 +15,9 @@ excursion after the first :data:`WARM_UP_S` s (the running posture mean settling
 printed against the command's speed ``hypot(vx, vy)``. Then the least-squares line through
 the excursions, ``a + b·speed``, and the largest excursion above it: ``b`` is what
 ``ReflexParams.capture_trigger_per_speed`` takes, ``a`` plus that residual the least
-``walk_capture_trigger`` that no training episode crosses. That bound has no margin: peaks
-of other seeds and commands lie on both sides of it (on the kid-size robot walking or
-turning in place peaks at 0.049-0.055 m against its 0.053 m), so the trigger needs some
+``walk_capture_trigger`` that no training episode crosses. That bound has no margin: on the
+kid-size robot the training episodes near zero speed peak at 0.048-0.053 m against its
+0.053 m, and other seeds and commands land on both sides of it, so the trigger needs some
 above it; ``pushbench tune-reflex --capture-triggers ... --capture-trigger-slopes ...``
 searches it with its admissibility rule.
 """
