@@ -18,7 +18,7 @@ i)`` stepped alone, bit for bit (a test checks it). What is batched:
 * the leg IK of all robots' feet (``motion_engine.EngineRows``: numpy arithmetic, every
   transcendental through ``math`` per element, so the scalar IK's numbers); the motion
   engines up to the IK, the step requests and the disturbances run per robot (the gait
-  as arrays measured no faster: 111.4 against 111.1 µs per robot step at N = 64);
+  as arrays measured no faster in a development benchmark);
 * with the default IMU chain, the end of the step (``vector_rows.finish_rows``): one loop
   reads each robot's fall check, fall state, events and engine phase, and the rewards,
   observations and info columns are arrays; a sub-env's info dict (``step_infos[i]``,
