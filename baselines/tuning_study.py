@@ -309,6 +309,8 @@ def params_block(groups: Mapping[str, Mapping[str, float]]) -> str:
     """``Name(key=value, ...)`` lines to paste (``math.inf`` for off)."""
 
     def lit(v: float) -> str:
+        if isinstance(v, int):
+            return repr(v)
         return "math.inf" if v == math.inf else repr(round(float(v), 6))
 
     return "\n".join(

@@ -3,7 +3,7 @@
 Run: ``python -m pushbench.scripts.tune_reflex [--motion walk] [--episodes N]
 [--executor capture|lunge] [--trigger-scales 0.9 1.0] [--step-gains 0.15 0.25]
 [--capture-triggers 0.05 0.06 0.08 inf] [--capture-trigger-slopes 0 0.28]
-[--level-gains 0.3 0.5 0.7] [--workers 2]
+[--level-gains 0.3 0.5 0.7] [--walk-steer-steps 0 8] [--workers 2]
 [--sampler tpe|cmaes|random|grid] [--trials N] [--storage sqlite:///tune.db]
 [--backend process|ray]``.
 
@@ -14,7 +14,9 @@ m out; ``inf``: off; ``walk_capture_trigger`` walking, ``stand_capture_trigger``
 ``capture_trigger`` kicking; walking, plus ``capture_trigger_per_speed`` m per m/s of the
 command's speed, ``--capture-trigger-slopes``, which ``pushbench trigger-envelope``
 measures), ``step_gain`` (× the capture-point offset of the step) and, for the capture-step
-executor, its ``level_gain`` (the swing foot levelled against the trunk's tilt). Each
+executor, its ``level_gain`` (the swing foot levelled against the trunk's tilt) and, walking,
+``walk_steer_steps`` (``--walk-steer-steps``: how many recovery steps the requests re-aim
+in direction, not only in length). Each
 candidate runs, in closed loop (the paper classifier, step mode, the env's ``--executor``:
 the capture-step controller, or the paper's one-shot lunge), the episodes of one motion
 (walking by default) of
@@ -102,10 +104,10 @@ def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, 
     policy = "paper-reflex" if params is not None else "no-reflex"
     params = dict(params) if params is not None else None
     env_kwargs: dict[str, Any] = {"step_executor": executor}
-    level = params.pop("level_gain", None) if params is not None else None
-    if level is not None:  # the capture-step executor's swing-foot levelling (env side)
-        capture = get_robot(robot).capture
-        env_kwargs["capture_config"] = dataclasses.replace(capture, level_gain=level)
+    capture = _capture_fields(params) if params is not None else {}
+    if capture:  # the capture-step executor's own fields (env side)
+        config = dataclasses.replace(get_robot(robot).capture, **capture)
+        env_kwargs["capture_config"] = config
     spec = EpisodeSpec.from_suite(load_suite(suite_name), index, policy, env_kwargs=env_kwargs)
     if params is None:
         record = simulate(spec)
@@ -113,6 +115,17 @@ def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, 
         reflex = robot_reflex_params(robot, **params)
         record = simulate(spec, lambda context: ReflexPolicy(context, "paper", reflex))
     return bool(record["survived"]), int(record["lunges"])
+
+
+def _capture_fields(params: dict[str, float]) -> dict[str, Any]:
+    """Pop the searched ``CaptureStepConfig`` fields out of a trial's ``params`` (the rest
+    are ``ReflexParams``). A sampler proposes numbers: a step count is rounded to an int."""
+    out: dict[str, Any] = {}
+    if (level := params.pop("level_gain", None)) is not None:
+        out["level_gain"] = float(level)
+    if (steer := params.pop("walk_steer_steps", None)) is not None:
+        out["walk_steer_steps"] = round(steer)
+    return out
 
 
 def _indices(suite_name: str, motion: str, n: int | None) -> list[int]:
@@ -148,6 +161,11 @@ def main(argv: list[str] | None = None) -> int:
         "--level-gains", type=float, nargs="+", default=list(LEVEL_GAINS),
         help="CaptureStepConfig.level_gain values (capture executor)",
     )  # fmt: skip
+    parser.add_argument(
+        "--walk-steer-steps", type=int, nargs="+", default=None,
+        help="CaptureStepConfig.walk_steer_steps values: walking recovery steps whose "
+        "direction follows the requests (capture executor, walking; default: the robot's)",
+    )  # fmt: skip
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument(
         "--robot", default="kidsize", choices=robot_names(),
@@ -177,6 +195,15 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(
                 f"--capture-trigger-slopes applies to walking only, got --motion {args.motion}"
             )
+    if args.walk_steer_steps is not None:
+        bad = [v for v in args.walk_steer_steps if v < 0]
+        if bad:
+            parser.error(f"--walk-steer-steps must all be >= 0, got {bad}")
+        if args.motion != "walk" or args.executor != "capture":
+            parser.error(
+                "--walk-steer-steps applies to walking with the capture executor only, got "
+                f"--motion {args.motion} --executor {args.executor}"
+            )
     if args.workers < 1:
         parser.error(f"--workers must be >= 1, got {args.workers}")
     if args.episodes is not None and args.episodes < 1:
@@ -205,6 +232,8 @@ def main(argv: list[str] | None = None) -> int:
         space.append(Param("capture_trigger_per_speed", tuple(args.capture_trigger_slopes)))
     if args.executor == "capture":
         space.append(Param("level_gain", tuple(args.level_gains)))
+    if args.walk_steer_steps is not None:
+        space.append(Param("walk_steer_steps", tuple(args.walk_steer_steps)))
     settings = {
         "motion": args.motion,
         "episodes": args.episodes,
@@ -283,11 +312,8 @@ def main(argv: list[str] | None = None) -> int:
         print("best: none admissible")
     else:
         params = trial_params(best)
-        level = params.pop("level_gain", None)
-        groups = {
-            "ReflexParams": params,
-            "CaptureStepConfig": {} if level is None else {"level_gain": level},
-        }
+        capture = _capture_fields(params)
+        groups = {"ReflexParams": params, "CaptureStepConfig": capture}
         info = best.user_attrs["info"]
         print(
             f"best: trial {best.number}, survival {best.user_attrs['value']:.3f} (no-reflex "

@@ -120,7 +120,14 @@ def test_request_must_be_finite(model, bad) -> None:
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("max_offset", 0.0), ("sweep", (1.0, 2.0)), ("max_steps", 0), ("cadence", 10.0)],
+    [
+        ("max_offset", 0.0),
+        ("sweep", (1.0, 2.0)),
+        ("max_steps", 0),
+        ("cadence", 10.0),
+        ("walk_steer_steps", -1),
+        ("walk_steer_steps", 1.5),
+    ],
 )
 def test_config_rejects_bad_fields(field, value) -> None:
     with pytest.raises(ValueError, match=field):
@@ -311,3 +318,44 @@ def test_physics_sideways_push_from_standing_is_caught_by_the_push_off_step(dire
     assert not survived("no-reflex")
     assert not survived("paper-reflex", capture_config=off)
     assert survived("paper-reflex")
+
+
+def _turned_request(model, motion: str, steer_steps: int, turn_after: int) -> tuple[float, float]:
+    """A recovery requested forward, then ``turn_after`` periods on to the left: the
+    recovery's offset one period after the turn."""
+    engine = MotionEngine(model, SPEC, capture=CaptureStepConfig(walk_steer_steps=steer_steps))
+    engine.reset(motion, command=(0.1, 0.0, 0.0) if motion == "walk" else (0.0, 0.0, 0.0))
+    for _ in range(100):
+        engine.step()
+    for _ in range(turn_after):
+        engine.request_step(0.05, 0.0)
+        engine.step()
+    landed = engine._recovery.landed
+    engine.request_step(0.0, 0.05)
+    engine.step()
+    return engine._recovery.offset, landed
+
+
+def test_walking_recovery_follows_the_request_in_direction_for_walk_steer_steps(model) -> None:
+    """Walking with walk_steer_steps > 0, a request turned 90 degrees before the first
+    recovery step lands re-aims the recovery to the new direction; with 0 (or from standing,
+    whatever the setting) only the length along the first request's direction is taken,
+    which for a perpendicular request is none. If this failed, the step would keep the
+    direction of the first noisy estimate (or, from standing, the steps' own sideways tilt
+    would steer the recovery)."""
+    (ox, oy), landed = _turned_request(model, "walk", 8, 1)
+    assert landed == 0 and ox == pytest.approx(0.0) and oy == pytest.approx(0.05)
+    (ox, oy), _ = _turned_request(model, "walk", 0, 1)
+    assert ox == pytest.approx(0.0) and oy == pytest.approx(0.0)
+    (ox, oy), _ = _turned_request(model, "stand", 8, 1)
+    assert ox == pytest.approx(0.0) and oy == pytest.approx(0.0)
+
+
+def test_walking_recovery_direction_is_fixed_once_walk_steer_steps_have_landed(model) -> None:
+    """With walk_steer_steps=1 the turn is followed before the first recovery step lands
+    and ignored after it (one gait cycle of requests lands two swing steps)."""
+    period = round(1.0 / (WalkConfig().step_frequency * 0.01))
+    (ox, oy), landed = _turned_request(model, "walk", 1, period)
+    assert landed >= 1 and ox == pytest.approx(0.0) and oy == pytest.approx(0.0)
+    (ox, oy), landed = _turned_request(model, "walk", 4, period)
+    assert 1 <= landed < 4 and oy == pytest.approx(0.05)

@@ -222,8 +222,16 @@ class CaptureStepConfig:
     also swept by the stance foot, so the trunk keeps travelling over the new foot instead of
     being stopped by a stiff, position-controlled leg (a swept step is a velocity burst of
     offset / half a stance phase, like walking out of the push; ``sweep = 0`` only moves the
-    landing point). The direction is fixed by the first request and only the length is
-    re-aimed (the steps themselves tilt the robot sideways, which must not steer them).
+    landing point). From standing or a kick the direction is fixed by the first request and
+    only the length is re-aimed (the steps themselves tilt the robot sideways, which must not
+    steer them). Walking, the requests re-aim the direction too until ``walk_steer_steps``
+    recovery steps have landed: the gait's own sway is in the capture-point estimate the
+    trigger fires on, so its first direction can be far off the push's, and it comes right
+    as the push's part of it grows. On the training split (``pushbench tune-reflex
+    --walk-steer-steps 0 2 4 8``, the reflex's defaults otherwise) 0 to 8 steps survive
+    alike (0.342 to 0.350 of 120 walking episodes, no undisturbed fall or step); per-direction
+    bisections on training seeds, finer than that survival, rose with the steps steered, and
+    8 (every step of a recovery of ``max_steps`` 8) was kept.
     Landing points are re-aimed until ``retarget_until`` of each swing, capped at
     ``max_offset`` m and cut sideways so the soles stay ``min_width`` m apart (the legs never
     cross). From standing or kicking the stepping starts at once, no weight shift first,
@@ -275,6 +283,7 @@ class CaptureStepConfig:
     push_off_depth: float = 0.04  # m, the loaded leg's push-off before its first step (0: off)
     push_off_fraction: float = 0.5  # of that swing, the push-off's length
     attitude_lead_s: float = 0.04  # s, the attitude estimate predicted ahead along its rate
+    walk_steer_steps: int = 8  # walking: recovery steps whose direction follows the requests
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -297,6 +306,11 @@ class CaptureStepConfig:
                 f"{self.push_off_fraction!r}"
             )
         _check_range(self, "attitude_lead_s", 0.0, 0.2)
+        if not (isinstance(self.walk_steer_steps, int) and self.walk_steer_steps >= 0):
+            raise ValueError(
+                "CaptureStepConfig.walk_steer_steps must be an int >= 0, got "
+                f"{self.walk_steer_steps!r}"
+            )
         if not (isinstance(self.max_steps, int) and self.max_steps >= 1):
             raise ValueError(
                 f"CaptureStepConfig.max_steps must be an int >= 1, got {self.max_steps!r}"

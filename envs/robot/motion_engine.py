@@ -256,12 +256,19 @@ class MotionEngine:
             dx, dy = dx * cfg.max_offset / norm, dy * cfg.max_offset / norm
         if self._recovery is None and self.time < self._refractory_until:
             return
+        walking = self.motion == "walk" and not self._stepping_gait and not self._settle
         if self._recovery is None and (self.motion in ("stand", "kick") or self._settle):
             self._start_stepping(dx, dy)
         if self._recovery is None:
             self._recovery = _Recovery(
-                offset=(dx, dy), last_request=self.time, direction=_unit(dx, dy)
+                offset=(dx, dy),
+                last_request=self.time,
+                direction=_unit(dx, dy),
+                steer_steps=cfg.walk_steer_steps if walking else 0,
             )
+        elif self._recovery.landed < self._recovery.steer_steps:
+            rec = self._recovery
+            rec.offset, rec.direction, rec.last_request = (dx, dy), _unit(dx, dy), self.time
         else:
             # Re-aim the length only, along the direction of the first request: the steps
             # themselves tilt the robot sideways, which must not steer them.
@@ -896,6 +903,7 @@ class _Recovery:
     last_request: float
     direction: tuple[float, float] = (0.0, 0.0)
     landed: int = 0  # recovery steps that have touched down
+    steer_steps: int = 0  # until this many have landed, requests re-aim the direction too
 
 
 @dataclass

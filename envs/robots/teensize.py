@@ -128,6 +128,12 @@ CAPTURE = CaptureStepConfig(
     settle_time=0.8,
     min_lateral=0.0185,
     level_time_constant=0.68,
+    # Walking recovery steps keep the first request's direction here: steering them all
+    # (``pushbench tune-reflex --robot teensize --sampler grid --episodes 40 --trigger-scales
+    # 0.9 --step-gains 0.15 --capture-triggers 0.185 --capture-trigger-slopes 0
+    # --level-gains 0.5 --walk-steer-steps 0 8``) survived 0.550 against 0.475 but made one
+    # undisturbed episode fall, which rejects it.
+    walk_steer_steps=0,
 )
 
 ROBOT = Robot(
