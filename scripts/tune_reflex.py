@@ -3,7 +3,8 @@
 Run: ``python -m pushbench.scripts.tune_reflex [--motion walk] [--episodes N]
 [--executor capture|lunge] [--trigger-scales 0.9 1.0] [--step-gains 0.15 0.25]
 [--capture-triggers 0.05 0.06 0.08 inf] [--capture-trigger-slopes 0 0.28]
-[--level-gains 0.3 0.5 0.7] [--walk-steer-steps 0 8] [--workers 2]
+[--level-gains 0.3 0.5 0.7] [--walk-steer-steps 0 8] [--walk-hip-gains 0 0.25]
+[--workers 2]
 [--sampler tpe|cmaes|random|grid] [--trials N] [--storage sqlite:///tune.db]
 [--backend process|ray]``.
 
@@ -16,7 +17,8 @@ command's speed, ``--capture-trigger-slopes``, which ``pushbench trigger-envelop
 measures), ``step_gain`` (× the capture-point offset of the step) and, for the capture-step
 executor, its ``level_gain`` (the swing foot levelled against the trunk's tilt) and, walking,
 ``walk_steer_steps`` (``--walk-steer-steps``: how many recovery steps the requests re-aim
-in direction, not only in length). Each
+in direction, not only in length) and ``walk_hip_gain`` (``--walk-hip-gains``: the hip
+strategy's trunk lean per rad of pitch). Each
 candidate runs, in closed loop (the paper classifier, step mode, the env's ``--executor``:
 the capture-step controller, or the paper's one-shot lunge), the episodes of one motion
 (walking by default) of
@@ -125,6 +127,8 @@ def _capture_fields(params: dict[str, float]) -> dict[str, Any]:
         out["level_gain"] = float(level)
     if (steer := params.pop("walk_steer_steps", None)) is not None:
         out["walk_steer_steps"] = round(steer)
+    if (hip := params.pop("walk_hip_gain", None)) is not None:
+        out["walk_hip_gain"] = float(hip)
     return out
 
 
@@ -166,6 +170,11 @@ def main(argv: list[str] | None = None) -> int:
         help="CaptureStepConfig.walk_steer_steps values: walking recovery steps whose "
         "direction follows the requests (capture executor, walking; default: the robot's)",
     )  # fmt: skip
+    parser.add_argument(
+        "--walk-hip-gains", type=float, nargs="+", default=None,
+        help="CaptureStepConfig.walk_hip_gain values: rad of trunk lean per rad of pitch "
+        "during a walking recovery (capture executor, walking; default: the robot's)",
+    )  # fmt: skip
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument(
         "--robot", default="kidsize", choices=robot_names(),
@@ -199,9 +208,17 @@ def main(argv: list[str] | None = None) -> int:
         bad = [v for v in args.walk_steer_steps if v < 0]
         if bad:
             parser.error(f"--walk-steer-steps must all be >= 0, got {bad}")
-        if args.motion != "walk" or args.executor != "capture":
+    if args.walk_hip_gains is not None:
+        bad = [v for v in args.walk_hip_gains if not 0.0 <= v <= 2.0]
+        if bad:
+            parser.error(f"--walk-hip-gains must all be in [0, 2], got {bad}")
+    for name, values in (
+        ("--walk-steer-steps", args.walk_steer_steps),
+        ("--walk-hip-gains", args.walk_hip_gains),
+    ):
+        if values is not None and (args.motion != "walk" or args.executor != "capture"):
             parser.error(
-                "--walk-steer-steps applies to walking with the capture executor only, got "
+                f"{name} applies to walking with the capture executor only, got "
                 f"--motion {args.motion} --executor {args.executor}"
             )
     if args.workers < 1:
@@ -234,6 +251,8 @@ def main(argv: list[str] | None = None) -> int:
         space.append(Param("level_gain", tuple(args.level_gains)))
     if args.walk_steer_steps is not None:
         space.append(Param("walk_steer_steps", tuple(args.walk_steer_steps)))
+    if args.walk_hip_gains is not None:
+        space.append(Param("walk_hip_gain", tuple(args.walk_hip_gains)))
     settings = {
         "motion": args.motion,
         "episodes": args.episodes,

@@ -127,6 +127,9 @@ def test_request_must_be_finite(model, bad) -> None:
         ("cadence", 10.0),
         ("walk_steer_steps", -1),
         ("walk_steer_steps", 1.5),
+        ("walk_hip_gain", -0.1),
+        ("walk_hip_gain", 3.0),
+        ("max_walk_hip_lean", 1.0),
     ],
 )
 def test_config_rejects_bad_fields(field, value) -> None:
@@ -359,3 +362,39 @@ def test_walking_recovery_direction_is_fixed_once_walk_steer_steps_have_landed(m
     assert landed >= 1 and ox == pytest.approx(0.0) and oy == pytest.approx(0.0)
     (ox, oy), landed = _turned_request(model, "walk", 4, period)
     assert 1 <= landed < 4 and oy == pytest.approx(0.05)
+
+
+def _recovery_lean(model, motion: str, pitch: float, gain: float = 0.25) -> tuple[float, float]:
+    """The trunk lean of a recovery requested with the trunk pitched ``pitch`` rad from the
+    posture held before, against the same period without the request (same engine state)."""
+    import copy
+
+    cap = CaptureStepConfig(walk_hip_gain=gain, max_walk_hip_lean=0.1)
+    engine = MotionEngine(model, SPEC, capture=cap)
+    engine.reset(motion, command=(0.1, 0.0, 0.0) if motion == "walk" else (0.0, 0.0, 0.0))
+    for _ in range(100):
+        engine.step((0.0, 0.02))
+    plain = copy.deepcopy(engine)
+    # A zero-length request: a recovery without the sweep's velocity burst (whose forward
+    # part would lean the gait forward on its own).
+    engine.request_step(0.0, 0.0, attitude=(0.0, 0.02 + pitch))
+    engine.advance((0.0, 0.02 + pitch))
+    plain.advance((0.0, 0.02 + pitch))
+    return engine._last_lean, plain._last_lean
+
+
+def test_walking_recovery_bends_at_the_hips_against_the_trunk_pitch(model) -> None:
+    """Pitched back 0.2 rad from its held posture in a walking recovery, the trunk leans
+    forward by walk_hip_gain x 0.2 rad (the hip strategy), capped at max_walk_hip_lean; from
+    standing, or with the gain 0, the lean is the motion's own. If this failed, the hip
+    strategy would push the wrong way, or run in recoveries the search did not keep it for."""
+    lean, plain = _recovery_lean(model, "walk", -0.2)
+    assert lean - plain == pytest.approx(0.25 * 0.2)
+    lean, plain = _recovery_lean(model, "walk", +0.2)
+    assert lean - plain == pytest.approx(-0.25 * 0.2)
+    lean, plain = _recovery_lean(model, "walk", -0.2, gain=1.0)
+    assert lean - plain == pytest.approx(0.1)  # capped
+    lean, plain = _recovery_lean(model, "walk", -0.2, gain=0.0)
+    assert lean == pytest.approx(plain)
+    lean, _ = _recovery_lean(model, "stand", -0.2)
+    assert lean == pytest.approx(0.0)  # stepping from standing: no lean

@@ -84,6 +84,8 @@ def test_tune_reflex_rejects_bad_arguments(capsys) -> None:
         ["--walk-steer-steps", "-1"],
         ["--walk-steer-steps", "8", "--motion", "stand"],
         ["--walk-steer-steps", "8", "--executor", "lunge"],
+        ["--walk-hip-gains", "-1"],
+        ["--walk-hip-gains", "0.25", "--motion", "kick"],
     ):
         with pytest.raises(SystemExit):
             tune_reflex.main(argv)

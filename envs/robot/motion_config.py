@@ -232,6 +232,16 @@ class CaptureStepConfig:
     alike (0.342 to 0.350 of 120 walking episodes, no undisturbed fall or step); per-direction
     bisections on training seeds, finer than that survival, rose with the steps steered, and
     8 (every step of a recovery of ``max_steps`` 8) was kept.
+
+    ``walk_hip_gain``: during a walking recovery the trunk also bends at the hips against its
+    pitch away from the held posture (the onboard estimate minus its running mean; pitched
+    back, it leans forward), ``walk_hip_gain`` rad per rad, capped at ``max_walk_hip_lean``:
+    the hip strategy, whose reaction on the feet pushes the centre of mass back toward the
+    support while the step is in the air. On the training split 0 / 0.25 / 0.5 survive
+    0.350 / 0.333 / 0.342 (``--walk-hip-gains 0 0.25 0.5``, within two of 120 episodes;
+    no undisturbed fall or step); training-seed bisections rose at 0.25 and 0.5 alike and fell
+    at 1.0, and the lower gain was kept. From standing it lowered those bisections (0.5 and
+    1.0; bending forward, -0.3), so a recovery from standing keeps its lean.
     Landing points are re-aimed until ``retarget_until`` of each swing, capped at
     ``max_offset`` m and cut sideways so the soles stay ``min_width`` m apart (the legs never
     cross). From standing or kicking the stepping starts at once, no weight shift first,
@@ -284,6 +294,8 @@ class CaptureStepConfig:
     push_off_fraction: float = 0.5  # of that swing, the push-off's length
     attitude_lead_s: float = 0.04  # s, the attitude estimate predicted ahead along its rate
     walk_steer_steps: int = 8  # walking: recovery steps whose direction follows the requests
+    walk_hip_gain: float = 0.25  # rad of lean per rad of trunk pitch, walking recoveries
+    max_walk_hip_lean: float = 0.4  # rad, its cap
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -306,6 +318,8 @@ class CaptureStepConfig:
                 f"{self.push_off_fraction!r}"
             )
         _check_range(self, "attitude_lead_s", 0.0, 0.2)
+        _check_range(self, "walk_hip_gain", 0.0, 2.0)
+        _check_range(self, "max_walk_hip_lean", 0.0, 0.6)
         if not (isinstance(self.walk_steer_steps, int) and self.walk_steer_steps >= 0):
             raise ValueError(
                 "CaptureStepConfig.walk_steer_steps must be an int >= 0, got "

@@ -264,9 +264,9 @@ class MotionEngine:
                 offset=(dx, dy),
                 last_request=self.time,
                 direction=_unit(dx, dy),
-                steer_steps=cfg.walk_steer_steps if walking else 0,
+                walking=walking,
             )
-        elif self._recovery.landed < self._recovery.steer_steps:
+        elif self._recovery.walking and self._recovery.landed < cfg.walk_steer_steps:
             rec = self._recovery
             rec.offset, rec.direction, rec.last_request = (dx, dy), _unit(dx, dy), self.time
         else:
@@ -715,7 +715,19 @@ class MotionEngine:
         if rec is not None or self._stepping_gait:
             self._keep_feet_apart(feet, swinging)
         lean = (cfg.trunk_lean + cfg.lean_per_vx * cmd[0]) * self._amplitude
+        if rec is not None and rec.walking:
+            lean -= self._walk_hip_lean()
         return feet, lean
+
+    def _walk_hip_lean(self) -> float:
+        """The hip strategy of a walking recovery: rad of trunk lean against the trunk's
+        pitch away from its held posture (pitched back: bend forward at the hips), capped."""
+        cc = self.capture_config
+        est, n = self._attitude, self._attitude_neutral
+        if cc.walk_hip_gain == 0.0 or est is None or n is None:
+            return 0.0
+        lean = cc.walk_hip_gain * (est[1] - n[1])
+        return max(-cc.max_walk_hip_lean, min(cc.max_walk_hip_lean, lean))
 
     def _push_off(self, s: float) -> float:
         """How far (m) the push-off lowers the foot target at swing fraction ``s``: a sine
@@ -903,7 +915,7 @@ class _Recovery:
     last_request: float
     direction: tuple[float, float] = (0.0, 0.0)
     landed: int = 0  # recovery steps that have touched down
-    steer_steps: int = 0  # until this many have landed, requests re-aim the direction too
+    walking: bool = False  # started while walking (not from standing or a kick)
 
 
 @dataclass

@@ -132,7 +132,9 @@ CAPTURE = CaptureStepConfig(
     # (``pushbench tune-reflex --robot teensize --sampler grid --episodes 40 --trigger-scales
     # 0.9 --step-gains 0.15 --capture-triggers 0.185 --capture-trigger-slopes 0
     # --level-gains 0.5 --walk-steer-steps 0 8``) survived 0.550 against 0.475 but made one
-    # undisturbed episode fall, which rejects it.
+    # undisturbed episode fall, which rejects it. The walking hip strategy is the kid-size
+    # default: ``--walk-steer-steps 0 --walk-hip-gains 0 0.25`` survived 0.500 with it
+    # against 0.475 without (0.07 steps a minute undisturbed, no fall, either way).
     walk_steer_steps=0,
 )
 
