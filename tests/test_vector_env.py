@@ -130,7 +130,7 @@ def run_against_singles(
 @pytest.mark.parametrize(("n", "steps"), [(1, 1000), (7, 1000)])
 def test_walk_matches_single_envs_through_falls_and_time_limits(n: int, steps: int) -> None:
     ends = run_against_singles(
-        "pushbench/Walk-v0", n, steps, 100, {}, disturbances=HARSH, max_episode_steps=150
+        "pushbench/Walk-v0", n, steps, 100, {}, disturbances=HARSH, max_episode_steps=100
     )
     # The comparison must have gone through autoresets of both kinds.
     assert ends["terminated"] > 0 and ends["truncated"] > 0, ends

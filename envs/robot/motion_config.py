@@ -228,20 +228,11 @@ class CaptureStepConfig:
     recovery steps have landed: the gait's own sway is in the capture-point estimate the
     trigger fires on, so its first direction can be far off the push's, and it comes right
     as the push's part of it grows. On the training split (``pushbench tune-reflex
-    --walk-steer-steps 0 2 4 8``, the reflex's defaults otherwise) 0 to 8 steps survive
-    alike (0.342 to 0.350 of 120 walking episodes, no undisturbed fall or step); per-direction
-    bisections on training seeds, finer than that survival, rose with the steps steered, and
-    8 (every step of a recovery of ``max_steps`` 8) was kept.
+    --walk-steer-steps 0 2 4 8``, before the hip strategy below: ``walk_hip_gain`` 0) 0 to 8
+    steps survive alike (0.342 to 0.350 of 120 walking episodes, no undisturbed fall or
+    step); per-direction bisections on training seeds, finer than that survival, rose with
+    the steps steered, and 8 (every step of a recovery of ``max_steps`` 8) was kept.
 
-    ``walk_hip_gain``: during a walking recovery the trunk also bends at the hips against its
-    pitch away from the held posture (the onboard estimate minus its running mean; pitched
-    back, it leans forward), ``walk_hip_gain`` rad per rad, capped at ``max_walk_hip_lean``:
-    the hip strategy, whose reaction on the feet pushes the centre of mass back toward the
-    support while the step is in the air. On the training split 0 / 0.25 / 0.5 survive
-    0.350 / 0.333 / 0.342 (``--walk-hip-gains 0 0.25 0.5``, within two of 120 episodes;
-    no undisturbed fall or step); training-seed bisections rose at 0.25 and 0.5 alike and fell
-    at 1.0, and the lower gain was kept. From standing it lowered those bisections (0.5 and
-    1.0; bending forward, -0.3), so a recovery from standing keeps its lean.
     Landing points are re-aimed until ``retarget_until`` of each swing, capped at
     ``max_offset`` m and cut sideways so the soles stay ``min_width`` m apart (the legs never
     cross). From standing or kicking the stepping starts at once, no weight shift first,
@@ -275,6 +266,16 @@ class CaptureStepConfig:
     over-corrects). The executor takes that estimate ``attitude_lead_s`` ahead along its
     filtered rate (:class:`~pushbench.envs.robot.step_controller.StepController`): during a
     push the fixed-point filter's angle trails the trunk's by 30-40 ms.
+
+    ``walk_hip_gain``: during a walking recovery the trunk also bends at the hips against its
+    pitch away from the held posture (the onboard estimate minus its running mean; pitched
+    back, it leans forward), ``walk_hip_gain`` rad per rad, capped at ``max_walk_hip_lean``:
+    the hip strategy, whose reaction on the feet pushes the centre of mass back toward the
+    support while the step is in the air. On the training split 0 / 0.25 / 0.5 survive
+    0.350 / 0.333 / 0.342 (``--walk-hip-gains 0 0.25 0.5``, within two of 120 episodes;
+    no undisturbed fall or step); training-seed bisections rose at 0.25 and 0.5 alike and less
+    at 1.0, and the lower gain was kept. From standing it lowered those bisections (gains 0.5
+    and 1.0, and -0.3, leaning with the fall), so a recovery from standing keeps its lean.
     """
 
     max_offset: float = 0.1  # m
