@@ -323,9 +323,11 @@ def test_physics_sideways_push_from_standing_is_caught_by_the_push_off_step(dire
     assert survived("paper-reflex")
 
 
-def _turned_request(model, motion: str, steer_steps: int, turn_after: int) -> tuple[float, float]:
+def _turned_request(
+    model, motion: str, steer_steps: int, turn_after: int
+) -> tuple[tuple[float, float], int]:
     """A recovery requested forward, then ``turn_after`` periods on to the left: the
-    recovery's offset one period after the turn."""
+    recovery's offset one period after the turn, and how many of its steps had landed."""
     engine = MotionEngine(model, SPEC, capture=CaptureStepConfig(walk_steer_steps=steer_steps))
     engine.reset(motion, command=(0.1, 0.0, 0.0) if motion == "walk" else (0.0, 0.0, 0.0))
     for _ in range(100):
