@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict
 from typing import Any
 
@@ -119,17 +120,19 @@ def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, 
     return bool(record["survived"]), int(record["lunges"])
 
 
+# The searched fields that are the env's ``CaptureStepConfig``'s, not ``ReflexParams``': each
+# with how a sampler's number becomes the field's type (a step count is an int).
+CAPTURE_FIELDS: dict[str, Callable[[float], Any]] = {
+    "level_gain": float,
+    "walk_steer_steps": round,
+    "walk_hip_gain": float,
+}
+
+
 def _capture_fields(params: dict[str, float]) -> dict[str, Any]:
-    """Pop the searched ``CaptureStepConfig`` fields out of a trial's ``params`` (the rest
-    are ``ReflexParams``). A sampler proposes numbers: a step count is rounded to an int."""
-    out: dict[str, Any] = {}
-    if (level := params.pop("level_gain", None)) is not None:
-        out["level_gain"] = float(level)
-    if (steer := params.pop("walk_steer_steps", None)) is not None:
-        out["walk_steer_steps"] = round(steer)
-    if (hip := params.pop("walk_hip_gain", None)) is not None:
-        out["walk_hip_gain"] = float(hip)
-    return out
+    """Pop the searched ``CaptureStepConfig`` fields (:data:`CAPTURE_FIELDS`) out of a
+    trial's ``params``; the rest are ``ReflexParams``."""
+    return {name: cast(params.pop(name)) for name, cast in CAPTURE_FIELDS.items() if name in params}
 
 
 def _indices(suite_name: str, motion: str, n: int | None) -> list[int]:
