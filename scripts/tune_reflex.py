@@ -3,7 +3,8 @@
 Run: ``python -m pushbench.scripts.tune_reflex [--motion walk] [--episodes N]
 [--executor capture|lunge] [--trigger-scales 0.9 1.0] [--step-gains 0.15 0.25]
 [--capture-triggers 0.05 0.06 0.08 inf] [--capture-trigger-slopes 0 0.28]
-[--level-gains 0.3 0.5 0.7] [--walk-steer-steps 0 8] [--walk-hip-gains 0 0.25]
+[--level-gains 0.3 0.5 0.7] [--level-pitch-gains 0.5 0.65]
+[--walk-steer-steps 0 8] [--walk-hip-gains 0 0.25]
 [--workers 2]
 [--sampler tpe|cmaes|random|grid] [--trials N] [--storage sqlite:///tune.db]
 [--backend process|ray]``.
@@ -15,7 +16,8 @@ m out; ``inf``: off; ``walk_capture_trigger`` walking, ``stand_capture_trigger``
 ``capture_trigger`` kicking; walking, plus ``capture_trigger_per_speed`` m per m/s of the
 command's speed, ``--capture-trigger-slopes``, which ``pushbench trigger-envelope``
 measures), ``step_gain`` (× the capture-point offset of the step) and, for the capture-step
-executor, its ``level_gain`` (the swing foot levelled against the trunk's tilt) and, walking,
+executor, its ``level_gain`` and ``level_pitch_gain`` (``--level-pitch-gains``: the swing
+foot levelled against the trunk's roll and pitch) and, walking,
 ``walk_steer_steps`` (``--walk-steer-steps``: how many recovery steps the requests re-aim
 in direction, not only in length) and ``walk_hip_gain`` (``--walk-hip-gains``: the hip
 strategy's trunk lean per rad of pitch). Each
@@ -124,6 +126,7 @@ def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, 
 # with how a sampler's number becomes the field's type (a step count is an int).
 CAPTURE_FIELDS: dict[str, Callable[[float], Any]] = {
     "level_gain": float,
+    "level_pitch_gain": float,
     "walk_steer_steps": round,
     "walk_hip_gain": float,
 }
@@ -166,7 +169,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--executor", default="capture", choices=("capture", "lunge"))
     parser.add_argument(
         "--level-gains", type=float, nargs="+", default=list(LEVEL_GAINS),
-        help="CaptureStepConfig.level_gain values (capture executor)",
+        help="CaptureStepConfig.level_gain values: the roll levelled (capture executor)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--level-pitch-gains", type=float, nargs="+", default=None,
+        help="CaptureStepConfig.level_pitch_gain values (capture executor; default: the "
+        "robot's)",
     )  # fmt: skip
     parser.add_argument(
         "--walk-steer-steps", type=int, nargs="+", default=None,
@@ -193,9 +201,18 @@ def main(argv: list[str] | None = None) -> int:
         bad = [v for v in values if not (math.isfinite(v) and v > 0)]
         if bad:
             parser.error(f"{name} must all be > 0, got {bad}")
-    bad = [v for v in args.level_gains if not 0.0 <= v <= 1.5]
-    if bad:
-        parser.error(f"--level-gains must all be in [0, 1.5], got {bad}")
+    for name, values in (
+        ("--level-gains", args.level_gains),
+        ("--level-pitch-gains", args.level_pitch_gains),
+    ):
+        bad = [v for v in values or () if not 0.0 <= v <= 1.5]
+        if bad:
+            parser.error(f"{name} must all be in [0, 1.5], got {bad}")
+    if args.level_pitch_gains is not None and args.executor != "capture":
+        parser.error(
+            f"--level-pitch-gains applies to the capture executor only, got --executor "
+            f"{args.executor}"
+        )
     bad = [v for v in args.capture_triggers if not v > 0]
     if bad:
         parser.error(f"--capture-triggers must all be > 0 m (inf: off), got {bad}")
@@ -252,6 +269,8 @@ def main(argv: list[str] | None = None) -> int:
         space.append(Param("capture_trigger_per_speed", tuple(args.capture_trigger_slopes)))
     if args.executor == "capture":
         space.append(Param("level_gain", tuple(args.level_gains)))
+    if args.level_pitch_gains is not None:
+        space.append(Param("level_pitch_gain", tuple(args.level_pitch_gains)))
     if args.walk_steer_steps is not None:
         space.append(Param("walk_steer_steps", tuple(args.walk_steer_steps)))
     if args.walk_hip_gains is not None:

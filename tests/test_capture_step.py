@@ -130,6 +130,9 @@ def test_request_must_be_finite(model, bad) -> None:
         ("walk_hip_gain", -0.1),
         ("walk_hip_gain", 3.0),
         ("max_walk_hip_lean", 1.0),
+        ("level_gain", -0.1),
+        ("level_pitch_gain", -0.1),
+        ("level_pitch_gain", 2.0),
     ],
 )
 def test_config_rejects_bad_fields(field, value) -> None:
@@ -400,3 +403,43 @@ def test_walking_recovery_bends_at_the_hips_against_the_trunk_pitch(model) -> No
     assert lean == pytest.approx(plain)
     lean, _ = _recovery_lean(model, "stand", -0.2)
     assert lean == pytest.approx(0.0)  # stepping from standing: no lean
+
+
+def _swing_foot_levelled(model, roll: float, pitch: float, **gains: float):
+    """The left (swinging) foot's target a few periods into a standing recovery requested
+    with the trunk tilted (roll, pitch) rad from its held posture, with the capture config's
+    levelling ``gains``, and the same engine's target with no levelling at all."""
+    import copy
+
+    engine = MotionEngine(model, SPEC, capture=CaptureStepConfig(**gains))
+    engine.reset("stand")
+    for _ in range(50):
+        engine.step((0.0, 0.02))
+    flat = copy.deepcopy(engine)
+    flat.capture_config = CaptureStepConfig(level_gain=0.0, level_pitch_gain=0.0)
+    tilted = (roll, 0.02 + pitch)
+    for e in (engine, flat):
+        for _ in range(6):
+            e.request_step(0.0, 0.04, attitude=tilted)
+            e.advance(tilted)
+    assert engine._last_feet["left"].z > flat._last_feet["right"].z + 0.005  # in the air
+    return engine._last_feet["left"], flat._last_feet["left"]
+
+
+def test_swing_foot_is_levelled_by_its_own_gain_per_axis(model) -> None:
+    """The swing foot's target is the unlevelled one rotated by level_gain x the roll and
+    level_pitch_gain x the pitch away from the held posture (:func:`_untilt`, tested against
+    scipy above), each axis by its own gain only: if this failed, the pitch's levelling
+    (whose default is not the roll's) would tilt the sideways steps, or the other way."""
+    from pushbench.envs.robot.motion_engine import _untilt
+
+    for roll, pitch, gains, expected in [
+        (0.0, -0.2, {"level_gain": 0.5, "level_pitch_gain": 0.65}, (0.0, -0.13)),
+        (0.15, 0.0, {"level_gain": 0.5, "level_pitch_gain": 0.65}, (0.075, 0.0)),
+        (0.15, -0.2, {"level_gain": 0.0, "level_pitch_gain": 0.8}, (0.0, -0.16)),
+        (0.15, -0.2, {"level_gain": 0.4, "level_pitch_gain": 0.0}, (0.06, 0.0)),
+    ]:
+        foot, flat = _swing_foot_levelled(model, roll, pitch, **gains)
+        want = _untilt(flat, *expected)
+        got = (foot.x, foot.y, foot.z, foot.pitch, foot.roll)
+        assert got == pytest.approx((want.x, want.y, want.z, want.pitch, want.roll), abs=1e-12)

@@ -256,14 +256,26 @@ class CaptureStepConfig:
     recovering (1.3 saved fewer walking pushes with the oracle trigger of ``pushbench
     bench-lunge``, 16 of 40 against 25 at 1.0, measured before the levelling was added).
 
-    ``level_gain`` places the swing foot in the gravity-levelled frame: that part of the
-    trunk's tilt away from its held posture (the onboard estimate minus its running mean
-    over ``level_time_constant``) is rotated out of the swing foot's pose. A trunk pitched
-    by θ carries a foot held in the trunk frame ``leg_height·sin θ`` back (5 cm at 0.2 rad).
-    ``level_gain`` 0.5 was tuned with the reflex on the training split (``pushbench
-    tune-reflex``, see ``ReflexParams``): levelling by half the estimated tilt beat 0.3 and
-    0.7 (the filtered attitude lags and overshoots during the step, so the full tilt
-    over-corrects). The executor takes that estimate ``attitude_lead_s`` ahead along its
+    ``level_gain`` and ``level_pitch_gain`` place the swing foot in the gravity-levelled
+    frame: those parts of the trunk's roll and of its pitch away from its held posture (the
+    onboard estimate minus its running mean over ``level_time_constant``) are rotated out of
+    the swing foot's pose. A trunk pitched by θ carries a foot held in the trunk frame
+    ``leg_height·sin θ`` back (5 cm at 0.2 rad). ``level_gain`` 0.5 was tuned, for both axes
+    at once, with the reflex on the training split (``pushbench tune-reflex``, see
+    ``ReflexParams``): levelling by half the estimated tilt beat 0.3 and 0.7 (the filtered
+    attitude lags and overshoots during the step, so the full tilt over-corrects). The pitch
+    has its own gain: pushed backward from standing the robot tips back onto its heels, and
+    a swing foot levelled by half the pitch, held in the trunk frame, swings forward in the
+    world while it is aimed back. On the training split (``pushbench tune-reflex --motion
+    stand --sampler grid --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.06
+    --level-gains 0.5 --level-pitch-gains 0.5 0.65 0.75 0.85``) those pitch gains survived
+    0.468 / 0.474 / 0.494 / 0.487 of 156 standing episodes (no reflex 0.365; no undisturbed
+    fall or step), and 0.75 was kept; walking (``--motion walk --capture-triggers 0.063
+    --level-pitch-gains 0.5 0.75``) 0.325 / 0.329 of 255 (no reflex 0.294). The roll stays
+    at 0.5: levelled by 0.75 too it survived 0.500 of those standing episodes, but in
+    per-direction bisections from standing (training seeds 1000011-14) it took the sideways
+    pushes survived back to no reflex's (2.14 to 1.77 N·s): it undoes the push-off step.
+    The executor takes that estimate ``attitude_lead_s`` ahead along its
     filtered rate (:class:`~pushbench.envs.robot.step_controller.StepController`): during a
     push the fixed-point filter's angle trails the trunk's by 30-40 ms.
 
@@ -288,7 +300,8 @@ class CaptureStepConfig:
     refractory_time: float = 0.3  # s after a recovery before the next one can start
     settle_time: float = 0.6  # s, a robot recovered from standing re-centres over its feet
     min_lateral: float = 0.01  # m, a request's sideways part that picks the first leg
-    level_gain: float = 0.5  # of the trunk's tilt (onboard estimate) taken out of the swing foot
+    level_gain: float = 0.5  # of the trunk's roll (onboard estimate) taken out of the swing foot
+    level_pitch_gain: float = 0.75  # of its pitch, the same
     level_time_constant: float = 0.5  # s, running mean of the attitude the motion holds
     unloaded_leg_ratio: float = 1.0  # from standing, backward |dx| >= this x |dy|: unloaded leg
     push_off_depth: float = 0.04  # m, the loaded leg's push-off before its first step (0: off)
@@ -304,6 +317,7 @@ class CaptureStepConfig:
         _check_range(self, "retarget_until", 0.0, 1.0)
         _check_range(self, "cadence", 0.5, 3.0)
         _check_range(self, "level_gain", 0.0, 1.5)
+        _check_range(self, "level_pitch_gain", 0.0, 1.5)
         if len(self.sweep) != 2:
             raise ValueError(f"CaptureStepConfig.sweep must be (x, y), got {self.sweep!r}")
         for v in self.sweep:

@@ -357,12 +357,14 @@ class MotionEngine:
             n[1] += a * (est[1] - n[1])
 
     def _tilt(self) -> tuple[float, float] | None:
-        """(roll, pitch) of the trunk away from its held posture, times ``level_gain``."""
+        """(roll, pitch) of the trunk away from its held posture, times ``level_gain`` and
+        ``level_pitch_gain``."""
         est, n = self._attitude, self._attitude_neutral
-        g = self.capture_config.level_gain
-        if est is None or n is None or g == 0.0:
+        cc = self.capture_config
+        g_roll, g_pitch = cc.level_gain, cc.level_pitch_gain
+        if est is None or n is None or g_roll == g_pitch == 0.0:
             return None
-        return g * (est[0] - n[0]), g * (est[1] - n[1])
+        return g_roll * (est[0] - n[0]), g_pitch * (est[1] - n[1])
 
     def _update_recovery(self) -> None:
         rec, cfg = self._recovery, self.capture_config

@@ -136,6 +136,8 @@ CAPTURE = CaptureStepConfig(
     # default: ``--walk-steer-steps 0 --walk-hip-gains 0 0.25`` survived 0.500 with it
     # against 0.475 without (0.07 steps a minute undisturbed, no fall, either way).
     walk_steer_steps=0,
+    # The trigger search held the pitch's levelling at 0.5 too, as roll's (kid-size: 0.75).
+    level_pitch_gain=0.5,
 )
 
 ROBOT = Robot(
