@@ -66,7 +66,8 @@ class ReflexParams:
     walking fall); without the capture trigger 0.350; the plain alarm with the full capture
     point (trigger scale 1, step gain 1, no capture trigger; the grid script of the time ran
     it, the study does not) 0.300. ``level_gain`` is the env's ``CaptureStepConfig``
-    field searched alongside (0.5 best). Standing has no gait sway in its capture point, so its
+    field searched alongside (0.5 best; for roll and pitch alike then: since pushbench 0.7
+    the pitch has its own, ``level_pitch_gain``, searched the same way, see there). Standing has no gait sway in its capture point, so its
     trigger is its own: ``pushbench tune-reflex --sampler grid --motion stand --episodes 80
     --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.04 0.05 0.06 --level-gains 0.5``
     (80 standing episodes of ``train-push-v0``, the 33 of ``train-undisturbed-v0``): survival
