@@ -65,14 +65,15 @@ class ReflexParams:
     0.08 m survive as often but step 10 and 2.7 times a minute undisturbed (and made undisturbed
     walking fall); without the capture trigger 0.350; the plain alarm with the full capture
     point (trigger scale 1, step gain 1, no capture trigger; the grid script of the time ran
-    it, the study does not) 0.300. ``level_gain`` is the env's ``CaptureStepConfig``
-    field searched alongside (0.5 best; for roll and pitch alike then: since pushbench 0.7
-    the pitch has its own, ``level_pitch_gain``, searched the same way, see there). Standing has no gait sway in its capture point, so its
-    trigger is its own: ``pushbench tune-reflex --sampler grid --motion stand --episodes 80
-    --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.04 0.05 0.06 --level-gains 0.5``
-    (80 standing episodes of ``train-push-v0``, the 33 of ``train-undisturbed-v0``): survival
-    0.375 without a reflex and with the plain alarm, 0.425 / 0.463 / 0.475 at 0.04 / 0.05 / 0.06
-    m, never a step or a fall undisturbed. Rerun at the defaults under pushbench 0.4 (the
+    it, the study does not) 0.300. ``level_gain`` is the env's ``CaptureStepConfig`` field
+    searched alongside (0.5 best; for roll and pitch alike then: since pushbench 0.7 the pitch
+    has its own, ``level_pitch_gain``, searched the same way, see there). Standing has no gait
+    sway in its capture point, so its trigger is its own: ``pushbench tune-reflex --sampler grid
+    --motion stand --episodes 80 --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.04
+    0.05 0.06 --level-gains 0.5`` (80 standing episodes of ``train-push-v0``, the 33 of
+    ``train-undisturbed-v0``): survival 0.375 without a reflex and with the plain alarm, 0.425 /
+    0.463 / 0.475 at 0.04 / 0.05 / 0.06 m, never a step or a fall undisturbed. Rerun at the
+    defaults under pushbench 0.4 (the
     loaded leg's push-off step, the executor's attitude lead, the sideways test on the
     capture point): standing 0.512 (0.3: 0.463; push-off depths 0.02 to 0.05 m all 0.512),
     walking (first 120 episodes) 0.367 with 0.13 steps per minute undisturbed (0.3: 0.358,
