@@ -73,16 +73,15 @@ class ReflexParams:
     0.05 0.06 --level-gains 0.5`` (80 standing episodes of ``train-push-v0``, the 33 of
     ``train-undisturbed-v0``): survival 0.375 without a reflex and with the plain alarm, 0.425 /
     0.463 / 0.475 at 0.04 / 0.05 / 0.06 m, never a step or a fall undisturbed. Rerun at the
-    defaults under pushbench 0.4 (the
-    loaded leg's push-off step, the executor's attitude lead, the sideways test on the
-    capture point): standing 0.512 (0.3: 0.463; push-off depths 0.02 to 0.05 m all 0.512),
-    walking (first 120 episodes) 0.367 with 0.13 steps per minute undisturbed (0.3: 0.358,
-    0.18), no undisturbed fall. The walking speed term (pushbench 0.5): ``pushbench
-    tune-reflex --sampler grid --episodes 120 --trigger-scales 0.9 --step-gains 0.15
-    --capture-triggers 0.053 0.063 0.073 0.1 --capture-trigger-slopes 0 0.28 --level-gains
-    0.5``: at the envelope itself (0.053 + 0.28 x speed) survival 0.367 as with the constant
-    0.1 m (0.18 against 0.13 steps per minute undisturbed), 0.01 to 0.047 m above it 0.350
-    with no undisturbed step, constants of 0.053 to 0.073 m step 3.8 to 20 times a minute.
+    defaults under pushbench 0.4 (the loaded leg's push-off step, the executor's attitude lead,
+    the sideways test on the capture point): standing 0.512 (0.3: 0.463; push-off depths 0.02
+    to 0.05 m all 0.512), walking (first 120 episodes) 0.367 with 0.13 steps per minute
+    undisturbed (0.3: 0.358, 0.18), no undisturbed fall. The walking speed term (pushbench
+    0.5): ``pushbench tune-reflex --sampler grid --episodes 120 --trigger-scales 0.9
+    --step-gains 0.15 --capture-triggers 0.053 0.063 0.073 0.1 --capture-trigger-slopes 0 0.28
+    --level-gains 0.5``: at the envelope itself (0.053 + 0.28 x speed) survival 0.367 as with
+    the constant 0.1 m (0.18 against 0.13 steps per minute undisturbed), 0.01 to 0.047 m above
+    it 0.350 with no undisturbed step, constants of 0.053 to 0.073 m step 3.8 to 20 times a minute.
     The envelope itself was tried first and not kept: the training episodes near zero speed
     already peak at 0.048 to 0.053 m (the trigger-envelope table), right at its 0.053 m, and
     on ``walk-undisturbed-v0`` it stepped 2.44 times a minute, 25 of 26 steps turning in
