@@ -422,7 +422,7 @@ def _swing_foot_levelled(model, roll: float, pitch: float, **gains: float):
         for _ in range(6):
             e.request_step(0.0, 0.04, attitude=tilted)
             e.advance(tilted)
-    assert engine._last_feet["left"].z > flat._last_feet["right"].z + 0.005  # in the air
+    assert flat._last_feet["left"].z > flat._last_feet["right"].z + 0.005  # in the air
     return engine._last_feet["left"], flat._last_feet["left"]
 
 
