@@ -3,7 +3,7 @@
 Run: ``python -m pushbench.scripts.tune_reflex [--motion walk] [--episodes N]
 [--executor capture|lunge] [--trigger-scales 0.9 1.0] [--step-gains 0.15 0.25]
 [--capture-triggers 0.05 0.06 0.08 inf] [--capture-trigger-slopes 0 0.28]
-[--level-gains 0.3 0.5 0.7] [--level-pitch-gains 0.5 0.65]
+[--level-gains 0.3 0.5 0.7] [--level-pitch-gains 0.5 0.65] [--ankle-gains 0 0.5]
 [--walk-steer-steps 0 8] [--walk-hip-gains 0 0.25]
 [--workers 2]
 [--sampler tpe|cmaes|random|grid] [--trials N] [--storage sqlite:///tune.db]
@@ -17,7 +17,8 @@ m out; ``inf``: off; ``walk_capture_trigger`` walking, ``stand_capture_trigger``
 command's speed, ``--capture-trigger-slopes``, which ``pushbench trigger-envelope``
 measures), ``step_gain`` (× the capture-point offset of the step) and, for the capture-step
 executor, its ``level_gain`` and ``level_pitch_gain`` (``--level-pitch-gains``: the swing
-foot levelled against the trunk's roll and pitch) and, walking,
+foot levelled against the trunk's roll and pitch), ``ankle_gain`` (``--ankle-gains``: the
+ankle strategy's stance-foot pitch per rad of trunk pitch) and, walking,
 ``walk_steer_steps`` (``--walk-steer-steps``: how many recovery steps the requests re-aim
 in direction, not only in length) and ``walk_hip_gain`` (``--walk-hip-gains``: the hip
 strategy's trunk lean per rad of pitch). Each
@@ -129,6 +130,7 @@ CAPTURE_FIELDS: dict[str, Callable[[float], Any]] = {
     "level_pitch_gain": float,
     "walk_steer_steps": round,
     "walk_hip_gain": float,
+    "ankle_gain": float,
 }
 
 
@@ -177,6 +179,11 @@ def main(argv: list[str] | None = None) -> int:
         "robot's)",
     )  # fmt: skip
     parser.add_argument(
+        "--ankle-gains", type=float, nargs="+", default=None,
+        help="CaptureStepConfig.ankle_gain values: rad of a stance foot's pitch per rad of "
+        "trunk pitch during a recovery (capture executor; default: the robot's)",
+    )  # fmt: skip
+    parser.add_argument(
         "--walk-steer-steps", type=int, nargs="+", default=None,
         help="CaptureStepConfig.walk_steer_steps values: walking recovery steps whose "
         "direction follows the requests (capture executor, walking; default: the robot's)",
@@ -208,11 +215,18 @@ def main(argv: list[str] | None = None) -> int:
         bad = [v for v in values or () if not 0.0 <= v <= 1.5]
         if bad:
             parser.error(f"{name} must all be in [0, 1.5], got {bad}")
-    if args.level_pitch_gains is not None and args.executor != "capture":
-        parser.error(
-            f"--level-pitch-gains applies to the capture executor only, got --executor "
-            f"{args.executor}"
-        )
+    if args.ankle_gains is not None:
+        bad = [v for v in args.ankle_gains if not 0.0 <= v <= 2.0]
+        if bad:
+            parser.error(f"--ankle-gains must all be in [0, 2], got {bad}")
+    for name, values in (
+        ("--level-pitch-gains", args.level_pitch_gains),
+        ("--ankle-gains", args.ankle_gains),
+    ):
+        if values is not None and args.executor != "capture":
+            parser.error(
+                f"{name} applies to the capture executor only, got --executor {args.executor}"
+            )
     bad = [v for v in args.capture_triggers if not v > 0]
     if bad:
         parser.error(f"--capture-triggers must all be > 0 m (inf: off), got {bad}")
@@ -271,6 +285,8 @@ def main(argv: list[str] | None = None) -> int:
         space.append(Param("level_gain", tuple(args.level_gains)))
     if args.level_pitch_gains is not None:
         space.append(Param("level_pitch_gain", tuple(args.level_pitch_gains)))
+    if args.ankle_gains is not None:
+        space.append(Param("ankle_gain", tuple(args.ankle_gains)))
     if args.walk_steer_steps is not None:
         space.append(Param("walk_steer_steps", tuple(args.walk_steer_steps)))
     if args.walk_hip_gains is not None:

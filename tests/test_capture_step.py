@@ -133,6 +133,8 @@ def test_request_must_be_finite(model, bad) -> None:
         ("level_gain", -0.1),
         ("level_pitch_gain", -0.1),
         ("level_pitch_gain", 2.0),
+        ("ankle_gain", -0.5),
+        ("ankle_gain", 3.0),
     ],
 )
 def test_config_rejects_bad_fields(field, value) -> None:
@@ -308,7 +310,9 @@ def test_physics_mirrored_forward_diagonal_pushes_from_standing_are_both_caught(
 def test_physics_sideways_push_from_standing_is_caught_by_the_push_off_step(direction) -> None:
     """A 2.0 N·s sideways push from standing (0.1 s): without a reflex the robot falls, and
     so it does when the loaded leg just lifts (push_off_depth 0: the trunk rolls onto that
-    foot, which stays down); with the push-off the foot steps out and the robot stands."""
+    foot, which stays down); with the push-off the foot steps out and the robot stands. The
+    ankle strategy is off in both (``ankle_gain`` 0; with it, it catches this push even
+    without the push-off), and the defaults catch it too."""
     import dataclasses
 
     from pushbench.baselines.evaluation import push_spec, simulate
@@ -320,9 +324,11 @@ def test_physics_sideways_push_from_standing_is_caught_by_the_push_off_step(dire
         )
         return bool(simulate(spec)["survived"])
 
-    off = dataclasses.replace(get_robot("kidsize").capture, push_off_depth=0.0)
+    no_ankle = dataclasses.replace(get_robot("kidsize").capture, ankle_gain=0.0)
+    off = dataclasses.replace(no_ankle, push_off_depth=0.0)
     assert not survived("no-reflex")
     assert not survived("paper-reflex", capture_config=off)
+    assert survived("paper-reflex", capture_config=no_ankle)
     assert survived("paper-reflex")
 
 
@@ -443,3 +449,46 @@ def test_swing_foot_is_levelled_by_its_own_gain_per_axis(model) -> None:
         want = _untilt(flat, *expected)
         got = (foot.x, foot.y, foot.z, foot.pitch, foot.roll)
         assert got == pytest.approx((want.x, want.y, want.z, want.pitch, want.roll), abs=1e-12)
+
+
+def _recovery_feet(model, motion: str, pitch: float, gain: float, request: bool = True):
+    """Both feet's targets in a recovery requested (``request``) with the trunk pitched
+    ``pitch`` rad from its held posture, at ankle_gain ``gain``: from the third period on,
+    at the first with one foot 5 mm or more above the other (the ankle gain moves no foot's
+    height, so runs that differ only in it stop at the same period)."""
+    engine = MotionEngine(model, SPEC, capture=CaptureStepConfig(ankle_gain=gain))
+    engine.reset(motion, command=(0.1, 0.0, 0.0) if motion == "walk" else (0.0, 0.0, 0.0))
+    for _ in range(100):
+        engine.step((0.0, 0.02))
+    tilted = (0.0, 0.02 + pitch)
+    for k in range(40):
+        if request:
+            engine.request_step(0.0, 0.0, attitude=tilted)
+        engine.advance(tilted)
+        z = [f.z for f in engine._last_feet.values()]
+        if k >= 2 and max(z) - min(z) >= 0.005:
+            break
+    return engine._last_feet
+
+
+@pytest.mark.parametrize("motion", ["stand", "walk"])
+def test_ankle_strategy_turns_the_feet_on_the_floor_against_the_trunk_pitch(model, motion) -> None:
+    """In a recovery with the trunk pitched 0.2 rad back, each foot on the floor is pitched
+    by ankle_gain x (-0.2) rad more than at gain 0 (raising its toes, which turns the leg
+    and the body on it forward about the ankle), and nothing else of either foot changes;
+    without a recovery the gain does nothing. If this failed the ankles would push the body
+    the wrong way, move a swinging foot, or act on undisturbed motion."""
+    for pitch in (-0.2, 0.15):
+        with_ankle = _recovery_feet(model, motion, pitch, gain=0.5)
+        without = _recovery_feet(model, motion, pitch, gain=0.0)
+        floor = min(f.z for f in without.values())
+        swinging = [s for s in with_ankle if with_ankle[s].z > floor + 0.004]
+        assert len(swinging) == 1  # one foot in the air, one on the floor
+        for side, f in with_ankle.items():
+            g = without[side]
+            turned = 0.0 if side in swinging else 0.5 * pitch
+            assert f.pitch == pytest.approx(g.pitch + turned, abs=1e-12)
+            assert (f.x, f.y, f.z, f.yaw, f.roll) == (g.x, g.y, g.z, g.yaw, g.roll)
+    calm = _recovery_feet(model, motion, -0.2, gain=0.5, request=False)
+    plain = _recovery_feet(model, motion, -0.2, gain=0.0, request=False)
+    assert calm == plain

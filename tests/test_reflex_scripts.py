@@ -89,6 +89,8 @@ def test_tune_reflex_rejects_bad_arguments(capsys) -> None:
         ["--level-pitch-gains", "-1"],
         ["--level-pitch-gains", "2"],
         ["--level-pitch-gains", "0.75", "--executor", "lunge"],
+        ["--ankle-gains", "-1"],
+        ["--ankle-gains", "0.5", "--executor", "lunge"],
     ):
         with pytest.raises(SystemExit):
             tune_reflex.main(argv)
@@ -99,9 +101,9 @@ def test_tune_reflex_searches_walk_steer_steps_as_a_capture_step_field(
     capsys, tmp_path, monkeypatch
 ) -> None:
     """``--walk-steer-steps`` values reach each trial's env as ``CaptureStepConfig`` ints (a
-    sampler's float rounded), ``--level-pitch-gains`` as its floats, not ``ReflexParams``,
-    and the best block names them so. If this fails the search behind the defaults cannot be
-    rerun, or crashes on ReflexParams."""
+    sampler's float rounded), ``--level-pitch-gains`` and ``--ankle-gains`` as its floats, not
+    ``ReflexParams``, and the best block names them so. If this fails the search behind the
+    defaults cannot be rerun, or crashes on ReflexParams."""
     seen = []
     real = tune_reflex._capture_fields
 
@@ -113,15 +115,16 @@ def test_tune_reflex_searches_walk_steer_steps_as_a_capture_step_field(
     monkeypatch.setattr(tune_reflex, "_capture_fields", spy)
     argv = ["--episodes", "1", "--trigger-scales", "0.9", "--step-gains", "0.15"]
     argv += ["--capture-triggers", "0.1", "--level-gains", "0.5", "--walk-steer-steps", "0", "3"]
-    argv += ["--level-pitch-gains", "0.6"]
+    argv += ["--level-pitch-gains", "0.6", "--ankle-gains", "0.4"]
     argv += ["--workers", "1", "--sampler", "grid", "--storage", f"sqlite:///{tmp_path / 's.db'}"]
     assert tune_reflex.main(argv) == 0
     out = capsys.readouterr().out
     steps = {c["walk_steer_steps"] for c in seen if "walk_steer_steps" in c}
     assert steps == {0, 3} and all(type(c["walk_steer_steps"]) is int for c in seen if c)
     assert sum(line.strip().startswith("trial ") for line in out.splitlines()) == 2
-    assert all(c["level_pitch_gain"] == 0.6 for c in seen if c)
+    assert all(c["level_pitch_gain"] == 0.6 and c["ankle_gain"] == 0.4 for c in seen if c)
     assert "CaptureStepConfig(level_gain=0.5, level_pitch_gain=0.6, walk_steer_steps=" in out
+    assert "ankle_gain=0.4)" in out
 
 
 def test_tune_reflex_runs_on_the_teensize_training_suites(capsys, tmp_path) -> None:

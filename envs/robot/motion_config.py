@@ -288,6 +288,24 @@ class CaptureStepConfig:
     no undisturbed fall or step); training-seed bisections rose at 0.25 and 0.5 alike and less
     at 1.0, and the lower gain was kept. From standing it lowered those bisections (gains 0.5
     and 1.0, and -0.3, leaning with the fall), so a recovery from standing keeps its lean.
+
+    ``ankle_gain``: the ankle strategy. During a recovery (from standing, walking or a
+    kick) each foot on the floor is pitched, in the trunk frame, by ``ankle_gain`` rad per
+    rad of the trunk's pitch away from its held posture: pitched back, its toes are raised,
+    which with the sole on the floor turns the leg, and the body on it, forward about the
+    ankle (pitched forward, the other way). Without it a robot pushed backward pivots on its
+    heels as one rigid body while its steps land short of the capture point. On the training
+    split (``pushbench tune-reflex --motion stand --sampler grid --trigger-scales 0.9
+    --step-gains 0.15 --capture-triggers 0.06 --level-gains 0.5 --ankle-gains 0 0.3 0.5
+    1.0``) the gains survived 0.494 / 0.532 / 0.532 / 0.538 of 156 standing episodes (no
+    reflex 0.365; no undisturbed fall or step); walking (``--motion walk --capture-triggers
+    0.063 --ankle-gains 0 0.5 1.0``) 0.329 / 0.400 / 0.369 of 255 walking episodes (no reflex
+    0.294; no undisturbed fall or step); kicking (``--motion kick --capture-triggers 0.1
+    --ankle-gains 0 0.5``) 0.267 / 0.287 of 101 (no reflex 0.248). 0.5 was kept: walking's
+    best, and standing one
+    episode short of 1.0, which in per-direction bisections from standing (training seeds
+    1000011-14) lost the forward-diagonal pushes where 0.5 raised every direction (2.94 N·s
+    at 0.5, 2.28-2.29 at 1.0, 2.51-2.63 without).
     """
 
     max_offset: float = 0.1  # m
@@ -310,6 +328,7 @@ class CaptureStepConfig:
     walk_steer_steps: int = 8  # walking: recovery steps whose direction follows the requests
     walk_hip_gain: float = 0.25  # rad of lean per rad of trunk pitch, walking recoveries
     max_walk_hip_lean: float = 0.4  # rad, its cap
+    ankle_gain: float = 0.5  # rad of stance-foot pitch per rad of trunk pitch, recoveries
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -335,6 +354,7 @@ class CaptureStepConfig:
         _check_range(self, "attitude_lead_s", 0.0, 0.2)
         _check_range(self, "walk_hip_gain", 0.0, 2.0)
         _check_range(self, "max_walk_hip_lean", 0.0, 0.6)
+        _check_range(self, "ankle_gain", 0.0, 2.0)
         if not (isinstance(self.walk_steer_steps, int) and self.walk_steer_steps >= 0):
             raise ValueError(
                 "CaptureStepConfig.walk_steer_steps must be an int >= 0, got "

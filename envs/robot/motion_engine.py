@@ -710,16 +710,28 @@ class MotionEngine:
                 z=hz - cfg.leg_height + lift,
                 yaw=o[2],
             )
-            if lift > 0.0 and (rec is not None or self._stepping_gait):
-                tilt = self._tilt()
-                if tilt is not None:
-                    feet[side] = _untilt(feet[side], *tilt)
+            if rec is not None or self._stepping_gait:
+                if lift > 0.0:
+                    tilt = self._tilt()
+                    if tilt is not None:
+                        feet[side] = _untilt(feet[side], *tilt)
+                else:  # on the floor (a push-off presses into it): the ankle strategy
+                    feet[side].pitch += self._ankle_pitch()
         if rec is not None or self._stepping_gait:
             self._keep_feet_apart(feet, swinging)
         lean = (cfg.trunk_lean + cfg.lean_per_vx * cmd[0]) * self._amplitude
         if rec is not None and rec.walking:
             lean -= self._walk_hip_lean()
         return feet, lean
+
+    def _ankle_pitch(self) -> float:
+        """The ankle strategy of a recovery: rad of pitch added to a foot on the floor (in the
+        trunk frame), ``ankle_gain`` times the trunk's pitch away from its held posture."""
+        g = self.capture_config.ankle_gain
+        est, n = self._attitude, self._attitude_neutral
+        if g == 0.0 or est is None or n is None:
+            return 0.0
+        return g * (est[1] - n[1])
 
     def _walk_hip_lean(self) -> float:
         """The hip strategy of a walking recovery: rad of trunk lean against the trunk's

@@ -138,6 +138,9 @@ CAPTURE = CaptureStepConfig(
     walk_steer_steps=0,
     # The trigger search held the pitch's levelling at 0.5 too, as roll's (kid-size: 0.75).
     level_pitch_gain=0.5,
+    # The ankle strategy was searched on the kid-size robot only: off here until it is
+    # searched on this one's training split.
+    ankle_gain=0.0,
 )
 
 ROBOT = Robot(
