@@ -266,11 +266,12 @@ class CaptureStepConfig:
     attitude lags and overshoots during the step, so the full tilt over-corrects). The pitch
     has its own gain: pushed backward from standing the robot tips back onto its heels, and
     a swing foot levelled by half the pitch, held in the trunk frame, swings forward in the
-    world while it is aimed back. On the training split (``pushbench tune-reflex --motion
-    stand --sampler grid --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.06
-    --level-gains 0.5 --level-pitch-gains 0.5 0.65 0.75 0.85``) those pitch gains survived
-    0.468 / 0.474 / 0.494 / 0.487 of 156 standing episodes (no reflex 0.365; no undisturbed
-    fall or step), and 0.75 was kept; walking (``--motion walk --capture-triggers 0.063
+    world while it is aimed back. On the training split, before the ankle strategy below
+    (``ankle_gain`` 0; ``pushbench tune-reflex --motion stand --sampler grid
+    --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.06 --level-gains 0.5
+    --level-pitch-gains 0.5 0.65 0.75 0.85``), those pitch gains survived 0.468 / 0.474 /
+    0.494 / 0.487 of 156 standing episodes (no reflex 0.365; no undisturbed fall or step),
+    and 0.75 was kept; walking (``--motion walk --capture-triggers 0.063
     --level-pitch-gains 0.5 0.75``) 0.325 / 0.329 of 255 (no reflex 0.294). The roll stays
     at 0.5: levelled by 0.75 too it survived 0.500 of those standing episodes, but in
     per-direction bisections from standing (training seeds 1000011-14) it took the sideways
@@ -289,23 +290,22 @@ class CaptureStepConfig:
     at 1.0, and the lower gain was kept. From standing it lowered those bisections (gains 0.5
     and 1.0, and -0.3, leaning with the fall), so a recovery from standing keeps its lean.
 
-    ``ankle_gain``: the ankle strategy. During a recovery (from standing, walking or a
-    kick) each foot on the floor is pitched, in the trunk frame, by ``ankle_gain`` rad per
-    rad of the trunk's pitch away from its held posture: pitched back, its toes are raised,
-    which with the sole on the floor turns the leg, and the body on it, forward about the
-    ankle (pitched forward, the other way). Without it a robot pushed backward pivots on its
-    heels as one rigid body while its steps land short of the capture point. On the training
-    split (``pushbench tune-reflex --motion stand --sampler grid --trigger-scales 0.9
-    --step-gains 0.15 --capture-triggers 0.06 --level-gains 0.5 --ankle-gains 0 0.3 0.5
-    1.0``) the gains survived 0.494 / 0.532 / 0.532 / 0.538 of 156 standing episodes (no
-    reflex 0.365; no undisturbed fall or step); walking (``--motion walk --capture-triggers
-    0.063 --ankle-gains 0 0.5 1.0``) 0.329 / 0.400 / 0.369 of 255 walking episodes (no reflex
-    0.294; no undisturbed fall or step); kicking (``--motion kick --capture-triggers 0.1
-    --ankle-gains 0 0.5``) 0.267 / 0.287 of 101 (no reflex 0.248). 0.5 was kept: walking's
-    best, and standing one
-    episode short of 1.0, which in per-direction bisections from standing (training seeds
-    1000011-14) lost the forward-diagonal pushes where 0.5 raised every direction (2.94 N·s
-    at 0.5, 2.28-2.29 at 1.0, 2.51-2.63 without).
+    ``ankle_gain``: the ankle strategy. During a recovery (from standing, walking or a kick)
+    each foot on the floor is pitched, in the trunk frame, by ``ankle_gain`` rad per rad of the
+    trunk's pitch away from its held posture: pitched back, its toes are raised, which with the
+    sole on the floor turns the leg, and the body on it, forward about the ankle (pitched
+    forward, the other way). Without it a robot pushed backward pivots on its heels as one rigid
+    body while its steps land short of the capture point. On the training split, with
+    ``level_pitch_gain`` 0.75 (``pushbench tune-reflex --motion stand --sampler grid
+    --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.06 --level-gains 0.5
+    --ankle-gains 0 0.3 0.5 1.0``), the gains survived 0.494 / 0.532 / 0.532 / 0.538 of 156
+    standing episodes (no reflex 0.365; no undisturbed fall or step); walking (``--motion walk
+    --capture-triggers 0.063 --ankle-gains 0 0.5 1.0``) 0.329 / 0.400 / 0.369 of 255 walking
+    episodes (no reflex 0.294; no undisturbed fall or step); kicking (``--motion kick
+    --capture-triggers 0.1 --ankle-gains 0 0.5``) 0.267 / 0.287 of 101 (no reflex 0.248). 0.5
+    was kept: walking's best, and standing one episode short of 1.0, which in per-direction
+    bisections from standing (training seeds 1000011-14) lost the forward-diagonal pushes where
+    0.5 raised every direction (2.94 N·s at 0.5, 2.28-2.29 at 1.0, 2.51-2.63 without).
     """
 
     max_offset: float = 0.1  # m
