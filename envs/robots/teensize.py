@@ -138,9 +138,10 @@ CAPTURE = CaptureStepConfig(
     walk_steer_steps=0,
     # The trigger search held the pitch's levelling at 0.5 too, as roll's (kid-size: 0.75).
     level_pitch_gain=0.5,
-    # The ankle strategy was searched on the kid-size robot only: off here until it is
-    # searched on this one's training split.
-    ankle_gain=0.0,
+    # The ankle strategy is the kid-size default (0.5): ``--ankle-gains 0 0.5`` survived
+    # 0.602 / 0.677 of 161 standing episodes (``--motion stand --capture-triggers 0.14``, no
+    # reflex 0.522) and 0.451 / 0.478 of 255 walking ones (``--capture-triggers 0.185
+    # --capture-trigger-slopes 0``, no reflex 0.396), no undisturbed fall either way.
 )
 
 ROBOT = Robot(
