@@ -49,7 +49,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -123,14 +123,48 @@ def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, 
     return bool(record["survived"]), int(record["lunges"])
 
 
+@dataclass(frozen=True)
+class CaptureOption:
+    """An optional search over one ``CaptureStepConfig`` field: left out, the field is the
+    robot's own. ``low``/``high``: the values allowed; ``walking``: it applies to walking
+    recoveries only."""
+
+    flag: str
+    field: str
+    kind: type
+    low: float
+    high: float
+    walking: bool
+    help: str
+
+
+CAPTURE_OPTIONS = (
+    CaptureOption(
+        "--level-pitch-gains", "level_pitch_gain", float, 0.0, 1.5, False,
+        "CaptureStepConfig.level_pitch_gain values: the pitch levelled",
+    ),
+    CaptureOption(
+        "--walk-steer-steps", "walk_steer_steps", int, 0, math.inf, True,
+        "CaptureStepConfig.walk_steer_steps values: walking recovery steps whose direction "
+        "follows the requests",
+    ),
+    CaptureOption(
+        "--walk-hip-gains", "walk_hip_gain", float, 0.0, 2.0, True,
+        "CaptureStepConfig.walk_hip_gain values: rad of trunk lean per rad of pitch during a "
+        "walking recovery",
+    ),
+    CaptureOption(
+        "--ankle-gains", "ankle_gain", float, 0.0, 2.0, False,
+        "CaptureStepConfig.ankle_gain values: rad of a stance foot's pitch per rad of trunk "
+        "pitch during a recovery",
+    ),
+)  # fmt: skip
+
 # The searched fields that are the env's ``CaptureStepConfig``'s, not ``ReflexParams``': each
 # with how a sampler's number becomes the field's type (a step count is an int).
 CAPTURE_FIELDS: dict[str, Callable[[float], Any]] = {
     "level_gain": float,
-    "level_pitch_gain": float,
-    "walk_steer_steps": round,
-    "walk_hip_gain": float,
-    "ankle_gain": float,
+    **{o.field: round if o.kind is int else float for o in CAPTURE_OPTIONS},
 }
 
 
@@ -173,26 +207,12 @@ def main(argv: list[str] | None = None) -> int:
         "--level-gains", type=float, nargs="+", default=list(LEVEL_GAINS),
         help="CaptureStepConfig.level_gain values: the roll levelled (capture executor)",
     )  # fmt: skip
-    parser.add_argument(
-        "--level-pitch-gains", type=float, nargs="+", default=None,
-        help="CaptureStepConfig.level_pitch_gain values (capture executor; default: the "
-        "robot's)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--ankle-gains", type=float, nargs="+", default=None,
-        help="CaptureStepConfig.ankle_gain values: rad of a stance foot's pitch per rad of "
-        "trunk pitch during a recovery (capture executor; default: the robot's)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--walk-steer-steps", type=int, nargs="+", default=None,
-        help="CaptureStepConfig.walk_steer_steps values: walking recovery steps whose "
-        "direction follows the requests (capture executor, walking; default: the robot's)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--walk-hip-gains", type=float, nargs="+", default=None,
-        help="CaptureStepConfig.walk_hip_gain values: rad of trunk lean per rad of pitch "
-        "during a walking recovery (capture executor, walking; default: the robot's)",
-    )  # fmt: skip
+    for o in CAPTURE_OPTIONS:
+        where = "capture executor, walking" if o.walking else "capture executor"
+        parser.add_argument(
+            o.flag, type=o.kind, nargs="+", default=None, dest=o.field,
+            help=f"{o.help} ({where}; default: the robot's)",
+        )  # fmt: skip
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument(
         "--robot", default="kidsize", choices=robot_names(),
@@ -208,25 +228,9 @@ def main(argv: list[str] | None = None) -> int:
         bad = [v for v in values if not (math.isfinite(v) and v > 0)]
         if bad:
             parser.error(f"{name} must all be > 0, got {bad}")
-    for name, values in (
-        ("--level-gains", args.level_gains),
-        ("--level-pitch-gains", args.level_pitch_gains),
-    ):
-        bad = [v for v in values or () if not 0.0 <= v <= 1.5]
-        if bad:
-            parser.error(f"{name} must all be in [0, 1.5], got {bad}")
-    if args.ankle_gains is not None:
-        bad = [v for v in args.ankle_gains if not 0.0 <= v <= 2.0]
-        if bad:
-            parser.error(f"--ankle-gains must all be in [0, 2], got {bad}")
-    for name, values in (
-        ("--level-pitch-gains", args.level_pitch_gains),
-        ("--ankle-gains", args.ankle_gains),
-    ):
-        if values is not None and args.executor != "capture":
-            parser.error(
-                f"{name} applies to the capture executor only, got --executor {args.executor}"
-            )
+    bad = [v for v in args.level_gains if not 0.0 <= v <= 1.5]
+    if bad:
+        parser.error(f"--level-gains must all be in [0, 1.5], got {bad}")
     bad = [v for v in args.capture_triggers if not v > 0]
     if bad:
         parser.error(f"--capture-triggers must all be > 0 m (inf: off), got {bad}")
@@ -238,22 +242,19 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(
                 f"--capture-trigger-slopes applies to walking only, got --motion {args.motion}"
             )
-    if args.walk_steer_steps is not None:
-        bad = [v for v in args.walk_steer_steps if v < 0]
+    for o in CAPTURE_OPTIONS:
+        values = getattr(args, o.field)
+        if values is None:
+            continue
+        bad = [v for v in values if not o.low <= v <= o.high]
         if bad:
-            parser.error(f"--walk-steer-steps must all be >= 0, got {bad}")
-    if args.walk_hip_gains is not None:
-        bad = [v for v in args.walk_hip_gains if not 0.0 <= v <= 2.0]
-        if bad:
-            parser.error(f"--walk-hip-gains must all be in [0, 2], got {bad}")
-    for name, values in (
-        ("--walk-steer-steps", args.walk_steer_steps),
-        ("--walk-hip-gains", args.walk_hip_gains),
-    ):
-        if values is not None and (args.motion != "walk" or args.executor != "capture"):
+            allowed = f">= {o.low}" if o.high == math.inf else f"in [{o.low}, {o.high}]"
+            parser.error(f"{o.flag} must all be {allowed}, got {bad}")
+        if args.executor != "capture" or (o.walking and args.motion != "walk"):
+            needs = "walking with the capture executor" if o.walking else "the capture executor"
             parser.error(
-                f"{name} applies to walking with the capture executor only, got "
-                f"--motion {args.motion} --executor {args.executor}"
+                f"{o.flag} applies to {needs} only, got --motion {args.motion} --executor "
+                f"{args.executor}"
             )
     if args.workers < 1:
         parser.error(f"--workers must be >= 1, got {args.workers}")
@@ -283,14 +284,9 @@ def main(argv: list[str] | None = None) -> int:
         space.append(Param("capture_trigger_per_speed", tuple(args.capture_trigger_slopes)))
     if args.executor == "capture":
         space.append(Param("level_gain", tuple(args.level_gains)))
-    if args.level_pitch_gains is not None:
-        space.append(Param("level_pitch_gain", tuple(args.level_pitch_gains)))
-    if args.ankle_gains is not None:
-        space.append(Param("ankle_gain", tuple(args.ankle_gains)))
-    if args.walk_steer_steps is not None:
-        space.append(Param("walk_steer_steps", tuple(args.walk_steer_steps)))
-    if args.walk_hip_gains is not None:
-        space.append(Param("walk_hip_gain", tuple(args.walk_hip_gains)))
+    for o in CAPTURE_OPTIONS:
+        if (values := getattr(args, o.field)) is not None:
+            space.append(Param(o.field, tuple(values)))
     settings = {
         "motion": args.motion,
         "episodes": args.episodes,

@@ -299,9 +299,9 @@ class MotionEngine:
         fall = 0.0  # > 0: falling to the left
         if sideways:
             fall = dy
-        elif self._attitude is not None and self._attitude_neutral is not None:
+        elif (err := self._attitude_error()) is not None:
             # roll > 0 lifts the left side: the robot falls to its right
-            fall = -(self._attitude[0] - self._attitude_neutral[0])
+            fall = -err[0]
         if fall == 0.0:
             return "right"
         falling_side = "left" if fall > 0 else "right"
@@ -356,15 +356,23 @@ class MotionEngine:
             n[0] += a * (est[0] - n[0])
             n[1] += a * (est[1] - n[1])
 
+    def _attitude_error(self) -> tuple[float, float] | None:
+        """(roll, pitch) of the onboard estimate away from its held posture (its running
+        mean); None before the first estimate."""
+        est, n = self._attitude, self._attitude_neutral
+        if est is None or n is None:
+            return None
+        return est[0] - n[0], est[1] - n[1]
+
     def _tilt(self) -> tuple[float, float] | None:
         """(roll, pitch) of the trunk away from its held posture, times ``level_gain`` and
         ``level_pitch_gain``."""
-        est, n = self._attitude, self._attitude_neutral
         cc = self.capture_config
         g_roll, g_pitch = cc.level_gain, cc.level_pitch_gain
-        if est is None or n is None or g_roll == g_pitch == 0.0:
+        err = self._attitude_error()
+        if err is None or g_roll == g_pitch == 0.0:
             return None
-        return g_roll * (est[0] - n[0]), g_pitch * (est[1] - n[1])
+        return g_roll * err[0], g_pitch * err[1]
 
     def _update_recovery(self) -> None:
         rec, cfg = self._recovery, self.capture_config
@@ -728,19 +736,19 @@ class MotionEngine:
         """The ankle strategy of a recovery: rad of pitch added to a foot on the floor (in the
         trunk frame), ``ankle_gain`` times the trunk's pitch away from its held posture."""
         g = self.capture_config.ankle_gain
-        est, n = self._attitude, self._attitude_neutral
-        if g == 0.0 or est is None or n is None:
+        err = self._attitude_error()
+        if g == 0.0 or err is None:
             return 0.0
-        return g * (est[1] - n[1])
+        return g * err[1]
 
     def _walk_hip_lean(self) -> float:
         """The hip strategy of a walking recovery: rad of trunk lean against the trunk's
         pitch away from its held posture (pitched back: bend forward at the hips), capped."""
         cc = self.capture_config
-        est, n = self._attitude, self._attitude_neutral
-        if cc.walk_hip_gain == 0.0 or est is None or n is None:
+        err = self._attitude_error()
+        if cc.walk_hip_gain == 0.0 or err is None:
             return 0.0
-        lean = cc.walk_hip_gain * (est[1] - n[1])
+        lean = cc.walk_hip_gain * err[1]
         return max(-cc.max_walk_hip_lean, min(cc.max_walk_hip_lean, lean))
 
     def _push_off(self, s: float) -> float:
