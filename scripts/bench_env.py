@@ -18,11 +18,17 @@ vector env at N = 64, one thread, >= 0.85 x bare ``mj_step``; two threads >= 1.6
 single env >= 0.7 x bare. Memory per robot: resident-set growth from the smallest to the
 largest native vector env, divided by the robots added.
 
-``--phases N`` prints instead where the native vector env's step time goes at N robots
-(engine and disturbances, physics, batched sensing, the rest), per robot step.
+``--phases SIZES`` prints instead where the native vector env's step time goes at each
+robot count (engine and disturbances, physics, batched sensing, the rest), per robot step,
+and with two counts or more each part's least-squares split into a cost per step (what
+batching over more robots amortises) and a cost per robot (what it does not).
+
+Every ratio is formed within one round and printed as its median [lowest, highest] over
+the rounds: on a shared machine the speed drifts by tens of per cent from one round to
+the next, so a ratio of two medians from different rounds would carry that drift.
 
     pushbench bench-env --steps 100 --rounds 3
-    pushbench bench-env --phases 64 --steps 60
+    pushbench bench-env --phases 8,64 --steps 200
 """
 
 from __future__ import annotations
@@ -164,13 +170,25 @@ def native_rate(venv: PushVectorEnv, robots: Robots, steps: int) -> float:
     return rate
 
 
-def median_rounds(rounds: int, measure: Callable[[], dict[str, float]]) -> dict[str, float]:
-    runs = [measure() for _ in range(rounds)]
-    return {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+class Rounds(dict[str, float]):
+    """The median over the rounds of each figure (a dict), and each one's range."""
+
+    def __init__(self, runs: list[dict[str, float]]) -> None:
+        super().__init__({k: statistics.median(r[k] for r in runs) for k in runs[0]})
+        self.span = {k: (min(r[k] for r in runs), max(r[k] for r in runs)) for k in runs[0]}
 
 
-def bench_native(n: int, threads_list: list[int], steps: int, rounds: int) -> dict[str, float]:
-    """Native vector env rates per thread count, and the bare baselines of the same robots."""
+def median_rounds(rounds: int, measure: Callable[[], dict[str, float]]) -> Rounds:
+    """``measure`` run ``rounds`` times. A ratio is formed inside its round (``measure``
+    returns it), never from two medians: on a shared machine the speed drifts by tens of
+    per cent between rounds, and a ratio of figures from different rounds carries that."""
+    return Rounds([measure() for _ in range(rounds)])
+
+
+def bench_native(n: int, threads_list: list[int], steps: int, rounds: int) -> Rounds:
+    """Native vector env rates per thread count, the bare baselines of the same robots, and
+    per round: ``ratio_<t>`` (env / bare at t threads) and ``scale_<t>`` (env at t threads /
+    env at the first thread count)."""
     venvs = {
         t: PushVectorEnv(n, num_threads=t, disturbances="none", max_episode_steps=None)
         for t in threads_list
@@ -195,6 +213,9 @@ def bench_native(n: int, threads_list: list[int], steps: int, rounds: int) -> di
             for m, d, s in zip(robots.models, robots.datas, env_end, strict=True):
                 mujoco.mj_getState(m, d, s, _SPEC)
             out[f"bare_{t}"] = bare_mj_step(robots, pools.get(t), t)
+            out[f"ratio_{t}"] = out[f"env_{t}"] / out[f"bare_{t}"]
+            if t != threads_list[0]:
+                out[f"scale_{t}"] = out[f"env_{t}"] / out[f"env_{threads_list[0]}"]
             if t == threads_list[0]:
                 out["rollout_period_1"] = bare_rollout(robots, 1, per_period=True)
                 out["rollout_whole_1"] = bare_rollout(robots, 1, per_period=False)
@@ -212,8 +233,9 @@ def bench_native(n: int, threads_list: list[int], steps: int, rounds: int) -> di
     return result
 
 
-def bench_single(steps: int, rounds: int) -> tuple[float, float]:
-    """Median (env, bare) steps/s of ``gym.make`` (all its wrappers) and its own physics."""
+def bench_single(steps: int, rounds: int) -> Rounds:
+    """Median ``env`` and ``bare`` steps/s of ``gym.make`` (all its wrappers) and its own
+    physics, and their per-round ``ratio``."""
     env = gym.make(ENV_ID, disturbances="none")
     u = env.unwrapped
     robots = Robots([u.model], [u.data], u.sim.n_substeps)
@@ -234,15 +256,16 @@ def bench_single(steps: int, rounds: int) -> tuple[float, float]:
         mujoco.mj_getState(u.model, u.data, end, _SPEC)
         bare = bare_mj_step(robots, None, 1)
         mujoco.mj_setState(u.model, u.data, end, _SPEC)
-        return {"env": full, "bare": bare}
+        return {"env": full, "bare": bare, "ratio": full / bare}
 
     r = median_rounds(rounds, measure)
     env.close()
-    return r["env"], r["bare"]
+    return r
 
 
-def bench_gym_vector(mode: str, n: int, steps: int, rounds: int) -> tuple[float, float]:
-    """Median (env, bare) robot steps/s of Gymnasium's sync or async vector env over N envs.
+def bench_gym_vector(mode: str, n: int, steps: int, rounds: int) -> Rounds:
+    """Median ``env`` and ``bare`` robot steps/s of Gymnasium's sync or async vector env
+    over N envs, and their per-round ``ratio``.
 
     The bare baseline replays the physics of an in-process twin: a native vector env of the
     same N robots from the same seed, whose sub-envs are bit-identical to the Gymnasium
@@ -271,41 +294,93 @@ def bench_gym_vector(mode: str, n: int, steps: int, rounds: int) -> tuple[float,
         bare = bare_mj_step(robots, None, 1)
         for m, d, s in zip(robots.models, robots.datas, end, strict=True):
             mujoco.mj_setState(m, d, s, _SPEC)
-        return {"env": full, "bare": bare}
+        return {"env": full, "bare": bare, "ratio": full / bare}
 
     r = median_rounds(rounds, measure)
     venv.close()
     twin.close()
-    return r["env"], r["bare"]
+    return r
 
 
-def phase_shares(n: int, steps: int) -> dict[str, float]:
-    """Seconds per robot step of each part of the native vector env's step at N robots,
-    one thread (its own parts called in its order; where the time goes)."""
-    venv = PushVectorEnv(n, disturbances="none")
-    venv.reset(seed=0)
-    action = np.zeros((n, *venv.single_action_space.shape), dtype=np.float32)
-    for _ in range(WARMUP_STEPS):
-        venv.step(action)
-    parts = dict.fromkeys(("engine + disturbances", "physics", "sensing", "rest of the step"), 0.0)
-    envs, active = venv.envs, list(range(n))
-    rewards, term = np.zeros(n), np.zeros(n, dtype=bool)
-    for _ in range(steps):
-        values = venv._check_actions(action)
-        t0 = time.perf_counter()
-        venv._begin(active, values)
-        t1 = time.perf_counter()
-        diverged = venv._physics(active)
-        t2 = time.perf_counter()
-        sensed = venv._sense(active, diverged)
-        t3 = time.perf_counter()
-        cols = finish_rows(envs, active, values, diverged, sensed, venv._obs, rewards, term)
-        InfoRows(cols, n).columns(np.ones(n, dtype=bool))
-        t4 = time.perf_counter()
-        for key, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
-            parts[key] += dt
-    venv.close()
-    return {k: v / (steps * n) for k, v in parts.items()}
+PHASES = ("engine + disturbances", "physics", "sensing", "rest of the step")
+PHASE_SLICES = 4  # the sizes take turns in this many slices of the steps (drift hits all)
+
+
+class _PhaseTimer:
+    """The native vector env's step in its own parts, in its order, timed per part."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.venv = PushVectorEnv(n, disturbances="none")
+        self.venv.reset(seed=0)
+        self.action = np.zeros((n, *self.venv.single_action_space.shape), dtype=np.float32)
+        for _ in range(WARMUP_STEPS):
+            self.venv.step(self.action)
+        self.seconds = dict.fromkeys(PHASES, 0.0)
+        self.steps = 0
+
+    def run(self, steps: int) -> None:
+        venv, n = self.venv, self.n
+        envs, active = venv.envs, list(range(n))
+        rewards, term = np.zeros(n), np.zeros(n, dtype=bool)
+        for _ in range(steps):
+            values = venv._check_actions(self.action)
+            t0 = time.perf_counter()
+            venv._begin(active, values)
+            t1 = time.perf_counter()
+            diverged = venv._physics(active)
+            t2 = time.perf_counter()
+            sensed = venv._sense(active, diverged)
+            t3 = time.perf_counter()
+            cols = finish_rows(envs, active, values, diverged, sensed, venv._obs, rewards, term)
+            InfoRows(cols, n).columns(np.ones(n, dtype=bool))
+            t4 = time.perf_counter()
+            for key, dt in zip(PHASES, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
+                self.seconds[key] += dt
+        self.steps += steps
+
+
+def phase_costs(sizes: list[int], steps: int) -> dict[int, dict[str, float]]:
+    """Seconds per vector-env step of each part of the native vector env's step (one
+    thread) at each of ``sizes`` robots; the sizes take turns in slices of the steps."""
+    timers = [_PhaseTimer(n) for n in sizes]
+    per_slice = max(1, steps // PHASE_SLICES)
+    for _ in range(PHASE_SLICES):
+        for timer in timers:
+            timer.run(per_slice)
+    out = {t.n: {k: v / t.steps for k, v in t.seconds.items()} for t in timers}
+    for timer in timers:
+        timer.venv.close()
+    return out
+
+
+def print_phases(sizes: list[int], steps: int) -> None:
+    """Per part: us per robot step at each size and, with two sizes or more, the least
+    squares split of the step's cost into a part per step and a part per robot (what
+    batching removes and what it cannot)."""
+    costs = phase_costs(sizes, steps)
+    print(f"native vector env, 1 thread, {steps} steps at each N; us per robot step:\n")
+    fit = len(set(sizes)) >= 2
+    head = "| part | " + " | ".join(f"N={n}" for n in sizes)
+    head += " | us per step (fixed) | us per robot |" if fit else " |"
+    print(head)
+    print("|---" * (1 + len(sizes) + 2 * fit) + "|")
+    totals = dict.fromkeys(sizes, 0.0)
+    for key in (*PHASES, "all"):
+        if key == "all":
+            per_step = [totals[n] for n in sizes]
+        else:
+            per_step = [costs[n][key] for n in sizes]
+            for n, c in zip(sizes, per_step, strict=True):
+                totals[n] += c
+        cells = [f"{c / n * 1e6:.1f}" for c, n in zip(per_step, sizes, strict=True)]
+        if fit:
+            slope, intercept = np.polyfit(np.array(sizes, float), np.array(per_step), 1)
+            cells += [f"{intercept * 1e6:.0f}", f"{slope * 1e6:.1f}"]
+        print(f"| {key} | " + " | ".join(cells) + " |")
+    n = max(sizes)
+    c = costs[n]
+    print(f"\nat N={n}: physics {c['physics'] / totals[n]:.1%} of the step")
 
 
 def memory_per_robot(sizes: list[int]) -> float | None:
@@ -347,19 +422,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--phases",
-        type=int,
-        default=0,
-        metavar="N",
-        help="only print where the native vector env's step time goes at N robots (0: off)",
+        default="",
+        metavar="SIZES",
+        help="only print where the native vector env's step time goes at these robot counts "
+        "(e.g. 8,64: also split into a cost per step and per robot)",
     )
     args = parser.parse_args(argv)
-    if args.phases > 0:
-        shares = phase_shares(args.phases, args.steps)
-        total = sum(shares.values())
-        print(f"native vector env, N={args.phases}, 1 thread, {args.steps} steps:\n")
-        print("| part | us per robot step | share |\n|---|---|---|")
-        for key, sec in shares.items():
-            print(f"| {key} | {sec * 1e6:.1f} | {sec / total:.1%} |")
+    if args.phases not in ("", "0"):
+        try:
+            phase_sizes = _ints(args.phases)
+        except ValueError as exc:
+            parser.error(str(exc))
+        print_phases(phase_sizes, args.steps)
         return 0
     if args.steps < 1 or args.rounds < 1:
         parser.error("--steps and --rounds must be >= 1")
@@ -369,25 +443,26 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(exc))
     threads = sorted(set(threads))
     print(f"{ENV_ID}, undisturbed walk, {args.steps} control periods x {args.rounds} rounds")
-    print("rates in robot control periods per second (median round)\n")
+    print("rates in robot control periods per second (median round); env / bare is formed")
+    print("within each round: its median [lowest, highest round]\n")
     print("| env | N | threads | env steps/s | bare mj_step steps/s | env / bare |")
     print("|---|---|---|---|---|---|")
-    single, single_bare = bench_single(args.steps, args.rounds)
-    print(f"| single gym.make | 1 | 1 | {single:.0f} | {single_bare:.0f} | "
-          f"{single / single_bare:.2f} |")  # fmt: skip
-    native: dict[int, dict[str, float]] = {}
+    single = bench_single(args.steps, args.rounds)
+    print(f"| single gym.make | 1 | 1 | {single['env']:.0f} | {single['bare']:.0f} | "
+          f"{_with_span(single, 'ratio')} |")  # fmt: skip
+    native: dict[int, Rounds] = {}
     for n in sizes:
         native[n] = r = bench_native(n, threads, args.steps, args.rounds)
         for t in threads:
             print(f"| native vector | {n} | {t} | {r[f'env_{t}']:.0f} | {r[f'bare_{t}']:.0f} | "
-                  f"{r[f'env_{t}'] / r[f'bare_{t}']:.2f} |")  # fmt: skip
+                  f"{_with_span(r, f'ratio_{t}')} |")  # fmt: skip
     for mode, n in (("sync", args.sync_envs), ("async", args.async_envs)):
         if n < 1:
             continue
-        rate, bare = bench_gym_vector(mode, n, args.steps, args.rounds)
+        g = bench_gym_vector(mode, n, args.steps, args.rounds)
         procs = f"{n} procs" if mode == "async" else "1"
-        print(f"| gym {mode} vector | {n} | {procs} | {rate:.0f} | {bare:.0f} | "
-              f"{rate / bare:.2f} |")  # fmt: skip
+        print(f"| gym {mode} vector | {n} | {procs} | {g['env']:.0f} | {g['bare']:.0f} | "
+              f"{_with_span(g, 'ratio')} |")  # fmt: skip
     print("\nbare physics alternatives (same robots, same controls), steps/s:\n")
     print("| N | mj_step 1 thread | rollout per period, 1 thread | rollout whole run, 1 thread "
           + "".join(f"| mj_step {t} threads | rollout whole run, {t} threads " for t in threads
@@ -404,21 +479,26 @@ def main(argv: list[str] | None = None) -> int:
     if mem is not None:
         print(f"\nmemory per robot (native vector env, RSS growth N={min(sizes)}->{max(sizes)}):"
               f" {mem / 1e6:.2f} MB")  # fmt: skip
-    print("\ntargets (measured in this run):")
+    print("\ntargets (measured in this run; each ratio within its rounds):")
     ok = True
     if 64 in native and 1 in threads:
-        ratio = native[64]["env_1"] / native[64]["bare_1"]
-        ok &= ratio >= TARGET_VECTOR
-        print(f"  native N=64, 1 thread / bare mj_step: {ratio:.2f} (target >= {TARGET_VECTOR})")
-        if 2 in threads:
-            scale = native[64]["env_2"] / native[64]["env_1"]
-            ok &= scale >= TARGET_THREADS
-            print(f"  native N=64, 2 threads / 1 thread: {scale:.2f} (target >= {TARGET_THREADS})")
-    ratio = single / single_bare
-    ok &= ratio >= TARGET_SINGLE
-    print(f"  single env / bare mj_step: {ratio:.2f} (target >= {TARGET_SINGLE})")
+        r = native[64]
+        ok &= r["ratio_1"] >= TARGET_VECTOR
+        print(f"  native N=64, 1 thread / bare mj_step: {_with_span(r, 'ratio_1')} "
+              f"(target >= {TARGET_VECTOR})")  # fmt: skip
+        if 2 in threads and threads[0] == 1:
+            ok &= r["scale_2"] >= TARGET_THREADS
+            print(f"  native N=64, 2 threads / 1 thread: {_with_span(r, 'scale_2')} "
+                  f"(target >= {TARGET_THREADS})")  # fmt: skip
+    ok &= single["ratio"] >= TARGET_SINGLE
+    print(f"  single env / bare mj_step: {_with_span(single, 'ratio')} (target >= {TARGET_SINGLE})")
     print(f"  -> {'met' if ok else 'NOT met'}")
     return 0 if ok else 1
+
+
+def _with_span(r: Rounds, key: str) -> str:
+    lo, hi = r.span[key]
+    return f"{r[key]:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
 if __name__ == "__main__":
