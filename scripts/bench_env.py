@@ -366,6 +366,7 @@ def print_phases(sizes: list[int], steps: int) -> None:
     print(head)
     print("|---" * (1 + len(sizes) + 2 * fit) + "|")
     totals = dict.fromkeys(sizes, 0.0)
+    negative = False
     for key in (*PHASES, "all"):
         if key == "all":
             per_step = [totals[n] for n in sizes]
@@ -377,7 +378,14 @@ def print_phases(sizes: list[int], steps: int) -> None:
         if fit:
             slope, intercept = np.polyfit(np.array(sizes, float), np.array(per_step), 1)
             cells += [f"{intercept * 1e6:.0f}", f"{slope * 1e6:.1f}"]
+            negative |= key != "physics" and intercept < 0.0
         print(f"| {key} | " + " | ".join(cells) + " |")
+    if negative:
+        print(
+            "\na negative cost per step: the cost per robot is not the same at every N here "
+            "(past the caches, at a few hundred robots, every part slows down); fit over "
+            "smaller N"
+        )
     n = max(sizes)
     c = costs[n]
     print(f"\nat N={n}: physics {c['physics'] / totals[n]:.1%} of the step")

@@ -84,3 +84,23 @@ def test_bad_phase_sizes_are_refused(phases: str, capsys: pytest.CaptureFixture[
     with pytest.raises(SystemExit):
         bench_env.main(["--phases", phases])
     assert "expected" in capsys.readouterr().err
+
+
+def test_phase_split_says_when_the_cost_per_robot_is_not_constant(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Past the caches every part slows down per robot: a straight line through such
+    # points has a negative cost per step, which must not be printed as a finding alone.
+    def costs(sizes: list[int], steps: int) -> dict[int, dict[str, float]]:
+        return {n: {k: (10e-6 + 0.05e-6 * n) * n for k in bench_env.PHASES} for n in sizes}
+
+    monkeypatch.setattr(bench_env, "phase_costs", costs)
+    bench_env.print_phases([8, 64, 256], steps=10)
+    assert "a negative cost per step" in capsys.readouterr().out
+    monkeypatch.setattr(
+        bench_env,
+        "phase_costs",
+        lambda sizes, steps: {n: dict.fromkeys(bench_env.PHASES, 1e-4 + 1e-5 * n) for n in sizes},
+    )
+    bench_env.print_phases([8, 64], steps=10)
+    assert "negative" not in capsys.readouterr().out
