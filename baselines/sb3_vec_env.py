@@ -63,14 +63,16 @@ class NativeSb3VecEnv(VecEnv):
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
         if self._actions is None:
             raise ValueError("step_wait() without step_async(actions)")
-        obs, rewards, terminated, truncated, vinfo = self.venv.step(self._actions)
+        # SB3 wants each env's own info dict: the vector env's stacked one is not built.
+        obs, rewards, terminated, truncated, final_obs = self.venv.step_unstacked(self._actions)
         self._actions = None
         dones = terminated | truncated
         infos = [dict(info) for info in self.venv.step_infos]
         for i, info in enumerate(infos):
             info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
             if dones[i]:
-                info["terminal_observation"] = vinfo["final_obs"][i]
+                assert final_obs is not None  # same_step autoreset (checked at __init__)
+                info["terminal_observation"] = final_obs[i]
                 info["is_success"] = not (info.get("fallen") or info.get("physics_diverged"))
         for i in np.flatnonzero(dones):
             self.reset_infos[i] = dict(self.venv.sub_infos[i])

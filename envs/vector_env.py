@@ -26,6 +26,11 @@ i)`` stepped alone, bit for bit (a test checks it). What is batched:
 * action checking, time limits, autoreset and the assembly of observations, rewards,
   flags and infos as arrays.
 
+The leg IK, the IMU chain and the step's end run as arrays from ``BATCHED_IK_MIN_ENVS`` and
+``BATCHED_STEP_MIN_ENVS`` robots on (``batched=None``; ``True``/``False`` force one path):
+with fewer, numpy's fixed cost per call outweighs the per-robot work it saves, and each
+robot runs its own env's ``_begin_step`` and ``_end_step`` instead.
+
 Why per-robot ``mj_step`` and not ``mujoco.rollout``: every part of a step after the physics
 reads the ``MjData`` the single env reads (kinematics and contacts at the start of the last
 substep, sensors, site velocities), and a push or ball launch writes the robot's
@@ -70,6 +75,12 @@ from pushbench.envs.vector_rows import InfoRows, Sensed, finish_rows
 
 MAX_THREADS = 256
 MAX_NUM_ENVS = 100_000
+# From how many robots the array paths pay (``batched=None``): below, numpy's per-call cost
+# outweighs what it saves, and each robot runs its own env's code (both paths give the
+# same numbers). Measured with ``pushbench bench-env --batching 1,2,4,8,16,32``: the
+# batched sensing and step end break even at about 8 robots, the batched leg IK at 16.
+BATCHED_STEP_MIN_ENVS = 8
+BATCHED_IK_MIN_ENVS = 16
 # info keys whose values may be None, a string or a list: object arrays, values as they are.
 _OBJECT_KEYS = frozenset({"fall_time", "fall_cause", "motion", "disturbances"})
 
@@ -79,7 +90,11 @@ class PushVectorEnv(VectorEnv):
 
     ``num_threads`` threads step the physics (1: the calling thread alone);
     ``max_episode_steps`` truncates each sub-env's episode as ``gym.make``'s ``TimeLimit``
-    does (None: never). Every other keyword goes to each sub-env's ``PushRecoveryEnv``.
+    does (None: never); ``batched``: run the leg IK, the IMU chain and the step's end as
+    arrays over the robots (True), each robot through its own env's code (False), or
+    whichever is faster at ``num_envs`` (None: the arrays from
+    ``BATCHED_STEP_MIN_ENVS`` / ``BATCHED_IK_MIN_ENVS`` robots on). The results are the
+    same either way. Every other keyword goes to each sub-env's ``PushRecoveryEnv``.
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012  (Gymnasium's convention: a class dict)
@@ -94,9 +109,12 @@ class PushVectorEnv(VectorEnv):
         num_threads: int = 1,
         max_episode_steps: int | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        batched: bool | None = None,
         **env_kwargs: Any,
     ) -> None:
         self.num_envs = _int_arg("num_envs", num_envs, 1, MAX_NUM_ENVS)
+        if batched is not None and not isinstance(batched, bool):
+            raise TypeError(f"batched must be True, False or None, got {batched!r}")
         self.num_threads = _int_arg("num_threads", num_threads, 1, MAX_THREADS)
         if max_episode_steps is not None:
             max_episode_steps = _int_arg("max_episode_steps", max_episode_steps, 1, None)
@@ -132,10 +150,16 @@ class PushVectorEnv(VectorEnv):
             else None
         )
         self._reset_once = False
-        self._engines = EngineRows([env.sim.engine for env in self.envs])
+        n_env = self.num_envs
+        rows_ik = n_env >= BATCHED_IK_MIN_ENVS if batched is None else batched
+        rows_step = n_env >= BATCHED_STEP_MIN_ENVS if batched is None else batched
+        # The leg IK of all robots at once (None: each robot's own _begin_step).
+        self._engines = EngineRows([env.sim.engine for env in self.envs]) if rows_ik else None
         # Batched sensing (the default IMU chain): the accelerometer's period mean and the
         # fixed-point filter for all robots at once; other chains run per robot.
-        self._batched = first._imu_filter == "fixed_point" and first._imu_params.acc_period_mean
+        self._batched = (
+            rows_step and first._imu_filter == "fixed_point" and first._imu_params.acc_period_mean
+        )
         if self._batched:
             self._kf = FixedPointKalmanFilter(
                 n, calibration=first._calibration, dt=first.control_dt
@@ -182,6 +206,26 @@ class PushVectorEnv(VectorEnv):
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        obs, rewards, terminated, truncated, final_obs = self.step_unstacked(actions)
+        infos = _infos(self.sub_infos, np.ones(self.num_envs, dtype=bool))
+        if final_obs is not None:  # the reset rows carry the reset info, the ends final_*
+            ended = terminated | truncated
+            ending = np.flatnonzero(ended)
+            infos["final_obs"], infos["_final_obs"] = final_obs, ended.copy()
+            final_infos = [self.step_infos[i] for i in ending]
+            infos["final_info"] = _stack_infos(final_infos, ended, rows=ending)
+            infos["_final_info"] = ended.copy()
+        return obs, rewards, terminated, truncated, infos
+
+    def step_unstacked(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+        """:meth:`step` without stacking the infos into arrays (for a caller that wants
+        each sub-env's own dict: ``step_infos[i]`` after the step, ``sub_infos[i]`` after a
+        same-step reset; the SB3 adapter). Returns ``(obs, rewards, terminated, truncated,
+        final_obs)``: ``final_obs`` is, with ``autoreset_mode="same_step"`` and a sub-env
+        ended, the object array of the ended rows' last observations (None elsewhere), else
+        None."""
         if not self._reset_once:
             raise ValueError("step() before reset(): call reset() first")
         values = self._check_actions(actions)
@@ -222,24 +266,16 @@ class PushVectorEnv(VectorEnv):
             self.step_infos = self.sub_infos.fork()
         else:
             self.step_infos = list(self.sub_infos)
-        everyone = np.ones(n, dtype=bool)
-        if self.autoreset_mode == AutoresetMode.SAME_STEP and ended.any():
-            ending = np.flatnonzero(ended)
-            final_obs = np.full(n, None, dtype=object)
-            final_infos = []
-            for i in ending:
-                final_obs[i] = self._obs[i].copy()
-                final_infos.append(self.sub_infos[i])
-                self._reset_one(int(i), None, None)
-            infos = _infos(self.sub_infos, everyone)  # the reset rows carry the reset info
-            infos["final_obs"], infos["_final_obs"] = final_obs, ended.copy()
-            infos["final_info"] = _stack_infos(final_infos, ended, rows=ending)
-            infos["_final_info"] = ended.copy()
+        final_obs = None
+        if self.autoreset_mode == AutoresetMode.SAME_STEP:
+            if ended.any():
+                final_obs = np.full(n, None, dtype=object)
+                for i in np.flatnonzero(ended):
+                    final_obs[i] = self._obs[i].copy()
+                    self._reset_one(int(i), None, None)
         else:
-            infos = _infos(self.sub_infos, everyone)
-            if self.autoreset_mode != AutoresetMode.SAME_STEP:
-                self._needs_reset = ended
-        return self._obs.copy(), rewards, terminated, truncated, infos
+            self._needs_reset = ended
+        return self._obs.copy(), rewards, terminated, truncated, final_obs
 
     def close_extras(self, **kwargs: Any) -> None:
         if self._pool is not None:
@@ -374,6 +410,10 @@ class PushVectorEnv(VectorEnv):
         disturbances and motion engine up to the IK, then the leg IK of all of them at once
         (``EngineRows``: the scalar IK's numbers), then each robot's ctrl."""
         envs = self.envs
+        if self._engines is None:
+            for i in active:
+                envs[i]._begin_step(values[i])
+            return
         # _request hands back the attitude already predicted: advance gets no rate.
         targets = [envs[i]._steps.advance(envs[i]._request(values[i])) for i in active]
         for i, ctrl in zip(active, self._engines.ctrl(active, targets), strict=True):

@@ -18,6 +18,10 @@ vector env at N = 64, one thread, >= 0.85 x bare ``mj_step``; two threads >= 1.6
 single env >= 0.7 x bare. Memory per robot: resident-set growth from the smallest to the
 largest native vector env, divided by the robots added.
 
+``--batching SIZES`` prints instead the native vector env's per-robot path (each robot
+through its own env's code) and its array paths (leg IK, IMU chain and step end batched
+over the robots) side by side at each robot count, and which one ``batched=None`` picks.
+
 ``--phases SIZES`` prints instead where the native vector env's step time goes at each
 robot count (engine and disturbances, physics, batched sensing, the rest), per robot step,
 and with two counts or more each part's least-squares split into a cost per step (what
@@ -29,6 +33,7 @@ the next, so a ratio of two medians from different rounds would carry that drift
 
     pushbench bench-env --steps 100 --rounds 3
     pushbench bench-env --phases 8,64 --steps 200
+    pushbench bench-env --batching 1,2,4,8,16,32 --rounds 5
 """
 
 from __future__ import annotations
@@ -48,7 +53,13 @@ from mujoco import rollout
 
 import pushbench  # noqa: F401  (registers the ids)
 from pushbench.envs.registration import ENV_IDS
-from pushbench.envs.vector_env import PushVectorEnv, _chunks
+from pushbench.envs.robot.motion_engine import EngineRows
+from pushbench.envs.vector_env import (
+    BATCHED_IK_MIN_ENVS,
+    BATCHED_STEP_MIN_ENVS,
+    PushVectorEnv,
+    _chunks,
+)
 from pushbench.envs.vector_rows import InfoRows, finish_rows
 from pushbench.scripts.cli_support import ArgumentParser
 
@@ -311,7 +322,7 @@ class _PhaseTimer:
 
     def __init__(self, n: int) -> None:
         self.n = n
-        self.venv = PushVectorEnv(n, disturbances="none")
+        self.venv = PushVectorEnv(n, disturbances="none", batched=True)  # the array path
         self.venv.reset(seed=0)
         self.action = np.zeros((n, *self.venv.single_action_space.shape), dtype=np.float32)
         for _ in range(WARMUP_STEPS):
@@ -391,6 +402,69 @@ def print_phases(sizes: list[int], steps: int) -> None:
     print(f"\nat N={n}: physics {c['physics'] / totals[n]:.1%} of the step")
 
 
+BATCHING = {  # name: (leg IK as arrays, IMU chain and step end as arrays)
+    "per robot": (False, False),
+    "step end as arrays": (False, True),
+    "leg IK as arrays": (True, False),
+    "both as arrays": (True, True),
+}
+
+
+def _batching_env(n: int, ik: bool, step: bool) -> PushVectorEnv:
+    """A native vector env with the leg IK and the step's end batched or not (the two
+    switches that ``batched=None`` sets from ``BATCHED_IK_MIN_ENVS`` and
+    ``BATCHED_STEP_MIN_ENVS``)."""
+    venv = PushVectorEnv(n, disturbances="none", batched=step)
+    if ik and venv._engines is None:
+        venv._engines = EngineRows([e.sim.engine for e in venv.envs])
+    elif not ik:
+        venv._engines = None
+    return venv
+
+
+def _time_steps(venv: PushVectorEnv, action: np.ndarray, steps: int) -> float:
+    """us per robot step of ``steps`` vector steps."""
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        venv.step(action)
+    return (time.perf_counter() - t0) / (steps * venv.num_envs) * 1e6
+
+
+def bench_batching(sizes: list[int], steps: int, rounds: int) -> dict[int, Rounds]:
+    """us per robot step of each ``BATCHING`` variant at each N (one thread), the variants
+    taking turns within each round; ``max(steps, 2000 // N)`` vector steps per variant and
+    round, so that small N are not timed over a few milliseconds."""
+    out = {}
+    for n in sizes:
+        venvs = {k: _batching_env(n, *v) for k, v in BATCHING.items()}
+        action = np.zeros((n, *venvs["per robot"].single_action_space.shape), dtype=np.float32)
+        for venv in venvs.values():
+            venv.reset(seed=0)
+            for _ in range(WARMUP_STEPS):
+                venv.step(action)
+        k_steps = max(steps, 2000 // n)
+        out[n] = median_rounds(
+            rounds,
+            lambda v=venvs, a=action, k=k_steps: {x: _time_steps(e, a, k) for x, e in v.items()},
+        )
+        for venv in venvs.values():
+            venv.close()
+    return out
+
+
+def print_batching(sizes: list[int], steps: int, rounds: int) -> None:
+    """The per-robot and array paths side by side at each N: where batching starts to pay."""
+    res = bench_batching(sizes, steps, rounds)
+    print(f"native vector env, 1 thread, max({steps}, 2000 // N) steps x {rounds} rounds at each N")
+    print("us per robot step (median round); * marks what batched=None picks\n")
+    print("| N | " + " | ".join(BATCHING) + " |")
+    print("|---" * (1 + len(BATCHING)) + "|")
+    for n in sizes:
+        pick = (n >= BATCHED_IK_MIN_ENVS, n >= BATCHED_STEP_MIN_ENVS)
+        cells = [f"{res[n][k]:.1f}" + (" *" if v == pick else "") for k, v in BATCHING.items()]
+        print(f"| {n} | " + " | ".join(cells) + " |")
+
+
 def memory_per_robot(sizes: list[int]) -> float | None:
     """Bytes of resident memory per robot added, smallest to largest native vector env."""
     lo, hi = min(sizes), max(sizes)
@@ -435,7 +509,21 @@ def main(argv: list[str] | None = None) -> int:
         help="only print where the native vector env's step time goes at these robot counts "
         "(e.g. 8,64: also split into a cost per step and per robot)",
     )
+    parser.add_argument(
+        "--batching",
+        default="",
+        metavar="SIZES",
+        help="only print the per-robot and array paths of the native vector env side by "
+        "side at these robot counts (e.g. 1,2,4,8,16,32: where batching pays)",
+    )
     args = parser.parse_args(argv)
+    if args.batching:
+        try:
+            batch_sizes = _ints(args.batching)
+        except ValueError as exc:
+            parser.error(str(exc))
+        print_batching(batch_sizes, args.steps, args.rounds)
+        return 0
     if args.phases not in ("", "0"):
         try:
             phase_sizes = _ints(args.phases)

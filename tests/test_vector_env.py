@@ -4,13 +4,16 @@ What is covered, exactly (robot steps = sub-envs x vector steps):
 
 * N = 1, 1000 steps; N = 7, 1000 steps (both Walk-v0, step actions, minimal observation,
   fixed-point filter, a random schedule with pushes, balls and sensor faults frequent enough
-  that robots fall, and a 150-step time limit: terminations, truncations and autoresets);
+  that robots fall, and a 100-step time limit: terminations, truncations and autoresets);
 * N = 64, 60 steps, same disturbances, two physics threads, a 40-step time limit;
 * N = 7, 300 steps, every other mode: joint_residual actions with the proprio observation and
   the float filter (with domain randomization: latencies), the unfiltered IMU, Stand-v0 and
   Kick-v0, and a fixed event list (push, ball, sensor fault);
+* the N = 1 and 7 runs, every mode and a diverged robot, each both with the arrays over the
+  robots (``batched=True``, the default from 8 or 16 robots on) and with each robot's own
+  env code (``batched=False``);
 * Gymnasium's SAME_STEP autoreset against ``SyncVectorEnv(autoreset_mode=SAME_STEP)``,
-  DISABLED with ``reset_mask``, and one vs two threads.
+  DISABLED with ``reset_mask``, and one vs three threads, each by default and batched.
 
 If one of these fails, a sub-env of the vector env no longer runs the single env's episode:
 a training run or an evaluation through the vector env would see other robots than the
@@ -127,10 +130,24 @@ def run_against_singles(
     return ends
 
 
+# batched: the arrays over the robots (the default from 8 / 16 robots on) or each robot
+# through its own env's code (the default below); both must be the single env's episodes.
+BATCHED = pytest.mark.parametrize("batched", [True, False], ids=["arrays", "per-robot"])
+
+
+@BATCHED
 @pytest.mark.parametrize(("n", "steps"), [(1, 1000), (7, 1000)])
-def test_walk_matches_single_envs_through_falls_and_time_limits(n: int, steps: int) -> None:
+def test_walk_matches_single_envs_through_falls_and_time_limits(
+    n: int, steps: int, batched: bool
+) -> None:
     ends = run_against_singles(
-        "pushbench/Walk-v0", n, steps, 100, {}, disturbances=HARSH, max_episode_steps=100
+        "pushbench/Walk-v0",
+        n,
+        steps,
+        100,
+        {"batched": batched},
+        disturbances=HARSH,
+        max_episode_steps=100,
     )
     # The comparison must have gone through autoresets of both kinds.
     assert ends["terminated"] > 0 and ends["truncated"] > 0, ends
@@ -187,8 +204,9 @@ def test_64_robots_two_threads_match_single_envs() -> None:
     ],
     ids=["residual-proprio-float-dr", "unfiltered", "proprio-dr", "stand", "kick", "events"],
 )
-def test_every_mode_matches_single_envs(env_id: str, kwargs: dict[str, Any]) -> None:
-    run_against_singles(env_id, 7, 300, 3, {}, max_episode_steps=120, **kwargs)
+@BATCHED
+def test_every_mode_matches_single_envs(env_id: str, kwargs: dict[str, Any], batched: bool) -> None:
+    run_against_singles(env_id, 7, 300, 3, {"batched": batched}, max_episode_steps=120, **kwargs)
 
 
 def test_same_step_autoreset_matches_sync_vector_env() -> None:
@@ -246,10 +264,12 @@ def test_disabled_autoreset_needs_reset_mask() -> None:
     venv.close()
 
 
-def test_threads_do_not_change_results() -> None:
+def test_threads_and_batching_do_not_change_results() -> None:
     outs = []
-    for threads in (1, 3):
-        venv = make_vec("pushbench/Walk-v0", 7, num_threads=threads, disturbances=HARSH)
+    for threads, batched in ((1, None), (3, None), (1, True), (3, True)):
+        venv = make_vec(
+            "pushbench/Walk-v0", 7, num_threads=threads, batched=batched, disturbances=HARSH
+        )
         obs, _ = venv.reset(seed=5)
         trace = [obs]
         rng = np.random.default_rng(1)
@@ -258,7 +278,8 @@ def test_threads_do_not_change_results() -> None:
             trace += [obs, rew, term]
         venv.close()
         outs.append(trace)
-    assert all(np.array_equal(a, b) for a, b in zip(*outs, strict=True))
+    for other in outs[1:]:
+        assert all(np.array_equal(a, b) for a, b in zip(outs[0], other, strict=True))
 
 
 @pytest.mark.parametrize(
@@ -271,6 +292,7 @@ def test_threads_do_not_change_results() -> None:
         ({"num_envs": 2, "render_mode": "rgb_array"}, ValueError, "render_mode"),
         ({"num_envs": 2, "max_episode_steps": 0}, ValueError, "max_episode_steps"),
         ({"num_envs": 2, "obs_mode": "pixels"}, ValueError, "obs_mode"),
+        ({"num_envs": 2, "batched": "yes"}, TypeError, "batched"),
     ],
 )
 def test_bad_arguments_are_refused(kwargs: dict[str, Any], error: type, match: str) -> None:
@@ -326,13 +348,14 @@ def test_copied_model_steps_like_a_freshly_compiled_one() -> None:
     assert np.array_equal(datas[0].sensordata, datas[1].sensordata)
 
 
-def test_diverged_physics_matches_single_envs() -> None:
+@BATCHED
+def test_diverged_physics_matches_single_envs(batched: bool) -> None:
     """A robot whose physics diverges (NaN velocities: MuJoCo warns and resets its data)
     reports it as the single env does (zero observation, fall penalty, the resting IMU
     reading, ``physics_diverged``) while the others step on; if this fails, the vector
     env's batched sensing and step end treat a diverged row differently."""
     n, kwargs = 4, {"disturbances": "none", "max_episode_steps": 50}
-    venv = make_vec("pushbench/Walk-v0", n, **kwargs)
+    venv = make_vec("pushbench/Walk-v0", n, batched=batched, **kwargs)
     singles = [gym.make("pushbench/Walk-v0", **kwargs) for _ in range(n)]
     obs, _ = venv.reset(seed=3)
     for i, env in enumerate(singles):
