@@ -529,19 +529,17 @@ def _stack_infos(
 
 def _column(values: list[Any], n: int, rows: np.ndarray, key: str) -> np.ndarray:
     first = values[0]
-    full = rows.size == n
     if key in _OBJECT_KEYS or not isinstance(first, bool | int | float | np.ndarray):
-        col = np.full(n, None, dtype=object)
-        for r, v in zip(rows, values, strict=True):
+        col = np.empty(n, dtype=object)  # (None in every row)
+        for r, v in zip(rows.tolist(), values, strict=True):
             col[r] = v
         return col
     if isinstance(first, np.ndarray):
-        col = np.zeros((n, *first.shape), dtype=first.dtype)
+        dtype: Any = first.dtype
     else:
         dtype = bool if isinstance(first, bool) else (np.int64 if isinstance(first, int) else float)
-        col = np.zeros(n, dtype=dtype)
-    if full:
-        col[:] = values
-    else:
-        col[rows] = values
+    if rows.size == n:  # every row: one conversion (it runs ~20 times a step)
+        return np.array(values, dtype=dtype)
+    col = np.zeros((n, *np.shape(first)), dtype=dtype)
+    col[rows] = values
     return col
