@@ -586,16 +586,18 @@ class PushRecoveryEnv(gym.Env):
             1, calibration=self._calibration, dt=CONTROL_DT, rate_source="gyro"
         )
 
-    def _read_imu(self) -> tuple[np.ndarray, np.ndarray]:
-        """The sensor values the board digitises this step (period mean or instantaneous)."""
+    def _read_imu(self) -> tuple[list[float], list[float]]:
+        """The sensor values the board digitises this step (period mean or instantaneous),
+        as Python floats."""
         if self._imu_params.acc_period_mean:
-            return self._imu_reader.read_period_mean(self.data, self.sim.control_dt)
-        return self._imu_reader.read(self.data)
+            return self._imu_reader.read_period_mean_values(self.data, self.sim.control_dt)
+        acc, gyro = self._imu_reader.read(self.data)
+        return acc.tolist(), gyro.tolist()
 
     def _sense(self, diverged: bool = False) -> dict[str, Any]:
         """IMU sample (counts), the filter's estimate and MuJoCo's ground truth, this step."""
         if diverged:  # NaN physics: the step reports it; feed the sensor a resting reading
-            acc_si, gyro_si = _RESTING_ACC.copy(), np.zeros(3)
+            acc_si, gyro_si = _RESTING_ACC.tolist(), [0.0, 0.0, 0.0]
         else:
             acc_si, gyro_si = self._read_imu()
         sample = self._digitise(acc_si, gyro_si)
@@ -610,9 +612,9 @@ class PushRecoveryEnv(gym.Env):
 
     # _sense in parts: the vector env reads the IMUs and runs the filter for all robots at
     # once and calls these two per robot around it.
-    def _digitise(self, acc_si: np.ndarray, gyro_si: np.ndarray) -> Any:
+    def _digitise(self, acc_si: list[float], gyro_si: list[float]) -> Any:
         """The board's sample of this reading (after the sensor latency, if any)."""
-        return self._delayed(self._imu.sample(acc_si, gyro_si))
+        return self._delayed(self._imu.sample_values(acc_si + gyro_si))
 
     def _delayed(self, sample: Any) -> Any:
         """``sample`` through the sensor latency (itself without one)."""
@@ -621,7 +623,7 @@ class PushRecoveryEnv(gym.Env):
         return sample
 
     def _sensed(
-        self, sample: Any, angle: Sequence[float], rate: Sequence[float], gyro_si: np.ndarray
+        self, sample: Any, angle: Sequence[float], rate: Sequence[float], gyro_si: Sequence[float]
     ) -> dict[str, Any]:
         self._attitude = (angle[0], angle[1])
         self._rate = (rate[0], rate[1])

@@ -348,9 +348,15 @@ class PushVectorEnv(VectorEnv):
             gyro = np.stack([self._gyro_of[i] for i in ok])
             v1, R = vel[:, 3:], R1.reshape(len(ok), 3, 3)
             force = (v1 - self._v0[rows]) / self._period - self._gravity
-            acc = (0.5 * np.swapaxes(self._R0[rows] + R, 1, 2)) @ force[:, :, None]
+            # (0.5 (R0 + R1))^T force, term by term as MujocoImuReader.read_period_mean_values.
+            mean_r = 0.5 * (self._R0[rows] + R)
+            acc = (
+                mean_r[:, 0] * force[:, 0:1]
+                + mean_r[:, 1] * force[:, 1:2]
+                + mean_r[:, 2] * force[:, 2:3]
+            )
             self._v0[rows], self._R0[rows] = v1, R
-            acc_si[ok_pos], gyro_si[ok_pos] = acc[:, :, 0], gyro
+            acc_si[ok_pos], gyro_si[ok_pos] = acc, gyro
             # imu.attitude_from_site for these rows: atan2 and asin through math, the
             # clamp min(1.0, max(-1.0, r6)) as Python evaluates it.
             roll = map(math.atan2, R1[:, 7].tolist(), R1[:, 8].tolist())

@@ -513,9 +513,16 @@ class ImuModel:
         gyro = np.asarray(gyro_si, dtype=np.float64)
         if acc.shape != (3,) or gyro.shape != (3,):
             self._stack_inputs(acc, gyro, 1)  # raises, saying what is wrong
-        x = acc.tolist() + gyro.tolist()
+        return self.sample_values(acc.tolist() + gyro.tolist())
+
+    def sample_values(self, x: list[float]) -> ImuSample:
+        """:meth:`sample` of one reading as six Python floats: specific force x, y, z
+        (m/s²), then body rates x, y, z (rad/s), site frame (the env's every-10-ms path,
+        with no numpy conversions in front)."""
+        if len(x) != 6:
+            raise ValueError(f"x must hold 6 readings (acc x, y, z, gyro x, y, z), got {x!r}")
         if any(map(math.isnan, x)):
-            self._stack_inputs(acc, gyro, 1)
+            self._stack_inputs(x[:3], x[3:], 1)  # raises, naming the NaN
         z = self._normals(_N_Z_SAMPLE)
         self._bias = bias = [
             b + w * s for b, w, s in zip(self._bias, self._walk, z[6:12], strict=True)
@@ -739,9 +746,12 @@ class MujocoImuReader:
         self.site_id: int = int(site_id)
         self.site_name: str = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, site_id)
         self._model = model
-        self._gravity = np.array(model.opt.gravity, dtype=np.float64)
+        self._gravity: tuple[float, float, float] = tuple(model.opt.gravity.tolist())
         self._vel6 = np.empty(6)
-        self._window_start: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        # (site velocity (3), row-major orientation (9)) opening the averaging window, as
+        # Python floats: the period mean runs every 10 ms on 3-vectors, where numpy's
+        # per-call cost is most of the time.
+        self._window_start: tuple[list[float], list[float]] | None = None
 
     @classmethod
     def from_spec(cls, model: mujoco.MjModel, spec: Any) -> MujocoImuReader:
@@ -771,20 +781,23 @@ class MujocoImuReader:
             raise ValueError(f"sensor {name!r} must be a 3-axis sensor attached to a site")
         return int(model.sensor_adr[sid])
 
-    def _site_state(self, data: mujoco.MjData) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """World linear velocity of the site and its orientation (3×3); after ``mj_step``
-        both describe the start of the last substep, like the sensors, so successive windows
-        are exactly one control period long."""
+    def _site_state(self, data: mujoco.MjData) -> tuple[list[float], list[float]]:
+        """World linear velocity of the site and its orientation (row-major 9), as floats;
+        after ``mj_step`` both describe the start of the last substep, like the sensors, so
+        successive windows are exactly one control period long."""
         mujoco.mj_objectVelocity(
             self._model, data, mujoco.mjtObj.mjOBJ_SITE, self.site_id, self._vel6, 0
         )
-        R = data.site_xmat[self.site_id].reshape(3, 3).copy()
-        return self._vel6[3:].copy(), R
+        return self._vel6[3:].tolist(), data.site_xmat[self.site_id].tolist()
 
     @property
     def window_start(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
-        """(site velocity, orientation) opening the current averaging window, or None."""
-        return self._window_start
+        """(site velocity (3,), orientation (3, 3)) opening the current averaging window, or
+        None."""
+        if self._window_start is None:
+            return None
+        v, r = self._window_start
+        return np.array(v), np.array(r).reshape(3, 3)
 
     @property
     def gyro_adr(self) -> int:
@@ -815,16 +828,32 @@ class MujocoImuReader:
         average while walking). Call :meth:`start_period` at reset, then this once per
         control period.
         """
+        acc, gyro = self.read_period_mean_values(data, period)
+        return np.array(acc), np.array(gyro)
+
+    def read_period_mean_values(
+        self, data: mujoco.MjData, period: float
+    ) -> tuple[list[float], list[float]]:
+        """:meth:`read_period_mean` as Python floats (the env's every-10-ms path).
+
+        The rotation ``acc = (0.5 (R0 + R1))^T f`` is written out term by term, each sum
+        from left to right (what numpy's 3x3 matmul computes; no fused multiply-add), so
+        :class:`~pushbench.envs.vector_env.PushVectorEnv`'s array version, written the same
+        way, gives the same bits on every machine."""
         if self._window_start is None:
             raise ValueError("read_period_mean needs start_period(data) after each reset")
         if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
             raise ValueError(f"period={period!r} must be a finite number of seconds > 0")
-        v0, R0 = self._window_start
-        v1, R1 = self._window_start = self._site_state(data)
-        force_world = (v1 - v0) / period - self._gravity
-        acc = 0.5 * (R0 + R1).T @ force_world
-        g = self._gyro_adr
-        return acc, data.sensordata[g : g + 3].copy()
+        v0, r0 = self._window_start
+        v1, r1 = self._window_start = self._site_state(data)
+        g = self._gravity
+        f0 = (v1[0] - v0[0]) / period - g[0]
+        f1 = (v1[1] - v0[1]) / period - g[1]
+        f2 = (v1[2] - v0[2]) / period - g[2]
+        m = [0.5 * (a + b) for a, b in zip(r0, r1, strict=True)]  # row-major 0.5 (R0 + R1)
+        acc = [m[i] * f0 + m[3 + i] * f1 + m[6 + i] * f2 for i in range(3)]
+        a = self._gyro_adr
+        return acc, data.sensordata[a : a + 3].tolist()
 
     def read(self, data: mujoco.MjData) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(specific force m/s², body rates rad/s), both in the site frame, as copies.
