@@ -414,7 +414,8 @@ class PushVectorEnv(VectorEnv):
     def _begin(self, active: list[int], values: list[list[float]]) -> None:
         """``PushRecoveryEnv._begin_step`` for the active robots: each robot's step request,
         disturbances and motion engine up to the IK, then the leg IK of all of them at once
-        (``EngineRows``: the scalar IK's numbers), then each robot's ctrl."""
+        (``EngineRows``: the scalar IK's numbers), then each robot's ctrl; below
+        ``BATCHED_IK_MIN_ENVS`` robots (``batched=None``), each robot's own ``_begin_step``."""
         envs = self.envs
         if self._engines is None:
             for i in active:

@@ -252,6 +252,26 @@ def test_nan_input_is_rejected() -> None:
         imu.sample([0.0, np.nan, 9.81], [0.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="shape"):
         imu.sample([0.0, 9.81], [0.0, 0.0, 0.0])
+    # The env's float path (sample_values) refuses the same inputs.
+    with pytest.raises(ValueError, match="NaN"):
+        imu.sample_values([0.0, np.nan, 9.81, 0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="6 readings"):
+        imu.sample_values([0.0, 9.81, 0.0, 0.0, 0.0])
+
+
+def test_sample_values_is_sample_on_floats() -> None:
+    """Two units from one seed, one fed arrays through ``sample`` and one floats through
+    ``sample_values`` (the env's path): if the draws, counts or held samples differ, the
+    env's IMU would no longer be the board the IMU tests check."""
+    a, b = _model(ImuParams()), _model(ImuParams())
+    rng = np.random.default_rng(4)
+    for _ in range(300):
+        acc, gyro = rng.normal(0, 30, 3), rng.normal(0, 5, 3)
+        sa = a.sample(acc, gyro)
+        sb = b.sample_values(acc.tolist() + gyro.tolist())
+        assert np.array_equal(sa.acc_counts, sb.acc_counts)
+        assert np.array_equal(sa.gyro_counts, sb.gyro_counts)
+        assert (sa.dropped, sa.saturated) == (sb.dropped, sb.saturated)
 
 
 def test_gyro_bias_random_walk_grows_as_sqrt_time() -> None:
