@@ -150,9 +150,8 @@ class PushVectorEnv(VectorEnv):
             else None
         )
         self._reset_once = False
-        n_env = self.num_envs
-        rows_ik = n_env >= BATCHED_IK_MIN_ENVS if batched is None else batched
-        rows_step = n_env >= BATCHED_STEP_MIN_ENVS if batched is None else batched
+        rows_ik = n >= BATCHED_IK_MIN_ENVS if batched is None else batched
+        rows_step = n >= BATCHED_STEP_MIN_ENVS if batched is None else batched
         # The leg IK of all robots at once (None: each robot's own _begin_step).
         self._engines = EngineRows([env.sim.engine for env in self.envs]) if rows_ik else None
         # Batched sensing (the default IMU chain): the accelerometer's period mean and the

@@ -517,26 +517,22 @@ def main(argv: list[str] | None = None) -> int:
         "side at these robot counts (e.g. 1,2,4,8,16,32: where batching pays)",
     )
     args = parser.parse_args(argv)
-    if args.batching:
-        try:
-            batch_sizes = _ints(args.batching)
-        except ValueError as exc:
-            parser.error(str(exc))
-        print_batching(batch_sizes, args.steps, args.rounds)
-        return 0
-    if args.phases not in ("", "0"):
-        try:
-            phase_sizes = _ints(args.phases)
-        except ValueError as exc:
-            parser.error(str(exc))
-        print_phases(phase_sizes, args.steps)
-        return 0
     if args.steps < 1 or args.rounds < 1:
         parser.error("--steps and --rounds must be >= 1")
-    try:
-        sizes, threads = _ints(args.sizes), _ints(args.threads)
-    except ValueError as exc:
-        parser.error(str(exc))
+    sizes_of = {}
+    for name in ("batching", "phases", "sizes", "threads"):
+        text = getattr(args, name)
+        try:  # --batching and --phases may be left empty (off), the others not
+            sizes_of[name] = _ints(text) if text or name in ("sizes", "threads") else []
+        except ValueError as exc:
+            parser.error(f"--{name}: {exc}")
+    if sizes_of["batching"]:
+        print_batching(sizes_of["batching"], args.steps, args.rounds)
+        return 0
+    if sizes_of["phases"]:
+        print_phases(sizes_of["phases"], args.steps)
+        return 0
+    sizes, threads = sizes_of["sizes"], sizes_of["threads"]
     threads = sorted(set(threads))
     print(f"{ENV_ID}, undisturbed walk, {args.steps} control periods x {args.rounds} rounds")
     print("rates in robot control periods per second (median round); env / bare is formed")

@@ -83,7 +83,7 @@ def test_phases_of_real_robots(capsys: pytest.CaptureFixture[str]) -> None:
 def test_bad_phase_sizes_are_refused(phases: str, capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
         bench_env.main(["--phases", phases])
-    assert "expected" in capsys.readouterr().err
+    assert "--phases: expected" in capsys.readouterr().err
 
 
 def test_phase_split_says_when_the_cost_per_robot_is_not_constant(
