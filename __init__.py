@@ -4,7 +4,7 @@ The package implements Radkhah et al., "Simple yet effective technique for robus
 instability detection for humanoid robots using minimal sensor input" (CLAWAR 2010).
 """
 
-__version__ = "0.7.0"
+__version__ = "0.8.0"
 
 from pushbench.envs.registration import register_envs as _register_envs
 

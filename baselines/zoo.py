@@ -1,6 +1,6 @@
 """What pushbench adds to rl-baselines3-zoo, which trains its agents.
 
-Training is the zoo's own (``python -m rl_zoo3.train --algo ppo --env pushbench/Walk-v0
+Training is the zoo's own (``python -m rl_zoo3.train --algo ppo --env pushbench/Walk-v1
 --gym-packages pushbench --conf-file FILE``): YAML hyperparameters keyed by env id, run folders
 ``LOG/ALGO/<env>_<n>/``, EvalCallback, VecNormalize statistics, seeds, Optuna tuning.
 This module holds the pieces the zoo does not have:
@@ -19,7 +19,7 @@ A zoo run folder, as the zoo writes it:
 
 | file | what |
 |---|---|
-| ``<env>.zip`` | the final model (``pushbench-Walk-v0.zip``) |
+| ``<env>.zip`` | the final model (``pushbench-Walk-v1.zip``) |
 | ``best_model.zip`` | EvalCallback's best (mean eval reward) |
 | ``evaluations.npz`` | EvalCallback's record (timesteps, results, ep_lengths, successes) |
 | ``<n>.monitor.csv`` | per training episode: reward, length, time, ``is_success`` |

@@ -7,6 +7,11 @@ With ``--vec-env native`` the zoo's :class:`ExperimentManager` is replaced by
 native vector env and records ``vec_env: native`` in ``args.yml`` (the zoo's parser sees
 ``dummy``; ``command.txt`` keeps the command as typed). A config whose ``env_wrapper`` the
 native env cannot run stops with a ValueError naming it, before anything trains.
+
+pushbench's own flags (:mod:`pushbench.baselines.zoo_runs`): ``--checkpoint-freq N`` (the
+run's latest state in ``<run>/checkpoint/``), ``--fixed-eval-freq N`` and
+``--fixed-eval-episodes K`` (the same K training-split episodes every N steps), and
+``--resume RUN`` (alone: continue RUN from its checkpoint, into the same folder).
 """
 
 from __future__ import annotations
@@ -69,9 +74,23 @@ def take_native(argv: list[str]) -> tuple[list[str], bool]:
 def main(argv: list[str] | None = None) -> None:
     import rl_zoo3.train as zoo_train
 
-    args, native = take_native(list(sys.argv[1:] if argv is None else argv))
-    if native:
-        zoo_train.ExperimentManager = NativeExperimentManager  # type: ignore[misc]
+    from pushbench.baselines.zoo_runs import RunOptions, resume_argv, with_run_options
+
+    given = list(sys.argv[1:] if argv is None else argv)
+    try:
+        rest, opts = RunOptions.take(given)
+        if opts.resume is not None:
+            if rest:
+                raise ValueError(f"--resume takes the run's own arguments, got more: {rest}")
+            rest, opts_again = RunOptions.take(resume_argv(opts.resume))
+            opts_again.resume = opts.resume
+            opts = opts_again
+            given = [*resume_argv(opts.resume), "--resume", opts.resume]
+    except ValueError as exc:
+        raise SystemExit(f"pushbench.baselines.zoo_train: {exc}") from None
+    args, native = take_native(rest)
+    manager = NativeExperimentManager if native else ExperimentManager
+    zoo_train.ExperimentManager = with_run_options(manager, opts, given)  # type: ignore[misc]
     sys.argv = [sys.argv[0], *args]
     zoo_train.train()
 

@@ -201,10 +201,14 @@ class PushRecoveryEnv(gym.Env):
 
     | version | change |
     |---|---|
-    | v0 | first release |
+    | v1, pushbench 0.8 | frozen: ``-v0`` of 0.7 bit for bit; a change to dynamics, defaults, \
+observation, action or reward registers ``-v2`` |
+    | v0, pushbench 0.1–0.7 | unstable: behaviour changed under the same id; now an alias \
+of ``-v1`` that warns (``UnstableEnvIdWarning``) |
     | v0, pushbench 0.2 | capture steps by default (0.1: ``step_executor="lunge"``), IMU changes |
     | v0, pushbench 0.3 | default pushes ``"train"``, ``step_cost``; first step: unloaded leg |
     | v0, pushbench 0.4 | a sideways first step: the loaded leg, after a push-off; attitude lead |
+    | v0, pushbench 0.5–0.7 | the capture step's levelling, the ankle strategy (CHANGELOG.md) |
     """
 
     metadata: ClassVar[dict[str, Any]] = {

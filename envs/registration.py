@@ -1,6 +1,16 @@
-"""Gymnasium ids of pushbench: ``import pushbench`` registers them."""
+"""Gymnasium ids of pushbench: ``import pushbench`` registers them.
+
+The ``-v1`` ids are frozen under Gymnasium's rule: any change to the dynamics, the defaults,
+the observation, the action or the reward registers a new id (``-v2``) and leaves ``-v1`` as
+it is. The ``-v0`` ids are the same envs under the names pushbench 0.1–0.7 used; their
+behaviour changed across those releases, so making one warns (:class:`UnstableEnvIdWarning`)
+and names its ``-v1``.
+"""
 
 from __future__ import annotations
+
+import warnings
+from typing import Any
 
 import gymnasium as gym
 
@@ -8,17 +18,89 @@ ENTRY_POINT = "pushbench.envs.push_env:PushRecoveryEnv"
 # gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point"): N robots, one process.
 VECTOR_ENTRY_POINT = "pushbench.envs.vector_env:make_vector_env"
 ENV_IDS: dict[str, str] = {
-    "stand": "pushbench/Stand-v0",
-    "walk": "pushbench/Walk-v0",
-    "kick": "pushbench/Kick-v0",
+    "stand": "pushbench/Stand-v1",
+    "walk": "pushbench/Walk-v1",
+    "kick": "pushbench/Kick-v1",
 }
-"""The Gymnasium id of each motion: the one place the ids are spelled."""
-# id -> (kwargs, max_episode_steps at the 10 ms control period)
+"""The current Gymnasium id of each motion: the one place the ids are spelled."""
+LEGACY_ENV_IDS: dict[str, str] = {
+    "pushbench/Stand-v0": ENV_IDS["stand"],
+    "pushbench/Walk-v0": ENV_IDS["walk"],
+    "pushbench/Kick-v0": ENV_IDS["kick"],
+}
+"""Each unstable 0.x id and the frozen id that is the same env today."""
+_MOTION_SPECS: dict[str, tuple[dict, int]] = {
+    "stand": ({"motion": "stand"}, 1000),
+    "walk": ({"motion": "walk", "command": (0.1, 0.0, 0.0)}, 1000),
+    "kick": ({"motion": "kick", "kick_leg": "left"}, 600),
+}
+_V1_SPECS = {ENV_IDS[motion]: spec for motion, spec in _MOTION_SPECS.items()}
 ENV_SPECS: dict[str, tuple[dict, int]] = {
-    ENV_IDS["stand"]: ({"motion": "stand"}, 1000),
-    ENV_IDS["walk"]: ({"motion": "walk", "command": (0.1, 0.0, 0.0)}, 1000),
-    ENV_IDS["kick"]: ({"motion": "kick", "kick_leg": "left"}, 600),
+    **_V1_SPECS,
+    **{old: _V1_SPECS[new] for old, new in LEGACY_ENV_IDS.items()},
 }
+"""Every registered id -> (kwargs, max_episode_steps at the 10 ms control period)."""
+
+
+class UnstableEnvIdWarning(UserWarning):
+    """A ``-v0`` id was made: its behaviour changed across pushbench 0.1–0.7."""
+
+
+def _warn_legacy(legacy_id: str) -> None:
+    new = LEGACY_ENV_IDS[legacy_id]
+    warnings.warn(
+        f"{legacy_id} is pushbench's unstable 0.x id (its behaviour changed across 0.1-0.7: "
+        f"capture steps, the ankle strategy, the default pushes); today it is the same env "
+        f"as {new}, which is frozen: use {new}",
+        UnstableEnvIdWarning,
+        stacklevel=4,
+    )
+
+
+def _make_legacy(legacy_id: str, kwargs: dict[str, Any]) -> gym.Env:
+    from pushbench.envs.push_env import PushRecoveryEnv
+
+    _warn_legacy(legacy_id)
+    return PushRecoveryEnv(**kwargs)
+
+
+def _make_legacy_vector(legacy_id: str, kwargs: dict[str, Any]) -> gym.vector.VectorEnv:
+    from pushbench.envs.vector_env import make_vector_env
+
+    _warn_legacy(legacy_id)
+    return make_vector_env(**kwargs)
+
+
+# Entry points of the -v0 ids (Gymnasium names an entry point "module:attribute").
+def make_stand_v0(**kwargs: Any) -> gym.Env:
+    return _make_legacy("pushbench/Stand-v0", kwargs)
+
+
+def make_walk_v0(**kwargs: Any) -> gym.Env:
+    return _make_legacy("pushbench/Walk-v0", kwargs)
+
+
+def make_kick_v0(**kwargs: Any) -> gym.Env:
+    return _make_legacy("pushbench/Kick-v0", kwargs)
+
+
+def make_stand_v0_vector(**kwargs: Any) -> gym.vector.VectorEnv:
+    return _make_legacy_vector("pushbench/Stand-v0", kwargs)
+
+
+def make_walk_v0_vector(**kwargs: Any) -> gym.vector.VectorEnv:
+    return _make_legacy_vector("pushbench/Walk-v0", kwargs)
+
+
+def make_kick_v0_vector(**kwargs: Any) -> gym.vector.VectorEnv:
+    return _make_legacy_vector("pushbench/Kick-v0", kwargs)
+
+
+def _entry_points(env_id: str) -> tuple[str, str]:
+    if env_id not in LEGACY_ENV_IDS:
+        return ENTRY_POINT, VECTOR_ENTRY_POINT
+    name = env_id.split("/")[1].replace("-", "_").lower()  # "Walk-v0" -> "walk_v0"
+    return f"{__name__}:make_{name}", f"{__name__}:make_{name}_vector"
 
 
 def register_envs() -> None:
@@ -26,10 +108,11 @@ def register_envs() -> None:
     for env_id, (kwargs, steps) in ENV_SPECS.items():
         if env_id in gym.registry:
             continue
+        entry_point, vector_entry_point = _entry_points(env_id)
         gym.register(
             id=env_id,
-            entry_point=ENTRY_POINT,
-            vector_entry_point=VECTOR_ENTRY_POINT,
+            entry_point=entry_point,
+            vector_entry_point=vector_entry_point,
             kwargs=kwargs,
             max_episode_steps=steps,
         )

@@ -25,6 +25,7 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, NoReturn
 
 from pushbench.envs.disturbances.events import Event, event_from_dict, event_to_dict
+from pushbench.envs.registration import ENV_IDS
 from pushbench.envs.robot.motion_config import WalkConfig
 from pushbench.envs.robot.motion_engine import KICK_LEGS, MOTIONS
 from pushbench.envs.robots import get_robot
@@ -126,6 +127,12 @@ class Suite:
             "episode_duration_s": self.episode_duration_s,
             "episodes": [ep.to_dict() for ep in self.episodes],
         } | ({} if self.robot == DEFAULT_ROBOT else {"robot": self.robot})
+
+    @property
+    def env_ids(self) -> tuple[str, ...]:
+        """The Gymnasium ids its episodes run in (one per motion, sorted): what a result of
+        the suite was measured on, recorded with it."""
+        return tuple(sorted({ENV_IDS[ep.motion] for ep in self.episodes}))
 
     @property
     def env_kwargs(self) -> dict[str, Any]:

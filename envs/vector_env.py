@@ -1,7 +1,7 @@
 """The native vector env: N robots in one process, each bit-identical to its own single env.
 
-``gym.make_vec("pushbench/Walk-v0", num_envs=N, vectorization_mode="vector_entry_point",
-**env_kwargs)`` (and ``Stand-v0``, ``Kick-v0``) returns a :class:`PushVectorEnv`. Each
+``gym.make_vec("pushbench/Walk-v1", num_envs=N, vectorization_mode="vector_entry_point",
+**env_kwargs)`` (and ``Stand-v1``, ``Kick-v1``) returns a :class:`PushVectorEnv`. Each
 sub-env is a :class:`~pushbench.envs.push_env.PushRecoveryEnv` built from the same kwargs
 and stepped through the very same code as ``gym.make(...)`` (``_begin_step``,
 ``_physics_step``, ``_end_step``), so sub-env ``i`` reset with seed ``seed + i`` produces the

@@ -44,7 +44,7 @@ _MARK = "BENCH_TRAIN "
 def _parser() -> ArgumentParser:
     p = ArgumentParser(prog="pushbench bench-train", description=__doc__)
     p.add_argument("--algo", default="ppo", help="ppo, sac or td3")
-    p.add_argument("--env", default="pushbench/Walk-v0", help="a pushbench env id")
+    p.add_argument("--env", default="pushbench/Walk-v1", help="a pushbench env id")
     p.add_argument("--timesteps", type=int, default=16384, help="env steps per run")
     p.add_argument("--seed", type=int, default=0, help="the zoo's --seed")
     p.add_argument("--n-envs", type=int, default=None, help="both runs' n_envs (None: the file's)")

@@ -29,7 +29,7 @@ steps/s with ``ppo.yml``, 0.98 x at 16 envs); ``subproc`` stays selectable.
 is the zoo's; see :mod:`pushbench.baselines.zoo`. ``--num-threads 1`` (and
 ``OMP_NUM_THREADS=1``): on a small CPU machine torch's own threads fight the envs for the
 cores and training slows down several times.
-Evaluate a run with ``pushbench evaluate --policy ppo:LOG/ppo/pushbench-Walk-v0_1/best_model.zip``
+Evaluate a run with ``pushbench evaluate --policy ppo:LOG/ppo/pushbench-Walk-v1_1/best_model.zip``
 (``residual-reflex:...`` for the residual reflex; the run's VecNormalize statistics load).
 """
 

@@ -105,7 +105,7 @@ FORCE, DURATION, DIRECTION, START = 15.0, 0.1, 60.0, 1.0
 
 
 def _trunk_path(*events: Any, steps: int = 150) -> tuple[np.ndarray, list[dict]]:
-    env = gym.make("pushbench/Stand-v0", disturbances=list(events))
+    env = gym.make("pushbench/Stand-v1", disturbances=list(events))
     try:
         env.reset(seed=3)
         zero = np.zeros(env.action_space.shape, dtype=np.float32)

@@ -29,10 +29,11 @@ from pushbench.envs.push_env import (
     REWARD_TERMS,
     PushRecoveryEnv,
 )
-from pushbench.envs.registration import ENV_SPECS
+from pushbench.envs.registration import ENV_IDS as CURRENT_IDS
+from pushbench.envs.registration import ENV_SPECS, LEGACY_ENV_IDS
 from pushbench.envs.robot.falls import FallCriteria
 
-ENV_IDS: list[str] = sorted(ENV_SPECS)
+ENV_IDS: list[str] = sorted(CURRENT_IDS.values())  # the -v0 aliases: tests/test_env_ids.py
 PUBLIC_INFO_KEYS: tuple[str, ...] = (
     "true_roll",
     "true_pitch",
@@ -65,7 +66,8 @@ def _unexpected(caught: list[warnings.WarningMessage]) -> list[str]:
 def test_all_ids_registered() -> None:
     """``import pushbench`` must register every public id with its time limit, else
     ``gym.make("pushbench/...")`` in users' scripts fails."""
-    assert set(ENV_IDS) == {"pushbench/Stand-v0", "pushbench/Walk-v0", "pushbench/Kick-v0"}
+    assert set(ENV_IDS) == {"pushbench/Stand-v1", "pushbench/Walk-v1", "pushbench/Kick-v1"}
+    assert set(ENV_SPECS) == set(ENV_IDS) | set(LEGACY_ENV_IDS)
     for env_id, (_, steps) in ENV_SPECS.items():
         assert gym.spec(env_id).max_episode_steps == steps
 
@@ -94,7 +96,7 @@ def test_gymnasium_check_env_with_domain_randomization(latency: int) -> None:
     dr = DomainRandomization(
         action_latency_steps=(latency, latency), sensor_latency_steps=(latency, latency)
     )
-    env = gym.make("pushbench/Walk-v0", domain_randomization=dr)
+    env = gym.make("pushbench/Walk-v1", domain_randomization=dr)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         gym_check_env(env.unwrapped, skip_render_check=True)
@@ -150,7 +152,7 @@ def test_fall_terminates_with_penalty_and_labels() -> None:
     penalty (the argument's value, not a constant), no alive bonus, and the fall labels in info.
     A failure means falls are not detected, not penalised, or mislabelled for the benchmark."""
     push = Push(force=400.0, duration=0.1, direction_deg=0.0, start_time=0.3)
-    env = gym.make("pushbench/Stand-v0", disturbances=[push], fall_penalty=7.5)
+    env = gym.make("pushbench/Stand-v1", disturbances=[push], fall_penalty=7.5)
     _, info = env.reset(seed=0)
     assert info["fallen"] is False and info["fall_time"] is None and info["fall_cause"] is None
     for _ in range(300):
@@ -176,7 +178,7 @@ def test_fall_terminates_with_penalty_and_labels() -> None:
 def test_truncation_only_from_time_limit() -> None:
     """``truncated`` must come from ``max_episode_steps`` alone (the env itself never
     truncates) and exactly at the limit; otherwise episode lengths and bootstrapping are off."""
-    env = gym.make("pushbench/Stand-v0", disturbances="none", max_episode_steps=50)
+    env = gym.make("pushbench/Stand-v1", disturbances="none", max_episode_steps=50)
     env.reset(seed=1)
     for step in range(1, 51):
         _, _, terminated, truncated, _ = env.step(_zero(env))
@@ -386,7 +388,7 @@ def _raises_naming(fn: Callable[[], Any], *tokens: str) -> None:
 def test_bad_constructor_argument_raises(kwargs: dict[str, Any], tokens: tuple[str, ...]) -> None:
     """Bad constructor arguments must raise ValueError naming the argument and value
     (Conventions), through ``gym.make`` as users call it, not fail later or silently."""
-    _raises_naming(lambda: gym.make("pushbench/Walk-v0", **kwargs), *tokens)
+    _raises_naming(lambda: gym.make("pushbench/Walk-v1", **kwargs), *tokens)
 
 
 @pytest.mark.parametrize(
@@ -411,7 +413,7 @@ def test_bad_disturbance_event_raises(
 def test_bad_action_raises(action_mode: str) -> None:
     """Actions of the wrong shape, NaN or outside [-1, 1] must raise ValueError naming
     ``action`` (not be clipped or propagated into the physics), and leave the env usable."""
-    env = gym.make("pushbench/Walk-v0", action_mode=action_mode)
+    env = gym.make("pushbench/Walk-v1", action_mode=action_mode)
     env.reset(seed=0)
     env.step(_zero(env))
     n = env.action_space.shape[0]
@@ -450,7 +452,7 @@ def test_physics_divergence_terminates_and_reset_recovers(
     """A diverging simulation must end the episode (``terminated``,
     ``info["physics_diverged"] is True``, finite obs and reward) instead of raising or emitting
     NaN, and ``reset()`` must give a clean, normal episode; else one bad episode kills training."""
-    env = gym.make("pushbench/Stand-v0", disturbances="none")
+    env = gym.make("pushbench/Stand-v1", disturbances="none")
     env.reset(seed=0)
     env.step(_zero(env))
     break_it(env.unwrapped)
@@ -514,7 +516,7 @@ def test_scheduled_push_appears_in_info() -> None:
     """A scheduled push must show up in ``info["disturbances"]`` once it started (not before),
     with its impulse (force x duration) and direction; the recovery track is reported from it."""
     push = Push(force=20.0, duration=0.1, direction_deg=90.0, start_time=0.2)
-    env = gym.make("pushbench/Stand-v0", disturbances=[push])
+    env = gym.make("pushbench/Stand-v1", disturbances=[push])
     _, info = env.reset(seed=0)
     assert info["disturbances"] == []
     seen_at = None
@@ -542,7 +544,7 @@ def test_observation_structure(obs_mode: str) -> None:
     """``observation_structure`` must start with the paper's filtered attitude
     (``roll``, ``pitch``, ``roll_rate``, ``pitch_rate``) and sum to the observation size, and its
     slices must hold what they name (command, gait phase, joints); policies index by it."""
-    env = gym.make("pushbench/Walk-v0", obs_mode=obs_mode, disturbances="none")
+    env = gym.make("pushbench/Walk-v1", obs_mode=obs_mode, disturbances="none")
     structure = env.unwrapped.observation_structure
     assert list(structure)[:4] == ["roll", "pitch", "roll_rate", "pitch_rate"]
     assert all(structure[k] == 1 for k in ("roll", "pitch", "roll_rate", "pitch_rate"))
@@ -554,7 +556,7 @@ def test_observation_structure(obs_mode: str) -> None:
     for name, size in structure.items():
         offsets[name] = slice(start, start + size)
         start += size
-    for _ in range(150):  # the engine rate-limits the command from 0 to Walk-v0's (0.1, 0, 0)
+    for _ in range(150):  # the engine rate-limits the command from 0 to Walk-v1's (0.1, 0, 0)
         obs, *_ = env.step(_zero(env))
     np.testing.assert_allclose(obs[offsets["command"]], (0.1, 0.0, 0.0), atol=1e-6)
     assert np.sum(obs[offsets["gait_phase"]] ** 2) == pytest.approx(1.0, abs=1e-5)
@@ -572,7 +574,7 @@ def test_filtered_attitude_tracks_ground_truth(imu_filter: str) -> None:
     """Standing undisturbed, the observed roll/pitch must track ``info["true_roll"/"true_pitch"]``
     within 3° after the filter settles (0.5 s); else the sensor chain (IMU axes, calibration,
     filter scaling) feeds the policy a wrong attitude."""
-    env = gym.make("pushbench/Stand-v0", disturbances="none", imu_filter=imu_filter)
+    env = gym.make("pushbench/Stand-v1", disturbances="none", imu_filter=imu_filter)
     env.reset(seed=3)
     errors = []
     for _ in range(300):
@@ -592,7 +594,7 @@ def test_info_ground_truth_is_mujocos_site_attitude() -> None:
     from pushbench.envs.sensing.imu import attitude_ground_truth
 
     env = gym.make(
-        "pushbench/Walk-v0", disturbances=[Push(force=10.0, duration=0.1, direction_deg=90.0)]
+        "pushbench/Walk-v1", disturbances=[Push(force=10.0, duration=0.1, direction_deg=90.0)]
     )
     env.reset(seed=2)
     u = env.unwrapped
@@ -630,7 +632,7 @@ def test_an_env_made_without_render_mode_drops_only_the_textures() -> None:
             continue  # the textures themselves and the name table that lists them
         assert np.array_equal(value, getattr(bare, name), equal_nan=True), name
     envs = [
-        gym.make("pushbench/Walk-v0", render_mode=mode, disturbances="train")
+        gym.make("pushbench/Walk-v1", render_mode=mode, disturbances="train")
         for mode in ("rgb_array", None)
     ]
     assert envs[0].unwrapped.model.ntexdata > 0 and envs[1].unwrapped.model.ntexdata == 0

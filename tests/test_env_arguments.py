@@ -347,7 +347,7 @@ def test_issue_examples_rejected_at_make_by_name(kwargs: dict[str, Any], start: 
     """Each call that used to crash in reset/step, raise AttributeError or hang is refused
     by gym.make with a message that starts with the argument's name."""
     with pytest.raises((ValueError, TypeError)) as exc:
-        gym.make("pushbench/Walk-v0", **kwargs)
+        gym.make("pushbench/Walk-v1", **kwargs)
     assert str(exc.value).startswith(start), str(exc.value)
 
 

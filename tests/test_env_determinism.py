@@ -32,13 +32,13 @@ CONFIGS: dict[str, tuple[str, dict[str, Any]]] = {
     # Default env, but the first random push early: random step requests topple the robot
     # within a second or two, and the comparison must include disturbance records.
     "walk-default-early-push": (
-        "pushbench/Walk-v0",
+        "pushbench/Walk-v1",
         # Pushes within the first second: random step requests (capture steps every other
         # period) end episodes within 1-2 s, before the default 2-4 s gap would push.
         {"disturbances": RandomPushes(first_after=0.2, interval=(0.2, 0.5))},
     ),
     "stand-everything-random": (
-        "pushbench/Stand-v0",
+        "pushbench/Stand-v1",
         {
             "disturbances": RandomPushes(
                 interval=(0.5, 1.0),
@@ -53,7 +53,7 @@ CONFIGS: dict[str, tuple[str, dict[str, Any]]] = {
         },
     ),
     "kick-none-filter": (
-        "pushbench/Kick-v0",
+        "pushbench/Kick-v1",
         {
             "imu_filter": "none",
             "obs_mode": "proprio",
@@ -145,7 +145,7 @@ def test_different_seeds_differ() -> None:
     """Different seeds must give different episodes (reset noise, push schedule, IMU noise);
     a failure means the seed is ignored somewhere."""
     pushes = RandomPushes(first_after=0.05, interval=(0.1, 0.3))
-    env = gym.make("pushbench/Stand-v0", disturbances=pushes)
+    env = gym.make("pushbench/Stand-v1", disturbances=pushes)
     a, b = rollout(env, seed=1, n_steps=100), rollout(env, seed=2, n_steps=100)
     assert not np.array_equal(a[0][0], b[0][0]), "reset observations equal"
     n = min(len(a), len(b))
@@ -157,8 +157,8 @@ def test_different_seeds_differ() -> None:
     events_b = [d for s in b for d in s[4]["disturbances"]]
     assert events_a and events_b and events_a != events_b
     env.close()
-    assert trajectory_digest("pushbench/Stand-v0", 1, 50) != trajectory_digest(
-        "pushbench/Stand-v0", 2, 50
+    assert trajectory_digest("pushbench/Stand-v1", 1, 50) != trajectory_digest(
+        "pushbench/Stand-v1", 2, 50
     )
 
 
@@ -166,7 +166,7 @@ def test_same_seed_across_processes() -> None:
     """Two fresh interpreters (different ``PYTHONHASHSEED``) must hash the same trajectory as
     this process; a failure means the episode depends on process state (hash randomisation,
     import order, uninitialised memory, global RNG seeded from the clock)."""
-    env_id, seed = "pushbench/Walk-v0", 2024
+    env_id, seed = "pushbench/Walk-v1", 2024
     code = (
         "from pushbench.tests.test_env_determinism import trajectory_digest; "
         f"print(trajectory_digest({env_id!r}, {seed}))"
@@ -220,7 +220,7 @@ def test_vector_env_matches_single_envs(mode: str) -> None:
     """``gym.make_vec`` (sync and async, 2 envs) reset with seeds [s0, s1] must reproduce the
     single envs reset with s0 and s1, step for step (including Gymnasium's next-step
     autoreset after an episode ends); else vectorised training and evaluation differ."""
-    env_id, seeds, n_steps = "pushbench/Walk-v0", [11, 12], N_STEPS
+    env_id, seeds, n_steps = "pushbench/Walk-v1", [11, 12], N_STEPS
     venv = gym.make_vec(env_id, num_envs=2, vectorization_mode=mode)
     singles = [gym.make(env_id) for _ in seeds]
     try:

@@ -74,7 +74,7 @@ def test_rgb_array_frame(gl_backend: str) -> None:
     not constant, the same when nothing moved, different after the robot moved. A failure
     means videos and the record command show nothing (or a stale frame)."""
     env = gym.make(
-        "pushbench/Walk-v0",
+        "pushbench/Walk-v1",
         render_mode="rgb_array",
         width=WIDTH,
         height=HEIGHT,
@@ -98,7 +98,7 @@ def test_rgb_array_frame(gl_backend: str) -> None:
 def test_render_without_render_mode_returns_none() -> None:
     """Without a ``render_mode`` ``render()`` must warn and return None (Gymnasium's contract),
     not open a context or raise."""
-    env = gym.make("pushbench/Stand-v0", disturbances="none")
+    env = gym.make("pushbench/Stand-v1", disturbances="none")
     env.reset(seed=0)
     with pytest.warns(UserWarning, match="render_mode"):
         assert env.render() is None
@@ -116,7 +116,7 @@ def test_record_video_writes_mp4(gl_backend: str, tmp_path: Path) -> None:
         pytest.fail(f"RecordVideo needs moviepy (and its imageio-ffmpeg) in the test extra: {exc}")
     n_steps = 30
     env = gym.make(
-        "pushbench/Stand-v0",
+        "pushbench/Stand-v1",
         render_mode="rgb_array",
         width=WIDTH,
         height=HEIGHT,

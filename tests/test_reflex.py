@@ -95,7 +95,7 @@ def test_sideways_part_is_kept_when_the_capture_point_is_out_sideways() -> None:
 def test_step_mode_lunges_backwards_after_a_backward_push() -> None:
     """A backward push makes the detector fire and the env's lunge executor step: if this
     fails the policy's step request does not reach the executor, or points the wrong way."""
-    env = gym.make("pushbench/Stand-v0", disturbances=[PUSH])
+    env = gym.make("pushbench/Stand-v1", disturbances=[PUSH])
     policy = ReflexPolicy(PolicyContext.from_env(env), detector=RateDetector())
     trace = _rollout(env, policy, 160)
     triggers = [t["action"] for t in trace if t["action"][0] > 0]
@@ -118,7 +118,7 @@ def test_reflex_steps_above_its_trigger_scale_not_only_on_alarms(trigger_scale, 
 
 def test_no_alarm_no_step() -> None:
     """Undisturbed standing with the paper's classifier: no alarm, no step request."""
-    env = gym.make("pushbench/Stand-v0", disturbances="none")
+    env = gym.make("pushbench/Stand-v1", disturbances="none")
     policy = make_policy("paper-reflex", PolicyContext.from_env(env))
     trace = _rollout(env, policy, 300)
     assert all(t["action"][0] <= 0 for t in trace)
@@ -127,7 +127,7 @@ def test_no_alarm_no_step() -> None:
 
 def test_detection_only_never_steps() -> None:
     """react=False (the detection track) keeps the detector running and the robot alone."""
-    env = gym.make("pushbench/Stand-v0", disturbances=[PUSH])
+    env = gym.make("pushbench/Stand-v1", disturbances=[PUSH])
     policy = ReflexPolicy(PolicyContext.from_env(env), detector=RateDetector(), react=False)
     trace = _rollout(env, policy, 160)
     assert all(not np.any(t["action"]) for t in trace)
@@ -141,9 +141,9 @@ def test_joint_residual_mode_reproduces_the_step_mode_lunge() -> None:
     starts, and its stepping foot lands where the step-mode one does. If this fails the two
     action modes do not run the same reflex. (Later on the two runs drift apart: float32
     observations and a falling robot amplify 1e-8 differences.)"""
-    step_env = gym.make("pushbench/Stand-v0", disturbances=[PUSH])
+    step_env = gym.make("pushbench/Stand-v1", disturbances=[PUSH])
     res_env = gym.make(
-        "pushbench/Stand-v0", disturbances=[PUSH], action_mode="joint_residual", residual_scale=2.0
+        "pushbench/Stand-v1", disturbances=[PUSH], action_mode="joint_residual", residual_scale=2.0
     )
     step_pol = ReflexPolicy(PolicyContext.from_env(step_env), detector=RateDetector())
     res_pol = ReflexPolicy(PolicyContext.from_env(res_env), detector=RateDetector())
@@ -176,7 +176,7 @@ def test_paper_lunge_runs_the_paper_executor_and_paper_reflex_the_capture_steps(
         env.close()
     with pytest.raises(ValueError, match="step_executor"):
         policy_env_kwargs("paper-lunge", {"step_executor": "capture"})
-    env = gym.make("pushbench/Stand-v0", disturbances="none")  # capture steps
+    env = gym.make("pushbench/Stand-v1", disturbances="none")  # capture steps
     with pytest.raises(ValueError, match="paper-lunge"):
         make_policy("paper-lunge", PolicyContext.from_env(env))
 

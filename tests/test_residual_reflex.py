@@ -84,7 +84,7 @@ def test_timing_moves_the_first_step_the_right_way() -> None:
     them (a later or no step), relative to the reference's own first step."""
 
     def first_step(a0: float) -> float:
-        env = ResidualReflexWrapper(gym.make("pushbench/Walk-v0", disturbances=PUSH))
+        env = ResidualReflexWrapper(gym.make("pushbench/Walk-v1", disturbances=PUSH))
         env.reset(seed=5)
         for i in range(STEPS):
             _, _, term, _, info = env.step(np.array([a0, 0.0, 0.0], dtype=np.float32))
@@ -100,7 +100,7 @@ def test_timing_moves_the_first_step_the_right_way() -> None:
 
 def test_placement_correction_is_added_to_the_reference_step() -> None:
     """The requested offset is the reference's capture-point step + a·placement_range."""
-    env = gym.make("pushbench/Walk-v0", disturbances=PUSH)
+    env = gym.make("pushbench/Walk-v1", disturbances=PUSH)
     ctx = PolicyContext.from_env(env)
     core = ReflexResidual(ctx, ResidualReflexParams(placement_range=0.02))
     obs, _ = env.reset(seed=5)
@@ -122,13 +122,13 @@ def test_bad_settings_and_actions_are_refused_by_name() -> None:
         ResidualReflexParams(mode="joint")
     with pytest.raises(ValueError, match=r"ResidualReflexParams\.placement_range"):
         ResidualReflexParams(placement_range=-0.1)
-    env = gym.make("pushbench/Walk-v0", action_mode="joint_residual")
+    env = gym.make("pushbench/Walk-v1", action_mode="joint_residual")
     with pytest.raises(ValueError, match="action_mode='step'"):
         ReflexResidual(PolicyContext.from_env(env))
-    core = ReflexResidual(PolicyContext.from_env(gym.make("pushbench/Walk-v0")))
+    core = ReflexResidual(PolicyContext.from_env(gym.make("pushbench/Walk-v1")))
     with pytest.raises(ValueError, match="features"):
         core.env_action([0.0, 0.0, 0.0])
-    core.features(gym.make("pushbench/Walk-v0").reset(seed=0)[0])
+    core.features(gym.make("pushbench/Walk-v1").reset(seed=0)[0])
     with pytest.raises(ValueError, match="3 finite numbers"):
         core.env_action([0.0, math.nan, 0.0])
 
@@ -181,7 +181,7 @@ def test_phase_pushes_only_while_walking() -> None:
 def test_step_cost_charges_only_unprovoked_requests() -> None:
     """reward_step is -step_cost per period of a request before the first disturbance and
     0 after it; the reward is still the sum of the info terms."""
-    env = gym.make("pushbench/Stand-v0", disturbances=PUSH, step_cost=0.25)
+    env = gym.make("pushbench/Stand-v1", disturbances=PUSH, step_cost=0.25)
     env.reset(seed=3)
     seen_before = seen_after = False
     for _ in range(250):
@@ -203,7 +203,7 @@ def test_step_cost_charges_only_unprovoked_requests() -> None:
 
 def test_is_success_is_survival_so_far() -> None:
     env = gym.make(
-        "pushbench/Stand-v0",
+        "pushbench/Stand-v1",
         disturbances=[Push(force=200.0, duration=0.1, direction_deg=0.0, start_time=0.2)],
     )
     env.reset(seed=0)

@@ -111,7 +111,7 @@ def test_kidsize_by_name_spec_or_default_is_the_same_episode() -> None:
     same episode bit for bit (random step requests and a push included)."""
     kw = {"disturbances": "random", "max_episode_steps": 150}
     runs = [
-        _episode(gym.make("pushbench/Walk-v0", **kw, **extra), 150)[0]
+        _episode(gym.make("pushbench/Walk-v1", **kw, **extra), 150)[0]
         for extra in ({}, {"robot": "kidsize"}, {"robot": KIDSIZE})
     ]
     assert runs[0].shape[0] > 50
@@ -119,7 +119,7 @@ def test_kidsize_by_name_spec_or_default_is_the_same_episode() -> None:
         assert np.array_equal(runs[0], other)
 
 
-@pytest.mark.parametrize("env_id", ["pushbench/Stand-v0", "pushbench/Walk-v0", "pushbench/Kick-v0"])
+@pytest.mark.parametrize("env_id", ["pushbench/Stand-v1", "pushbench/Walk-v1", "pushbench/Kick-v1"])
 @pytest.mark.parametrize("action_mode", ["step", "joint_residual"])
 def test_teensize_env_builds_and_steps(env_id: str, action_mode: str) -> None:
     """The teen-size env has its own joint count in the action and observation spaces and
@@ -130,7 +130,7 @@ def test_teensize_env_builds_and_steps(env_id: str, action_mode: str) -> None:
         action_mode=action_mode,
         obs_mode="proprio",
         disturbances="none",
-        command=(0.14, 0.0, 0.0) if env_id.endswith("Walk-v0") else (0.0, 0.0, 0.0),
+        command=(0.14, 0.0, 0.0) if env_id.endswith("Walk-v1") else (0.0, 0.0, 0.0),
         max_episode_steps=60,
     )
     nu = len(get_robot("teensize").spec.all_joints())
@@ -147,7 +147,7 @@ def test_teensize_stands_five_seconds_in_the_env() -> None:
     """Standing with no disturbance and no action, the teen-size robot is up after 5 s,
     both feet where they started (within 1 cm) and the trunk within 3 degrees of upright."""
     env = gym.make(
-        "pushbench/Stand-v0", robot="teensize", disturbances="none", max_episode_steps=500
+        "pushbench/Stand-v1", robot="teensize", disturbances="none", max_episode_steps=500
     )
     _, info = env.reset(seed=0)
     u = env.unwrapped
@@ -167,10 +167,10 @@ def test_teensize_through_json_kwargs_and_the_vector_env() -> None:
     kwargs after a JSON round trip make the teen-size env, and the native vector env's
     sub-env 0 is the single env reset with the same seed, bit for bit."""
     kwargs = json.loads(json.dumps({"robot": "teensize", "command": [0.14, 0.0, 0.0]}))
-    single = gym.make("pushbench/Walk-v0", disturbances="none", max_episode_steps=40, **kwargs)
+    single = gym.make("pushbench/Walk-v1", disturbances="none", max_episode_steps=40, **kwargs)
     assert single.unwrapped.robot == "teensize"
     vec = gym.make_vec(
-        "pushbench/Walk-v0",
+        "pushbench/Walk-v1",
         num_envs=2,
         vectorization_mode="vector_entry_point",
         disturbances="none",
@@ -193,7 +193,7 @@ def test_policy_context_names_the_robot_and_the_reflex_uses_it() -> None:
     and the joint-residual reflex replays the teen-size engine (22 joints, not the
     kid-size 20, which it would refuse)."""
     env = gym.make(
-        "pushbench/Stand-v0", robot="teensize", action_mode="joint_residual", disturbances="none"
+        "pushbench/Stand-v1", robot="teensize", action_mode="joint_residual", disturbances="none"
     )
     context = PolicyContext.from_env(env)
     assert context.robot == "teensize"

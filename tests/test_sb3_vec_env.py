@@ -16,7 +16,7 @@ from pushbench.baselines.sb3_vec_env import NativeSb3VecEnv
 from pushbench.envs.disturbances.events import RandomPushes
 from pushbench.envs.vector_env import PushVectorEnv
 
-ENV = "pushbench/Walk-v0"
+ENV = "pushbench/Walk-v1"
 HARSH = RandomPushes(interval=(0.4, 0.9), first_after=0.2, force=(20.0, 70.0))
 
 

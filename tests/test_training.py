@@ -25,13 +25,13 @@ from pushbench.baselines.evaluation import evaluate
 from pushbench.baselines.policies import make_policy
 from pushbench.baselines.policy_api import PolicyContext
 from pushbench.baselines.residual_reflex import ResidualReflexParams, ResidualReflexPolicy
-from pushbench.envs.registration import ENV_SPECS
+from pushbench.envs.registration import ENV_IDS
 from pushbench.envs.suites import MAX_SEED, TRAIN_SEED_START
 from pushbench.scripts import plot_learning_curve
 from pushbench.scripts import train as train_cli
 
-ENV = "pushbench/Walk-v0"
-RUN = "pushbench-Walk-v0_1"
+ENV = "pushbench/Walk-v1"
+RUN = "pushbench-Walk-v1_1"
 TINY_PPO = ["--hyperparams", "n_steps:64", "batch_size:64", "n_epochs:1"]
 
 
@@ -85,9 +85,9 @@ def residual_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_zoo_run_folder_and_record(ppo_run: Path) -> None:
     """The zoo wrote its layout with pushbench's hyperparameters in it; the record reader
     finds the env kwargs the run used (else evaluation would run another env)."""
-    for name in ("pushbench-Walk-v0.zip", "best_model.zip", "evaluations.npz", "0.monitor.csv"):
+    for name in ("pushbench-Walk-v1.zip", "best_model.zip", "evaluations.npz", "0.monitor.csv"):
         assert (ppo_run / name).is_file(), name
-    pdir = ppo_run / "pushbench-Walk-v0"
+    pdir = ppo_run / "pushbench-Walk-v1"
     assert (pdir / "vecnormalize.pkl").is_file()
     rec = zoo.run_record(ppo_run / "best_model.zip")
     assert rec is not None
@@ -113,7 +113,7 @@ def test_ppo_loader_applies_the_runs_vecnormalize(ppo_run: Path, tmp_path: Path)
     policy = make_policy(name, PolicyContext.from_env(env))
     assert policy.obs_normalizer is not None
     vn = VecNormalize.load(
-        str(ppo_run / "pushbench-Walk-v0" / "vecnormalize.pkl"), DummyVecEnv([lambda: env])
+        str(ppo_run / "pushbench-Walk-v1" / "vecnormalize.pkl"), DummyVecEnv([lambda: env])
     )
     model = PPO.load(ppo_run / "best_model.zip", device="cpu")
     want, _ = model.predict(vn.normalize_obs(obs), deterministic=True)
@@ -128,7 +128,7 @@ def test_residual_reflex_trains_and_evaluates(
 ) -> None:
     """The zoo trains PPO on ResidualReflexWrapper (its kwargs from the YAML), and
     residual-reflex:PATH rebuilds the same wrapper settings from the run's record."""
-    model = residual_run / "pushbench-Walk-v0.zip"
+    model = residual_run / "pushbench-Walk-v1.zip"
     rec = zoo.run_record(model)
     assert zoo.wrapper_kwargs(rec, "ResidualReflexWrapper") == {
         "mode": "residual",
@@ -170,7 +170,7 @@ def test_off_policy_trains_and_runs_through_the_runner(algo: str, tmp_path: Path
         "buffer_size:1000",
         "batch_size:32",
     )
-    name = f"{algo}:{run / 'pushbench-Walk-v0.zip'}"
+    name = f"{algo}:{run / 'pushbench-Walk-v1.zip'}"
     summary = evaluate(name, _tiny_suite(tmp_path), tmp_path / "out", progress=False)
     assert summary.episodes == 2 and summary["complete"]
     assert summary["env_kwargs"]["action_mode"] == "joint_residual"
@@ -207,7 +207,7 @@ def test_training_seeds_stay_in_the_training_range() -> None:
 def test_train_shortcut_runs_the_zoo(capsys: pytest.CaptureFixture[str]) -> None:
     assert train_cli.main(["--algo", "residual-reflex", "--seed", "2", "--dry-run"]) == 0
     line = capsys.readouterr().out.strip()
-    assert " -m rl_zoo3.train --algo ppo --env pushbench/Walk-v0 --gym-packages pushbench" in line
+    assert " -m rl_zoo3.train --algo ppo --env pushbench/Walk-v1 --gym-packages pushbench" in line
     assert "ppo_residual_reflex.yml --seed 2 --num-threads 1" in line
     assert train_cli.main(["--algo", "ppo", "--dry-run", "--", "--vec-env", "subproc"]) == 0
     assert capsys.readouterr().out.strip().endswith("--vec-env subproc")
@@ -228,7 +228,7 @@ def test_packaged_hyperparams_have_a_complete_entry_per_env(conf: str) -> None:
     import yaml
 
     data = yaml.safe_load(zoo.conf_file(conf).read_text())
-    assert set(data) == set(ENV_SPECS)
+    assert set(data) == set(ENV_IDS.values())  # the current ids (the zoo keys by id)
     for env_id, entry in data.items():
         assert {"policy", "n_timesteps", "env_kwargs", "env_wrapper"} <= set(entry), env_id
         gym.make(env_id, **entry["env_kwargs"]).close()  # every kwarg is the env's

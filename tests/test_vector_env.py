@@ -2,13 +2,13 @@
 
 What is covered, exactly (robot steps = sub-envs x vector steps):
 
-* N = 1, 1000 steps; N = 7, 1000 steps (both Walk-v0, step actions, minimal observation,
+* N = 1, 1000 steps; N = 7, 1000 steps (both Walk-v1, step actions, minimal observation,
   fixed-point filter, a random schedule with pushes, balls and sensor faults frequent enough
   that robots fall, and a 100-step time limit: terminations, truncations and autoresets);
 * N = 64, 60 steps, same disturbances, two physics threads, a 40-step time limit;
 * N = 7, 300 steps, every other mode: joint_residual actions with the proprio observation and
-  the float filter (with domain randomization: latencies), the unfiltered IMU, Stand-v0 and
-  Kick-v0, and a fixed event list (push, ball, sensor fault);
+  the float filter (with domain randomization: latencies), the unfiltered IMU, Stand-v1 and
+  Kick-v1, and a fixed event list (push, ball, sensor fault);
 * the N = 1 and 7 runs, every mode and a diverged robot, each both with the arrays over the
   robots (``batched=True``, the default from 8 or 16 robots on) and with each robot's own
   env code (``batched=False``);
@@ -141,7 +141,7 @@ def test_walk_matches_single_envs_through_falls_and_time_limits(
     n: int, steps: int, batched: bool
 ) -> None:
     ends = run_against_singles(
-        "pushbench/Walk-v0",
+        "pushbench/Walk-v1",
         n,
         steps,
         100,
@@ -155,7 +155,7 @@ def test_walk_matches_single_envs_through_falls_and_time_limits(
 
 def test_64_robots_two_threads_match_single_envs() -> None:
     ends = run_against_singles(
-        "pushbench/Walk-v0",
+        "pushbench/Walk-v1",
         64,
         60,
         7,
@@ -170,7 +170,7 @@ def test_64_robots_two_threads_match_single_envs() -> None:
     ("env_id", "kwargs"),
     [
         (
-            "pushbench/Walk-v0",
+            "pushbench/Walk-v1",
             {
                 "action_mode": "joint_residual",
                 "obs_mode": "proprio",
@@ -179,19 +179,19 @@ def test_64_robots_two_threads_match_single_envs() -> None:
                 "domain_randomization": DomainRandomization(),
             },
         ),
-        ("pushbench/Walk-v0", {"imu_filter": "none", "disturbances": HARSH}),
+        ("pushbench/Walk-v1", {"imu_filter": "none", "disturbances": HARSH}),
         (
-            "pushbench/Walk-v0",
+            "pushbench/Walk-v1",
             {
                 "obs_mode": "proprio",
                 "disturbances": HARSH,
                 "domain_randomization": DomainRandomization(),
             },
         ),
-        ("pushbench/Stand-v0", {"obs_mode": "proprio", "disturbances": HARSH}),
-        ("pushbench/Kick-v0", {"action_mode": "joint_residual", "disturbances": HARSH}),
+        ("pushbench/Stand-v1", {"obs_mode": "proprio", "disturbances": HARSH}),
+        ("pushbench/Kick-v1", {"action_mode": "joint_residual", "disturbances": HARSH}),
         (
-            "pushbench/Walk-v0",
+            "pushbench/Walk-v1",
             {
                 "disturbances": [
                     Push(force=30.0, duration=0.1, direction_deg=90.0, start_time=0.5),
@@ -211,9 +211,9 @@ def test_every_mode_matches_single_envs(env_id: str, kwargs: dict[str, Any], bat
 
 def test_same_step_autoreset_matches_sync_vector_env() -> None:
     n, kwargs = 5, {"disturbances": HARSH, "max_episode_steps": 80}
-    venv = make_vec("pushbench/Walk-v0", n, autoreset_mode="same_step", **kwargs)
+    venv = make_vec("pushbench/Walk-v1", n, autoreset_mode="same_step", **kwargs)
     sync = gym.make_vec(
-        "pushbench/Walk-v0",
+        "pushbench/Walk-v1",
         num_envs=n,
         vectorization_mode="sync",
         vector_kwargs={"autoreset_mode": AutoresetMode.SAME_STEP},
@@ -245,7 +245,7 @@ def test_same_step_autoreset_matches_sync_vector_env() -> None:
 
 
 def test_disabled_autoreset_needs_reset_mask() -> None:
-    venv = make_vec("pushbench/Walk-v0", 3, autoreset_mode="disabled", max_episode_steps=5)
+    venv = make_vec("pushbench/Walk-v1", 3, autoreset_mode="disabled", max_episode_steps=5)
     venv.reset(seed=0)
     act = np.zeros((3, 3), dtype=np.float32)
     for _ in range(5):
@@ -254,7 +254,7 @@ def test_disabled_autoreset_needs_reset_mask() -> None:
     with pytest.raises(ValueError, match="reset_mask"):
         venv.step(act)
     mask = np.array([True, False, True])
-    single = gym.make("pushbench/Walk-v0")
+    single = gym.make("pushbench/Walk-v1")
     single.reset(seed=0)
     obs, info = venv.reset(seed=0, options={"reset_mask": mask})
     assert np.array_equal(info["_time"], mask)
@@ -268,7 +268,7 @@ def test_threads_and_batching_do_not_change_results() -> None:
     outs = []
     for threads, batched in ((1, None), (3, None), (1, True), (3, True)):
         venv = make_vec(
-            "pushbench/Walk-v0", 7, num_threads=threads, batched=batched, disturbances=HARSH
+            "pushbench/Walk-v1", 7, num_threads=threads, batched=batched, disturbances=HARSH
         )
         obs, _ = venv.reset(seed=5)
         trace = [obs]
@@ -355,8 +355,8 @@ def test_diverged_physics_matches_single_envs(batched: bool) -> None:
     reading, ``physics_diverged``) while the others step on; if this fails, the vector
     env's batched sensing and step end treat a diverged row differently."""
     n, kwargs = 4, {"disturbances": "none", "max_episode_steps": 50}
-    venv = make_vec("pushbench/Walk-v0", n, batched=batched, **kwargs)
-    singles = [gym.make("pushbench/Walk-v0", **kwargs) for _ in range(n)]
+    venv = make_vec("pushbench/Walk-v1", n, batched=batched, **kwargs)
+    singles = [gym.make("pushbench/Walk-v1", **kwargs) for _ in range(n)]
     obs, _ = venv.reset(seed=3)
     for i, env in enumerate(singles):
         env.reset(seed=3 + i)

@@ -28,8 +28,8 @@ from pushbench.baselines.zoo_native import conf_native_refusal, native_refusal, 
 from pushbench.envs.suites import MAX_SEED, TRAIN_SEED_START
 from pushbench.scripts import train as train_cli
 
-ENV = "pushbench/Walk-v0"
-NAME = "pushbench-Walk-v0"
+ENV = "pushbench/Walk-v1"
+NAME = "pushbench-Walk-v1"
 # PPO small enough for seconds: rollouts of 2 x 64 steps, one epoch; an evaluation every 128
 # steps in all (the zoo divides --eval-freq by n_envs), so best_model.zip and evaluations.npz
 # exist; 512 steps end a training episode.

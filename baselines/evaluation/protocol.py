@@ -29,6 +29,7 @@ IDENTITY_KEYS: tuple[str, ...] = (
     "record_version",
     "suite",
     "suite_hash",
+    "env_ids",
     "policy",
     "policy_sha256",
     "track",

@@ -110,6 +110,7 @@ def evaluate(
         "record_version": RECORD_VERSION,
         "suite": suite_obj.name,
         "suite_hash": content_hash(suite_obj),
+        "env_ids": list(suite_obj.env_ids),
         "policy": policy,
         "policy_sha256": policy_file_hash(policy),
         "track": track,

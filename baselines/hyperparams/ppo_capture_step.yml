@@ -2,12 +2,12 @@
 # residual-reflex:PATH, whose loader reads the mode from the run): PPO decides when to step
 # (a0 > 0.5), and where relative to the reflex's capture-point target (a1, a2 x 3 cm), so doing
 # nothing is the undisturbed gait and the capture-point step is one action away.
-#   python -m rl_zoo3.train --algo ppo --env pushbench/Walk-v0 --gym-packages pushbench \
+#   python -m rl_zoo3.train --algo ppo --env pushbench/Walk-v1 --gym-packages pushbench \
 #     --conf-file baselines/hyperparams/ppo_capture_step.yml --seed 0
-# (or `pushbench train --algo capture-step --env pushbench/Walk-v0 --seed 0`).
+# (or `pushbench train --algo capture-step --env pushbench/Walk-v1 --seed 0`).
 # log_std_init -1.5 (std 0.22) around a mean near 0 at start: about 1 % of the periods request
 # a step at first; step_cost charges the useless ones.
-pushbench/Walk-v0: &capture
+pushbench/Walk-v1: &capture
   policy: MlpPolicy
   n_timesteps: !!float 2e6
   n_envs: 2
@@ -32,6 +32,6 @@ pushbench/Walk-v0: &capture
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.5)"
 
-pushbench/Stand-v0: *capture
+pushbench/Stand-v1: *capture
 
-pushbench/Kick-v0: *capture
+pushbench/Kick-v1: *capture

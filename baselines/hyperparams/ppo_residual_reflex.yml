@@ -1,11 +1,11 @@
 # The residual reflex (policy residual-reflex:PATH): PPO correcting the reference reflex's step
 # request (timing, placement; pushbench.baselines.residual_reflex), rl-baselines3-zoo format.
-#   python -m rl_zoo3.train --algo ppo --env pushbench/Walk-v0 --gym-packages pushbench \
+#   python -m rl_zoo3.train --algo ppo --env pushbench/Walk-v1 --gym-packages pushbench \
 #     --conf-file baselines/hyperparams/ppo_residual_reflex.yml --seed 0
-# (or `pushbench train --algo residual-reflex --env pushbench/Walk-v0 --seed 0`).
+# (or `pushbench train --algo residual-reflex --env pushbench/Walk-v1 --seed 0`).
 # The policy's mean starts at 0 (the zoo's orthogonal init, gain 0.01 on the action head): the
 # agent starts at the reference, and a small log_std_init keeps its exploration near it.
-pushbench/Walk-v0: &residual
+pushbench/Walk-v1: &residual
   policy: MlpPolicy
   n_timesteps: !!float 2e6
   n_envs: 2
@@ -30,6 +30,6 @@ pushbench/Walk-v0: &residual
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.5)"
 
-pushbench/Stand-v0: *residual
+pushbench/Stand-v1: *residual
 
-pushbench/Kick-v0: *residual
+pushbench/Kick-v1: *residual

@@ -1,9 +1,9 @@
 # SAC hyperparameters for pushbench in rl-baselines3-zoo's format (one entry per env id).
-#   python -m rl_zoo3.train --algo sac --env pushbench/Walk-v0 --gym-packages pushbench \
+#   python -m rl_zoo3.train --algo sac --env pushbench/Walk-v1 --gym-packages pushbench \
 #     --conf-file baselines/hyperparams/sac.yml --seed 0
 # Learned whole-body recovery: joint offsets on the motion engine's targets from the
 # proprioceptive observation, pushes from train-push-v0's family, VecNormalize'd observations.
-pushbench/Walk-v0: &sac_residual
+pushbench/Walk-v1: &sac_residual
   policy: MlpPolicy
   n_timesteps: !!float 2e5
   n_envs: 1
@@ -23,6 +23,6 @@ pushbench/Walk-v0: &sac_residual
   ent_coef: auto
   policy_kwargs: "dict(net_arch=[256, 256])"
 
-pushbench/Stand-v0: *sac_residual
+pushbench/Stand-v1: *sac_residual
 
-pushbench/Kick-v0: *sac_residual
+pushbench/Kick-v1: *sac_residual

@@ -1,7 +1,7 @@
 # TD3 hyperparameters for pushbench in rl-baselines3-zoo's format (one entry per env id).
-#   python -m rl_zoo3.train --algo td3 --env pushbench/Walk-v0 --gym-packages pushbench \
+#   python -m rl_zoo3.train --algo td3 --env pushbench/Walk-v1 --gym-packages pushbench \
 #     --conf-file baselines/hyperparams/td3.yml --seed 0
-pushbench/Walk-v0: &td3_residual
+pushbench/Walk-v1: &td3_residual
   policy: MlpPolicy
   n_timesteps: !!float 2e5
   n_envs: 1
@@ -22,6 +22,6 @@ pushbench/Walk-v0: &td3_residual
   noise_std: 0.1
   policy_kwargs: "dict(net_arch=[400, 300])"
 
-pushbench/Stand-v0: *td3_residual
+pushbench/Stand-v1: *td3_residual
 
-pushbench/Kick-v0: *td3_residual
+pushbench/Kick-v1: *td3_residual
