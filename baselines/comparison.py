@@ -53,6 +53,13 @@ class Run:
     def short_label(self) -> str:
         """The policy name, a checkpoint's (``NAME:PATH``) as its file's stem: the headline's
         narrow column then still tells checkpoints of one folder apart."""
+        from pushbench.baselines.policies import user_policy_spec
+
+        user = user_policy_spec(self.label)
+        if user is not None:  # "dir/reflex.py:make(gain=1)" -> "reflex:make(gain=1)"
+            if user.source != "file":
+                return self.label
+            return Path(user.target).stem + self.label[len(user.target) :]
         _, sep, path = self.label.partition(":")
         return Path(path).stem if sep and path else self.label
 

@@ -22,6 +22,14 @@ import numpy as np
 
 from pushbench.baselines.extras import install_hint
 from pushbench.baselines.policy_api import Detector, NoReflexPolicy, Policy, PolicyContext
+from pushbench.baselines.user_policies import (
+    UserPolicySpec,
+    entry_point_names,
+    load_factory,
+    make_user_policy,
+    parse_user_policy,
+    user_policy_env_kwargs,
+)
 from pushbench.envs.registration import ENV_IDS
 
 POLICY_NAMES: tuple[str, ...] = (
@@ -42,6 +50,18 @@ POLICY_NAMES: tuple[str, ...] = (
 its correction, or in its ``capture`` mode the capture-step action; the mode comes from the
 run's record). SB3 checkpoints load their VecNormalize statistics when the run has them
 (:func:`pushbench.baselines.zoo.find_vecnormalize`)."""
+POLICY_DESCRIPTIONS: dict[str, str] = {
+    "no-reflex": "does nothing: the motion engine alone (the floor)",
+    "threshold": "a RoboCup-style threshold detector driving the capture-step controller",
+    "paper-reflex": "the paper's classifier driving the capture-step controller (the reference)",
+    "paper-lunge": "the paper's literal one-shot lunge (env step_executor='lunge')",
+    "ppo:PATH": "an SB3 PPO checkpoint (.zip; its VecNormalize statistics load)",
+    "sac:PATH": "an SB3 SAC checkpoint",
+    "td3:PATH": "an SB3 TD3 checkpoint",
+    "residual-reflex:PATH": "a PPO correction to the paper reflex's step request",
+    "learned-detector:PATH": "a fitted detector (.npz) driving the capture-step controller",
+}
+"""One line per built-in name, for ``pushbench policies``."""
 LEARNED_DETECTOR_PREFIX = "learned-detector:"
 RESIDUAL_REFLEX_PREFIX = "residual-reflex:"
 SB3_ALGOS: tuple[str, ...] = ("ppo", "sac", "td3")
@@ -58,7 +78,11 @@ def policy_env_kwargs(name: str, env_kwargs: dict[str, Any] | None = None) -> di
     """``env_kwargs`` with what policy ``name`` needs (``POLICY_ENV_KWARGS``) added; a
     contradicting setting is a ``ValueError`` naming both."""
     out = dict(env_kwargs or {})
-    for key, value in POLICY_ENV_KWARGS.get(name, {}).items():
+    needs = POLICY_ENV_KWARGS.get(name, {})
+    if not needs:
+        user = user_policy_spec(name)
+        needs = user_policy_env_kwargs(user) if user is not None else {}
+    for key, value in needs.items():
         if key in out and out[key] != value:
             raise ValueError(
                 f"policy {name!r} needs env kwarg {key}={value!r}, got {key}={out[key]!r}"
@@ -67,8 +91,21 @@ def policy_env_kwargs(name: str, env_kwargs: dict[str, Any] | None = None) -> di
     return out
 
 
+def user_policy_spec(name: str) -> UserPolicySpec | None:
+    """The user policy ``name`` stands for (``file.py:factory``, ``module:factory``, an
+    installed entry point), or None for a built-in or SB3 name and for an unknown one."""
+    if name in POLICY_NAMES or name.startswith(LEARNED_DETECTOR_PREFIX) or _split_sb3(name):
+        return None
+    return parse_user_policy(name)
+
+
 def _unknown(name: str) -> ValueError:
-    return ValueError(f"unknown policy {name!r}; choose from {list(POLICY_NAMES)}")
+    named = entry_point_names()
+    return ValueError(
+        f"unknown policy {name!r}; choose from {list(POLICY_NAMES)}"
+        + (f", the installed {list(named)}" if named else "")
+        + ", or your own as path/to/file.py:factory or package.module:factory"
+    )
 
 
 def _split_sb3(name: str) -> tuple[str, Path] | None:
@@ -169,7 +206,11 @@ def check_policy_name(name: str) -> None:
         raise ValueError(f"policy {name!r} names no checkpoint; use {name}:PATH/TO/model.zip")
     sb3 = _split_sb3(name)
     if sb3 is None:
-        raise _unknown(name)
+        user = parse_user_policy(name)
+        if user is None:
+            raise _unknown(name)
+        load_factory(user)
+        return
     _checkpoint(name, sb3[1])
 
 
@@ -194,7 +235,10 @@ def make_policy(name: str, context: PolicyContext) -> Policy:
         return ReflexPolicy(context, detector=_learned_detector(name))
     sb3 = _split_sb3(name)
     if sb3 is None:
-        raise _unknown(name)
+        user = parse_user_policy(name)
+        if user is None:
+            raise _unknown(name)
+        return make_user_policy(user, context)
     algo, path = sb3
     file = _checkpoint(name, path)
     normalizer = _obs_normalizer(file)

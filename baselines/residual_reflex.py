@@ -7,18 +7,23 @@ sensible. Each control period the reference reflex (:class:`~pushbench.baselines
 ReflexPolicy`, the paper's classifier) reads the observation and proposes its step request;
 the agent's action is read relative to it:
 
-| index | ``mode="residual"`` (``residual-reflex:PATH``) | ``mode="capture"`` |
-|---|---|---|
-| 0 | timing: the reference's thresholds x ``2^(-timing_range·a0)`` | step if ``a0 > 0.5`` |
-| 1 | forward placement: reference dx + ``a1·placement_range`` m | the same |
-| 2 | lateral placement: reference dy + ``a2·placement_range`` m | the same |
+| index | ``mode="residual"`` (``residual-reflex:PATH``) | ``mode="capture"`` | \
+``mode="capture_point"`` |
+|---|---|---|---|
+| 0 | timing: the reference's thresholds x ``2^(-timing_range·a0)`` | step if ``a0 > 0.5`` | \
+timing: the capture-point threshold alone x ``2^(-timing_range·a0)`` |
+| 1 | forward placement: reference dx + ``a1·placement_range`` m | the same | the same |
+| 2 | lateral placement: reference dy + ``a2·placement_range`` m | the same | the same |
 
 Every action entry is in [-1, 1]. In ``residual`` mode the action 0 *is* the reference, bit
 for bit (the same comparisons as the reflex's own trigger): ``a0 > 0`` steps earlier (lower
 thresholds on the classifier's score and the capture point's excursion), ``a0 < 0`` later;
 while a recovery runs the reference's request to continue is kept (the agent may only add
 to it). In ``capture`` mode the agent decides when to step (above :data:`CAPTURE_TRIGGER`,
-so that a policy starting near 0 rarely steps), and 0 is the undisturbed gait;
+so that a policy starting near 0 rarely steps), and 0 is the undisturbed gait. In
+``capture_point`` mode the paper's classifier has no say: the agent starts at a capture-point
+threshold reflex (the step when the capture point leaves its band, continued while it is
+out) and learns when, relative to that threshold, and where to step;
 where it steps is the reflex's capture-point target (the step it would request now) plus a
 bounded correction. The placement is capped to the env's ``max_step_offset`` like the
 reflex's.
@@ -38,7 +43,7 @@ import numpy as np
 
 from pushbench.baselines.policy_api import PolicyContext
 
-MODES: tuple[str, ...] = ("residual", "capture")
+MODES: tuple[str, ...] = ("residual", "capture", "capture_point")
 FEATURES: tuple[str, ...] = (
     "reference_trigger",  # 1 when the reference requests a step this period, else 0
     "reference_dx",  # the reference's step forward / max_step_offset (requested or not)
@@ -138,6 +143,11 @@ class ReflexResidual:
         p = self.params
         if p.mode == "capture":
             trigger = bool(a[0] > CAPTURE_TRIGGER)
+        elif p.mode == "capture_point":
+            # The capture point alone decides (no classifier): a0 moves its threshold.
+            scale = 2.0 ** (-p.timing_range * float(a[0]))
+            alarm = offset > self.reflex.capture_threshold * scale
+            trigger = alarm or (lunging and offset >= self.reflex.params.continue_offset)
         elif a[0] == 0.0:
             trigger = ref_trigger
         else:

@@ -8,6 +8,8 @@ is refused. An SB3 checkpoint is evaluated in the env its training record names 
 
 from __future__ import annotations
 
+import argparse
+
 import sys
 import time
 from pathlib import Path
@@ -25,7 +27,12 @@ from pushbench.scripts.cli_support import (
 
 def _parser() -> ArgumentParser:
     p = ArgumentParser(prog="pushbench evaluate", description=__doc__)
-    p.add_argument("--policy", required=True, help=f"one of {', '.join(POLICY_NAMES)}")
+    p.add_argument(
+        "--policy",
+        required=True,
+        help=f"one of {', '.join(POLICY_NAMES)}, an installed one (pushbench policies), or "
+        "your own: path/to/file.py:factory or package.module:factory",
+    )
     p.add_argument("--suite", required=True, help="a published suite name or a suite .json file")
     p.add_argument("--out", required=True, type=Path, help="results folder (resumable)")
     p.add_argument("--workers", type=int, default=1, help="parallel processes")
@@ -51,10 +58,10 @@ def _parser() -> ArgumentParser:
     p.add_argument(
         "--env-kwargs",
         nargs="*",
-        default=[],
+        default=argparse.SUPPRESS,  # shown once, in the help text
         metavar="KEY=VALUE",
         help="env kwargs for every episode, e.g. action_mode=joint_residual obs_mode=proprio "
-        "(default: a checkpoint's training record; recorded in the summary)",
+        "(default: a checkpoint's training record, else none; recorded in the summary)",
     )
     add_backend_options(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -83,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         check_policy_name(args.policy)
         suite = load_suite(args.suite)
-        env_kwargs = parse_key_values(args.env_kwargs)
+        env_kwargs = parse_key_values(getattr(args, "env_kwargs", []))
     except ValueError as exc:
         print(f"pushbench evaluate: {exc}", file=sys.stderr)
         return 2

@@ -152,7 +152,7 @@ def test_engine_rejects_unknown_executor(model) -> None:
 def test_physics_unprovoked_capture_steps_do_not_topple_the_robot(motion, dx, dy) -> None:
     """A 3 cm request held for 0.1 s with nothing pushing: the robot steps and carries on
     (a false alarm must cost a step, not a fall)."""
-    env = gym.make(f"pushbench/{motion.capitalize()}-v0", disturbances="none")
+    env = gym.make(f"pushbench/{motion.capitalize()}-v1", disturbances="none")
     env.reset(seed=0)
     m = env.unwrapped.max_step_offset
     info = {}

@@ -28,7 +28,7 @@ STEPS = 400
 
 
 def _policy_run(policy_cls, motion: str = "walk") -> list[tuple[np.ndarray, float]]:
-    env = gym.make(f"pushbench/{motion.capitalize()}-v0", disturbances=PUSH)
+    env = gym.make(f"pushbench/{motion.capitalize()}-v1", disturbances=PUSH)
     obs, _ = env.reset(seed=5)
     policy = policy_cls(PolicyContext.from_env(env))
     out = []
@@ -43,7 +43,7 @@ def _policy_run(policy_cls, motion: str = "walk") -> list[tuple[np.ndarray, floa
 
 def _wrapped_run(action, motion: str = "walk", **kw) -> tuple[list, dict]:
     env = ResidualReflexWrapper(
-        gym.make(f"pushbench/{motion.capitalize()}-v0", disturbances=PUSH), **kw
+        gym.make(f"pushbench/{motion.capitalize()}-v1", disturbances=PUSH), **kw
     )
     obs, _ = env.reset(seed=5)
     assert obs.shape == env.observation_space.shape
@@ -77,6 +77,33 @@ def test_capture_mode_without_a_step_is_no_reflex_bit_for_bit() -> None:
     ref = _policy_run(NoReflexPolicy)
     res, info = _wrapped_run([-1.0, 0.3, -0.2], mode="capture")
     assert _same(ref, res) and info["requested_steps"] == 0
+
+
+def test_capture_point_mode_at_zero_is_the_reflex_capture_criterion() -> None:
+    """In capture_point mode with a = 0 a step is requested exactly when the reflex's own
+    capture-point criterion holds (out of its band, or still out while stepping), whatever
+    the classifier says: else the capture-step agent would not start where its docstring and
+    YAML say, a capture-point threshold reflex."""
+    env = gym.make("pushbench/Walk-v1", disturbances=PUSH)
+    core = ReflexResidual(PolicyContext.from_env(env), ResidualReflexParams(mode="capture_point"))
+    obs, _ = env.reset(seed=5)
+    core.reset()
+    lunge = PolicyContext.from_env(env).slices()["lunge_active"]
+    requested = 0
+    for _ in range(STEPS):
+        core.features(obs)
+        r = core.reflex
+        lunging = float(obs[lunge][0]) > 0.5
+        expect = r.capture_offset > r.capture_threshold or (
+            lunging and r.capture_offset >= r.params.continue_offset
+        )
+        action = core.env_action([0.0, 0.0, 0.0])
+        assert bool(action[0] > 0) == expect
+        requested += expect
+        obs, _, term, _, _ = env.step(action)
+        if term:
+            break
+    assert requested > 0  # the push made it step
 
 
 def test_timing_moves_the_first_step_the_right_way() -> None:

@@ -12,6 +12,8 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 import pushbench
 from pushbench.baselines.evaluation import metrics
 from pushbench.baselines.evaluation.backends import check_backend, make_executor
@@ -134,9 +136,12 @@ def evaluate(
         else []
     )
     # Fail fast (before any pool or file) on a policy that cannot be built for this env.
+    # One prediction too: a user policy's wrong action shape stops here, not in a worker.
     probe = make_env(tasks[0].spec)
     try:
-        make_policy(policy, PolicyContext.from_env(probe))
+        probe_policy = make_policy(policy, PolicyContext.from_env(probe))
+        obs, _ = probe.reset(seed=tasks[0].spec.seed)
+        probe_policy.predict(obs, state=None, episode_start=np.array([True]), deterministic=True)
     finally:
         probe.close()
 

@@ -63,10 +63,18 @@ def append_record(path: Path, record: Mapping[str, Any]) -> None:
 
 
 def policy_file_hash(policy: str) -> str | None:
-    """sha256 of the checkpoint a ``NAME:PATH`` policy loads (None for built-in policies),
+    """What a user policy's results are pinned to (:func:`~pushbench.baselines.user_policies.
+    user_policy_pin`), or the sha256 of the checkpoint a ``NAME:PATH`` policy loads (None
+    for built-in policies),
     with the VecNormalize statistics its loader applies when the run has them: a retrained
     file (or re-fitted statistics) at the same path is another policy, and resuming must not
     mix them."""
+    from pushbench.baselines.policies import user_policy_spec
+    from pushbench.baselines.user_policies import user_policy_pin
+
+    user = user_policy_spec(policy)
+    if user is not None:
+        return user_policy_pin(user)
     _, sep, path = policy.partition(":")
     if not sep:
         return None

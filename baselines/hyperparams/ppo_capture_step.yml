@@ -1,12 +1,13 @@
-# The learnable step action (ResidualReflexWrapper mode "capture"; evaluated with
-# residual-reflex:PATH, whose loader reads the mode from the run): PPO decides when to step
-# (a0 > 0.5), and where relative to the reflex's capture-point target (a1, a2 x 3 cm), so doing
-# nothing is the undisturbed gait and the capture-point step is one action away.
-#   python -m rl_zoo3.train --algo ppo --env pushbench/Walk-v1 --gym-packages pushbench \
-#     --conf-file baselines/hyperparams/ppo_capture_step.yml --seed 0
+# The capture-step agent (ResidualReflexWrapper mode "capture_point"; evaluated with
+# residual-reflex:PATH, whose loader reads the mode from the run): PPO decides when to step,
+# as octaves on the capture point's threshold (a0; the paper's classifier has no say), and
+# where relative to the capture-point target (a1, a2 x 3 cm). At a = 0 it is a capture-point
+# threshold reflex, which survives 0.47 [0.39, 0.55] of train-push-v0's first 150 episodes
+# against no reflex's 0.33 [0.26, 0.41]: the agent starts at a decision, not at "never step"
+# (the earlier mode "capture", step if a0 > 0.5, stayed at never stepping after 250 k steps).
+#   python -m pushbench.baselines.zoo_train --algo ppo --env pushbench/Walk-v1 \
+#     --gym-packages pushbench --conf-file baselines/hyperparams/ppo_capture_step.yml --seed 0
 # (or `pushbench train --algo capture-step --env pushbench/Walk-v1 --seed 0`).
-# log_std_init -1.5 (std 0.22) around a mean near 0 at start: about 1 % of the periods request
-# a step at first; step_cost charges the useless ones.
 pushbench/Walk-v1: &capture
   policy: MlpPolicy
   n_timesteps: !!float 2e6
@@ -15,7 +16,7 @@ pushbench/Walk-v1: &capture
   env_wrapper:
     - pushbench.baselines.zoo.TrainingSeeds
     - pushbench.baselines.residual_reflex.ResidualReflexWrapper:
-        mode: capture
+        mode: capture_point
         timing_range: 1.0
         placement_range: 0.03
   env_kwargs: {action_mode: step, obs_mode: minimal, step_cost: 0.3}
