@@ -9,7 +9,6 @@ is refused. An SB3 checkpoint is evaluated in the env its training record names 
 from __future__ import annotations
 
 import argparse
-
 import sys
 import time
 from pathlib import Path
