@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -36,6 +36,9 @@ class PolicyContext:
     kick_leg: str = "left"
     step_executor: str = "capture"  # how the env carries out a step request (step mode)
     robot: str = "kidsize"  # the registered robot the env simulates (pushbench.envs.robots)
+    # Its Robot entry (None: look ``robot`` up by name): an env made with an unregistered
+    # Robot object hands its policies the entry itself.
+    robot_entry: Any = field(default=None, compare=False, repr=False)
 
     @classmethod
     def from_env(cls, env: Any) -> PolicyContext:
@@ -52,6 +55,7 @@ class PolicyContext:
             kick_leg=u.kick_leg,
             step_executor=getattr(u, "step_executor", "capture"),
             robot=getattr(u, "robot", "kidsize"),
+            robot_entry=getattr(u, "robot_entry", None),
         )
 
     def step_action(self, dx: float, dy: float) -> np.ndarray:

@@ -142,13 +142,14 @@ trigger 0.9 x the alarm and 0.15 x the capture point, no capture-point trigger: 
 was re-tuned (``pushbench tune-reflex --sampler grid --executor lunge`` reruns that search)."""
 
 
-def robot_reflex_params(robot: str = "kidsize", **overrides: Any) -> ReflexParams:
-    """The reflex's defaults for a registered robot: ``ReflexParams()`` with the entries of
-    its module's ``Robot.reflex`` (pendulum height, trigger distances ...), then
-    ``overrides``."""
-    from pushbench.envs.robots import get_robot
+def robot_reflex_params(robot: Any = "kidsize", **overrides: Any) -> ReflexParams:
+    """The reflex's defaults for a robot (a registered name or its ``Robot`` entry):
+    ``ReflexParams()`` with the entries of its ``Robot.reflex`` (pendulum height, trigger
+    distances ...), then ``overrides``."""
+    from pushbench.envs.robots import Robot, get_robot
 
-    return dataclasses.replace(ReflexParams(), **{**get_robot(robot).reflex, **overrides})
+    entry = robot if isinstance(robot, Robot) else get_robot(robot)
+    return dataclasses.replace(ReflexParams(), **{**entry.reflex, **overrides})
 
 
 DETECTORS = ("paper", "threshold")
@@ -186,7 +187,7 @@ class ReflexPolicy:
         if context.action_mode not in ("step", "joint_residual"):
             raise ValueError(f"unsupported action_mode {context.action_mode!r}")
         self.context = context
-        self.params = params or robot_reflex_params(context.robot)
+        self.params = params or robot_reflex_params(context.robot_entry or context.robot)
         self.detector = (
             make_detector(detector, context.control_dt) if isinstance(detector, str) else detector
         )

@@ -27,7 +27,9 @@ class ResidualLunge:
     def __init__(self, context: PolicyContext, spec: RobotSpec | None = None) -> None:
         """``spec`` defaults to the spec of the robot ``context`` names; the engines run with
         that robot's default configs, as the env's engine does."""
-        spec = get_robot(context.robot, "context.robot").spec if spec is None else spec
+        if spec is None:
+            entry = context.robot_entry or get_robot(context.robot, "context.robot")
+            spec = entry.spec
         if context.action_shape != (len(spec.all_joints()),):
             raise ValueError(
                 f"joint_residual action shape {context.action_shape} does not match the "

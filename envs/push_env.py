@@ -190,7 +190,7 @@ class PushRecoveryEnv(gym.Env):
     | episode_horizon_s | 10.0 | s > 0 of random schedule drawn at reset (≥ time limit; see above) |
     | render_mode | None | "rgb_array" or "human" (None: the model has no textures) |
     | width, height | 640, 480 | rendered image size (px), integers in [16, 4096] |
-    | robot | "kidsize" | registered robot name (envs.robots.ROBOTS) or its RobotSpec |
+    | robot | "kidsize" | registered robot name (envs.robots), its Robot entry or RobotSpec |
     | walk_config | None | WalkConfig of the walk (None: the robot's; start transition ≤ 30 s) |
     | kick_config | None | KickConfig of the kick (None: the robot's; kick ≤ 30 s) |
     | lunge_config | None | LungeConfig of the lunge executor (None: the robot's) |
@@ -403,6 +403,12 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
     def robot(self) -> str:
         """The registered name of the robot the env simulates."""
         return self._robot.name
+
+    @property
+    def robot_entry(self) -> Robot:
+        """The :class:`~pushbench.envs.robots.Robot` the env simulates (given as a name, a
+        spec or the entry itself): what a policy needs of an unregistered robot."""
+        return self._robot
 
     @property
     def max_step_offset(self) -> float:

@@ -15,6 +15,7 @@ the polar plot in ``--out/comparison_polar.png``.
 from __future__ import annotations
 
 import os
+import re
 import sys
 import time
 from pathlib import Path
@@ -31,6 +32,11 @@ DEFAULT_SUITE = "walk-push-v0"
 POLICIES = ("no-reflex", "paper-reflex")
 """The runs of the main job, no reflex first: the others are compared against it."""
 PROG = "pushbench reference"
+
+
+def run_folder_name(policy: str) -> str:
+    """The run's folder under ``--out``: the name, with what a path cannot hold as ``_``."""
+    return re.sub(r"[^A-Za-z0-9_.=-]+", "_", policy).strip("_")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -58,6 +64,14 @@ def main(argv: list[str] | None = None) -> int:
         default=BISECT_REL_TOL,
         help="bisection resolution as a fraction of the value",
     )
+    parser.add_argument(
+        "--policy",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="one more policy beside the two (repeatable): any policy evaluate takes, e.g. "
+        "your own path/to/file.py:factory",
+    )
     add_backend_options(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
     args = parser.parse_args(argv)
@@ -67,6 +81,13 @@ def main(argv: list[str] | None = None) -> int:
         return fail(PROG, f"--bisect-samples must be >= 1, got {args.bisect_samples}")
     if not backend_checked(PROG, args.backend, args.workers, args.address):
         return 2
+    from pushbench.baselines.policies import check_policy_name
+
+    try:
+        for name in args.policy:
+            check_policy_name(name)
+    except ValueError as exc:
+        return fail(PROG, str(exc))
     if out_folder(PROG, args.out) is None:
         return 2
     from pushbench.baselines.comparison import headline_rows, headline_text, load_run
@@ -75,8 +96,8 @@ def main(argv: list[str] | None = None) -> int:
 
     t0 = time.perf_counter()
     runs = []
-    for policy in POLICIES:
-        run = args.out / policy
+    for policy in (*POLICIES, *args.policy):
+        run = args.out / run_folder_name(policy)
         try:
             evaluate(
                 policy,

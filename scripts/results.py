@@ -24,6 +24,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from pushbench.baselines.policies import check_policy_name
 from pushbench.scripts.cli_support import (
     ArgumentParser,
     add_backend_options,
@@ -101,13 +102,15 @@ def build_tables(out: Path, workers: int, options: dict[str, Any] | None = None)
 
     ``options``: ``episodes`` (first N of each suite), ``backend`` / ``address``
     (:mod:`~pushbench.baselines.evaluation.backends`) and ``bisect`` (``bisect_samples``,
-    ``bisect_rel_tol`` of :func:`~pushbench.baselines.evaluation.evaluate`)."""
+    ``bisect_rel_tol`` of :func:`~pushbench.baselines.evaluation.evaluate`) and
+    ``extra_policies`` (more recovery rows: any policy name, a user's own included)."""
     options = options or {}
     from pushbench.baselines import comparison as cmp
 
     recovery = list(RECOVERY_POLICIES)
     # a checkpoint's env kwargs come from its training record (the runner reads it)
     recovery += [(label, name) for label, name, _kw in shipped_agents()]
+    recovery += [(name, name) for name in options.get("extra_policies", ())]  # users' rows
     runs = []
     for label, name in recovery:
         folder = out / "recovery" / _tag(label)
@@ -182,10 +185,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--bisect-rel-tol", type=float, default=0.02, help="bisection resolution (fraction)"
     )
+    parser.add_argument(
+        "--policy",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="one more recovery row (repeatable): any policy evaluate takes, your own included",
+    )
     add_backend_options(parser)
     args = parser.parse_args(argv)
     if not backend_checked(PROG, args.backend, args.workers, args.address):
         return 2
+    try:
+        for name in args.policy:
+            check_policy_name(name)
+    except ValueError as exc:
+        return fail(PROG, str(exc))
     if args.readme is not None and not args.readme.is_file():
         return fail(PROG, f"--readme: {str(args.readme)!r} is not a file")
     if out_folder(PROG, args.out) is None:
@@ -193,6 +208,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         options = {
             "episodes": args.episodes,
+            "extra_policies": tuple(args.policy),
             "backend": args.backend,
             "address": args.address,
             "bisect": {

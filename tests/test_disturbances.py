@@ -583,3 +583,31 @@ def test_random_event_bound_bounds_the_drawn_schedule(
     too_long = first_after + (MAX_RANDOM_EVENTS + 1) * gap
     with pytest.raises(ValueError, match="episode_horizon_s"):
         check_random_horizon(config, too_long)
+
+
+def test_a_ball_the_physics_cannot_resolve_is_refused() -> None:
+    """A ball that travels more than its radius in one physics step passes through the robot
+    without a contact (a 2 kg ball at 60 m/s left the trunk at 0.04 m/s) and the episode would
+    read as survived: refuse it when made, naming the limit, and in the env against the
+    model's own timestep."""
+    from pushbench.envs.disturbances.events import PHYSICS_TIMESTEP, Collision, RandomPushes
+
+    limit = 0.05 / PHYSICS_TIMESTEP
+    Collision(mass=0.4, speed=limit, direction_deg=0.0)  # at the limit: fine
+    with pytest.raises(ValueError, match=r"Collision.speed must be <= .* = 25 m/s"):
+        Collision(mass=2.0, speed=60.0, direction_deg=0.0)
+    with pytest.raises(ValueError, match=r"Collision\.speed"):
+        Collision(mass=1e6, speed=1000.0, direction_deg=0.0)
+    Collision(mass=0.4, speed=50.0, direction_deg=0.0, radius=0.1)  # a larger ball may be faster
+    with pytest.raises(ValueError, match="collision_speed"):
+        RandomPushes(collision_probability=1.0, collision_speed=(2.0, 40.0))
+    # In the env: a model with a coarser timestep than the shipped scenes' refuses more.
+    import gymnasium as gym
+
+    env = gym.make(
+        "pushbench/Stand-v1", disturbances=[Collision(mass=0.4, speed=20.0, direction_deg=0.0)]
+    )
+    env.unwrapped.model.opt.timestep = 0.005  # 20 m/s x 5 ms = 0.1 m > 0.05 m
+    with pytest.raises(ValueError, match=r"events\[0\] Collision.speed must be <= .* = 10 m/s"):
+        env.reset(seed=0)
+    env.close()

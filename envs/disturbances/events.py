@@ -28,6 +28,10 @@ if TYPE_CHECKING:
 
 Range = tuple[float, float]
 SENSOR_FAULT_KINDS: tuple[str, ...] = ("acc_offset", "gyro_drift", "noise", "dropout")
+PHYSICS_TIMESTEP = 0.002
+"""s, the shipped scenes' physics step (``<option timestep>``): what a Collision's speed is
+checked against when it is made (the env checks the model's own again)."""
+COLLISION_RADIUS = 0.05  # m, Collision's default ball (RandomPushes draws it)
 
 
 def _positive(obj: object, *names: str) -> None:
@@ -211,6 +215,11 @@ class Collision(Disturbance):
     ``height`` above the trunk origin, flying towards the trunk (so the robot is hit towards
     ``direction_deg``). ``momentum`` = mass x speed is what it carries in; the impulse it
     transfers depends on the contact and is measured, not assumed.
+
+    The physics sees the ball once per physics step: a ball that travels more than its
+    radius in one step can pass through the robot without a contact, so ``speed`` is refused
+    above ``radius / PHYSICS_TIMESTEP`` (25 m/s for the default 5 cm ball), and against the
+    model's own timestep when the env runs it.
     """
 
     tag: ClassVar[str] = "collision"
@@ -225,7 +234,7 @@ class Collision(Disturbance):
     speed: float
     direction_deg: float
     start_time: float = 1.0
-    radius: float = 0.05
+    radius: float = COLLISION_RADIUS
     height: float = 0.08
     distance: float = 0.35
 
@@ -237,18 +246,32 @@ class Collision(Disturbance):
             raise ValueError(f"Collision.direction_deg must be finite, got {self.direction_deg!r}")
         if self.radius > 0.15:
             raise ValueError(f"Collision.radius must be <= 0.15 m, got {self.radius!r}")
+        refusal = self.unresolved_speed(PHYSICS_TIMESTEP)
+        if refusal is not None:
+            raise ValueError(refusal)
 
     @property
     def momentum(self) -> float:
         return self.mass * self.speed
 
-    def unmet_requirement(self, manager: DisturbanceManager) -> str | None:
-        if manager.has_ball:
+    def unresolved_speed(self, timestep: float) -> str | None:
+        """Why the physics cannot resolve this ball at ``timestep`` s per step, or None."""
+        limit = self.radius / timestep
+        if self.speed <= limit:
             return None
         return (
-            "is a Collision but the model has no 'projectile' body; "
-            "build it with load_model_with_projectile()"
+            f"Collision.speed must be <= radius / physics timestep = {limit:g} m/s (radius "
+            f"{self.radius:g} m, timestep {timestep:g} s): a faster ball crosses the robot "
+            f"between two physics steps without a contact; got {self.speed!r}"
         )
+
+    def unmet_requirement(self, manager: DisturbanceManager) -> str | None:
+        if not manager.has_ball:
+            return (
+                "is a Collision but the model has no 'projectile' body; "
+                "build it with load_model_with_projectile()"
+            )
+        return self.unresolved_speed(float(manager.model.opt.timestep))
 
     def begin(self, manager: DisturbanceManager, t: float, start: float) -> None:
         manager.launch_ball(self, t)
@@ -391,7 +414,8 @@ class RandomPushes:
             ("direction_deg", -360.0, 720.0),
             ("height", -0.1, 0.25),
             ("collision_mass", 1e-3, 20.0),
-            ("collision_speed", 0.0, 50.0),
+            # A 5 cm ball faster than this crosses the robot between physics steps.
+            ("collision_speed", 0.0, COLLISION_RADIUS / PHYSICS_TIMESTEP),
         ):
             object.__setattr__(self, name, check_range(owner, name, getattr(self, name), low, high))
         _non_negative(self, "first_after")
