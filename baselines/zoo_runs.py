@@ -10,7 +10,8 @@ Two callbacks and a mixin for the zoo's :class:`ExperimentManager`, used by
   run's checkpoint can be committed and continued on another machine.
 * :class:`FixedEpisodeEval` (``--fixed-eval-freq N``): every N env steps the deterministic
   policy runs the same training-split episodes (the first ``--fixed-eval-episodes`` of
-  ``train-push-v0`` of the env's motion: the same pushes, seeds and robot each time, through
+  ``train-push-v0`` of the env's motion, or with ``--fixed-eval-pushes boundary`` as many
+  fixed draws of the boundary pushes: the same pushes, seeds and robot each time, through
   the run's own wrappers and its VecNormalize statistics of that moment), so the curve's
   changes are the policy's, not the draw of 5 random episodes. One line per evaluation goes
   to ``<run>/fixed_evaluations.jsonl`` (survival, mean return, each episode, the evaluation's
@@ -120,15 +121,56 @@ class RunCheckpoint(BaseCallback):
         shutil.rmtree(old, ignore_errors=True)
 
 
-def fixed_episode_specs(env_id: str, n: int, env_kwargs: dict[str, Any]) -> list[Any]:
-    """The first ``n`` episodes of :data:`FIXED_EVAL_SUITE` of ``env_id``'s motion."""
+FIXED_EVAL_SETS = ("train-push", "boundary")
+BOUNDARY_EVAL_SEED = 3_500_000  # fixed "boundary" episodes: seeds from here (training range)
+
+
+def fixed_episode_specs(
+    env_id: str, n: int, env_kwargs: dict[str, Any], pushes: str = "train-push"
+) -> list[Any]:
+    """The fixed evaluation episodes: ``"train-push"``, the first ``n`` episodes of
+    :data:`FIXED_EVAL_SUITE` of ``env_id``'s motion; ``"boundary"``, ``n`` schedules of
+    :data:`~pushbench.envs.disturbances.events.BOUNDARY_PUSHES` drawn once from the seeds
+    :data:`BOUNDARY_EVAL_SEED` + i (10 s each, the env's own command)."""
     from pushbench.baselines.evaluation.protocol import EpisodeSpec
     from pushbench.envs.registration import ENV_SPECS
     from pushbench.envs.suites import load_suite
 
     if n < 1:
         raise ValueError(f"--fixed-eval-episodes must be >= 1, got {n}")
-    motion = ENV_SPECS[env_id][0]["motion"]
+    if pushes not in FIXED_EVAL_SETS:
+        raise ValueError(f"--fixed-eval-pushes must be one of {FIXED_EVAL_SETS}, got {pushes!r}")
+    spec_kwargs = ENV_SPECS[env_id][0]
+    motion = spec_kwargs["motion"]
+    # The episode fixes its own pushes and command; the run's other env kwargs apply.
+    env_kwargs = {
+        k: v
+        for k, v in env_kwargs.items()
+        if k not in ("disturbances", "command", "kick_leg", "motion")
+    }
+    if pushes == "boundary":
+        from pushbench.envs.disturbances.events import BOUNDARY_PUSHES, event_to_dict
+        from pushbench.envs.disturbances.manager import draw_schedule
+
+        out = []
+        for i in range(n):
+            seed = BOUNDARY_EVAL_SEED + i
+            events = draw_schedule(
+                BOUNDARY_PUSHES, 10.0, np.random.default_rng(seed), walking=motion == "walk"
+            )
+            out.append(
+                EpisodeSpec(
+                    motion=motion,
+                    command=tuple(spec_kwargs.get("command", (0.0, 0.0, 0.0))),
+                    kick_leg=spec_kwargs.get("kick_leg"),
+                    seed=seed,
+                    events=tuple(event_to_dict(e) for e in events),
+                    duration_s=10.0,
+                    policy="no-reflex",
+                    env_kwargs=dict(env_kwargs),
+                )
+            )
+        return out
     suite = load_suite(FIXED_EVAL_SUITE)
     picked = [i for i, ep in enumerate(suite.episodes) if ep.motion == motion][:n]
     if len(picked) < n:
@@ -246,12 +288,20 @@ def read_fixed_evaluations(run: str | os.PathLike[str]) -> list[dict[str, Any]]:
 class RunOptions:
     """pushbench's own training flags, taken off the zoo's command line."""
 
-    FLAGS = ("--checkpoint-freq", "--fixed-eval-freq", "--fixed-eval-episodes", "--resume")
+    FLAGS = (
+        "--checkpoint-freq",
+        "--fixed-eval-freq",
+        "--fixed-eval-episodes",
+        "--fixed-eval-pushes",
+        "--resume",
+    )
+    TEXT_FLAGS = ("--resume", "--fixed-eval-pushes")
 
     def __init__(self) -> None:
         self.checkpoint_freq = 0
         self.fixed_eval_freq = 0
         self.fixed_eval_episodes = 16
+        self.fixed_eval_pushes = "train-push"
         self.resume: str | None = None
 
     @classmethod
@@ -265,8 +315,8 @@ class RunOptions:
                 if i + 1 >= len(args):
                     raise ValueError(f"{flag} needs a value")
                 value = args[i + 1]
-                if flag == "--resume":
-                    opts.resume = value
+                if flag in cls.TEXT_FLAGS:
+                    setattr(opts, flag[2:].replace("-", "_"), value)
                 else:
                     try:
                         number = int(value)
@@ -332,7 +382,10 @@ def with_run_options(base: type, opts: RunOptions, argv: Sequence[str]) -> type:
                 self.callbacks.append(checkpoint)
             if opts.fixed_eval_freq:
                 specs = fixed_episode_specs(
-                    self.env_name.gym_id, opts.fixed_eval_episodes, self.env_kwargs
+                    self.env_name.gym_id,
+                    opts.fixed_eval_episodes,
+                    self.env_kwargs,
+                    opts.fixed_eval_pushes,
                 )
                 wrap = eval_wrapper(self._hyperparams_env_wrapper)
                 clock = (

@@ -17,6 +17,7 @@ from gymnasium import spaces
 from pushbench.envs import validation
 from pushbench.envs.disturbances.events import (
     EVENT_TYPES,
+    BOUNDARY_PUSHES,
     TRAIN_PUSHES,
     Disturbance,
     DomainRandomization,
@@ -175,7 +176,8 @@ class PushRecoveryEnv(gym.Env):
     | imu_filter | "fixed_point" | "fixed_point", "float" or "none" |
     | obs_mode | "minimal" | "minimal" or "proprio" |
     | action_mode | "step" | "step" or "joint_residual" |
-    | disturbances | "train" | "train" (TRAIN_PUSHES), "random" (RandomPushes()), "none", events |
+    | disturbances | "train" | "train" (TRAIN_PUSHES), "boundary" (BOUNDARY_PUSHES), \
+"random" (RandomPushes()), "none", events |
     | domain_randomization | None | a DomainRandomization to draw model parameters at reset |
     | imu_params | None | ImuParams of the simulated sensor (None: defaults; adc_bits <= 24) |
     | reset_noise | None | ResetNoise on the home posture (None: defaults; <= 0.5 rad, 10 rad/s) |
@@ -739,15 +741,18 @@ _MODEL_TEMPLATES: dict[tuple[str, bool], mujoco.MjModel] = {}
 
 
 _DISTURBANCES_ALLOWED = (
-    "'train', 'random', 'none', a RandomPushes or a list of events / event dicts"
+    "'train', 'boundary', 'random', 'none', a RandomPushes or a list of events / event dicts"
 )
 
 
 def _parse_disturbances(value: Any) -> RandomPushes | list[Any]:
-    """``"train"``, ``"random"``, ``"none"``, a RandomPushes, or a list of events / dicts."""
+    """``"train"``, ``"boundary"``, ``"random"``, ``"none"``, a RandomPushes, or a list of
+    events / dicts."""
     if isinstance(value, str):
         if value == "train":
             return TRAIN_PUSHES
+        if value == "boundary":
+            return BOUNDARY_PUSHES
         if value == "random":
             return RandomPushes()
         if value == "none":

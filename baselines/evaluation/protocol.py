@@ -123,9 +123,13 @@ def canonical_env_kwargs(env_kwargs: Mapping[str, Any] | None) -> dict[str, Any]
 
 def resolve_env_kwargs(policy: str, env_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
     """The env kwargs a run uses: the checkpoint's training record (the ``.json`` beside an
-    SB3 ``.zip``, or the run's ``config.yml``) names the env it was trained in; explicit
-    ``env_kwargs`` override it key by key."""
-    return {**checkpoint_env_kwargs(policy), **dict(env_kwargs or {})}
+    SB3 ``.zip``, or the run's ``config.yml``) names the env it was trained in, less what
+    the suite fixes per episode (its training pushes, command); explicit ``env_kwargs``
+    override it key by key."""
+    trained = {
+        k: v for k, v in checkpoint_env_kwargs(policy).items() if k not in _RESERVED_ENV_KWARGS
+    }
+    return {**trained, **dict(env_kwargs or {})}
 
 
 def strip_timing(record: Mapping[str, Any]) -> dict[str, Any]:

@@ -8,6 +8,12 @@
 #   python -m pushbench.baselines.zoo_train --algo ppo --env pushbench/Walk-v1 \
 #     --gym-packages pushbench --conf-file baselines/hyperparams/ppo_capture_step.yml --seed 0
 # (or `pushbench train --algo capture-step --env pushbench/Walk-v1 --seed 0`).
+# Training pushes: disturbances="boundary" (BOUNDARY_PUSHES, 1-2 pushes of 0.8-3 N·s), near
+# the robot's survival boundary, where a step's timing and placement decide the outcome; the
+# default "train" family (0.3-6 N·s, up to 3 pushes) leaves 16 of 20 walking episodes decided
+# before any step matters. Train with the fixed evaluation on the same family:
+#   --eval-freq -1 --checkpoint-freq 50000 --fixed-eval-freq 100000 --fixed-eval-episodes 20
+#   --fixed-eval-pushes boundary
 pushbench/Walk-v1: &capture
   policy: MlpPolicy
   n_timesteps: !!float 2e6
@@ -19,7 +25,7 @@ pushbench/Walk-v1: &capture
         mode: capture_point
         timing_range: 1.0
         placement_range: 0.03
-  env_kwargs: {action_mode: step, obs_mode: minimal, step_cost: 0.3}
+  env_kwargs: {action_mode: step, obs_mode: minimal, step_cost: 0.3, disturbances: boundary}
   monitor_kwargs: "dict(info_keywords=('is_success',))"
   n_steps: 1024
   batch_size: 128

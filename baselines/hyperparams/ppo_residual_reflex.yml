@@ -5,6 +5,12 @@
 # (or `pushbench train --algo residual-reflex --env pushbench/Walk-v1 --seed 0`).
 # The policy's mean starts at 0 (the zoo's orthogonal init, gain 0.01 on the action head): the
 # agent starts at the reference, and a small log_std_init keeps its exploration near it.
+# Training pushes: disturbances="boundary" (BOUNDARY_PUSHES, 1-2 pushes of 0.8-3 N·s), near
+# the robot's survival boundary, where a step's timing and placement decide the outcome; the
+# default "train" family (0.3-6 N·s, up to 3 pushes) leaves 16 of 20 walking episodes decided
+# before any step matters. Train with the fixed evaluation on the same family:
+#   --eval-freq -1 --checkpoint-freq 50000 --fixed-eval-freq 100000 --fixed-eval-episodes 20
+#   --fixed-eval-pushes boundary
 pushbench/Walk-v1: &residual
   policy: MlpPolicy
   n_timesteps: !!float 2e6
@@ -16,7 +22,7 @@ pushbench/Walk-v1: &residual
         mode: residual
         timing_range: 1.0
         placement_range: 0.03
-  env_kwargs: {action_mode: step, obs_mode: minimal, step_cost: 0.3}
+  env_kwargs: {action_mode: step, obs_mode: minimal, step_cost: 0.3, disturbances: boundary}
   monitor_kwargs: "dict(info_keywords=('is_success',))"
   n_steps: 1024
   batch_size: 128

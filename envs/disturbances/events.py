@@ -441,6 +441,25 @@ impulse log-uniform 0.3..6 N·s over 0.05..0.15 s, any direction, 0..0.12 m high
 1..3 s, then every 2..3.5 s, half of the walking ones at a random gait phase. The env's
 ``disturbances="train"`` (its default) draws from it with the episode's own seed."""
 
+BOUNDARY_PUSHES = RandomPushes(
+    interval=(3.0, 4.5),
+    first_after=0.0,
+    first_interval=(1.0, 3.0),
+    impulse=(0.8, 3.0),
+    duration=(0.05, 0.15),
+    direction_deg=(0.0, 360.0),
+    height=(0.0, 0.12),
+    max_events=2,
+    phase_probability=0.5,
+)
+"""Pushes near the kid-size robot's survival boundary, for training step reflexes
+(``disturbances="boundary"``): 1-2 pushes, impulse log-uniform 0.8..3 N·s (walking, the
+robot survives about 1.2 N·s without a reflex and 1.8 with the paper's, by direction from
+well below to well above), the first at 1..3 s, then after 3..4.5 s. Under
+:data:`TRAIN_PUSHES` (0.3..6 N·s, up to 3 pushes) 11 of train-push-v0's first 20 walking
+episodes fall with and without the reflex and 5 survive either way: a step policy can change
+only 4 of them."""
+
 
 @dataclass(frozen=True)
 class DomainRandomization:

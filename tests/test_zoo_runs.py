@@ -1,0 +1,111 @@
+"""Training runs that survive interruption (baselines/zoo_runs.py), through the zoo itself in
+a subprocess: the checkpoint holds what a continued run needs, a resumed run is the same run
+in its record, and the fixed evaluation is the same episodes every time."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+if importlib.util.find_spec("rl_zoo3") is None:
+    pytest.skip("rl_zoo3 is not installed (the rl extra)", allow_module_level=True)
+
+from pushbench.baselines import zoo
+from pushbench.baselines.zoo_runs import (
+    RunOptions,
+    fixed_episode_specs,
+    read_fixed_evaluations,
+    read_state,
+)
+
+ENV = "pushbench/Walk-v1"
+CONF = "residual-reflex"
+
+
+def _train(*argv: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "pushbench.baselines.zoo_train", *argv]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    return done
+
+
+@pytest.fixture(scope="module")
+def stopped_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A run of one PPO rollout (2 envs x 1024 steps) whose record says two were asked for: a run stopped half-way."""
+    logs = tmp_path_factory.mktemp("runs")
+    conf = zoo.conf_file(CONF)
+    _train(
+        "--algo", "ppo", "--env", ENV, "--gym-packages", "pushbench", "--conf-file", str(conf),
+        "--seed", "3", "-n", "2048", "--eval-freq", "-1", "--num-threads", "1", "-f", str(logs),
+        *zoo.env_kwargs_args(conf, ENV),
+        "--checkpoint-freq", "1024", "--fixed-eval-freq", "2048", "--fixed-eval-episodes", "2",
+        "--fixed-eval-pushes", "boundary",
+    )  # fmt: skip
+    run = logs / "ppo" / "pushbench-Walk-v1_1"
+    state_file = run / "checkpoint" / "state.json"
+    state = json.loads(state_file.read_text())
+    state.update(target_timesteps=4096, finished=False)
+    state_file.write_text(json.dumps(state))
+    return run
+
+
+def test_the_checkpoint_holds_what_a_continued_run_needs(stopped_run: Path) -> None:
+    """Model, VecNormalize statistics and the record: without the statistics a continued
+    run would restart its normalisation and unlearn."""
+    ck = stopped_run / "checkpoint"
+    assert (ck / "model.zip").is_file()
+    assert (ck / "pushbench-Walk-v1" / "vecnormalize.pkl").is_file()
+    state = read_state(stopped_run)
+    assert state["timesteps_done"] == 2048 and state["wall_time_s"] > 0
+    assert len(state["segments"]) == 1
+    assert json.loads((stopped_run / "command.txt").read_text())[:2] == ["--algo", "ppo"]
+
+
+def test_a_resumed_run_is_the_same_run_in_its_record(stopped_run: Path) -> None:
+    """--resume continues into the same folder: steps from 2048 to 4096 (not a fresh count),
+    wall time summed over both segments, the curve and the Monitor files appended."""
+    before = read_state(stopped_run)
+    curve_before = read_fixed_evaluations(stopped_run)
+    monitor_before = (stopped_run / "0.monitor.csv").read_text().splitlines()
+    _train("--resume", str(stopped_run))
+    after = read_state(stopped_run)
+    assert after["timesteps_done"] == 4096 and after["finished"]
+    assert after["wall_time_s"] > before["wall_time_s"]
+    assert len(after["segments"]) == 2 and "--resume" in after["segments"][1]
+    curve = read_fixed_evaluations(stopped_run)
+    assert curve[: len(curve_before)] == curve_before
+    assert [r["timesteps"] for r in curve] == [0, 2048, 4096]
+    monitor = (stopped_run / "0.monitor.csv").read_text().splitlines()
+    assert monitor[: len(monitor_before)] == monitor_before and len(monitor) > len(monitor_before)
+    assert not list(stopped_run.parent.glob("pushbench-Walk-v1_2"))  # no second run folder
+
+
+def test_the_fixed_evaluation_is_the_same_episodes_each_time(stopped_run: Path) -> None:
+    """Same pushes and seeds in every evaluation, so a curve's changes are the policy's."""
+    a = fixed_episode_specs(ENV, 3, {"step_cost": 0.3}, "boundary")
+    b = fixed_episode_specs(ENV, 3, {"step_cost": 0.3}, "boundary")
+    assert a == b and len({s.seed for s in a}) == 3
+    assert all(s.env_kwargs == {"step_cost": 0.3} for s in a)
+    suite = fixed_episode_specs(ENV, 2, {"disturbances": "boundary"})
+    assert all("disturbances" not in s.env_kwargs for s in suite)  # the episode's own pushes
+    for rec in read_fixed_evaluations(stopped_run):
+        assert len(rec["episodes"]) == 2 and 0 <= rec["eval_share"] <= 1
+
+
+def test_bad_run_options_are_refused_by_name() -> None:
+    for argv, message in (
+        (["--checkpoint-freq", "0"], "--checkpoint-freq must be >= 1"),
+        (["--fixed-eval-freq", "x"], "--fixed-eval-freq must be an integer"),
+        (["--resume"], "--resume needs a value"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            RunOptions.take(argv)
+    with pytest.raises(ValueError, match="--fixed-eval-pushes must be one of"):
+        fixed_episode_specs(ENV, 2, {}, "everything")
