@@ -16,8 +16,8 @@ from gymnasium import spaces
 
 from pushbench.envs import validation
 from pushbench.envs.disturbances.events import (
-    EVENT_TYPES,
     BOUNDARY_PUSHES,
+    EVENT_TYPES,
     TRAIN_PUSHES,
     Disturbance,
     DomainRandomization,
