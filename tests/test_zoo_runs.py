@@ -38,7 +38,8 @@ def _train(*argv: str) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def stopped_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A run of one PPO rollout (2 envs x 1024 steps) whose record says two were asked for: a run stopped half-way."""
+    """A run of one PPO rollout (2 envs x 1024 steps) whose record says two were asked
+    for: a run stopped half-way."""
     logs = tmp_path_factory.mktemp("runs")
     conf = zoo.conf_file(CONF)
     _train(
