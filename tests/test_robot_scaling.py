@@ -1,0 +1,142 @@
+"""Froude scaling (envs/robots/scaling.py): one rule per config field, checked against the
+configs' own fields, against the invariants Froude similarity is defined by, and against the
+teen-size robot, whose configs started as the kid-size ones scaled by 1.85."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from pushbench.baselines.reflex import ReflexParams
+from pushbench.envs.robots import Robot, get_robot
+from pushbench.envs.robots.scaling import (
+    CONFIG_CLASSES,
+    QUANTITIES,
+    RULES,
+    factor,
+    froude_scale,
+    scale_config,
+)
+
+G = 9.81
+KID = get_robot("kidsize")
+TEEN = get_robot("teensize")
+REFLEX_DEFAULTS = dataclasses.asdict(ReflexParams())
+TEEN_RATIO = 1.85  # its straight legs, 0.51 / 0.275 m
+# Teen-size fields that are not the kid-size value Froude-scaled, and why. A field missing
+# here that differs, or one listed that no longer differs, fails the test: the teen-size
+# module and this table must agree on what was tuned.
+TEENSIZE_DEVIATIONS: dict[str, str] = {
+    "walk.swing_fraction": "tune-motion trial 14",
+    "walk.foot_lift": "tune-motion trial 14",
+    "walk.lateral_sway": "tune-motion trial 14",
+    "walk.foot_spread": "tune-motion trial 14",
+    "walk.trunk_lean": "tune-motion trial 14",
+    "walk.lean_per_vx": "tune-motion trial 14",
+    "walk.vx_range[1]": "bench-motion: 2 of 10 fell at the scaled 0.27 m/s",
+    **{f"kick.keyframes[{i}][1]": "trunk shift over its wider-set support foot" for i in range(6)},
+    "capture.level_pitch_gain": "held at 0.5 by its trigger search",
+    "capture.walk_steer_steps": "rejected by its training split",
+    "capture.push_off_depth": "left unscaled (Froude: 0.074 m); frozen under -v1",
+    "capture.attitude_lead_s": "left unscaled (Froude: 0.054 s); frozen under -v1",
+    "falls.min_trunk_height": "from its own geometry (sitting height)",
+    "reflex.pendulum_height": "its CoM height at home",
+    "reflex.walk_capture_trigger": "its training-split search",
+    "reflex.capture_trigger_per_speed": "its training-split search",
+    "reflex.stand_capture_trigger": "its training-split search",
+}
+
+
+def test_every_config_field_has_exactly_one_rule() -> None:
+    """A new config field without a rule would keep the reference robot's value on every
+    scaled robot, silently; a rule for a field that is gone hides a rename."""
+    for cls in CONFIG_CLASSES:
+        assert set(RULES[cls.__name__]) == {f.name for f in dataclasses.fields(cls)}, cls
+    assert set(RULES["ReflexParams"]) == {f.name for f in dataclasses.fields(ReflexParams)}
+    for table in RULES.values():
+        for rule in table.values():
+            names = rule[1] if isinstance(rule, tuple) and rule[0] == "keyframes" else rule
+            for q in (names,) if isinstance(names, str) else names:
+                assert q in QUANTITIES
+
+
+def test_scaling_by_one_is_the_identity_and_scalings_compose() -> None:
+    assert froude_scale(KID, KID.spec, 1.0, REFLEX_DEFAULTS) == KID
+    for cls_config in (KID.walk, KID.kick, KID.lunge, KID.capture, KID.falls):
+        twice = scale_config(scale_config(cls_config, 1.3), 1.4)
+        once = scale_config(cls_config, 1.3 * 1.4)
+        for (key, a), (_, b) in zip(_flat("", twice), _flat("", once), strict=True):
+            assert a == pytest.approx(b, rel=1e-12), key
+
+
+@pytest.mark.parametrize("ratio", [0.6, 1.85, 2.2])
+def test_froude_similarity_is_what_scales(ratio: float) -> None:
+    """The invariants that define Froude similarity, computed from the scaled values
+    themselves: the walk's Froude number v^2 / (g l), its step frequency in pendulum time,
+    the reflex's time constants over the pendulum's sqrt(z / g), and a time-per-speed
+    trigger slope as a length over a speed."""
+    s = froude_scale(KID, KID.spec, ratio, REFLEX_DEFAULTS)
+    rk = {**REFLEX_DEFAULTS, **KID.reflex}
+    rs = {**REFLEX_DEFAULTS, **s.reflex}
+
+    def froude(walk) -> float:
+        return walk.vx_range[1] ** 2 / (G * walk.leg_height)
+
+    assert froude(s.walk) == pytest.approx(froude(KID.walk), rel=1e-12)
+    period = lambda w: w.step_frequency * math.sqrt(w.leg_height / G)  # noqa: E731
+    assert period(s.walk) == pytest.approx(period(KID.walk), rel=1e-12)
+    tau = lambda r: r["neutral_time_constant"] / math.sqrt(r["pendulum_height"] / G)  # noqa: E731
+    assert tau(rs) == pytest.approx(tau(rk), rel=1e-12)
+    # capture_trigger_per_speed [m per m/s] x a walking speed is a length: scales by L.
+    v_k, v_s = KID.walk.vx_range[1], s.walk.vx_range[1]
+    trig = rs["capture_trigger_per_speed"] * v_s / (rk["capture_trigger_per_speed"] * v_k)
+    assert trig == pytest.approx(ratio, rel=1e-12)
+    assert s.walk.accel_limit[:2] == KID.walk.accel_limit[:2]  # g is the same on both
+    assert s.capture.max_steps == KID.capture.max_steps  # counts do not scale
+    assert factor("angular_acceleration", ratio) == pytest.approx(1 / ratio)
+
+
+def _flat(prefix: str, value):
+    if dataclasses.is_dataclass(value):
+        for f in dataclasses.fields(value):
+            yield from _flat(f"{prefix}.{f.name}", getattr(value, f.name))
+    elif isinstance(value, tuple | list):
+        for i, v in enumerate(value):
+            yield from _flat(f"{prefix}[{i}]", v)
+    else:
+        yield prefix, value
+
+
+def test_the_teen_size_robot_is_the_kid_size_scaled_except_where_tuned() -> None:
+    """Every teen-size field is the kid-size one Froude-scaled by 1.85 (within 3 %: its
+    values were rounded), or listed in TEENSIZE_DEVIATIONS with why."""
+    scaled = froude_scale(KID, TEEN.spec, TEEN_RATIO, REFLEX_DEFAULTS)
+    differs = set()
+    parts = ("walk", "kick", "lunge", "capture", "falls", "max_step_offset", "walk_command")
+    for part in (*parts, "push_height"):
+        ours = dict(_flat(part, getattr(scaled, part)))
+        theirs = dict(_flat(part, getattr(TEEN, part)))
+        for key, a in ours.items():
+            b = theirs[key]
+            same = (
+                math.isclose(a, b, rel_tol=0.03, abs_tol=1e-12) if isinstance(a, float) else a == b
+            )
+            if not same:
+                differs.add(key)
+    ra, rb = {**REFLEX_DEFAULTS, **scaled.reflex}, {**REFLEX_DEFAULTS, **TEEN.reflex}
+    for key, a in ra.items():
+        b = rb[key]
+        if not (math.isclose(a, b, rel_tol=0.03) if isinstance(a, float) else a == b):
+            differs.add(f"reflex.{key}")
+    assert differs == set(TEENSIZE_DEVIATIONS)
+
+
+def test_bad_ratios_are_refused() -> None:
+    for bad in (0.0, -1.0, math.nan, 20.0):
+        with pytest.raises(ValueError, match="length_ratio"):
+            froude_scale(KID, KID.spec, bad)
+    with pytest.raises(ValueError, match="quantity must be one of"):
+        factor("mass", 2.0)
+    assert isinstance(froude_scale(KID, KID.spec, 1.5), Robot)
