@@ -5,7 +5,9 @@
 
 It reads only the filtered IMU of the minimal observation (no simulator state): the capture
 point's offset from its slow average (the gait's own sway stays below about 6 cm) triggers a
-step of (dx, dy) m, which the env's capture-step executor carries out.
+step of gain x (dx, dy) m, which the env's capture-step executor carries out. Its defaults
+(trigger 0.10 m, gain 0.3) were picked on the training split: train-push-v0's first 100
+episodes, survival 0.37 against no reflex's 0.30, no step before a push.
 """
 
 import math
@@ -38,5 +40,5 @@ class CapturePointReflex:
 
 
 @policy_factory(description="capture-point threshold reflex (examples/capture_point_reflex.py)")
-def make(context, trigger: float = 0.10, gain: float = 1.0, beta: float = 0.02):
+def make(context, trigger: float = 0.10, gain: float = 0.3, beta: float = 0.02):
     return CapturePointReflex(context, trigger, gain, beta)

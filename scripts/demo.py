@@ -2,9 +2,18 @@
 
 It uses only the motion engine (no disturbances, no reflex), so it shows the undisturbed robot
 the benchmark builds on. Exit code 1 if the robot fell.
+
+``--video FILE`` (``.gif`` or ``.mp4``) instead renders one suite episode with ``--policy``
+beside the same episode with ``--beside`` (default ``no-reflex``):
+``pushbench demo --video runs/push.gif --policy paper-reflex --suite walk-push-v0``
+(:mod:`pushbench.scripts.demo_video`). Rendering needs ``MUJOCO_GL=egl`` (or ``osmesa``) on a
+machine without a display.
 """
 
 from __future__ import annotations
+
+import argparse
+from pathlib import Path
 
 import numpy as np
 
@@ -79,8 +88,35 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--duration", type=float, default=26.0, help="simulated seconds (the script ends at 22 s)"
     )
+    parser.add_argument("--video", type=Path, default=None, help="write a clip (.gif or .mp4)")
+    parser.add_argument("--policy", default="paper-reflex", help="--video: the left policy")
+    parser.add_argument("--beside", default="no-reflex", help="--video: the right policy")
+    parser.add_argument("--suite", default="walk-push-v0", help="--video: the suite")
+    parser.add_argument(
+        "--episode",
+        default=None,
+        help="--video: episode id (default: the first one --policy survives and --beside not)",
+    )
     args = parser.parse_args(argv)
     if args.duration <= 0:
         parser.error(f"--duration must be > 0 s, got {args.duration}")
+    if args.video is not None:
+        return _video(args)
     summary = run_demo(args.seed, args.duration)
     return 1 if summary["fell"] else 0
+
+
+def _video(args: argparse.Namespace) -> int:
+    from pushbench.baselines.policies import check_policy_name
+    from pushbench.scripts.cli_support import fail
+    from pushbench.scripts.demo_video import RenderingUnavailable, make_video
+
+    try:
+        for name in (args.policy, args.beside):
+            check_policy_name(name)
+        path, episode = make_video(args.video, args.policy, args.beside, args.suite, args.episode)
+    except (ValueError, RenderingUnavailable) as exc:
+        return fail("pushbench demo", str(exc))
+    size = path.stat().st_size / 1024
+    print(f"wrote {path} ({size:.0f} kB): {args.suite} {episode}, {args.policy} | {args.beside}")
+    return 0

@@ -3,6 +3,8 @@
 Reads what rl-baselines3-zoo (``python -m rl_zoo3.train`` or ``pushbench train``) leaves in
 a run folder, with no TensorBoard needed:
 
+* ``fixed_evaluations.jsonl`` (``--fixed-eval-freq``, :mod:`pushbench.baselines.zoo_runs`):
+  the same episodes at every evaluation; used instead of ``evaluations.npz`` when present;
 * ``evaluations.npz`` (SB3's EvalCallback): mean ± std episode reward of the evaluation
   episodes at each evaluation, and their survival rate (``successes``: the env's
   ``info["is_success"]`` = no fall);
@@ -77,11 +79,16 @@ def read_monitors(run: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             if not first.startswith("#"):
                 raise ValueError(f"{path}: not an SB3 monitor file (no '#' header line)")
             start = float(json.loads(first[1:]).get("t_start", 0.0))
+            offset, last = 0.0, -np.inf  # a resumed run appends rows whose clock restarts
             for rec in csv.DictReader(f):
                 try:
                     ok = rec.get("is_success")
                     surv = float(ok == "True") if ok not in (None, "") else np.nan
-                    rows.append((start + float(rec["t"]), float(rec["r"]), int(rec["l"]), surv))
+                    t = float(rec["t"]) + offset
+                    if t < last:
+                        offset, t = offset + last - t, last
+                    last = t
+                    rows.append((start + t, float(rec["r"]), int(rec["l"]), surv))
                 except (KeyError, ValueError) as exc:
                     raise ValueError(f"{path}: bad row {rec!r}: {exc}") from None
     rows.sort()
@@ -96,8 +103,16 @@ def read_run(run: Path) -> Curves:
     if not run.is_dir():
         raise ValueError(f"run folder {str(run)!r} does not exist")
     ev = run / "evaluations.npz"
+    fixed = run / "fixed_evaluations.jsonl"
     e_t = e_m = e_s = e_surv = np.empty(0)
-    if ev.is_file():
+    if fixed.is_file():  # the same episodes every time (pushbench.baselines.zoo_runs)
+        recs = [json.loads(x) for x in fixed.read_text(encoding="utf-8").splitlines() if x]
+        e_t = np.array([r["timesteps"] for r in recs], dtype=np.float64)
+        returns = [[e["return"] for e in r["episodes"]] for r in recs]
+        e_m = np.array([np.mean(x) for x in returns])
+        e_s = np.array([np.std(x) for x in returns])
+        e_surv = np.array([r["survival"] for r in recs], dtype=np.float64)
+    elif ev.is_file():
         try:
             with np.load(ev, allow_pickle=False) as z:
                 e_t = z["timesteps"].astype(np.float64)

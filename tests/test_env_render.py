@@ -149,3 +149,27 @@ def test_record_video_writes_mp4(gl_backend: str, tmp_path: Path) -> None:
     first = np.frombuffer(next(reader), dtype=np.uint8)
     reader.close()
     assert first.size == WIDTH * HEIGHT * 3 and first.std() > 1.0, "blank video"
+
+
+def test_demo_video_writes_the_same_episode_twice_side_by_side(
+    gl_backend: str, tmp_path: Path
+) -> None:
+    """``pushbench demo --video``: a GIF of one suite episode, the policy beside the other,
+    cropped and labelled; the two halves differ once the pushed episode diverges."""
+    from PIL import Image
+
+    from pushbench.scripts.demo_video import make_video
+    from pushbench.tests.test_evaluation import write_suite
+
+    suite = write_suite(tmp_path)
+    path, episode = make_video(
+        tmp_path / "clip.gif", "paper-reflex", "no-reflex", str(suite), "tiny-eval-v0/1",
+        before_s=0.0, after_s=1.0, width=96, height=72,
+    )  # fmt: skip
+    assert episode == "tiny-eval-v0/1"
+    with Image.open(path) as im:
+        assert im.n_frames >= 5  # 1 s at 12.5 fps; Pillow merges identical frames
+        assert im.size[0] > 2 * im.size[1] * 0.9  # two panels side by side
+    with pytest.raises(ValueError, match=r"--video must end in \.gif or \.mp4"):
+        make_video(tmp_path / "clip.avi", "no-reflex", "no-reflex", str(suite), "tiny-eval-v0/0",
+                   after_s=0.1, width=32, height=24)  # fmt: skip
