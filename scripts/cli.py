@@ -15,6 +15,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "the results table (all policies, both tracks, same suites) into the README",
     ),
     "demo": ("pushbench.scripts.demo", "scripted demo episode: stand, walk, turn, stop, kick"),
+    "make-suites": (
+        "pushbench.scripts.make_suites",
+        "write a robot's suites (--robot NAME --out DIR: a plugin robot's, hash-pinned there)",
+    ),
     "policies": (
         "pushbench.scripts.list_policies",
         "list the policy names evaluate takes (built-in, installed plugins, your own)",

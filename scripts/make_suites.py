@@ -25,7 +25,7 @@ from typing import Any
 from pushbench.envs.disturbances.events import Collision, Push, SensorFault, event_to_dict
 from pushbench.envs.robot.motion_config import WalkConfig
 from pushbench.envs.suites import TRAIN_SEED_START, parse_suite
-from pushbench.scripts.cli_support import ArgumentParser, out_folder
+from pushbench.scripts.cli_support import ArgumentParser, fail, out_folder
 
 SUITE_DIR = Path(__file__).resolve().parents[1] / "envs" / "suite_data"
 
@@ -636,18 +636,26 @@ ROBOT_SUITES = (
 """The suites every registered robot but the kid-size one gets (``<robot>-...-v0``)."""
 
 
-def _robot_builders() -> dict[str, Callable[[], dict[str, Any]]]:
+def robot_builders(robot: str) -> dict[str, Callable[[], dict[str, Any]]]:
+    """Suite name -> builder of ``robot``'s four suites (:data:`ROBOT_SUITES`)."""
     import functools
 
-    from pushbench.envs.robots import robot_names
+    return {
+        builder.__name__.replace("robot", robot, 1).replace("_", "-"): functools.partial(
+            builder, robot
+        )
+        for builder in ROBOT_SUITES
+    }
+
+
+def _robot_builders() -> dict[str, Callable[[], dict[str, Any]]]:
+    """The shipped robots' suites (a plugin robot's go to its own folder: ``--robot``)."""
+    from pushbench.envs.robots import ROBOTS
 
     out: dict[str, Callable[[], dict[str, Any]]] = {}
-    for robot in robot_names():
-        if robot == "kidsize":
-            continue
-        for builder in ROBOT_SUITES:
-            name = builder.__name__.replace("robot", robot, 1).replace("_", "-")
-            out[name] = functools.partial(builder, robot)
+    for robot in ROBOTS:
+        if robot != "kidsize":
+            out.update(robot_builders(robot))
     return out
 
 
@@ -695,11 +703,98 @@ def build_all() -> dict[str, str]:
     return texts
 
 
+MANIFEST = "suites.sha256"
+"""A plugin robot's folder: one ``<content hash>  <file>`` line per suite it holds."""
+
+
+def build_robot(robot: str) -> dict[str, str]:
+    """``robot``'s four suites' file texts, validated, their seeds clear of every published
+    suite's (a ValueError naming the first that is not)."""
+    from pushbench.envs.suites import list_suites, load_suite
+
+    builders = robot_builders(robot)
+    published = {
+        seed: info.name
+        for info in list_suites()
+        if info.name not in builders  # a shipped robot's own published suites
+        for seed in load_suite(info.name).seeds
+    }
+    texts: dict[str, str] = {}
+    for name, builder in builders.items():
+        data = builder()
+        parsed = parse_suite(data, f"{name} (generated)", expected_name=name)
+        clash = next((s for s in parsed.seeds if s in published), None)
+        if clash is not None:
+            raise ValueError(
+                f"--robot {robot}: seed {clash} of {name} is in {published[clash]}; give the "
+                f"robot its own Robot.seed_block"
+            )
+        texts[name] = render(data)
+    return texts
+
+
+def write_robot_suites(robot: str, out: Path, check: bool = False) -> int:
+    """Write (or with ``check`` verify) ``robot``'s suites and their manifest in ``out``."""
+    from pushbench.envs.suites import content_hash, load_suite
+
+    texts = build_robot(robot)
+    manifest = out / MANIFEST
+    pinned = {}
+    if manifest.is_file():
+        for line in manifest.read_text(encoding="utf-8").splitlines():
+            digest, _, file = line.partition("  ")
+            pinned[file] = digest
+    bad = 0
+    for name, text in texts.items():
+        path = out / f"{name}.json"
+        if not path.exists():
+            if check:
+                print(f"{path}: missing", file=sys.stderr)
+                bad += 1
+                continue
+            out.mkdir(parents=True, exist_ok=True)
+            path.write_text(text, encoding="utf-8")
+            print(f"wrote {path}")
+        elif path.read_text(encoding="utf-8") != text:
+            print(f"{path}: differs from the generator (a suite never changes)", file=sys.stderr)
+            bad += 1
+            continue
+        digest = content_hash(load_suite(path))
+        if pinned.setdefault(path.name, digest) != digest:
+            print(f"{path}: its content hash is not the one {manifest} pins", file=sys.stderr)
+            bad += 1
+    if not check:
+        manifest.write_text("".join(f"{d}  {f}\n" for f, d in sorted(pinned.items())))
+    return 1 if bad else 0
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = ArgumentParser(prog="make_suites", description=__doc__)
-    parser.add_argument("--out", type=Path, default=SUITE_DIR, help="folder to write into")
+    parser = ArgumentParser(prog="pushbench make-suites", description=__doc__)
+    parser.add_argument("--out", type=Path, default=None, help="folder to write into")
     parser.add_argument("--check", action="store_true", help="only compare with the files in --out")
+    parser.add_argument(
+        "--robot",
+        default=None,
+        help="a registered or plugin robot: write its four suites and their manifest to --out",
+    )
     args = parser.parse_args(argv)
+    if args.robot is not None:
+        from pushbench.envs.robots import robot_names
+
+        if args.robot not in robot_names():
+            return fail(
+                "pushbench make-suites",
+                f"--robot must be one of {robot_names()}, got {args.robot!r}",
+            )
+        if args.out is None:
+            return fail("pushbench make-suites", "--robot needs --out (a folder of your own)")
+        if not args.check and out_folder("pushbench make-suites", args.out) is None:
+            return 2
+        try:
+            return write_robot_suites(args.robot, args.out, args.check)
+        except ValueError as exc:
+            return fail("pushbench make-suites", str(exc))
+    args.out = args.out or SUITE_DIR
     if not args.check and out_folder("make_suites", args.out) is None:
         return 2
     texts = build_all()

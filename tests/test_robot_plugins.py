@@ -25,7 +25,9 @@ PLUGIN_SRC = """
 import dataclasses
 from pushbench.envs.robots.kidsize import ROBOT as KID
 
-ROBOT = dataclasses.replace(KID, spec=dataclasses.replace(KID.spec, name="kidclone"))
+ROBOT = dataclasses.replace(
+    KID, spec=dataclasses.replace(KID.spec, name="kidclone"), seed_block=7
+)
 """
 
 
@@ -117,3 +119,33 @@ def test_an_unregistered_robot_object_reaches_the_policy() -> None:
         obs, *_ = env.step(action)
     assert np.all(np.isfinite(obs))
     env.close()
+
+
+def test_make_suites_writes_a_plugin_robots_suites_into_the_users_folder(
+    plugin: None, tmp_path: Path
+) -> None:
+    """``pushbench make-suites --robot NAME --out DIR``: its four suites and a manifest of
+    their content hashes in the user's folder (no project test to edit); --check holds the
+    folder to both, and the suites evaluate by path."""
+    from pushbench.scripts import make_suites
+
+    out = tmp_path / "suites"
+    assert make_suites.main(["--robot", "kidclone", "--out", str(out)]) == 0
+    files = sorted(p.name for p in out.glob("*.json"))
+    assert files == [
+        "kidclone-stand-push-v0.json",
+        "kidclone-train-push-v0.json",
+        "kidclone-train-undisturbed-v0.json",
+        "kidclone-walk-push-v0.json",
+    ]
+    assert len((out / make_suites.MANIFEST).read_text().splitlines()) == 4
+    assert make_suites.main(["--robot", "kidclone", "--out", str(out), "--check"]) == 0
+    summary = evaluate(
+        "no-reflex", out / "kidclone-walk-push-v0.json", tmp_path / "o", episodes=1,
+        progress=False,
+    )  # fmt: skip
+    assert summary["env_kwargs"] == {"robot": "kidclone"}
+    # A changed file is caught by the generator and by the manifest.
+    path = out / "kidclone-stand-push-v0.json"
+    path.write_text(path.read_text().replace('"seed": ', '"seed": 1', 1))
+    assert make_suites.main(["--robot", "kidclone", "--out", str(out), "--check"]) == 1
