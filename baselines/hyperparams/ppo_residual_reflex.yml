@@ -11,6 +11,12 @@
 # before any step matters. Train with the fixed evaluation on the same family:
 #   --eval-freq -1 --checkpoint-freq 50000 --fixed-eval-freq 100000 --fixed-eval-episodes 20
 #   --fixed-eval-pushes boundary
+# PPO kept close to its start (lr 1e-4, 5 epochs of 512-sample batches over 4096 steps,
+# clip 0.1, target_kl 0.02): with the zoo-style 3e-4 / 10 epochs / batch 128 the placement
+# outputs, which act only in the few periods that step, drifted (mean |a1| 0.9 by 0.9 M
+# steps) and the fixed evaluation fell from 0.35 to 0.20 survival; at 200 k steps on the
+# boundary pushes the conservative setting stood at 0.60 / return 745 against 0.50 / 686
+# (the start: 0.50 / 713).
 pushbench/Walk-v1: &residual
   policy: MlpPolicy
   n_timesteps: !!float 2e6
@@ -24,13 +30,14 @@ pushbench/Walk-v1: &residual
         placement_range: 0.03
   env_kwargs: {action_mode: step, obs_mode: minimal, step_cost: 0.3, disturbances: boundary}
   monitor_kwargs: "dict(info_keywords=('is_success',))"
-  n_steps: 1024
-  batch_size: 128
-  n_epochs: 10
+  n_steps: 2048
+  batch_size: 512
+  n_epochs: 5
+  target_kl: 0.02
   gamma: 0.99
   gae_lambda: 0.95
-  learning_rate: !!float 3e-4
-  clip_range: 0.2
+  learning_rate: !!float 1e-4
+  clip_range: 0.1
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
