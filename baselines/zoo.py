@@ -281,11 +281,15 @@ def zoo_command(
     vec_env: str = "dummy",
 ) -> list[str]:
     """``python -m rl_zoo3.train ...`` for ``pushbench train`` (the zoo does the rest);
-    ``vec_env="native"``: ``python -m pushbench.baselines.zoo_train ... --vec-env native``,
-    the zoo's trainer on the native vector env."""
+    ``vec_env="native"`` or pushbench's run options in ``extra`` (``--checkpoint-freq``,
+    ``--fixed-eval-*``): ``python -m pushbench.baselines.zoo_train ...``, the zoo's trainer
+    with them."""
     if vec_env not in VEC_ENVS:
         raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {vec_env!r}")
-    module = "pushbench.baselines.zoo_train" if vec_env == "native" else "rl_zoo3.train"
+    from pushbench.baselines.zoo_runs import RunOptions
+
+    ours = vec_env == "native" or any(arg in RunOptions.FLAGS for arg in extra)
+    module = "pushbench.baselines.zoo_train" if ours else "rl_zoo3.train"
     tail = [] if vec_env == "dummy" else ["--vec-env", vec_env]  # dummy: the zoo's default
     return [
         python or sys.executable,

@@ -21,6 +21,11 @@ which the native env cannot run (``--vec-env native`` with them is refused). The
 files' 1-2 envs is the faster (``pushbench bench-train``: the native env 0.70 x its env
 steps/s with ``ppo.yml``, 0.98 x at 16 envs); ``subproc`` stays selectable.
 
+``pushbench train --resume RUN`` continues a run that has a ``checkpoint/`` (the zoo
+arguments ``--checkpoint-freq N --fixed-eval-freq N --fixed-eval-episodes K
+--fixed-eval-pushes boundary`` after ``--`` train through
+``python -m pushbench.baselines.zoo_train``; :mod:`pushbench.baselines.zoo_runs`).
+
 ``ALGO`` is ``ppo``, ``sac``, ``td3``, ``residual-reflex`` (PPO on the residual reflex,
 ``hyperparams/ppo_residual_reflex.yml``) or ``capture-step`` (PPO on the capture-step action,
 ``hyperparams/ppo_capture_step.yml``); arguments after ``--`` go to the zoo unchanged
@@ -40,6 +45,7 @@ import importlib.util
 import os
 import subprocess
 import sys
+from typing import Any
 
 from pushbench.envs.registration import ENV_IDS, ENV_SPECS
 from pushbench.scripts.cli_support import ArgumentParser
@@ -53,7 +59,7 @@ file's ``n_envs``: at the packaged 2 it is slower, so the zoo's DummyVecEnv stay
 
 def _parser() -> argparse.ArgumentParser:
     p = ArgumentParser(prog="pushbench train", description=__doc__)
-    p.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
+    p.add_argument("--algo", default=None, help=f"one of {', '.join(ALGOS)} (required)")
     p.add_argument("--env", default=ENV_IDS["walk"], help=f"one of {', '.join(ENV_SPECS)}")
     p.add_argument("--seed", type=int, default=0, help="the zoo's --seed (default 0)")
     p.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the file")
@@ -66,6 +72,12 @@ def _parser() -> argparse.ArgumentParser:
         "or subproc",
     )
     p.add_argument("--dry-run", action="store_true", help="print the zoo command, run nothing")
+    p.add_argument(
+        "--resume",
+        default=None,
+        metavar="RUN",
+        help="continue RUN (a run folder with checkpoint/) into itself; nothing else is needed",
+    )
     return p
 
 
@@ -134,6 +146,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"pushbench train: {msg}", file=sys.stderr)
         return 2
 
+    if args.resume is not None:
+        return _resume(args, fail)
     if args.algo not in ALGOS:
         return fail(f"--algo must be one of {ALGOS}, got {args.algo!r}")
     if args.env not in ENV_SPECS:
@@ -171,6 +185,25 @@ def main(argv: list[str] | None = None) -> int:
         return subprocess.call(cmd, env=env)
     except KeyboardInterrupt:  # the zoo saves the model so far on Ctrl-C itself
         return 130
+
+
+def _resume(args: argparse.Namespace, fail: Any) -> int:
+    from pushbench.baselines.zoo import format_command
+    from pushbench.baselines.zoo_runs import read_state
+
+    try:
+        state = read_state(args.resume)
+    except ValueError as exc:
+        return fail(str(exc))
+    cmd = [sys.executable, "-m", "pushbench.baselines.zoo_train", "--resume", args.resume]
+    print(
+        f"{format_command(cmd)}  # {state['timesteps_done']} of {state['target_timesteps']} steps",
+        flush=True,
+    )
+    if args.dry_run:
+        return 0
+    env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1")}
+    return subprocess.call(cmd, env=env)
 
 
 if __name__ == "__main__":
