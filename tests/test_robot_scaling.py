@@ -140,3 +140,51 @@ def test_bad_ratios_are_refused() -> None:
     with pytest.raises(ValueError, match="quantity must be one of"):
         factor("mass", 2.0)
     assert isinstance(froude_scale(KID, KID.spec, 1.5), Robot)
+
+
+def test_scale_mjcf_against_mujocos_compiled_model(tmp_path) -> None:
+    """The scaled MJCF, as MuJoCo compiles it: mass x L^3, inertia x L^5, servo gains and
+    torque limits x L^4, joint damping x L^4.5, armature x L^5, every body offset x L, the
+    home key's root height x L, angles and the physics step unchanged."""
+    import mujoco
+
+    from pushbench.envs.robots.scaling import scale_mjcf
+
+    ratio = 1.3
+    path = scale_mjcf(KID.spec.scene_xml, tmp_path, ratio, "kid13")
+    a = mujoco.MjModel.from_xml_path(str(KID.spec.scene_xml))
+    b = mujoco.MjModel.from_xml_path(str(path))
+    assert b.nbody == a.nbody and b.nu == a.nu and b.njnt == a.njnt
+    assert b.body_subtreemass[0] == pytest.approx(a.body_subtreemass[0] * ratio**3, rel=1e-9)
+    assert b.body_inertia == pytest.approx(a.body_inertia * ratio**5, rel=1e-9)
+    assert b.body_pos == pytest.approx(a.body_pos * ratio, rel=1e-9, abs=1e-12)
+    assert b.actuator_gainprm[:, 0] == pytest.approx(a.actuator_gainprm[:, 0] * ratio**4)
+    assert b.actuator_forcerange == pytest.approx(a.actuator_forcerange * ratio**4)
+    assert b.dof_damping[6:] == pytest.approx(a.dof_damping[6:] * ratio**4.5)
+    assert b.dof_armature[6:] == pytest.approx(a.dof_armature[6:] * ratio**5)
+    assert b.key_qpos[0][2] == pytest.approx(a.key_qpos[0][2] * ratio)
+    assert b.key_qpos[0][3:] == pytest.approx(a.key_qpos[0][3:])
+    assert b.jnt_range == pytest.approx(a.jnt_range)
+    assert b.opt.timestep == a.opt.timestep
+
+
+def test_a_froude_scaled_robot_stands_and_walks(tmp_path) -> None:
+    """The kid-size robot and its configs scaled by 1.2 (MJCF and entry), untuned: it must
+    stand and walk undisturbed, or the scaling rules do not describe one robot."""
+    import gymnasium as gym
+
+    from pushbench.envs.robots.scaling import scale_mjcf
+
+    scene = scale_mjcf(KID.spec.scene_xml, tmp_path, 1.2, "kid12")
+    spec = dataclasses.replace(KID.spec, name="kid12", scene_xml=scene)
+    robot = froude_scale(KID, spec, 1.2, REFLEX_DEFAULTS)
+    for env_id, kwargs in (
+        ("pushbench/Stand-v1", {}),
+        ("pushbench/Walk-v1", {"command": robot.walk_command}),
+    ):
+        env = gym.make(env_id, robot=robot, disturbances="none", **kwargs)
+        env.reset(seed=0)
+        for _ in range(500):
+            _, _, terminated, _, info = env.step(env.action_space.sample() * 0)
+            assert not terminated, f"{env_id}: {info['fall_cause']} at {info['time']}"
+        env.close()

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
 from typing import Any
 
 from pushbench.envs.robot.falls import FallCriteria
@@ -203,7 +205,71 @@ def froude_scale(
     return dataclasses.replace(scaled, **overrides) if overrides else scaled
 
 
-__all__ = ["QUANTITIES", "RULES", "factor", "froude_scale", "scale_config", "scale_reflex"]
+# MJCF attributes and the power of L they scale by, per element (same density, same g): a
+# length L, a mass L^3, an inertia L^5, a torque (m g l) L^4, a joint damping (torque per
+# rad/s) L^4.5, a servo's kp (torque per rad) L^4 and kv L^4.5. Angles, friction
+# coefficients, gear ratios and the physics options are unchanged.
+MJCF_RULES: dict[str, dict[str, float]] = {
+    "geom": {"pos": 1, "size": 1, "fromto": 1, "mass": 3},
+    "body": {"pos": 1},
+    "inertial": {"pos": 1, "mass": 3, "diaginertia": 5, "fullinertia": 5},
+    "site": {"pos": 1, "size": 1, "fromto": 1},
+    "camera": {"pos": 1},
+    "light": {"pos": 1},
+    "joint": {"pos": 1, "damping": 4.5, "armature": 5, "frictionloss": 4, "stiffness": 4},
+    "position": {"kp": 4, "kv": 4.5, "forcerange": 4},
+    "motor": {"forcerange": 4},
+}
+
+
+def _scaled_numbers(text: str, power: float, length_ratio: float) -> str:
+    k = length_ratio**power
+    return " ".join(repr(float(v) * k) for v in text.split())
+
+
+def scale_mjcf(scene_xml: str | Path, out_dir: str | Path, length_ratio: float, name: str) -> Path:
+    """Write ``scene_xml`` and the files it includes, Froude-scaled by ``length_ratio``
+    (:data:`MJCF_RULES`; the ``home`` key's root height scales with the lengths), into
+    ``out_dir``, the robot renamed ``name``; returns the new scene's path. The model is a
+    robot of the same shape and density, which a scaled robot entry (:func:`froude_scale`)
+    can drive."""
+    if not (isinstance(length_ratio, int | float) and 0.1 <= length_ratio <= 10.0):
+        raise ValueError(f"length_ratio must be in [0.1, 10], got {length_ratio!r}")
+    src = Path(scene_xml)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+
+    def rewrite(path: Path) -> None:
+        tree = ET.parse(path)
+        root = tree.getroot()
+        if root.get("model"):
+            root.set("model", f"{name}_scene" if root.get("model", "").endswith("_scene") else name)
+        for element in root.iter():
+            for attr, power in MJCF_RULES.get(element.tag, {}).items():
+                if attr in element.attrib:
+                    element.set(attr, _scaled_numbers(element.get(attr, ""), power, length_ratio))
+            if element.tag == "key" and "qpos" in element.attrib:
+                q = element.get("qpos", "").split()
+                q[:3] = [repr(float(v) * length_ratio) for v in q[:3]]  # the free root's xyz
+                element.set("qpos", " ".join(q))
+            if element.tag == "include":
+                rewrite(path.parent / element.get("file", ""))
+        tree.write(out / path.name, encoding="unicode")
+
+    rewrite(src)
+    return out / src.name
+
+
+__all__ = [
+    "MJCF_RULES",
+    "QUANTITIES",
+    "RULES",
+    "factor",
+    "froude_scale",
+    "scale_config",
+    "scale_mjcf",
+    "scale_reflex",
+]
 
 # Every config class the table covers, for the test that holds it to their fields.
 CONFIG_CLASSES = (WalkConfig, KickConfig, LungeConfig, CaptureStepConfig, FallCriteria)
