@@ -149,3 +149,33 @@ def test_make_suites_writes_a_plugin_robots_suites_into_the_users_folder(
     path = out / "kidclone-stand-push-v0.json"
     path.write_text(path.read_text().replace('"seed": ', '"seed": 1', 1))
     assert make_suites.main(["--robot", "kidclone", "--out", str(out), "--check"]) == 1
+
+
+def test_the_example_plugin_package_builds_its_robot_and_reflex(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """examples/plugin (the README's plugin): its robot module builds the scaled MJCF and a
+    Robot entry at import, and its reflex drives that robot in an env made from the entry."""
+    root = Path(__file__).resolve().parents[1] / "examples" / "plugin"
+    if not root.is_dir():
+        pytest.skip("examples/ is part of the source checkout")
+    monkeypatch.syspath_prepend(str(root))
+    monkeypatch.setenv("TMPDIR", str(tmp_path))  # its model folder
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    import importlib
+
+    robot_mod = importlib.import_module("pushbench_example_plugin.robot")
+    reflex_mod = importlib.import_module("pushbench_example_plugin.reflex")
+    robot = robot_mod.ROBOT
+    assert robot.name == "kidsize_large" and Path(robot.spec.scene_xml).is_file()
+    assert robot.walk_command[0] == pytest.approx(0.1 * 1.2**0.5)
+    env = gym.make("pushbench/Walk-v1", robot=robot, disturbances="none")
+    policy = reflex_mod.make(PolicyContext.from_env(env))
+    obs, _ = env.reset(seed=1)
+    for _ in range(300):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, _, _ = env.step(action)
+        assert not terminated
+    env.close()

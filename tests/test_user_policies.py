@@ -237,3 +237,13 @@ def test_the_example_reflex_is_a_user_policy(context: PolicyContext) -> None:
     action, _ = policy.predict(np.zeros(sum(context.observation_structure.values())))
     assert action.shape == context.action_shape
     assert str(example.parent) not in sys.path  # loaded from its file, sys.path untouched
+
+
+def test_the_example_reflex_evaluates_in_two_workers(tmp_path: Path) -> None:
+    """The README's worked example through the real path: a file policy in spawned workers."""
+    example = Path(__file__).resolve().parents[1] / "examples" / "capture_point_reflex.py"
+    if not example.is_file():
+        pytest.skip("examples/ is part of the source checkout")
+    summary = evaluate(f"{example}:make", write_suite(tmp_path), tmp_path / "o", workers=2,
+                       progress=False)  # fmt: skip
+    assert summary["episodes"] == 3
