@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--episode",
         default=None,
-        help="--video: episode id (default: the first one --policy survives and --beside not)",
+        help="--video: episode id; None: the first one --policy survives and --beside not",
     )
     args = parser.parse_args(argv)
     if args.duration <= 0:
