@@ -169,7 +169,7 @@ def test_the_example_plugin_package_builds_its_robot_and_reflex(
     robot_mod = importlib.import_module("pushbench_example_plugin.robot")
     reflex_mod = importlib.import_module("pushbench_example_plugin.reflex")
     robot = robot_mod.ROBOT
-    assert robot.name == "kidsize_large" and Path(robot.spec.scene_xml).is_file()
+    assert robot.name == "kidlarge" and Path(robot.spec.scene_xml).is_file()
     assert robot.walk_command[0] == pytest.approx(0.1 * 1.2**0.5)
     env = gym.make("pushbench/Walk-v1", robot=robot, disturbances="none")
     policy = reflex_mod.make(PolicyContext.from_env(env))

@@ -1,1 +1,1 @@
-"""A pushbench plugin: the robot ``kidsize_large`` and the policy ``early-paper-reflex``."""
+"""A pushbench plugin: the robot ``kidlarge`` and the policy ``early-paper-reflex``."""

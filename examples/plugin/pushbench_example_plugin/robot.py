@@ -1,4 +1,4 @@
-"""``kidsize_large``: pushbench's kid-size humanoid scaled by 1.2, built when first imported.
+"""``kidlarge``: pushbench's kid-size humanoid scaled by 1.2, built when first imported.
 
 The MJCF is the kid-size one Froude-scaled (lengths x 1.2, masses x 1.2^3, servo torques and
 gains x 1.2^4: ``scale_mjcf``) and written once per machine into the temporary folder; the
@@ -16,7 +16,7 @@ from pushbench.baselines.reflex import ReflexParams
 from pushbench.envs.robots import get_robot
 from pushbench.envs.robots.scaling import froude_scale, scale_mjcf
 
-NAME = "kidsize_large"
+NAME = "kidlarge"
 RATIO = 1.2
 SEED_BLOCK = 9  # its suites' seeds: a block of its own (pushbench make-suites --robot)
 
