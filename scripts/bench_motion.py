@@ -75,7 +75,8 @@ def scaled_command(robot: Robot, command: tuple[float, float, float]) -> tuple[f
     for value, factor, (low, high) in zip(
         command, (k, k, 1.0 / k), (cfg.vx_range, cfg.vy_range, cfg.yaw_rate_range), strict=True
     ):
-        out.append(round(min(max(value * factor, low), high), 4))
+        # Rounded, then clamped: a limit that is not a 4-digit number stays the limit.
+        out.append(min(max(round(value * factor, 4), low), high))
     return tuple(out)
 
 
