@@ -38,21 +38,22 @@ def _train(*argv: str) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def stopped_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A run of one PPO rollout (2 envs x 1024 steps) whose record says two were asked
-    for: a run stopped half-way."""
+    """A run of one PPO rollout (2 envs x 512 steps: -params n_steps:512) whose record says
+    two were asked for: a run stopped half-way."""
     logs = tmp_path_factory.mktemp("runs")
     conf = zoo.conf_file(CONF)
     _train(
         "--algo", "ppo", "--env", ENV, "--gym-packages", "pushbench", "--conf-file", str(conf),
-        "--seed", "3", "-n", "2048", "--eval-freq", "-1", "--num-threads", "1", "-f", str(logs),
+        "--seed", "3", "-n", "1024", "-params", "n_steps:512", "--eval-freq", "-1",
+        "--num-threads", "1", "-f", str(logs),
         *zoo.env_kwargs_args(conf, ENV),
-        "--checkpoint-freq", "1024", "--fixed-eval-freq", "2048", "--fixed-eval-episodes", "2",
+        "--checkpoint-freq", "512", "--fixed-eval-freq", "1024", "--fixed-eval-episodes", "2",
         "--fixed-eval-pushes", "boundary",
     )  # fmt: skip
     run = logs / "ppo" / "pushbench-Walk-v1_1"
     state_file = run / "checkpoint" / "state.json"
     state = json.loads(state_file.read_text())
-    state.update(target_timesteps=4096, finished=False)
+    state.update(target_timesteps=2048, finished=False)
     state_file.write_text(json.dumps(state))
     return run
 
@@ -64,25 +65,25 @@ def test_the_checkpoint_holds_what_a_continued_run_needs(stopped_run: Path) -> N
     assert (ck / "model.zip").is_file()
     assert (ck / "pushbench-Walk-v1" / "vecnormalize.pkl").is_file()
     state = read_state(stopped_run)
-    assert state["timesteps_done"] == 2048 and state["wall_time_s"] > 0
+    assert state["timesteps_done"] == 1024 and state["wall_time_s"] > 0
     assert len(state["segments"]) == 1
     assert json.loads((stopped_run / "command.txt").read_text())[:2] == ["--algo", "ppo"]
 
 
 def test_a_resumed_run_is_the_same_run_in_its_record(stopped_run: Path) -> None:
-    """--resume continues into the same folder: steps from 2048 to 4096 (not a fresh count),
+    """--resume continues into the same folder: steps from 1024 to 2048 (not a fresh count),
     wall time summed over both segments, the curve and the Monitor files appended."""
     before = read_state(stopped_run)
     curve_before = read_fixed_evaluations(stopped_run)
     monitor_before = (stopped_run / "0.monitor.csv").read_text().splitlines()
     _train("--resume", str(stopped_run))
     after = read_state(stopped_run)
-    assert after["timesteps_done"] == 4096 and after["finished"]
+    assert after["timesteps_done"] == 2048 and after["finished"]
     assert after["wall_time_s"] > before["wall_time_s"]
     assert len(after["segments"]) == 2 and "--resume" in after["segments"][1]
     curve = read_fixed_evaluations(stopped_run)
     assert curve[: len(curve_before)] == curve_before
-    assert [r["timesteps"] for r in curve] == [0, 2048, 4096]
+    assert [r["timesteps"] for r in curve] == [0, 1024, 2048]
     monitor = (stopped_run / "0.monitor.csv").read_text().splitlines()
     assert monitor[: len(monitor_before)] == monitor_before and len(monitor) > len(monitor_before)
     assert not list(stopped_run.parent.glob("pushbench-Walk-v1_2"))  # no second run folder

@@ -178,7 +178,7 @@ class ImuParams:
             raw = getattr(self, name)
             try:
                 arr = np.asarray(raw, dtype=np.float64)
-            except (TypeError, ValueError):  # a string, an object, a ragged list
+            except (TypeError, ValueError, OverflowError):  # a string, a ragged list, 10**400
                 raise _range_error(name, raw, "(3 finite floats)") from None
             if arr.shape != (3,) or not np.all(np.isfinite(arr)):
                 raise _range_error(name, raw, "(3 finite floats)")
@@ -223,7 +223,12 @@ class ImuParams:
 
     @staticmethod
     def _check(name: str, value: Any, *, positive: bool, allowed: str | None = None) -> None:
-        ok = _is_real(value) and math.isfinite(value) and (value > 0 if positive else value >= 0)
+        try:  # an int beyond float's range (10**400) is not finite either
+            ok = (
+                _is_real(value) and math.isfinite(value) and (value > 0 if positive else value >= 0)
+            )
+        except OverflowError:
+            ok = False
         if not ok:
             raise _range_error(name, value, allowed or ("(0, inf)" if positive else "[0, inf)"))
 
