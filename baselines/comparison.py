@@ -36,6 +36,20 @@ HEADLINE_LEGEND: tuple[str, str] = (
 """The two legend lines printed under the headline table (each at most ``WIDTH`` wide)."""
 
 
+def short_policy_label(name: str) -> str:
+    """A policy name for a narrow column: a checkpoint's (``NAME:PATH``) as its file's stem,
+    a user's file policy as ``stem:factory(args)``."""
+    from pushbench.baselines.policies import user_policy_spec
+
+    user = user_policy_spec(name)
+    if user is not None:  # "dir/reflex.py:make(gain=1)" -> "reflex:make(gain=1)"
+        if user.source != "file":
+            return name
+        return Path(user.target).stem + name[len(user.target) :]
+    _, sep, path = name.partition(":")
+    return Path(path).stem if sep and path else name
+
+
 @dataclass(frozen=True)
 class Run:
     """One evaluation folder: its summary and its records."""
@@ -53,15 +67,7 @@ class Run:
     def short_label(self) -> str:
         """The policy name, a checkpoint's (``NAME:PATH``) as its file's stem: the headline's
         narrow column then still tells checkpoints of one folder apart."""
-        from pushbench.baselines.policies import user_policy_spec
-
-        user = user_policy_spec(self.label)
-        if user is not None:  # "dir/reflex.py:make(gain=1)" -> "reflex:make(gain=1)"
-            if user.source != "file":
-                return self.label
-            return Path(user.target).stem + self.label[len(user.target) :]
-        _, sep, path = self.label.partition(":")
-        return Path(path).stem if sep and path else self.label
+        return short_policy_label(self.label)
 
 
 def load_run(folder: Path | str) -> Run:

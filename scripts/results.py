@@ -110,7 +110,7 @@ def build_tables(out: Path, workers: int, options: dict[str, Any] | None = None)
     recovery = list(RECOVERY_POLICIES)
     # a checkpoint's env kwargs come from its training record (the runner reads it)
     recovery += [(label, name) for label, name, _kw in shipped_agents()]
-    recovery += [(name, name) for name in options.get("extra_policies", ())]  # users' rows
+    recovery += [(cmp.short_policy_label(n), n) for n in options.get("extra_policies", ())]
     runs = []
     for label, name in recovery:
         folder = out / "recovery" / _tag(label)

@@ -299,3 +299,37 @@ def test_results_block_uses_the_headline_table(
     assert "| policy | survival [95 % CI] | max impulse N·s [CI] | vs no reflex N·s [CI] |" in block
     assert "Significant max-impulse differences to no reflex" in block
     assert "| detector | falls detected [95 % CI] |" in block
+
+
+def test_results_and_reference_take_a_users_policy_as_one_more_row(
+    suite_file: Path, tmp_path: Path, capsys: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`results --policy` / `reference --policy`: a user's file policy runs beside the
+    built-in rows (its own folder, its row in the table); a broken one stops first, exit 2."""
+    from pushbench.scripts import reference, results
+
+    user = tmp_path / "still.py"
+    user.write_text(
+        "import numpy as np\n"
+        "class P:\n"
+        "    def __init__(self, c): self.s = c.action_shape\n"
+        "    def predict(self, o, state=None, episode_start=None, deterministic=True):\n"
+        "        return np.zeros(self.s, np.float32), state\n"
+        "def make(context): return P(context)\n"
+    )
+    name = f"{user}:make"
+    monkeypatch.setattr(results, "RECOVERY_SUITE", str(suite_file))
+    monkeypatch.setattr(results, "DETECTION_SUITES", (str(suite_file), str(suite_file)))
+    monkeypatch.setattr(results, "RECOVERY_POLICIES", (("no reflex", "no-reflex"),))
+    monkeypatch.setattr(results, "shipped_agents", lambda: [])
+    monkeypatch.setattr(results, "learned_detector", lambda: None)
+    common = ["--bisect-samples", "1", "--bisect-rel-tol", "0.5", "--workers", "1"]
+    out = tmp_path / "res"
+    assert main(["results", "--out", str(out), "--policy", name, *common]) == 0
+    assert "still:make" in capsys.readouterr().out
+    assert main(["results", "--out", str(out), "--policy", f"{user}:nope", *common]) == 2
+    assert "has no 'nope'" in capsys.readouterr().err
+    ref = tmp_path / "ref"
+    argv = ["--out", str(ref), "--suite", str(suite_file), "--no-bisect", "--policy", name]
+    assert reference.main([*argv, "--workers", "1", "--no-progress"]) == 0
+    assert (ref / reference.run_folder_name(name) / "summary.json").is_file()
