@@ -220,6 +220,37 @@ def eval_curve(run: Path) -> dict[str, list[float]]:
     return out
 
 
+def _shipped_curve(run: Path) -> dict[str, Any] | None:
+    """The run's fixed evaluation (the same episodes each time) if it has one, else the
+    EvalCallback's record, else None."""
+    from pushbench.baselines.zoo_runs import read_fixed_evaluations
+
+    fixed = read_fixed_evaluations(run)
+    if fixed:
+        return {
+            "kind": "fixed episodes",
+            "timesteps": [r["timesteps"] for r in fixed],
+            "mean_return": [r["mean_return"] for r in fixed],
+            "survival": [r["survival"] for r in fixed],
+            "eval_share": fixed[-1]["eval_share"],
+        }
+    return eval_curve(run) if (run / "evaluations.npz").is_file() else None
+
+
+def _run_state(run: Path) -> dict[str, Any]:
+    """``timesteps_done``, the run's wall time and its segments from its checkpoint record."""
+    from pushbench.baselines.zoo_runs import CHECKPOINT_DIR, read_state
+
+    if not (run / CHECKPOINT_DIR).is_dir():
+        return {}
+    state = read_state(run)
+    return {
+        "timesteps_done": state["timesteps_done"],
+        "wall_time_s": state["wall_time_s"],
+        "segments": state["segments"],
+    }
+
+
 def ship(
     model_path: Path, dest: Path, policy: str, wall_time_s: float | None = None, **extra: Any
 ) -> Path:
@@ -252,11 +283,8 @@ def ship(
         "vecnormalize": vn is not None,
         "hyperparams": {k: v for k, v in rec["hyperparams"].items() if k != "env_wrapper"},
         "env_wrapper": rec["env_wrapper"],
-        "eval_curve": (
-            eval_curve(model_path.parent)
-            if (model_path.parent / "evaluations.npz").is_file()
-            else None
-        ),
+        "eval_curve": _shipped_curve(model_path.parent),
+        **_run_state(model_path.parent),
         **extra,
     }
     rr = wrapper_kwargs(rec, "ResidualReflexWrapper")

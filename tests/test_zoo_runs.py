@@ -111,3 +111,18 @@ def test_bad_run_options_are_refused_by_name() -> None:
             RunOptions.take(argv)
     with pytest.raises(ValueError, match="--fixed-eval-pushes must be one of"):
         fixed_episode_specs(ENV, 2, {}, "everything")
+
+
+def test_a_shipped_agent_records_its_whole_run(stopped_run: Path, tmp_path: Path) -> None:
+    """ship() writes the steps done over every segment, the wall time and the fixed
+    evaluation curve into the agent's .json (what the README's tables cite)."""
+    if not read_state(stopped_run)["finished"]:  # run alone, without the resume test
+        _train("--resume", str(stopped_run))
+    dest = zoo.ship(
+        stopped_run / "pushbench-Walk-v1.zip", tmp_path / "agent_v1_s3", "residual-reflex"
+    )
+    meta = json.loads(dest.with_suffix(".json").read_text())
+    assert meta["timesteps_done"] == 2048 and len(meta["segments"]) == 2
+    assert meta["eval_curve"]["kind"] == "fixed episodes"
+    assert meta["eval_curve"]["timesteps"] == [0, 1024, 2048]
+    assert (tmp_path / "agent_v1_s3_vecnormalize.pkl").is_file()
