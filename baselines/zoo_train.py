@@ -71,6 +71,17 @@ def take_native(argv: list[str]) -> tuple[list[str], bool]:
     return out, native
 
 
+def _stop_on_sigterm() -> None:
+    """SIGTERM (a job's time limit, a machine going down) stops training as Ctrl-C does:
+    the zoo saves the model and the run's checkpoint is written before the process ends."""
+    import signal
+
+    def stop(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
+
+
 def main(argv: list[str] | None = None) -> None:
     import rl_zoo3.train as zoo_train
 
@@ -88,6 +99,7 @@ def main(argv: list[str] | None = None) -> None:
             given = [*resume_argv(opts.resume), "--resume", opts.resume]
     except ValueError as exc:
         raise SystemExit(f"pushbench.baselines.zoo_train: {exc}") from None
+    _stop_on_sigterm()
     args, native = take_native(rest)
     manager = NativeExperimentManager if native else ExperimentManager
     zoo_train.ExperimentManager = with_run_options(manager, opts, given)  # type: ignore[misc]

@@ -126,3 +126,29 @@ def test_a_shipped_agent_records_its_whole_run(stopped_run: Path, tmp_path: Path
     assert meta["eval_curve"]["kind"] == "fixed episodes"
     assert meta["eval_curve"]["timesteps"] == [0, 1024, 2048]
     assert (tmp_path / "agent_v1_s3_vecnormalize.pkl").is_file()
+
+
+def test_sigterm_stops_a_run_with_its_checkpoint_written(tmp_path: Path) -> None:
+    """A job killed by its time limit (SIGTERM) keeps what it trained: the checkpoint is
+    written on the way out, not only every --checkpoint-freq steps."""
+    import signal
+    import time
+
+    conf = zoo.conf_file(CONF)
+    cmd = [
+        sys.executable, "-m", "pushbench.baselines.zoo_train", "--algo", "ppo", "--env", ENV,
+        "--gym-packages", "pushbench", "--conf-file", str(conf), "--seed", "4",
+        "-n", "1000000", "-params", "n_steps:256", "--eval-freq", "-1", "--num-threads", "1",
+        "-f", str(tmp_path), *zoo.env_kwargs_args(conf, ENV), "--checkpoint-freq", "10000000",
+    ]  # fmt: skip
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env)
+    run = tmp_path / "ppo" / "pushbench-Walk-v1_1"
+    deadline = time.monotonic() + 300
+    while not list(run.glob("*.monitor.csv")) or (run / "0.monitor.csv").stat().st_size < 200:
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stdout.read()[-2000:]
+        time.sleep(1)
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=120)
+    state = read_state(run)
+    assert 0 < state["timesteps_done"] < 1_000_000 and not state["finished"]
