@@ -35,7 +35,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
 CHECKPOINT_DIR = "checkpoint"
@@ -428,12 +427,6 @@ def with_run_options(base: type, opts: RunOptions, argv: Sequence[str]) -> type:
             return None
 
     return RunManager
-
-
-def read_args_yml(run: str | os.PathLike[str], env_name: str) -> dict[str, Any]:
-    """``<run>/<env>/args.yml`` as the zoo wrote it (an ordered list of pairs)."""
-    data = yaml.load((Path(run) / env_name / "args.yml").read_text(), Loader=yaml.UnsafeLoader)
-    return dict(data)
 
 
 __all__ = [
