@@ -188,6 +188,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _resume(args: argparse.Namespace, fail: Any) -> int:
+    if importlib.util.find_spec("rl_zoo3") is None:
+        from pushbench.baselines.extras import install_hint
+
+        return fail(f"training runs rl-baselines3-zoo: {install_hint('rl')}")
     from pushbench.baselines.zoo import format_command
     from pushbench.baselines.zoo_runs import read_state
 
