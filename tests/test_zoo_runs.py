@@ -152,3 +152,31 @@ def test_sigterm_stops_a_run_with_its_checkpoint_written(tmp_path: Path) -> None
     proc.wait(timeout=120)
     state = read_state(run)
     assert 0 < state["timesteps_done"] < 1_000_000 and not state["finished"]
+
+
+def test_training_mix_draws_commands_and_quiet_episodes_from_the_reset_seed() -> None:
+    """TrainingMix: the same seed gives the same command, pushes and episode (so training
+    stays reproducible); across seeds every command appears and about a quarter of the
+    episodes have no push (what teaches a step agent not to step)."""
+    import gymnasium as gym
+    import numpy as np
+
+    from pushbench.baselines.zoo import UNDISTURBED_WALK_COMMANDS, TrainingMix
+
+    def episode(env: gym.Env, seed: int) -> tuple:
+        obs, _ = env.reset(seed=seed)
+        for _ in range(350):  # the boundary family's first push comes within 1-3 s
+            obs, _, terminated, truncated, info = env.step(np.zeros(3, np.float32))
+            if terminated or truncated:
+                break
+        return env.env.unwrapped.command, len(info["disturbances"]), obs.tobytes()
+
+    make = lambda: TrainingMix(gym.make(ENV, disturbances="boundary"))  # noqa: E731
+    a, b = make(), make()
+    assert episode(a, 7) == episode(b, 7)
+    draws = [(c, n) for c, n, _ in (episode(a, s) for s in range(40))]
+    assert {c for c, _ in draws} == set(UNDISTURBED_WALK_COMMANDS)
+    quiet = sum(n == 0 for _, n in draws)
+    assert 4 <= quiet <= 18, quiet  # 25 % of 40, binomial 99 % range
+    with pytest.raises(ValueError, match="undisturbed_probability"):
+        TrainingMix(gym.make(ENV), undisturbed_probability=1.5)

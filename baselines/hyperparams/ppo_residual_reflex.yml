@@ -17,6 +17,10 @@
 # steps) and the fixed evaluation fell from 0.35 to 0.20 survival; at 200 k steps on the
 # boundary pushes the conservative setting stood at 0.60 / return 745 against 0.50 / 686
 # (the start: 0.50 / 713).
+# Every episode walks at one of walk-undisturbed-v0's seven commands, and a quarter of them
+# have no push (TrainingMix): trained at 0.1 m/s only with a push in every episode, the
+# residual reflex stepped 2.1 times a minute and fell in 1-2 of 32 undisturbed episodes at
+# 0.2 m/s (walk-push-v0: +0.08 / +0.12 N·s over the paper reflex, seeds 0 / 1).
 pushbench/Walk-v1: &residual
   policy: MlpPolicy
   n_timesteps: !!float 2e6
@@ -24,6 +28,8 @@ pushbench/Walk-v1: &residual
   normalize: true
   env_wrapper:
     - pushbench.baselines.zoo.TrainingSeeds
+    - pushbench.baselines.zoo.TrainingMix:
+        undisturbed_probability: 0.25
     - pushbench.baselines.residual_reflex.ResidualReflexWrapper:
         mode: residual
         timing_range: 1.0
