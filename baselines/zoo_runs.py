@@ -42,7 +42,9 @@ STATE_FILE = "state.json"
 MODEL_FILE = "model.zip"
 FIXED_EVAL_FILE = "fixed_evaluations.jsonl"
 FIXED_EVAL_SUITE = "train-push-v0"
-SEED_WRAPPER = "pushbench.baselines.zoo.TrainingSeeds"  # re-seeds resets: not for fixed episodes
+# Wrappers that change which episode a reset is (its seed, its command, its pushes): the
+# fixed evaluation leaves them out, so that its episodes are the ones it names.
+EPISODE_WRAPPERS = ("pushbench.baselines.zoo.TrainingSeeds", "pushbench.baselines.zoo.TrainingMix")
 
 
 def read_state(run: str | os.PathLike[str]) -> dict[str, Any]:
@@ -181,15 +183,15 @@ def fixed_episode_specs(
 
 
 def eval_wrapper(env_wrapper: Any) -> Callable[[gym.Env], gym.Env] | None:
-    """The run's ``env_wrapper`` chain without :class:`TrainingSeeds` (a fixed episode keeps
-    its own seed), as the zoo builds it."""
+    """The run's ``env_wrapper`` chain without :data:`EPISODE_WRAPPERS` (a fixed episode
+    keeps its own seed, command and pushes), as the zoo builds it."""
     from rl_zoo3.utils import get_wrapper_class
 
     entries = env_wrapper if isinstance(env_wrapper, list) else [env_wrapper]
     kept = [
         e
         for e in entries
-        if e is not None and (e if isinstance(e, str) else next(iter(e))) != SEED_WRAPPER
+        if e is not None and (e if isinstance(e, str) else next(iter(e))) not in EPISODE_WRAPPERS
     ]
     return get_wrapper_class({"env_wrapper": kept}) if kept else None
 

@@ -180,3 +180,22 @@ def test_training_mix_draws_commands_and_quiet_episodes_from_the_reset_seed() ->
     assert 4 <= quiet <= 18, quiet  # 25 % of 40, binomial 99 % range
     with pytest.raises(ValueError, match="undisturbed_probability"):
         TrainingMix(gym.make(ENV), undisturbed_probability=1.5)
+
+
+def test_the_fixed_evaluation_leaves_out_the_wrappers_that_change_episodes() -> None:
+    """TrainingSeeds and TrainingMix choose a reset's seed, command and pushes; the fixed
+    evaluation must not run through them, or its episodes are not the ones it names."""
+    import gymnasium as gym
+
+    from pushbench.baselines.residual_reflex import ResidualReflexWrapper
+    from pushbench.baselines.zoo_runs import eval_wrapper
+
+    chain = [
+        "pushbench.baselines.zoo.TrainingSeeds",
+        {"pushbench.baselines.zoo.TrainingMix": {"undisturbed_probability": 0.25}},
+        {"pushbench.baselines.residual_reflex.ResidualReflexWrapper": {"mode": "residual"}},
+    ]
+    wrap = eval_wrapper(chain)
+    env = wrap(gym.make(ENV))
+    assert isinstance(env, ResidualReflexWrapper)
+    assert type(env.env).__name__.endswith("TimeLimit")  # gym.make's env (the zoo patches it)
