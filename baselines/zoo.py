@@ -100,8 +100,9 @@ class TrainingMix(gym.Wrapper):
     no pushes at all (else the env's own ``disturbances``), drawn from the reset's seed: a
     step agent then also learns when not to step, at every speed it will be judged at.
 
-    The env of each (command, pushed) pair is made once with the wrapped env's own id and
-    kwargs and swapped in at reset; spaces are the wrapped env's (the command is part of the
+    The wrapped env is reconfigured in place before its reset (its command and its schedule,
+    which ``PushRecoveryEnv.reset`` reads), so every wrapper around it (the zoo's Monitor
+    among them) stays in the chain; spaces do not change (the command is part of the
     observation, not of its shape)."""
 
     def __init__(
@@ -111,8 +112,6 @@ class TrainingMix(gym.Wrapper):
         undisturbed_probability: float = 0.25,
     ) -> None:
         super().__init__(env)
-        if env.spec is None:
-            raise ValueError("TrainingMix wraps an env made by gym.make (it needs its spec)")
         if not 0.0 <= undisturbed_probability <= 1.0:
             raise ValueError(
                 f"undisturbed_probability must be in [0, 1], got {undisturbed_probability!r}"
@@ -121,34 +120,18 @@ class TrainingMix(gym.Wrapper):
         if not self._commands or any(len(c) != 3 for c in self._commands):
             raise ValueError(f"commands must be (vx, vy, yaw) triples, got {commands!r}")
         self._p_none = float(undisturbed_probability)
-        self._variants: dict[tuple[Any, ...], gym.Env] = {}
+        self._pushes = env.unwrapped._schedule  # the env's own disturbances
         self._mix_rng = np.random.default_rng(0)
-
-    def _variant(self, command: tuple[float, ...], pushed: bool) -> gym.Env:
-        key = (command, pushed)
-        if key not in self._variants:
-            spec = self.env.spec if not self._variants else next(iter(self._variants.values())).spec
-            kwargs = dict(spec.kwargs)
-            kwargs["command"] = command
-            if not pushed:
-                kwargs["disturbances"] = "none"
-            self._variants[key] = gym.make(
-                spec.id, max_episode_steps=spec.max_episode_steps, **kwargs
-            )
-        return self._variants[key]
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
         if seed is not None:
             self._mix_rng = np.random.default_rng(seed)
         command = self._commands[int(self._mix_rng.integers(len(self._commands)))]
         pushed = bool(self._mix_rng.random() >= self._p_none)
-        self.env = self._variant(command, pushed)
+        u = self.env.unwrapped
+        u._command = command
+        u._schedule = self._pushes if pushed else []
         return self.env.reset(seed=seed, options=options)
-
-    def close(self) -> None:
-        for env in self._variants.values():
-            env.close()
-        super().close()
 
 
 def conf_file(name: str) -> Path:

@@ -169,7 +169,7 @@ def test_training_mix_draws_commands_and_quiet_episodes_from_the_reset_seed() ->
             obs, _, terminated, truncated, info = env.step(np.zeros(3, np.float32))
             if terminated or truncated:
                 break
-        return env.env.unwrapped.command, len(info["disturbances"]), obs.tobytes()
+        return env.unwrapped.command, len(info["disturbances"]), obs.tobytes()
 
     make = lambda: TrainingMix(gym.make(ENV, disturbances="boundary"))  # noqa: E731
     a, b = make(), make()
