@@ -147,7 +147,7 @@ def fixed_episode_specs(
     env_kwargs = {
         k: v
         for k, v in env_kwargs.items()
-        if k not in ("disturbances", "command", "kick_leg", "motion")
+        if k not in ("disturbances", "command", "kick_leg", "motion", "max_episode_steps")
     }
     if pushes == "boundary":
         from pushbench.envs.disturbances.events import BOUNDARY_PUSHES, event_to_dict

@@ -46,7 +46,7 @@ def stopped_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
         "--algo", "ppo", "--env", ENV, "--gym-packages", "pushbench", "--conf-file", str(conf),
         "--seed", "3", "-n", "1024", "-params", "n_steps:512", "--eval-freq", "-1",
         "--num-threads", "1", "-f", str(logs),
-        *zoo.env_kwargs_args(conf, ENV),
+        *zoo.env_kwargs_args(conf, ENV), "max_episode_steps:200",  # episodes end in a segment
         "--checkpoint-freq", "512", "--fixed-eval-freq", "1024", "--fixed-eval-episodes", "2",
         "--fixed-eval-pushes", "boundary",
     )  # fmt: skip
