@@ -100,9 +100,10 @@ class TrainingMix(gym.Wrapper):
     no pushes at all (else the env's own ``disturbances``), drawn from the reset's seed: a
     step agent then also learns when not to step, at every speed it will be judged at.
 
-    The wrapped env is reconfigured in place before its reset (its command and its schedule,
-    which ``PushRecoveryEnv.reset`` reads), so every wrapper around it (the zoo's Monitor
-    among them) stays in the chain; spaces do not change (the command is part of the
+    It asks the env through its reset options (``{"command": ..., "disturbances": "none"}``,
+    see ``envs/episode_options.py``), so the env is never reconfigured behind its back and
+    every wrapper around it (the zoo's Monitor among them) stays in the chain; options the
+    caller passes win over the mix's. Spaces do not change (the command is part of the
     observation, not of its shape)."""
 
     def __init__(
@@ -112,6 +113,12 @@ class TrainingMix(gym.Wrapper):
         undisturbed_probability: float = 0.25,
     ) -> None:
         super().__init__(env)
+        motion = getattr(env.unwrapped, "motion", None)
+        if motion != "walk":
+            raise ValueError(
+                f"TrainingMix mixes walking commands: the env's motion must be 'walk', got "
+                f"{motion!r}"
+            )
         if not 0.0 <= undisturbed_probability <= 1.0:
             raise ValueError(
                 f"undisturbed_probability must be in [0, 1], got {undisturbed_probability!r}"
@@ -120,7 +127,6 @@ class TrainingMix(gym.Wrapper):
         if not self._commands or any(len(c) != 3 for c in self._commands):
             raise ValueError(f"commands must be (vx, vy, yaw) triples, got {commands!r}")
         self._p_none = float(undisturbed_probability)
-        self._pushes = env.unwrapped._schedule  # the env's own disturbances
         self._mix_rng = np.random.default_rng(0)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
@@ -128,10 +134,10 @@ class TrainingMix(gym.Wrapper):
             self._mix_rng = np.random.default_rng(seed)
         command = self._commands[int(self._mix_rng.integers(len(self._commands)))]
         pushed = bool(self._mix_rng.random() >= self._p_none)
-        u = self.env.unwrapped
-        u._command = command
-        u._schedule = self._pushes if pushed else []
-        return self.env.reset(seed=seed, options=options)
+        mix: dict[str, Any] = {"command": command}
+        if not pushed:
+            mix["disturbances"] = "none"
+        return self.env.reset(seed=seed, options={**mix, **(options or {})})
 
 
 def conf_file(name: str) -> Path:

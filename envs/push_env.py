@@ -16,14 +16,8 @@ from gymnasium import spaces
 
 from pushbench.envs import validation
 from pushbench.envs.disturbances.events import (
-    BOUNDARY_PUSHES,
-    EVENT_TYPES,
-    TRAIN_PUSHES,
-    Disturbance,
     DomainRandomization,
-    Event,
     RandomPushes,
-    event_from_dict,
 )
 from pushbench.envs.disturbances.manager import (
     DisturbanceManager,
@@ -32,6 +26,11 @@ from pushbench.envs.disturbances.manager import (
     draw_schedule,
 )
 from pushbench.envs.domain_randomization import DomainRandomizer, LatencyBuffer
+from pushbench.envs.episode_options import (
+    EpisodeOptions,
+    checked_command,
+    parse_disturbances,
+)
 from pushbench.envs.robot.falls import FallCriteria, add_ground_contact_sensors
 from pushbench.envs.robot.motion_config import (
     CONTROL_DT,
@@ -199,6 +198,17 @@ class PushRecoveryEnv(gym.Env):
     | step_executor | "capture" | "capture" (capture steps) or "lunge" (the paper's lunge) |
     | capture_config | None | CaptureStepConfig of the capture-step executor (None: the robot's) |
 
+    ## Reset options
+
+    ``reset(seed=..., options=...)`` may change one episode; the next reset without options
+    is the env's own again. The values are checked as the arguments of the same name are
+    (the command's walk through the leg IK too, once per command); any other key is refused.
+
+    | key | value |
+    |---|---|
+    | command | this episode's walking command (vx, vy, yaw rate); ``motion="walk"`` only |
+    | disturbances | this episode's disturbances, any value the argument takes |
+
     ## Version history
 
     | version | change |
@@ -307,17 +317,8 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
             domain_randomization = validation.config(
                 "domain_randomization", domain_randomization, DomainRandomization
             )
-        command = validation.vector(
-            "command", command, 3, what="(vx m/s, vy m/s, yaw_rate rad/s): 3 finite numbers"
-        )
-        try:
-            walk_config.check_command(*command)
-        except ValueError as exc:  # the limits are walk_config's: say so
-            raise ValueError(
-                f"command {command!r} is outside walk_config's limits (vx_range, vy_range, "
-                f"yaw_rate_range, combined_limit): {exc}"
-            ) from None
-        schedule = _parse_disturbances(disturbances)
+        command = checked_command("command", command, walk_config)
+        schedule = parse_disturbances(disturbances)
         if isinstance(schedule, RandomPushes):
             check_random_horizon(schedule, episode_horizon_s)
         self._robot = entry
@@ -357,6 +358,14 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
                 step_executor=step_executor,
             )
         check_motion_reachable(self.sim.engine, motion, command, kick_leg)
+        self._episodes = EpisodeOptions(
+            motion=motion,
+            command=command,
+            schedule=schedule,
+            walk_config=self.sim.engine.walk_config,
+            check_reachable=lambda c: check_motion_reachable(self.sim.engine, motion, c, kick_leg),
+            check_horizon=lambda pushes: check_random_horizon(pushes, episode_horizon_s),
+        )
         check_lunge_phases(lunge_config, self.sim.control_dt)
         self.model, self.data = self.sim.model, self.sim.data
         self._steps = StepController(self.sim.engine, max_step_offset)
@@ -448,7 +457,9 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        command, schedule = self._episodes.episode(options)  # before any state changes
         super().reset(seed=seed)
+        self._command = command
         rng = self.np_random
         # Independent streams for each consumer, all drawn from the episode's seed.
         child = rng.spawn(4)
@@ -458,18 +469,18 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
         self.sim.reset(
             child[1],
             motion=self._motion,
-            command=self._command,
+            command=command,
             kick_leg=self._kick_leg,
             noise=self._reset_noise,
         )
         self._imu.reset(child[2])
         self._imu_reader.start_period(self.data)
-        if isinstance(self._schedule, RandomPushes):
+        if isinstance(schedule, RandomPushes):
             events = draw_schedule(
-                self._schedule, self._episode_horizon_s, child[3], walking=self._motion == "walk"
+                schedule, self._episode_horizon_s, child[3], walking=self._motion == "walk"
             )
         else:
-            events = list(self._schedule)
+            events = list(schedule)
         self.disturbances.reset(events)
         self._filter = self._make_filter()
         self._action_delay = LatencyBuffer(action_latency, self.sim.engine.home_ctrl.copy())
@@ -738,47 +749,6 @@ def build_env_model(robot: RobotSpec, textures: bool = True) -> mujoco.MjModel:
 
 
 _MODEL_TEMPLATES: dict[tuple[str, bool], mujoco.MjModel] = {}
-
-
-_DISTURBANCES_ALLOWED = (
-    "'train', 'boundary', 'random', 'none', a RandomPushes or a list of events / event dicts"
-)
-
-
-def _parse_disturbances(value: Any) -> RandomPushes | list[Any]:
-    """``"train"``, ``"boundary"``, ``"random"``, ``"none"``, a RandomPushes, or a list of
-    events / dicts."""
-    if isinstance(value, str):
-        if value == "train":
-            return TRAIN_PUSHES
-        if value == "boundary":
-            return BOUNDARY_PUSHES
-        if value == "random":
-            return RandomPushes()
-        if value == "none":
-            return []
-        raise ValueError(f"disturbances must be {_DISTURBANCES_ALLOWED}, got {value!r}")
-    if isinstance(value, RandomPushes):
-        return validation.config("disturbances", value, RandomPushes)
-    if not isinstance(value, list | tuple):
-        hint = " (one event: put it in a list)" if isinstance(value, dict | Event) else ""
-        raise validation.ArgumentTypeError(
-            f"disturbances must be {_DISTURBANCES_ALLOWED}{hint}, got {validation.describe(value)}"
-        )
-    events = []
-    for i, item in enumerate(value):
-        name = f"disturbances[{i}]"
-        if isinstance(item, Disturbance):
-            events.append(validation.config(name, item, type(item)))
-        elif isinstance(item, dict):
-            with validation.argument(name):
-                events.append(event_from_dict(item))
-        else:
-            types = ", ".join(c.__name__ for c in EVENT_TYPES.values())
-            raise validation.ArgumentTypeError(
-                f"{name} must be a {types} or event dict, got {validation.describe(item)}"
-            )
-    return events
 
 
 _RESTING_ACC = np.array([0.0, 0.0, 9.81])  # what a diverged step feeds the sensor

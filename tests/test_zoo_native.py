@@ -192,7 +192,9 @@ def test_native_path_is_refused_for_per_env_wrappers(
     got = capsys.readouterr()
     assert " -m rl_zoo3.train " in got.out and got.err == ""
     assert train_cli.main(["--algo", "residual-reflex", "--vec-env", "native", "--dry-run"]) == 2
-    assert "--vec-env native: env_wrapper ['ResidualReflexWrapper']" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    # the packaged config's per-env wrappers are named (TrainingMix and the reflex's)
+    assert "--vec-env native: env_wrapper ['TrainingMix', 'ResidualReflexWrapper']" in err
     twice = ["--vec-env", "dummy", "--", "--vec-env", "subproc"]
     for bad, msg in ((["--vec-env", "x"], "--vec-env must be one of"),
                      (twice, "give --vec-env once")):  # fmt: skip
@@ -202,7 +204,8 @@ def test_native_path_is_refused_for_per_env_wrappers(
     cmd = zoo.zoo_command("ppo", ENV, conf, 0, ["-n", "64", "-f", str(tmp_path)], vec_env="native")
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert done.returncode != 0
-    assert "ValueError: --vec-env native: env_wrapper ['ResidualReflexWrapper']" in done.stderr
+    wrappers = "['TrainingMix', 'ResidualReflexWrapper']"
+    assert f"ValueError: --vec-env native: env_wrapper {wrappers}" in done.stderr
 
 
 def test_native_vec_env_refuses_what_vecmonitor_cannot_record() -> None:
