@@ -1,17 +1,24 @@
-"""Disturbance events and random schedules, as validated data.
+"""Disturbance events: the event types as validated data that apply themselves.
 
-Everything here is plain data: a suite file or a user's script lists events, the env's
-:class:`~pushbench.envs.disturbances.manager.DisturbanceManager` carries them out.
+A suite file or a user's script lists events; the env's
+:class:`~pushbench.envs.disturbances.manager.DisturbanceManager` carries them out by calling
+each event's hooks with itself as a
+:class:`~pushbench.envs.disturbances.context.DisturbanceContext`, the only thing an event
+reaches the simulation through (this module never imports the manager).
 
 Every event type is one subclass of :class:`Disturbance`, and defining it registers it
 (:data:`EVENT_TYPES`): the class carries its ``tag`` (the ``type`` of its dicts, suite
 entries and ``info["disturbances"]`` records), whether it is ``mechanical`` (it acts on the
 body, so an episode with one counts as disturbed), which record fields its per-episode
-summary keeps, when it starts and how it is carried out (:meth:`Disturbance.begin`). A new
-disturbance is one such class; the env, the suites and the runner need no edit. Directions are in
-the robot's *heading frame* (horizontal, x forward, y left), in degrees counter-clockwise from
-forward, and name where the robot is pushed *towards*: 0 = pushed forward, 90 = pushed to its
-left, 180 = pushed backwards.
+summary keeps, when it starts and how it applies itself (:meth:`Disturbance.begin`). A new
+disturbance is one such class, in one file; the manager, the env, the suites and the runner
+need no edit. Directions are in the robot's *heading frame* (horizontal, x forward, y left),
+in degrees counter-clockwise from forward, and name where the robot is pushed *towards*:
+0 = pushed forward, 90 = pushed to its left, 180 = pushed backwards.
+
+The random schedules' distribution (:class:`RandomPushes` and its presets) and the domain
+randomization's configuration live in :mod:`~pushbench.envs.disturbances.random_pushes` and
+:mod:`~pushbench.envs.disturbances.model_randomization` and are importable from here.
 """
 
 from __future__ import annotations
@@ -19,57 +26,54 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
-from typing import TYPE_CHECKING, Any, ClassVar, Literal, Protocol
+from typing import Any, ClassVar
 
+import numpy as np
+
+from pushbench.envs.disturbances.context import (
+    DisturbanceContext,
+    DisturbanceRun,
+    ProjectileLaunch,
+)
+from pushbench.envs.disturbances.field_checks import (
+    Range,
+    check_non_negative,
+    check_positive,
+    check_range,
+)
+from pushbench.envs.disturbances.model_randomization import DomainRandomization
+from pushbench.envs.disturbances.projectile import COLLISION_RADIUS, PHYSICS_TIMESTEP
+from pushbench.envs.disturbances.random_pushes import BOUNDARY_PUSHES, TRAIN_PUSHES, RandomPushes
+from pushbench.envs.sensing.fault_kinds import (
+    SENSOR_FAULT_KINDS,
+    SensorFaultKind,
+    fault_magnitude_problem,
+)
 from pushbench.envs.validation import check_fields
 
-if TYPE_CHECKING:
-    from pushbench.envs.disturbances.manager import DisturbanceManager
-
-Range = tuple[float, float]
-SENSOR_FAULT_KINDS: tuple[str, ...] = ("acc_offset", "gyro_drift", "noise", "dropout")
-PHYSICS_TIMESTEP = 0.002
-"""s, the shipped scenes' physics step (``<option timestep>``): what a Collision's speed is
-checked against when it is made (the env checks the model's own again)."""
-COLLISION_RADIUS = 0.05  # m, Collision's default ball (RandomPushes draws it)
-
-
-def _positive(obj: object, *names: str) -> None:
-    for name in names:
-        v = getattr(obj, name)
-        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-            raise ValueError(f"{type(obj).__name__}.{name} must be a finite number > 0, got {v!r}")
-
-
-def _non_negative(obj: object, *names: str) -> None:
-    for name in names:
-        v = getattr(obj, name)
-        if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-            raise ValueError(f"{type(obj).__name__}.{name} must be a finite number >= 0, got {v!r}")
-
-
-def check_range(
-    owner: str, name: str, value: Any, low: float = -math.inf, high: float = math.inf
-) -> Range:
-    """Validate a ``(min, max)`` pair inside ``[low, high]``; return it as a float tuple."""
-    try:
-        lo, hi = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{owner}.{name} must be a (min, max) pair, got {value!r}") from None
-    if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi or lo < low or hi > high:
-        raise ValueError(
-            f"{owner}.{name} must be (min, max) with {low} <= min <= max <= {high}, got {value!r}"
-        )
-    return lo, hi
-
-
-class DisturbanceRun(Protocol):
-    """An event in progress that the manager advances once per control period."""
-
-    def advance(self, t: float) -> bool:
-        """Carry the event on through the period starting at ``t``; False once it is over
-        (it has then set its record's ``end_time``)."""
-        ...
+__all__ = [
+    "BOUNDARY_PUSHES",
+    "COLLISION_RADIUS",
+    "EVENT_TYPES",
+    "PHYSICS_TIMESTEP",
+    "SENSOR_FAULT_KINDS",
+    "TRAIN_PUSHES",
+    "Collision",
+    "Disturbance",
+    "DisturbanceRun",
+    "DomainRandomization",
+    "Event",
+    "Push",
+    "RandomPushes",
+    "Range",
+    "SensorFault",
+    "check_range",
+    "event_from_dict",
+    "event_to_dict",
+    "event_type",
+    "event_type_names",
+    "is_mechanical",
+]
 
 
 EVENT_TYPES: dict[str, type[Disturbance]] = {}
@@ -122,20 +126,20 @@ class Disturbance:
             out[key] = record.get(source)
         return out
 
-    def unmet_requirement(self, manager: DisturbanceManager) -> str | None:
-        """Why ``manager`` cannot carry this event out (None: it can)."""
+    def unmet_requirement(self, ctx: DisturbanceContext) -> str | None:
+        """Why ``ctx`` cannot carry this event out (None: it can)."""
         return None
 
-    def start_in(self, manager: DisturbanceManager, t: float, phase: float | None) -> float | None:
+    def start_in(self, ctx: DisturbanceContext, t: float, phase: float | None) -> float | None:
         """When the event starts if that is in the period starting at ``t``, else None: by
         default inside the period that contains ``start_time``."""
-        return manager.start_within_period(self.start_time, t)
+        return ctx.start_within_period(self.start_time, t)
 
-    def begin(self, manager: DisturbanceManager, t: float, start: float) -> DisturbanceRun | None:
-        """Start the event at ``start`` (in the period starting at ``t``): write its record
-        (``manager.new_record``) and act on the model, the data or the IMU. Return a
-        :class:`DisturbanceRun` the manager advances each period, or None when the event
-        needs no more calls (it ends at once, or a manager channel carries it on)."""
+    def begin(self, ctx: DisturbanceContext, t: float, start: float) -> DisturbanceRun | None:
+        """Start the event at ``start`` (in the period starting at ``t``): open its record
+        (``ctx.new_record``) and act through ``ctx``'s channels or on its model and data.
+        Return a :class:`DisturbanceRun` the manager advances each period, or None when the
+        event needs no more calls (it ends at once, or a channel carries it on)."""
         raise NotImplementedError(f"{type(self).__name__}.begin")
 
 
@@ -182,8 +186,8 @@ class Push(Disturbance):
 
     def __post_init__(self) -> None:
         check_fields(self)
-        _positive(self, "force", "duration")
-        _non_negative(self, "start_time")
+        check_positive(self, "force", "duration")
+        check_non_negative(self, "start_time")
         if not math.isfinite(self.direction_deg):
             raise ValueError(f"Push.direction_deg must be finite, got {self.direction_deg!r}")
         if self.start_phase is not None and not 0.0 <= self.start_phase < 1.0:
@@ -198,13 +202,27 @@ class Push(Disturbance):
         """N*s: what the benchmark reports and bisects on."""
         return self.force * self.duration
 
-    def start_in(self, manager: DisturbanceManager, t: float, phase: float | None) -> float | None:
+    def start_in(self, ctx: DisturbanceContext, t: float, phase: float | None) -> float | None:
         if self.start_phase is not None:
-            return manager.phase_crossing(self, t, phase)
-        return manager.start_within_period(self.start_time, t)
+            return ctx.phase_crossing(self.start_phase, self.start_time, t, phase)
+        return ctx.start_within_period(self.start_time, t)
 
-    def begin(self, manager: DisturbanceManager, t: float, start: float) -> None:
-        manager.start_push(self, start)
+    def begin(self, ctx: DisturbanceContext, t: float, start: float) -> None:
+        """A trunk force fixed in the world at ``start`` from the trunk's heading then."""
+        psi = ctx.trunk_heading() + math.radians(self.direction_deg)
+        force = self.force * np.array([math.cos(psi), math.sin(psi), 0.0])
+        record = ctx.new_record(
+            self.tag,
+            start,
+            force=float(self.force),
+            duration=float(self.duration),
+            impulse=float(self.impulse),
+            direction_deg=float(self.direction_deg),
+            direction_world_deg=float(math.degrees(psi)),
+            height=float(self.height),
+            start_phase=self.start_phase,
+        )
+        ctx.add_trunk_force(force, start, self.duration, self.height, record)
 
 
 @dataclass(frozen=True)
@@ -240,8 +258,8 @@ class Collision(Disturbance):
 
     def __post_init__(self) -> None:
         check_fields(self)
-        _positive(self, "mass", "speed", "radius", "distance")
-        _non_negative(self, "start_time")
+        check_positive(self, "mass", "speed", "radius", "distance")
+        check_non_negative(self, "start_time")
         if not math.isfinite(self.direction_deg):
             raise ValueError(f"Collision.direction_deg must be finite, got {self.direction_deg!r}")
         if self.radius > 0.15:
@@ -265,16 +283,56 @@ class Collision(Disturbance):
             f"between two physics steps without a contact; got {self.speed!r}"
         )
 
-    def unmet_requirement(self, manager: DisturbanceManager) -> str | None:
-        if not manager.has_ball:
+    def unmet_requirement(self, ctx: DisturbanceContext) -> str | None:
+        if not ctx.has_ball:
             return (
                 "is a Collision but the model has no 'projectile' body; "
                 "build it with load_model_with_projectile()"
             )
-        return self.unresolved_speed(float(manager.model.opt.timestep))
+        return self.unresolved_speed(float(ctx.model.opt.timestep))
 
-    def begin(self, manager: DisturbanceManager, t: float, start: float) -> None:
-        manager.launch_ball(self, t)
+    def begin(self, ctx: DisturbanceContext, t: float, start: float) -> None:
+        """Throw the ball on a ballistic path through the aim point at speed ``speed``.
+
+        The aim point is ``height`` up the trunk's z axis; the ball is ``distance`` m short
+        of it (horizontally) at ``start_time`` and its vertical launch speed cancels the drop
+        over the nominal flight ``distance / speed``, so it arrives at the aim height with
+        horizontal speed exactly ``speed`` towards ``direction_deg``. Launched at the period
+        start ``t <= start_time``, it is placed where that path has it at ``t``.
+        """
+        psi = ctx.trunk_heading() + math.radians(self.direction_deg)
+        u = np.array([math.cos(psi), math.sin(psi), 0.0])
+        aim = ctx.trunk_point(self.height)
+        flight = self.distance / self.speed
+        grav = np.asarray(ctx.model.opt.gravity, dtype=float)
+        v0 = self.speed * u - grav * (flight / 2.0)
+        tau = t - self.start_time  # <= 0: the period start is at or before start_time
+        pos = aim - self.distance * u + v0 * tau + 0.5 * grav * tau**2
+        launch = ProjectileLaunch(
+            position=pos,
+            velocity=v0 + grav * tau,
+            mass=self.mass,
+            radius=self.radius,
+            speed=self.speed,
+            direction=u,
+            reference_time=self.start_time,
+            reference_velocity=(self.speed * u)[:2].copy(),
+            arrival_time=self.start_time + flight,
+        )
+        record = ctx.new_record(
+            self.tag,
+            self.start_time,
+            mass=float(self.mass),
+            speed=float(self.speed),
+            momentum=float(self.momentum),
+            direction_deg=float(self.direction_deg),
+            direction_world_deg=float(math.degrees(psi)),
+            height=float(self.height),
+            radius=float(self.radius),
+            hit=False,
+            transferred_impulse=None,
+        )
+        ctx.launch_projectile(launch, t, record)
 
 
 @dataclass(frozen=True)
@@ -293,7 +351,7 @@ class SensorFault(Disturbance):
         ("kind", "kind"),
         ("magnitude", "magnitude"),
     )
-    kind: Literal["acc_offset", "gyro_drift", "noise", "dropout"]
+    kind: SensorFaultKind
     magnitude: float
     start_time: float = 0.0
     duration: float | None = None
@@ -306,28 +364,30 @@ class SensorFault(Disturbance):
             )
         if not math.isfinite(self.magnitude):
             raise ValueError(f"SensorFault.magnitude must be finite, got {self.magnitude!r}")
-        if self.kind == "noise" and self.magnitude < 1.0:
+        problem = fault_magnitude_problem(self.kind, self.magnitude)
+        if problem is not None:
             raise ValueError(
-                f"SensorFault.magnitude for 'noise' must be >= 1, got {self.magnitude!r}"
+                f"SensorFault.magnitude for {self.kind!r} {problem}, got {self.magnitude!r}"
             )
-        if self.kind == "dropout" and not 0.0 <= self.magnitude <= 1.0:
-            raise ValueError(
-                f"SensorFault.magnitude for 'dropout' must be in [0, 1], got {self.magnitude!r}"
-            )
-        _non_negative(self, "start_time")
+        check_non_negative(self, "start_time")
         if self.duration is not None:
-            _positive(self, "duration")
+            check_positive(self, "duration")
 
-    def unmet_requirement(self, manager: DisturbanceManager) -> str | None:
-        return None if manager.imu is not None else "is a SensorFault but the manager has no imu"
+    def unmet_requirement(self, ctx: DisturbanceContext) -> str | None:
+        return None if ctx.has_imu else "is a SensorFault but the manager has no imu"
 
-    def start_in(self, manager: DisturbanceManager, t: float, phase: float | None) -> float | None:
+    def start_in(self, ctx: DisturbanceContext, t: float, phase: float | None) -> float | None:
         # On at the first period start at or after start_time: it affects the IMU samples
         # taken after that period's substeps.
-        return manager.start_at_period_start(self.start_time, t)
+        return ctx.start_at_period_start(self.start_time, t)
 
-    def begin(self, manager: DisturbanceManager, t: float, start: float) -> None:
-        manager.start_fault(self, t)
+    def begin(self, ctx: DisturbanceContext, t: float, start: float) -> None:
+        """The fault joins the IMU's faults from the period start ``t`` on."""
+        end = math.inf if self.duration is None else t + self.duration
+        record = ctx.new_record(
+            self.tag, t, kind=self.kind, magnitude=float(self.magnitude), duration=self.duration
+        )
+        ctx.add_sensor_fault(self.kind, self.magnitude, end, record)
 
 
 Event = Disturbance
@@ -353,139 +413,3 @@ def event_from_dict(data: Mapping[str, Any]) -> Event:
         return cls(**{k: v for k, v in data.items() if k != "type"})
     except TypeError as exc:  # a required field is missing
         raise ValueError(f"{tag} event {dict(data)!r}: {exc}") from None
-
-
-@dataclass(frozen=True)
-class RandomPushes:
-    """The training distribution of pushes: a schedule drawn at reset from the env's RNG.
-
-    Pushes arrive with gaps drawn uniformly from ``interval`` (s) after ``first_after`` s;
-    each draws force, duration, direction and height uniformly from its range. Sensor faults
-    and collisions are off unless their probabilities are > 0.
-
-    The optional fields describe the family the training suite ``train-push-v0`` was drawn
-    from (:data:`TRAIN_PUSHES`); left at their defaults they draw nothing, so a schedule
-    without them is the same as before they existed:
-
-    | field | meaning |
-    |---|---|
-    | ``impulse`` | (min, max) N·s drawn log-uniformly; the force is impulse / duration |
-    | ``first_interval`` | (min, max) s of the first gap (later gaps: ``interval``) |
-    | ``max_events`` | the episode holds 1 .. ``max_events`` events (uniform count) |
-    | ``phase_probability`` | share of walking pushes that wait for a random gait phase |
-    """
-
-    interval: Range = (2.0, 4.0)
-    first_after: float = 1.0
-    force: Range = (5.0, 40.0)
-    duration: Range = (0.05, 0.15)
-    direction_deg: Range = (0.0, 360.0)
-    height: Range = (0.0, 0.12)
-    collision_probability: float = 0.0
-    collision_mass: Range = (0.2, 0.6)
-    collision_speed: Range = (2.0, 5.0)
-    sensor_fault_probability: float = 0.0
-    impulse: Range | None = None
-    first_interval: Range | None = None
-    max_events: int | None = None
-    phase_probability: float = 0.0
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-        owner = type(self).__name__
-        if self.impulse is not None:
-            object.__setattr__(
-                self, "impulse", check_range(owner, "impulse", self.impulse, 1e-6, 1e3)
-            )
-        if self.first_interval is not None:
-            object.__setattr__(
-                self,
-                "first_interval",
-                check_range(owner, "first_interval", self.first_interval, 0.0, math.inf),
-            )
-        if self.max_events is not None and not 1 <= self.max_events <= 1000:
-            raise ValueError(
-                f"{owner}.max_events must be in [1, 1000] or None, got {self.max_events!r}"
-            )
-        for name, low, high in (
-            ("interval", 0.05, math.inf),
-            ("force", 0.0, math.inf),
-            ("duration", 1e-3, 5.0),
-            ("direction_deg", -360.0, 720.0),
-            ("height", -0.1, 0.25),
-            ("collision_mass", 1e-3, 20.0),
-            # A 5 cm ball faster than this crosses the robot between physics steps.
-            ("collision_speed", 0.0, COLLISION_RADIUS / PHYSICS_TIMESTEP),
-        ):
-            object.__setattr__(self, name, check_range(owner, name, getattr(self, name), low, high))
-        _non_negative(self, "first_after")
-        for name in ("collision_probability", "sensor_fault_probability", "phase_probability"):
-            p = getattr(self, name)
-            if not 0.0 <= p <= 1.0:
-                raise ValueError(f"{owner}.{name} must be in [0, 1], got {p!r}")
-
-
-TRAIN_PUSHES = RandomPushes(
-    interval=(2.0, 3.5),
-    first_after=0.0,
-    first_interval=(1.0, 3.0),
-    impulse=(0.3, 6.0),
-    duration=(0.05, 0.15),
-    direction_deg=(0.0, 360.0),
-    height=(0.0, 0.12),
-    max_events=3,
-    phase_probability=0.5,
-)
-"""The family ``train-push-v0`` was drawn from (``scripts/make_suites.py``): 1-3 trunk pushes,
-impulse log-uniform 0.3..6 N·s over 0.05..0.15 s, any direction, 0..0.12 m high, the first at
-1..3 s, then every 2..3.5 s, half of the walking ones at a random gait phase. The env's
-``disturbances="train"`` (its default) draws from it with the episode's own seed."""
-
-BOUNDARY_PUSHES = RandomPushes(
-    interval=(3.0, 4.5),
-    first_after=0.0,
-    first_interval=(1.0, 3.0),
-    impulse=(0.8, 3.0),
-    duration=(0.05, 0.15),
-    direction_deg=(0.0, 360.0),
-    height=(0.0, 0.12),
-    max_events=2,
-    phase_probability=0.5,
-)
-"""Pushes near the kid-size robot's survival boundary, for training step reflexes
-(``disturbances="boundary"``): 1-2 pushes, impulse log-uniform 0.8..3 N·s (walking, the
-robot survives about 1.2 N·s without a reflex and 1.8 with the paper's, by direction from
-well below to well above), the first at 1..3 s, then after 3..4.5 s. Under
-:data:`TRAIN_PUSHES` (0.3..6 N·s, up to 3 pushes) 11 of train-push-v0's first 20 walking
-episodes fall with and without the reflex and 5 survive either way: a step policy can change
-only 4 of them."""
-
-
-@dataclass(frozen=True)
-class DomainRandomization:
-    """Model parameters drawn at reset (off by default in the env: pass one to enable).
-
-    Scales are multiplicative factors ``(min, max)`` on the nominal model; latencies are whole
-    control periods ``(min, max)``, inclusive.
-    """
-
-    mass_scale: Range = (0.9, 1.1)
-    friction_scale: Range = (0.7, 1.3)
-    servo_gain_scale: Range = (0.8, 1.2)
-    action_latency_steps: tuple[int, int] = (0, 1)
-    sensor_latency_steps: tuple[int, int] = (0, 1)
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-        owner = type(self).__name__
-        for name in ("mass_scale", "friction_scale", "servo_gain_scale"):
-            object.__setattr__(
-                self, name, check_range(owner, name, getattr(self, name), 1e-3, 10.0)
-            )
-        for name in ("action_latency_steps", "sensor_latency_steps"):
-            lo, hi = check_range(owner, name, getattr(self, name), 0, 20)
-            if lo != int(lo) or hi != int(hi):
-                raise ValueError(
-                    f"{owner}.{name} must be whole control periods, got {getattr(self, name)!r}"
-                )
-            object.__setattr__(self, name, (int(lo), int(hi)))

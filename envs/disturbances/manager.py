@@ -1,8 +1,10 @@
 """Carrying out disturbance events: pushes, collisions with a real ball, IMU faults.
 
-The events themselves are plain data (:mod:`pushbench.envs.disturbances.events`); this module
-turns them into MuJoCo forces, a flying body and :class:`~pushbench.envs.sensing.imu.ImuModel`
-faults, once per control period, and records what actually happened for ``info``.
+The events are data that apply themselves (:mod:`pushbench.envs.disturbances.events`) through
+the :class:`~pushbench.envs.disturbances.context.DisturbanceContext` this manager implements:
+it owns the runtime, the channels that turn the active events into MuJoCo forces, a flying body
+and :class:`~pushbench.envs.sensing.imu.ImuModel` faults once per control period, and records
+what actually happened for ``info``. It names no event type, so a new one needs no edit here.
 
 Timing model. :meth:`DisturbanceManager.apply` runs once per control period, at the period's
 start ``t`` and *before* the physics substeps, so anything it sets holds for the whole period
@@ -12,8 +14,9 @@ and duration T is still delivered *exactly*: in each period it overlaps, the for
 and end are smeared over at most one control period each. The reported impulse is F · T.
 
 Robot-agnostic: everything is found through the :class:`~pushbench.envs.robot.spec.RobotSpec`
-(trunk body) and :func:`add_projectile` works on any scene MJCF whose robot geoms collide with
-free bodies of contype 1 (the kid-size convention: robot contype 2 / conaffinity 1).
+(trunk body) and the ball of :mod:`pushbench.envs.disturbances.projectile`. The random
+schedules (:func:`draw_schedule`) are :mod:`pushbench.envs.disturbances.random_schedule`'s;
+both are importable from here too.
 """
 
 from __future__ import annotations
@@ -26,129 +29,69 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from pushbench.envs.disturbances.events import (
-    SENSOR_FAULT_KINDS,
-    Collision,
-    Disturbance,
-    DisturbanceRun,
-    Event,
-    Push,
-    RandomPushes,
-    SensorFault,
-    event_type_names,
+from pushbench.envs.disturbances.context import DisturbanceRun, ProjectileLaunch
+from pushbench.envs.disturbances.events import Disturbance, Event, event_type_names
+from pushbench.envs.disturbances.projectile import (
+    PARK_POS,
+    PROJECTILE_BODY,
+    PROJECTILE_GEOM,
+    PROJECTILE_MASS,
+    add_projectile,
+    load_model_with_projectile,
+)
+from pushbench.envs.disturbances.random_schedule import (
+    FAULT_DURATION_RANGE,
+    FAULT_MAGNITUDE_RANGES,
+    MAX_RANDOM_EVENTS,
+    check_random_horizon,
+    draw_schedule,
+    random_event_bound,
 )
 from pushbench.envs.robot.motion_config import CONTROL_DT
 from pushbench.envs.robot.spec import RobotSpec, heading, subtree_bodies
+from pushbench.envs.sensing.fault_kinds import SENSOR_FAULT_KINDS, combine_fault_magnitudes
 from pushbench.envs.sensing.imu import ImuModel
 
 __all__ = [
     "FAULT_DURATION_RANGE",
     "FAULT_MAGNITUDE_RANGES",
+    "MAX_RANDOM_EVENTS",
     "PARK_POS",
     "PROJECTILE_BODY",
     "PROJECTILE_GEOM",
+    "PROJECTILE_MASS",
     "DisturbanceManager",
     "add_projectile",
+    "check_random_horizon",
     "draw_schedule",
     "load_model_with_projectile",
+    "random_event_bound",
 ]
-
-PROJECTILE_BODY = "projectile"
-PROJECTILE_GEOM = "projectile"
-PROJECTILE_MASS = 0.4
-"""kg in the compiled model; a collision sets its own mass at launch."""
-PARK_POS: tuple[float, float, float] = (0.0, 0.0, 50.0)
-"""Where the ball waits: 50 m straight above the origin, out of reach of any episode."""
-
-FAULT_MAGNITUDE_RANGES: dict[str, tuple[float, float]] = {
-    "acc_offset": (0.5, 2.0),  # m/s², random sign (≈ 3–12° of false tilt)
-    "gyro_drift": (0.02, 0.1),  # rad/s, random sign (≈ 1–6 °/s)
-    "noise": (2.0, 5.0),  # factor on the white-noise std
-    "dropout": (0.05, 0.3),  # probability that a sample is lost
-}
-"""Magnitudes :func:`draw_schedule` draws random sensor faults from (uniform)."""
-FAULT_DURATION_RANGE: tuple[float, float] = (1.0, 5.0)
-"""s; a random sensor fault lasts this long (uniform)."""
 
 _EPS_T = 1e-9  # s: time comparisons tolerate the float drift of data.time
 _MISS_MARGIN_S = 0.5  # a ball with no contact this long after its nominal arrival missed
 
 
-# --------------------------------------------------------------------------- the projectile
-def add_projectile(
-    spec: mujoco.MjSpec, radius: float = 0.05, mass: float = PROJECTILE_MASS
-) -> None:
-    """Add the collision ball (free body ``projectile``) to a scene spec, parked.
-
-    Parking choice: the ball floats at :data:`PARK_POS` with ``gravcomp = 1`` (gravity
-    cancelled) and zero velocity, so it stays there exactly, touches nothing and costs only its
-    6 decoupled dofs and a trivial gravity-compensation force; the manager switches
-    ``model.body_gravcomp`` off at launch and back on when it parks the ball again. (Resting it
-    on the floor far away would keep a floor contact in the solver at every step.) Its cost
-    unused is that of 6 more dofs in the solver: measured 43.6 vs 41.1 µs per physics step for
-    the kid-size robot standing (+6 %), so build it only where collisions can happen.
-
-    The model statistics (``extent``, ``center``, ``meansize``, ``meanmass``: the renderer's
-    and the viewer's scales) are frozen at the robot-only values so that a ball parked 50 m
-    away does not change how the scene is drawn. Every keyframe's ``qpos`` (and
-    ``qvel`` where given) is extended with the parked pose, so ``home`` still loads.
-    """
-    if not (isinstance(radius, int | float) and math.isfinite(radius) and 0 < radius <= 0.15):
-        raise ValueError(f"radius must be in (0, 0.15] m, got {radius!r}")
-    if not (isinstance(mass, int | float) and math.isfinite(mass) and mass > 0):
-        raise ValueError(f"mass must be a finite number > 0 kg, got {mass!r}")
-    if any(b.name == PROJECTILE_BODY for b in spec.bodies):
-        raise ValueError(f"the spec already has a body named {PROJECTILE_BODY!r}")
-    robot_only = spec.compile()  # for its nq and statistics
-    for name in ("meanmass", "meansize", "extent"):
-        setattr(spec.stat, name, float(getattr(robot_only.stat, name)))
-    spec.stat.center = robot_only.stat.center.copy()
-    # Appended as the last child of the world: its 7 qpos / 6 qvel come last.
-    body = spec.worldbody.add_body(name=PROJECTILE_BODY, pos=list(PARK_POS), gravcomp=1.0)
-    body.add_freejoint(name=PROJECTILE_BODY)
-    body.add_geom(
-        name=PROJECTILE_GEOM,
-        type=mujoco.mjtGeom.mjGEOM_SPHERE,
-        size=[radius, 0.0, 0.0],
-        mass=mass,
-        contype=1,
-        conaffinity=3,
-        condim=3,
-        rgba=[0.9, 0.3, 0.1, 1.0],
-    )
-    for key in spec.keys:
-        if len(key.qpos) == robot_only.nq:
-            key.qpos = [*key.qpos, *PARK_POS, 1.0, 0.0, 0.0, 0.0]
-        if len(key.qvel) == robot_only.nv:
-            key.qvel = [*key.qvel, *([0.0] * 6)]
-
-
-def load_model_with_projectile(robot_spec: RobotSpec, radius: float = 0.05) -> mujoco.MjModel:
-    """The robot's scene plus the parked collision ball, checked against the spec."""
-    spec = mujoco.MjSpec.from_file(str(robot_spec.scene_xml))
-    add_projectile(spec, radius=radius)
-    model = spec.compile()
-    robot_spec.validate_against(model)
-    return model
-
-
-# --------------------------------------------------------------------------- run records
+# --------------------------------------------------------------------------- channel runs
 @dataclass
 class _PushRun:
-    event: Push
+    """A trunk force in progress."""
+
     start: float
     force_world: np.ndarray  # N, fixed in the world at the start
     remaining: float  # s of the duration not delivered yet
+    duration: float  # s, as the event gave it: the record's end is start + duration
+    height: float  # m up the trunk's z axis
     first: bool = True
     record: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
 class _CollisionRun:
-    event: Collision
+    """The ball in flight."""
+
+    launch: ProjectileLaunch
     launch_time: float
-    direction: np.ndarray  # horizontal unit vector, world
-    v_launch: np.ndarray  # horizontal launch velocity, world
     deadline: float
     hit: bool = False
     record: dict[str, Any] = field(default_factory=dict)
@@ -156,8 +99,10 @@ class _CollisionRun:
 
 @dataclass
 class _FaultRun:
-    event: SensorFault
-    start: float
+    """A sensor fault in progress."""
+
+    kind: str
+    magnitude: float
     end: float  # math.inf for "to the end of the episode"
     record: dict[str, Any] = field(default_factory=dict)
 
@@ -175,14 +120,17 @@ class DisturbanceManager:
             imu.sample(...)                # sensor faults set in apply hit this sample
 
     What an event does is its class's (:class:`~pushbench.envs.disturbances.events.Disturbance`:
-    when it starts, :meth:`~pushbench.envs.disturbances.events.Disturbance.begin`); the
-    manager offers the channels the built-in types use (a trunk wrench summed over the
-    active pushes, the one ball, the IMU's combined faults) and advances any
-    :class:`~pushbench.envs.disturbances.events.DisturbanceRun` an event's ``begin`` returns,
-    once per period after those channels.
+    when it starts, :meth:`~pushbench.envs.disturbances.events.Disturbance.begin`), which
+    the manager calls with itself as the event's
+    :class:`~pushbench.envs.disturbances.context.DisturbanceContext`. It offers the channels
+    the built-in types use (:meth:`add_trunk_force`: a trunk wrench summed over the active
+    pushes; :meth:`launch_projectile`: the one ball; :meth:`add_sensor_fault`: the IMU's
+    combined faults) and advances any
+    :class:`~pushbench.envs.disturbances.context.DisturbanceRun` an event's ``begin``
+    returns, once per period after those channels.
 
-    ``imu`` receives the sensor faults; it may be None if no event is a :class:`SensorFault`.
-    The model must come from :func:`load_model_with_projectile` for :class:`Collision` events.
+    ``imu`` receives the sensor faults; it may be None if no event is a ``SensorFault``.
+    The model must come from :func:`load_model_with_projectile` for ``Collision`` events.
 
     Pushes act through ``data.xfrc_applied[trunk]``: the force plus the torque
     ``(p - com) × F`` that moves it from the point of application ``p`` (``height`` m up the
@@ -263,6 +211,21 @@ class DisturbanceManager:
     def has_ball(self) -> bool:
         """Whether the model carries the collision ball (:func:`add_projectile`)."""
         return self._ball >= 0
+
+    @property
+    def has_imu(self) -> bool:
+        """Whether there is an IMU to receive sensor faults."""
+        return self.imu is not None
+
+    # ------------------------------------------------------------------ the trunk, for events
+    def trunk_heading(self) -> float:
+        """rad: the trunk's heading (world yaw of its forward axis) as of the period start."""
+        return heading(self.data.xmat[self._trunk])
+
+    def trunk_point(self, height: float) -> np.ndarray:
+        """m, world: the point ``height`` m up the trunk's z axis from the trunk origin."""
+        d = self.data
+        return d.xpos[self._trunk] + d.xmat[self._trunk].reshape(3, 3)[:, 2] * height
 
     # ------------------------------------------------------------------ episode
     def reset(self, events: Sequence[Event]) -> None:
@@ -357,13 +320,16 @@ class DisturbanceManager:
         """An event due at ``start_time`` starts at the first period start at or after it."""
         return t if t >= start_time - _EPS_T else None
 
-    def phase_crossing(self, ev: Push, t: float, phase: float | None) -> float | None:
-        """When in this period the gait phase crosses ``start_phase`` (None: not in it).
+    def phase_crossing(
+        self, start_phase: float, start_time: float, t: float, phase: float | None
+    ) -> float | None:
+        """When in this period the gait phase crosses ``start_phase``, no earlier than
+        ``start_time`` (None: not in this period).
 
         The phase rate is estimated from the last two periods, so the crossing is predicted
         inside the coming period; one already missed (the rate changed) starts now.
         """
-        if phase is None or self._prev_phase is None or ev.start_phase is None:
+        if phase is None or self._prev_phase is None or start_phase is None:
             return None
         t0, p0 = self._prev_phase
         if t <= t0:
@@ -371,13 +337,13 @@ class DisturbanceManager:
         step = (phase - p0) % 1.0
         if step == 0.0:
             return None  # phase frozen (standing): no crossing
-        target = ev.start_phase
-        if t0 >= ev.start_time - _EPS_T and 0.0 < (target - p0) % 1.0 < step:
+        target = start_phase
+        if t0 >= start_time - _EPS_T and 0.0 < (target - p0) % 1.0 < step:
             return t  # crossed during the last period without being predicted
         ahead = (target - phase) % 1.0
         rate = step / (t - t0)
         tau = t + ahead / rate
-        if tau < t + self.control_dt - _EPS_T and tau >= ev.start_time - _EPS_T:
+        if tau < t + self.control_dt - _EPS_T and tau >= start_time - _EPS_T:
             return tau
         return None
 
@@ -389,25 +355,21 @@ class DisturbanceManager:
         self._records.append(rec)
         return rec
 
-    def start_push(self, ev: Push, start: float) -> None:
-        """The trunk-wrench channel: ``ev`` joins the pushes summed each period."""
-        yaw = heading(self.data.xmat[self._trunk])
-        psi = yaw + math.radians(ev.direction_deg)
-        force = ev.force * np.array([math.cos(psi), math.sin(psi), 0.0])
-        rec = self.new_record(
-            "push",
-            start,
-            force=float(ev.force),
-            duration=float(ev.duration),
-            impulse=float(ev.impulse),
-            direction_deg=float(ev.direction_deg),
-            direction_world_deg=float(math.degrees(psi)),
-            height=float(ev.height),
-            start_phase=ev.start_phase,
-        )
-        self._pushes.append(_PushRun(ev, start, force, float(ev.duration), record=rec))
-
     # ------------------------------------------------------------------ pushes
+    def add_trunk_force(
+        self,
+        force_world: np.ndarray,
+        start: float,
+        duration: float,
+        height: float,
+        record: dict[str, Any],
+    ) -> None:
+        """The trunk-wrench channel: the force joins the pushes summed each period; it sets
+        ``record["end_time"]`` to ``start + duration`` once delivered."""
+        self._pushes.append(
+            _PushRun(start, force_world, float(duration), duration, height, record=record)
+        )
+
     def _apply_pushes(self, t: float, dt: float) -> None:
         if not self._pushes:
             if self._xfrc_owned:
@@ -427,13 +389,13 @@ class DisturbanceManager:
             run.first = False
             run.remaining -= active
             f = run.force_world * (active / self._period)
-            point = d.xpos[self._trunk] + rot[:, 2] * run.event.height
+            point = d.xpos[self._trunk] + rot[:, 2] * run.height
             total[:3] += f
             total[3:] += np.cross(point - com, f)
             if run.remaining > 0.0:
                 still.append(run)
             else:
-                run.record["end_time"] = float(run.start + run.event.duration)
+                run.record["end_time"] = float(run.start + run.duration)
         self._pushes = still
         d.xfrc_applied[self._trunk] = total
         self._xfrc_owned = True
@@ -463,54 +425,24 @@ class DisturbanceManager:
         d.xfrc_applied[self._ball] = 0.0
         self.model.body_gravcomp[self._ball] = 1.0
 
-    def launch_ball(self, ev: Collision, t: float) -> None:
-        """The ball channel: put the ball on a ballistic path through the aim point at speed
-        ``ev.speed``.
-
-        The aim point is ``height`` up the trunk's z axis; the ball is ``distance`` m short
-        of it (horizontally) at ``start_time`` and its vertical launch speed cancels the drop
-        over the nominal flight ``distance / speed``, so it arrives at the aim height with
-        horizontal speed exactly ``speed`` towards ``direction``. Launched at the period start
-        ``t <= start_time``, it is placed where that path has it at ``t``.
-        """
-        if self._ball_run is not None:  # one ball: a new throw ends the previous one
+    def launch_projectile(self, launch: ProjectileLaunch, t: float, record: dict[str, Any]) -> None:
+        """The ball channel: throw the ball at the period start ``t``; a new throw ends the
+        previous one (there is one ball). It then keeps ``record``'s ``hit``,
+        ``transferred_impulse`` and ``end_time`` (:meth:`_track_ball`)."""
+        if self._ball_run is not None:
             self._finish_ball(t, measured=False)
         d = self.data
-        yaw = heading(d.xmat[self._trunk])
-        psi = yaw + math.radians(ev.direction_deg)
-        u = np.array([math.cos(psi), math.sin(psi), 0.0])
-        aim = d.xpos[self._trunk] + d.xmat[self._trunk].reshape(3, 3)[:, 2] * ev.height
-        flight = ev.distance / ev.speed
-        grav = np.asarray(self.model.opt.gravity, dtype=float)
-        v0 = ev.speed * u - grav * (flight / 2.0)
-        tau = t - ev.start_time  # <= 0: the period start is at or before start_time
-        pos = aim - ev.distance * u + v0 * tau + 0.5 * grav * tau**2
-        self._set_ball_constants(ev.mass, ev.radius)
+        self._set_ball_constants(launch.mass, launch.radius)
         self.model.body_gravcomp[self._ball] = 0.0
         q, v = self._ball_qpos, self._ball_dof
-        d.qpos[q : q + 7] = [*pos, 1.0, 0.0, 0.0, 0.0]
-        d.qvel[v : v + 3] = v0 + grav * tau
+        d.qpos[q : q + 7] = [*launch.position, 1.0, 0.0, 0.0, 0.0]
+        d.qvel[v : v + 3] = launch.velocity
         d.qvel[v + 3 : v + 6] = 0.0
-        rec = self.new_record(
-            "collision",
-            ev.start_time,
-            mass=float(ev.mass),
-            speed=float(ev.speed),
-            momentum=float(ev.momentum),
-            direction_deg=float(ev.direction_deg),
-            direction_world_deg=float(math.degrees(psi)),
-            height=float(ev.height),
-            radius=float(ev.radius),
-            hit=False,
-            transferred_impulse=None,
-        )
         self._ball_run = _CollisionRun(
-            ev,
+            launch,
             launch_time=t,
-            direction=u,
-            v_launch=(ev.speed * u)[:2].copy(),
-            deadline=ev.start_time + flight + _MISS_MARGIN_S,
-            record=rec,
+            deadline=launch.arrival_time + _MISS_MARGIN_S,
+            record=record,
         )
 
     def _ball_touches_robot(self) -> bool:
@@ -536,7 +468,7 @@ class DisturbanceManager:
         assert run is not None
         v = self.data.qvel[self._ball_dof : self._ball_dof + 2]
         touching = self._ball_touches_robot()
-        changed = np.linalg.norm(v - self._free_flight_velocity(run, t)) > 1e-9 * run.event.speed
+        changed = np.linalg.norm(v - self._free_flight_velocity(run, t)) > 1e-9 * run.launch.speed
         if touching or changed:
             run.hit = True
             run.record["hit"] = True
@@ -547,15 +479,16 @@ class DisturbanceManager:
 
     def _free_flight_velocity(self, run: _CollisionRun, t: float) -> np.ndarray:
         """Horizontal velocity the ball would have at ``t`` had it touched nothing."""
-        return run.v_launch + self.model.opt.gravity[:2] * (t - run.event.start_time)
+        launch = run.launch
+        return launch.reference_velocity + self.model.opt.gravity[:2] * (t - launch.reference_time)
 
     def _finish_ball(self, t: float, measured: bool) -> None:
         run = self._ball_run
         assert run is not None
         if measured:
             v = self.data.qvel[self._ball_dof : self._ball_dof + 2]
-            lost = run.event.mass * (self._free_flight_velocity(run, t) - v)
-            run.record["transferred_impulse"] = float(lost @ run.direction[:2])
+            lost = run.launch.mass * (self._free_flight_velocity(run, t) - v)
+            run.record["transferred_impulse"] = float(lost @ run.launch.direction[:2])
         else:
             run.record["transferred_impulse"] = 0.0 if not run.hit else None
         run.record["end_time"] = float(t)
@@ -563,13 +496,12 @@ class DisturbanceManager:
         self._park()
 
     # ------------------------------------------------------------------ sensor faults
-    def start_fault(self, ev: SensorFault, t: float) -> None:
-        """The IMU channel: ``ev`` joins the faults combined each period."""
-        end = math.inf if ev.duration is None else t + ev.duration
-        rec = self.new_record(
-            "sensor_fault", t, kind=ev.kind, magnitude=float(ev.magnitude), duration=ev.duration
-        )
-        self._faults.append(_FaultRun(ev, t, end, record=rec))
+    def add_sensor_fault(
+        self, kind: str, magnitude: float, end: float, record: dict[str, Any]
+    ) -> None:
+        """The IMU channel: the fault joins the faults combined each period until ``end``
+        (s; ``math.inf``: to the episode's end), when it sets ``record["end_time"]``."""
+        self._faults.append(_FaultRun(kind, magnitude, end, record=record))
 
     def _update_faults(self, t: float) -> None:
         still = []
@@ -579,19 +511,11 @@ class DisturbanceManager:
             else:
                 still.append(run)
         self._faults = still
-        # Overlapping faults of one kind combine: offsets and drifts add, noise factors
-        # multiply, dropouts are independent losses.
+        # Overlapping faults of one kind combine into one magnitude per kind, in start order.
         state: dict[str, float] = {}
         for run in self._faults:
-            k, x = run.event.kind, float(run.event.magnitude)
-            if k not in state:
-                state[k] = x
-            elif k == "noise":
-                state[k] *= x
-            elif k == "dropout":
-                state[k] = 1.0 - (1.0 - state[k]) * (1.0 - x)
-            else:
-                state[k] += x
+            k, x = run.kind, float(run.magnitude)
+            state[k] = x if k not in state else combine_fault_magnitudes(k, state[k], x)
         if state != self._fault_state:
             assert self.imu is not None
             for k in self._fault_state.keys() - state.keys():
@@ -600,138 +524,3 @@ class DisturbanceManager:
                 if self._fault_state.get(k) != x:
                     self.imu.set_fault(k, x)
             self._fault_state = state
-
-
-# --------------------------------------------------------------------------- schedules
-MAX_RANDOM_EVENTS = 1000
-"""Most events a random schedule may hold (:func:`random_event_bound`): the schedule is drawn
-whole at reset and scanned every step, so an unbounded horizon would hang ``reset``."""
-
-
-def random_event_bound(config: RandomPushes, horizon_s: float) -> int:
-    """Most pushes and collisions :func:`draw_schedule` can draw before ``horizon_s``: one
-    per ``interval[0]`` s after ``first_after`` (the shortest gap, every time)."""
-    span = max(0.0, float(horizon_s) - config.first_after)
-    if config.first_interval is not None:  # the first gap may be shorter than interval[0]
-        first = config.first_interval[0]
-        bound = 0 if span <= first else 1 + math.ceil((span - first) / config.interval[0])
-    else:
-        bound = math.ceil(span / config.interval[0])
-    return bound if config.max_events is None else min(bound, config.max_events)
-
-
-def check_random_horizon(config: RandomPushes, horizon_s: float) -> None:
-    """``ValueError`` if ``horizon_s`` lets ``config`` draw more than MAX_RANDOM_EVENTS."""
-    bound = random_event_bound(config, horizon_s)
-    if bound > MAX_RANDOM_EVENTS:
-        longest = config.first_after + MAX_RANDOM_EVENTS * config.interval[0]
-        raise ValueError(
-            f"episode_horizon_s={horizon_s!r} s lets the random schedule draw up to {bound} "
-            f"events at reset (one per RandomPushes.interval min {config.interval[0]} s after "
-            f"first_after {config.first_after} s); at most {MAX_RANDOM_EVENTS} are allowed, "
-            f"so episode_horizon_s <= {longest:g} s for this schedule"
-        )
-
-
-def draw_schedule(
-    config: RandomPushes, horizon_s: float, rng: np.random.Generator, walking: bool = True
-) -> list[Event]:
-    """The whole episode's events, drawn at reset from ``rng`` alone.
-
-    Event ``i`` starts at ``first_after + gap_0 + ... + gap_i`` (gaps uniform in
-    ``interval``) while that is before ``horizon_s``; it is a :class:`Collision` with
-    probability ``collision_probability``, otherwise a :class:`Push`. Every slot draws the
-    same 8 numbers (gap, type, force, duration, direction, height, ball mass, ball speed)
-    whatever its type, and the optional sensor fault 6 more (whether, kind, magnitude, sign,
-    start, duration), so changing a probability does not shift the other events' draws
-    (common random numbers across configurations). The sensor fault (at most one per
-    episode, with probability ``sensor_fault_probability``) starts uniformly in
-    ``[first_after, horizon_s)`` with a magnitude from :data:`FAULT_MAGNITUDE_RANGES` and a
-    duration from :data:`FAULT_DURATION_RANGE`. A horizon that could hold more than
-    :data:`MAX_RANDOM_EVENTS` slots raises ``ValueError`` (:func:`check_random_horizon`).
-
-    The optional fields of :class:`RandomPushes` draw extra numbers only when set: the event
-    count first (``max_events``), then 2 per slot (``phase_probability``: whether, phase),
-    so a config without them draws what it always drew. ``impulse`` reuses the force's draw
-    (log-uniform in it), ``first_interval`` the first gap's. Pushes wait for a gait phase
-    only when ``walking``.
-    """
-    if not isinstance(config, RandomPushes):
-        raise ValueError(f"config must be a RandomPushes, got {config!r}")
-    if not (isinstance(horizon_s, int | float) and math.isfinite(horizon_s) and horizon_s > 0):
-        raise ValueError(f"horizon_s must be a finite number of seconds > 0, got {horizon_s!r}")
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng)!r}")
-    check_random_horizon(config, horizon_s)
-    if config.force[1] <= 0.0:
-        raise ValueError(f"RandomPushes.force must allow a force > 0, got {config.force!r}")
-    if config.collision_probability > 0 and config.collision_speed[1] <= 0.0:
-        raise ValueError(
-            "RandomPushes.collision_speed must allow a speed > 0 when collisions are on, "
-            f"got {config.collision_speed!r}"
-        )
-
-    def uni(r: tuple[float, float], x: float) -> float:
-        return r[0] + (r[1] - r[0]) * x
-
-    events: list[Event] = []
-    t = float(config.first_after)
-    n_max = None
-    if config.max_events is not None:
-        n_max = 1 + min(int(rng.random() * config.max_events), config.max_events - 1)
-    while True:
-        u = rng.random(8)
-        phase_u = rng.random(2) if config.phase_probability > 0 else None
-        gap = config.interval
-        if not events and config.first_interval is not None:
-            gap = config.first_interval
-        t += uni(gap, u[0])
-        if t >= horizon_s or (n_max is not None and len(events) >= n_max):
-            break
-        direction, height = uni(config.direction_deg, u[4]), uni(config.height, u[5])
-        if u[1] < config.collision_probability:
-            speed = max(uni(config.collision_speed, u[7]), 1e-6)
-            mass = uni(config.collision_mass, u[6])
-            events.append(
-                Collision(
-                    mass=mass, speed=speed, direction_deg=direction, start_time=t, height=height
-                )
-            )
-        else:
-            duration = uni(config.duration, u[3])
-            if config.impulse is not None:
-                lo, hi = (math.log(v) for v in config.impulse)
-                force = math.exp(lo + (hi - lo) * u[2]) / duration
-            else:
-                force = max(uni(config.force, u[2]), 1e-6)
-            phase = None
-            if walking and phase_u is not None and phase_u[0] < config.phase_probability:
-                phase = float(phase_u[1])
-            events.append(
-                Push(
-                    force=force,
-                    duration=duration,
-                    direction_deg=direction,
-                    start_time=t,
-                    height=height,
-                    start_phase=phase,
-                )
-            )
-    u = rng.random(6)
-    start = uni((config.first_after, horizon_s), u[4])
-    if u[0] < config.sensor_fault_probability and start < horizon_s:
-        kind = SENSOR_FAULT_KINDS[
-            min(int(u[1] * len(SENSOR_FAULT_KINDS)), len(SENSOR_FAULT_KINDS) - 1)
-        ]
-        magnitude = uni(FAULT_MAGNITUDE_RANGES[kind], u[2])
-        if kind in ("acc_offset", "gyro_drift") and u[3] < 0.5:
-            magnitude = -magnitude
-        events.append(
-            SensorFault(
-                kind=kind,  # type: ignore[arg-type]
-                magnitude=magnitude,
-                start_time=start,
-                duration=uni(FAULT_DURATION_RANGE, u[5]),
-            )
-        )
-    return events

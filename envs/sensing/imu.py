@@ -20,10 +20,11 @@ rates in the site frame). With the ZYX (yaw-pitch-roll) convention used by
 ``f_y = g cos(pitch) sin(roll)`` (so ``f_y = g sin(roll)`` for a pure roll), which is the
 paper's ``Φ_x = arcsin(g_y / g)``, ``Φ_y = arcsin(g_x / g)`` up to the sign of the pitch axis.
 
-Faults (``envs/disturbances/manager.py`` schedules them): :meth:`ImuModel.set_fault` switches on an
-accelerometer offset, extra gyro bias, a noise factor or sample dropout mid-episode and
-:meth:`ImuModel.clear_fault` switches it off. They change only the arithmetic on the draws,
-never the number of draws, so a faulty run and a healthy run share their noise.
+Faults (kinds named in ``envs/sensing/fault_kinds.py``, scheduled by the disturbance manager):
+:meth:`ImuModel.set_fault` switches on an accelerometer offset, extra gyro bias, a noise factor
+or sample dropout mid-episode and :meth:`ImuModel.clear_fault` switches it off. They change
+only the arithmetic on the draws, never the number of draws, so a faulty run and a healthy run
+share their noise.
 
 Randomness: every draw comes from the ``numpy.random.Generator`` handed to
 :class:`ImuModel`, in a fixed order and a fixed number per sample regardless of which
@@ -43,6 +44,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import ndtri
 
+from pushbench.envs.sensing.fault_kinds import (
+    ACC_OFFSET,
+    DROPOUT,
+    GYRO_DRIFT,
+    NOISE,
+    SENSOR_FAULT_KINDS,
+    fault_magnitude_problem,
+)
 from pushbench.envs.sensing.imu_calibration import ImuCalibration
 from pushbench.envs.validation import check_fields
 
@@ -78,8 +87,8 @@ _BLOCK = 4096  # normals drawn per generator call
 Vec3 = tuple[float, float, float]
 # Per-axis ImuParams fields, normalised to tuples of floats (hashable, frozen).
 _VEC_FIELDS = ("acc_offset_error_mps2", "acc_scale_error", "gyro_bias_radps", "gyro_scale_error")
-# The sensor faults that ImuModel.set_fault accepts (same names as SensorFault.kind).
-FAULT_KINDS: tuple[str, ...] = ("acc_offset", "gyro_drift", "noise", "dropout")
+FAULT_KINDS: tuple[str, ...] = SENSOR_FAULT_KINDS
+"""The sensor faults that :meth:`ImuModel.set_fault` accepts (``envs/sensing/fault_kinds.py``)."""
 
 
 def _range_error(name: str, value: Any, allowed: str) -> ValueError:
@@ -423,10 +432,9 @@ class ImuModel:
             raise ValueError(f"fault kind {kind!r} is not one of the allowed {FAULT_KINDS}")
         if not _is_real(magnitude) or not math.isfinite(magnitude):
             raise ValueError(f"fault magnitude for {kind!r} must be finite, got {magnitude!r}")
-        if kind == "noise" and magnitude < 1.0:
-            raise ValueError(f"fault magnitude for 'noise' must be >= 1, got {magnitude!r}")
-        if kind == "dropout" and not 0.0 <= magnitude <= 1.0:
-            raise ValueError(f"fault magnitude for 'dropout' must be in [0, 1], got {magnitude!r}")
+        problem = fault_magnitude_problem(kind, magnitude)
+        if problem is not None:
+            raise ValueError(f"fault magnitude for {kind!r} {problem}, got {magnitude!r}")
         self._faults[kind] = float(magnitude)
         self._apply_faults()
 
@@ -450,20 +458,20 @@ class ImuModel:
         """
         f = self._faults
         off = list(self._offset)
-        if "acc_offset" in f:
-            off[0] += f["acc_offset"]
-            off[1] += f["acc_offset"]
-        if "gyro_drift" in f:
-            off[3] += f["gyro_drift"]
-            off[4] += f["gyro_drift"]
+        if ACC_OFFSET in f:
+            off[0] += f[ACC_OFFSET]
+            off[1] += f[ACC_OFFSET]
+        if GYRO_DRIFT in f:
+            off[3] += f[GYRO_DRIFT]
+            off[4] += f[GYRO_DRIFT]
         self._offset_eff = off
-        if "noise" in f:
-            self._noise_eff = [n * f["noise"] for n in self._noise]
+        if NOISE in f:
+            self._noise_eff = [n * f[NOISE] for n in self._noise]
         else:
             self._noise_eff = list(self._noise)
         self._np["noise"] = np.array(self._noise_eff)
-        if "dropout" in f:
-            p = 1.0 - (1.0 - float(self.params.drop_probability)) * (1.0 - f["dropout"])
+        if DROPOUT in f:
+            p = 1.0 - (1.0 - float(self.params.drop_probability)) * (1.0 - f[DROPOUT])
             self._drop_threshold_eff = float(ndtri(p))
         else:
             self._drop_threshold_eff = self._drop_threshold
