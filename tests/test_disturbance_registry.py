@@ -18,6 +18,7 @@ import pytest
 
 import pushbench  # noqa: F401  (registers the ids)
 from pushbench.baselines.evaluation import evaluate, read_jsonl
+from pushbench.envs.disturbances.context import DisturbanceContext
 from pushbench.envs.disturbances.events import (
     EVENT_TYPES,
     Disturbance,
@@ -26,8 +27,6 @@ from pushbench.envs.disturbances.events import (
     event_to_dict,
     is_mechanical,
 )
-from pushbench.envs.disturbances.manager import DisturbanceManager
-from pushbench.envs.robot.spec import heading
 
 
 @dataclass(frozen=True)
@@ -47,41 +46,41 @@ class RootForce(Disturbance):
     direction_deg: float
     start_time: float = 1.0
 
-    def begin(self, manager: DisturbanceManager, t: float, start: float) -> _RootForceRun:
-        psi = heading(manager.data.xmat[manager.trunk]) + math.radians(self.direction_deg)
-        record = manager.new_record(
+    def begin(self, ctx: DisturbanceContext, t: float, start: float) -> _RootForceRun:
+        psi = ctx.trunk_heading() + math.radians(self.direction_deg)
+        record = ctx.new_record(
             self.tag,
             start,
             direction_deg=float(self.direction_deg),
             impulse=float(self.force * self.duration),
         )
-        return _RootForceRun(self, manager, start, psi, record)
+        return _RootForceRun(self, ctx, start, psi, record)
 
 
 class _RootForceRun:
     def __init__(
         self,
         event: RootForce,
-        manager: DisturbanceManager,
+        ctx: DisturbanceContext,
         start: float,
         psi: float,
         record: dict[str, Any],
     ) -> None:
-        model = manager.model
-        joint = int(model.body_jntadr[manager.trunk])
+        model = ctx.model
+        joint = int(model.body_jntadr[ctx.trunk])
         assert model.jnt_type[joint] == mujoco.mjtJoint.mjJNT_FREE
         self.dof = int(model.jnt_dofadr[joint])
-        self.event, self.manager, self.start, self.record = event, manager, start, record
+        self.event, self.ctx, self.start, self.record = event, ctx, start, record
         self.force = event.force * np.array([math.cos(psi), math.sin(psi), 0.0])
         self.remaining = float(event.duration)
         self.first = True
 
     def advance(self, t: float) -> bool:
-        qfrc = self.manager.data.qfrc_applied
+        qfrc = self.ctx.data.qfrc_applied
         if self.remaining <= 0.0:
             qfrc[self.dof : self.dof + 3] = 0.0
             return False
-        dt = self.manager.control_dt
+        dt = self.ctx.control_dt
         # Spread over the periods it overlaps, so force x time is the impulse exactly.
         avail = (t + dt - self.start) if self.first else dt
         active = min(max(avail, 0.0), self.remaining)
