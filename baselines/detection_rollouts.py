@@ -6,7 +6,7 @@ never run here. Per step the filtered ``roll``, ``pitch``, ``roll_rate``, ``pitc
 recorded with the env's fall label and the actual push start times, into a cache file so
 reruns are fast. ``pushbench tune-classifier``, ``tune-filter`` and ``train-detector`` read
 them; the scoring is the benchmark's own rule
-(:mod:`pushbench.baselines.evaluation.detection_scoring`).
+(:mod:`pushbench.baselines.detection_scoring`).
 """
 
 from __future__ import annotations
@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pushbench.baselines.evaluation import EpisodeSpec, detection_scoring, make_env
+from pushbench.baselines import detection_scoring
+from pushbench.baselines.evaluation import EpisodeSpec, make_env
 from pushbench.baselines.evaluation.backends import make_executor
 from pushbench.baselines.policy_api import Detector
 from pushbench.envs.disturbances.events import is_mechanical
@@ -171,7 +172,7 @@ class Windows:
 
 
 def windows(data: Data) -> Windows:
-    """:func:`pushbench.baselines.evaluation.detection_scoring.windows` of the rollouts, and the
+    """:func:`pushbench.baselines.detection_scoring.windows` of the rollouts, and the
     steps of pushed episodes outside their fall window (alarms there are reported, not scored)."""
     rule = detection_scoring.windows(
         data.t, data.start, data.stop, data.fall_time, data.pushes, data.undisturbed, CONTROL_DT

@@ -30,7 +30,7 @@ the classifier was tuned to: the most falls detected with fewer than ``fa_target
 alarms per minute of undisturbed motion and a median lead of at least 150 ms, taking the
 middle (in log-odds) of the band of thresholds that do so, for margin on both sides
 (:func:`choose_threshold`). Falls, lead times and false alarms are
-scored by the benchmark's own rule (:mod:`pushbench.baselines.evaluation.detection_scoring`).
+scored by the benchmark's own rule (:mod:`pushbench.baselines.detection_scoring`).
 
 Output: ``score = p / threshold`` (so ``score > 1`` alarms and the runner's ROC sweeps the
 threshold), ``direction_deg`` from the window's mean deviation of ``L = angle + 0.1 s ·
@@ -59,8 +59,8 @@ from scipy.optimize import minimize
 from scipy.signal import lfilter
 from scipy.special import expit, log_expit
 
+from pushbench.baselines import detection_scoring
 from pushbench.baselines.classifier import fall_direction_deg
-from pushbench.baselines.evaluation import detection_scoring
 from pushbench.baselines.policy_api import DetectorOutput
 
 FORMAT = "pushbench-learned-detector"
@@ -455,7 +455,7 @@ def detection_figures(
     probs: Sequence[np.ndarray], episodes: Sequence[DetectorEpisode], thresholds: np.ndarray
 ) -> dict[str, np.ndarray]:
     """TPR, median lead (s) and false alarms/min for each threshold, by the benchmark's rule
-    (:func:`pushbench.baselines.evaluation.detection_scoring.threshold_sweep` over the episodes laid
+    (:func:`pushbench.baselines.detection_scoring.threshold_sweep` over the episodes laid
     end to end; an onset at threshold ``t`` is ``p[k-1] <= t < p[k]``, the detector starting
     stable)."""
     lengths = np.array([len(p) for p in probs], dtype=int)

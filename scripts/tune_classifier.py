@@ -18,7 +18,7 @@ Run: ``python -m pushbench.scripts.tune_classifier [--episodes N] [--workers 2]
    (scaling the bounds by s is alarming at score > s). The chosen parameters are re-checked
    with the real, per-step Python detectors.
 
-Scoring rule: the benchmark's own, :mod:`pushbench.baselines.evaluation.detection_scoring` (an alarm
+Scoring rule: the benchmark's own, :mod:`pushbench.baselines.detection_scoring` (an alarm
 is an onset of ``unstable``; a fall is detected by an onset in ``[first push, fall)``, ``[0, fall)``
 without a push; false alarms are the onsets of undisturbed episodes that did not fall, per minute).
 Onsets after a push that did not make the robot fall are **not** false alarms: such a push may well

@@ -6,15 +6,24 @@ by the learned detector's threshold figures. The episodes are built to hit every
 the rule: an alarm before the push (not a detection), a fall without a push (window from
 0), an undisturbed fall (its alarms are not false alarms), a survived push with alarms (not
 false alarms), and a genuine false alarm.
+
+The rule is a leaf module (``pushbench.baselines.detection_scoring``): the learned detector
+imports it without loading the runner, checked in a fresh interpreter.
 """
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import pushbench
 from pushbench.baselines import detection_rollouts
 from pushbench.baselines.evaluation import detection_scoring, metrics
 from pushbench.baselines.learned_detector import DetectorEpisode, detection_figures
@@ -126,3 +135,58 @@ def test_window_and_false_alarm_clauses() -> None:
     assert detection_scoring.counts_for_false_alarms(True, False)
     assert not detection_scoring.counts_for_false_alarms(True, True)
     assert not detection_scoring.counts_for_false_alarms(False, False)
+
+
+def _modules_after_import(module: str) -> dict:
+    """``sys.modules`` of a fresh interpreter after ``import module``, and the ``pushbench``
+    it imported (this process's: its folder's parent goes first on ``PYTHONPATH``)."""
+    code = (
+        f"import json, sys, pushbench, {module}; "
+        "print(json.dumps({'file': pushbench.__file__, 'modules': sorted(sys.modules)}))"
+    )
+    root = str(Path(pushbench.__file__).parent.parent)
+    path = os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": path},
+    )
+    assert out.returncode == 0, out.stderr
+    found = json.loads(out.stdout.strip().splitlines()[-1])
+    assert Path(found["file"]) == Path(pushbench.__file__), found["file"]
+    return found
+
+
+def test_the_learned_detector_does_not_load_the_runner() -> None:
+    """If this fails, importing the learned detector (which only needs the scoring rule)
+    loads the evaluation package's runner again, and with it the policies, the backends and
+    the rest of the benchmark: an import arrow from the detector up into the code that
+    evaluates it, a cycle waiting to happen (the runner builds learned detectors), and a
+    slow, heavy import for the tuning and training code that only scores."""
+    modules = _modules_after_import("pushbench.baselines.learned_detector")["modules"]
+    assert "pushbench.baselines.detection_scoring" in modules
+    assert "pushbench.baselines.evaluation.runner" not in modules
+    assert "pushbench.baselines.evaluation" not in modules
+
+
+def test_the_scoring_rule_is_a_leaf() -> None:
+    """If this fails, ``pushbench.baselines.detection_scoring`` imports another part of
+    ``pushbench.baselines``: the one scoring rule then drags in code that may come to import
+    it back, and every user of the rule (benchmark, tuning, learned detector) pays for it."""
+    modules = _modules_after_import("pushbench.baselines.detection_scoring")["modules"]
+    assert [m for m in modules if m.startswith("pushbench.baselines.")] == [
+        "pushbench.baselines.detection_scoring"
+    ]
+
+
+def test_the_evaluation_name_is_the_same_rule() -> None:
+    """If this fails, ``pushbench.baselines.evaluation.detection_scoring`` (the name older
+    code imports) is no longer the leaf module's functions: two copies of the rule that could
+    drift apart."""
+    from pushbench.baselines import detection_scoring as leaf
+
+    for name in leaf.__all__:
+        assert getattr(detection_scoring, name) is getattr(leaf, name), name
+    assert sorted(detection_scoring.__all__) == sorted(leaf.__all__)

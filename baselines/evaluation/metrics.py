@@ -28,7 +28,7 @@ Fields the metrics read (the runner, :mod:`pushbench.baselines.evaluation`, writ
 ## Definitions
 
 The detection rule (alarm window, what counts as a false alarm) is
-:mod:`pushbench.baselines.evaluation.detection_scoring`, shared with the tuning commands and the
+:mod:`pushbench.baselines.detection_scoring`, shared with the tuning commands and the
 learned detector; the definitions below restate it for the records.
 
 * **survived**: not fallen and the physics did not diverge.
@@ -76,7 +76,7 @@ from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from pushbench.baselines.evaluation import detection_scoring
+from pushbench.baselines import detection_scoring
 
 Record = Mapping[str, Any]
 
@@ -99,7 +99,7 @@ def is_pushed(record: Record) -> bool:
 
 def alarm_window(record: Record) -> tuple[float, float]:
     """``[start, end)`` in which an alarm counts as predicting this episode's fall (the rule
-    of :mod:`~pushbench.baselines.evaluation.detection_scoring`)."""
+    of :mod:`~pushbench.baselines.detection_scoring`)."""
     fall = record["fall_time"] if record["fell"] else None
     return detection_scoring.alarm_window(
         record.get("push_start_time"), fall, float(record["duration_s"])
