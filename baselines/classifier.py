@@ -83,18 +83,9 @@ class ClassifierParams:
     """Weights, neutral rate, bounds and memory of :class:`InstabilityClassifier`.
 
     Angles in rad, rates in rad/s, so with α_Φ = 1 the measure L and its deviation D are in
-    rad and every bound is in rad. The bounds below were **tuned on the training split only**
-    (``train-push-v0`` and ``train-undisturbed-v0``, open loop, no reaction) with
-    ``python -m pushbench.scripts.tune_classifier --sampler grid --workers 2`` (640 episodes,
-    41 min of undisturbed motion; 6 min on 2 busy cores, 35 s from its cache): the largest detection
-    rate, then the longest median lead (fall − first alarm, ≥ 150 ms), with at most 0.1 false
-    alarms per minute of undisturbed motion (half the benchmark's 0.2, as a margin), keeping
-    the lateral bound above the sagittal ones. On that split: 100 % of the 388 falls detected,
-    median lead 200 ms, 0.074 false alarms/min. The evaluation suites were never looked at.
-    β is not tuned: it is fixed by the Fig. 3 requirement. The bounds were kept when the
-    filter's Q and R were tuned (``pushbench tune-filter``): on the training episodes that
-    command records, this classifier detects every fall with the same median lead (180 ms)
-    and no false alarm with the hand-picked and with the tuned filter.
+    rad and every bound is in rad. The bounds are ``pushbench tune-classifier``'s choice on
+    the training split only; β is not tuned, it is fixed by the Fig. 3 requirement (the
+    command, the rule it chose by and the figures: ``docs/tuning.md``).
 
     Scaling every bound by ``s`` is the same as alarming at ``score > s`` (without memory),
     which is how the ROC sweeps the threshold.

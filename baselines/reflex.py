@@ -43,51 +43,40 @@ class ReflexParams:
     classifier's adaptive neutral absorbs a slow tip-over that the capture point still sees):
     ``stand_capture_trigger`` m standing, ``capture_trigger`` kicking, and walking
     ``walk_capture_trigger + capture_trigger_per_speed x hypot(vx, vy)`` of the command the
-    gait follows (the observation's ``command``). Walking sways the capture-point estimate
-    the more the faster the gait: on the training split (``pushbench trigger-envelope``, the
-    68 undisturbed walking episodes of ``train-undisturbed-v0`` with the reflex watching)
-    its peak per episode is 0.039 + 0.282 x speed m (residual s.d. 0.007 m, the highest peak
-    0.014 m above the line). The walking trigger 0.063 + 0.28 x speed lies 0.01 m above the
-    highest training peak: 0.091 m at the suites' 0.1 m/s and 0.119 m at the walk's top speed
-    of 0.2 m/s, where pushbench 0.4's constant 0.1 m stepped on the gait's own sway (a
-    pitch wobble of the walk at that speed; the training split holds one episode as fast,
-    at 0.19 m/s, peaking at 0.104 m). While the robot is stepping the step is requested for
-    as long as the capture point is ``continue_offset`` m or more out (the step controller
-    releases the recovery when requests stop).
+    gait follows (the observation's ``command``): walking sways the capture-point estimate
+    the more the faster the gait, and the walking trigger rides above that sway
+    (``pushbench trigger-envelope`` measures it). While the robot is stepping the step is
+    requested for as long as the capture point is ``continue_offset`` m or more out (the step
+    controller releases the recovery when requests stop).
 
-    The defaults were **tuned on the training split only** with the grid of ``pushbench
-    tune-reflex --sampler grid --episodes 120 --trigger-scales 0.9 --step-gains 0.15`` and
-    ``--capture-triggers 0.06 0.08 --level-gains 0.3 0.5 0.7``, then ``--capture-triggers 0.1
-    0.12 inf --level-gains 0.3 0.5`` (the first 120 walking episodes of ``train-push-v0`` and
-    the 68 of ``train-undisturbed-v0``, capture-step executor): survival 0.358 against 0.308
-    without a reflex, with no undisturbed fall and 0.18 steps per minute of undisturbed walking
-    (a candidate is admissible with no fall and at most 0.2). Capture-point triggers of 0.06 and
-    0.08 m survive as often but step 10 and 2.7 times a minute undisturbed (and made undisturbed
-    walking fall); without the capture trigger 0.350; the plain alarm with the full capture
-    point (trigger scale 1, step gain 1, no capture trigger; the grid script of the time ran
-    it, the study does not) 0.300. ``level_gain`` is the env's ``CaptureStepConfig`` field
-    searched alongside (0.5 best; for roll and pitch alike then: since pushbench 0.7 the pitch
-    has its own, ``level_pitch_gain``, searched the same way, see there). Standing has no gait
-    sway in its capture point, so its trigger is its own: ``pushbench tune-reflex --sampler grid
-    --motion stand --episodes 80 --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.04
-    0.05 0.06 --level-gains 0.5`` (80 standing episodes of ``train-push-v0``, the 33 of
-    ``train-undisturbed-v0``): survival 0.375 without a reflex and with the plain alarm, 0.425 /
-    0.463 / 0.475 at 0.04 / 0.05 / 0.06 m, never a step or a fall undisturbed. Rerun at the
-    defaults under pushbench 0.4 (the loaded leg's push-off step, the executor's attitude lead,
-    the sideways test on the capture point): standing 0.512 (0.3: 0.463; push-off depths 0.02
-    to 0.05 m all 0.512), walking (first 120 episodes) 0.367 with 0.13 steps per minute
-    undisturbed (0.3: 0.358, 0.18), no undisturbed fall. The walking speed term (pushbench
-    0.5): ``pushbench tune-reflex --sampler grid --episodes 120 --trigger-scales 0.9
-    --step-gains 0.15 --capture-triggers 0.053 0.063 0.073 0.1 --capture-trigger-slopes 0 0.28
-    --level-gains 0.5``: at the envelope itself (0.053 + 0.28 x speed) survival 0.367 as with
-    the constant 0.1 m (0.18 against 0.13 steps per minute undisturbed), 0.01 to 0.047 m above
-    it 0.350 with no undisturbed step, constants of 0.053 to 0.073 m step 3.8 to 20 times a minute.
-    The envelope itself was tried first and not kept: the training episodes near zero speed
-    already peak at 0.048 to 0.053 m (the trigger-envelope table), right at its 0.053 m, and
-    on ``walk-undisturbed-v0`` it stepped 2.44 times a minute, 25 of 26 steps turning in
-    place at 0.5 rad/s. The 0.01 m margin (the next grid point, no undisturbed step on the
-    training split) was chosen after that held-out run, so that suite's figure for it is not
-    an untouched check.
+    Fields (unit; allowed values):
+
+    * ``pendulum_height`` (m; finite, > 0): ``h``, the CoM height of the pendulum model (at
+      the robot's ``home``); ``ω₀ = √(g/h)``.
+    * ``step_gain`` (x the capture-point offset; finite, > 0): the step requested.
+    * ``min_step`` (m; finite, >= 0): a step requested is never shorter than this.
+    * ``neutral_time_constant`` (s; finite, > 0): the running mean of the held posture (and
+      the leak of the gyro tilt).
+    * ``min_lateral`` (m; finite, >= 0): a capture point less far out sideways than this makes
+      a sagittal request (the executor picks the leg).
+    * ``trigger_scale`` (x the detector's score; finite, > 0): step when the score exceeds it
+      (1: the detector's own alarm).
+    * ``latency_s`` (s; finite, >= 0): how far ahead the capture point is predicted.
+    * ``continue_offset`` (m; finite, >= 0): while stepping, keep requesting while the capture
+      point is this far out.
+    * ``tilt_source`` (``"filter"`` or ``"gyro"``): the tilt the capture point is computed
+      from: the filtered angle minus its running mean, or the leaky integral of the rate.
+    * ``capture_trigger`` (m; > 0, ``inf``: off): also step when the capture point is this
+      far out, kicking.
+    * ``walk_capture_trigger`` (m; > 0, ``inf``: off): the same while walking, at zero
+      commanded speed.
+    * ``capture_trigger_per_speed`` (m per m/s; finite, >= 0): what the walking trigger adds
+      per m/s of the walking command's speed.
+    * ``stand_capture_trigger`` (m; > 0, ``inf``: off): the same while the env's motion is
+      standing.
+
+    How the defaults were chosen, on the training split only (the commands, the episodes and
+    the figures): ``docs/tuning.md``.
     """
 
     pendulum_height: float = 0.27  # m, CoM height of the pendulum model (at ``home``)
@@ -137,9 +126,8 @@ PAPER_LUNGE_PARAMS = ReflexParams(
     stand_capture_trigger=math.inf,
 )
 """The paper's literal one-shot lunge (``paper-lunge``, the env's ``step_executor="lunge"``):
-trigger 0.9 x the alarm and 0.15 x the capture point, no capture-point trigger: pushbench
-0.1's reference defaults, tuned on the training split for that executor before the filter
-was re-tuned (``pushbench tune-reflex --sampler grid --executor lunge`` reruns that search)."""
+trigger 0.9 x the alarm and 0.15 x the capture point, no capture-point trigger (where these
+values come from: ``docs/tuning.md``)."""
 
 
 def robot_reflex_params(robot: Any = "kidsize", **overrides: Any) -> ReflexParams:

@@ -19,15 +19,11 @@ from pushbench.baselines.policy_api import DetectorOutput
 
 @dataclass(frozen=True)
 class ThresholdParams:
-    """Thresholds of :class:`ThresholdDetector` (rad, rad/s).
+    """Thresholds of :class:`ThresholdDetector` (rad, rad/s), each a finite number > 0.
 
-    Tuned on the training split only, with the same data and the same rule as
-    :class:`~pushbench.baselines.classifier.ClassifierParams` (≤ 0.1 false alarms per minute
-    of undisturbed motion, median lead ≥ 150 ms, most falls detected) by
-    ``python -m pushbench.scripts.tune_classifier --sampler grid --workers 2``, so the
-    comparison is fair.
-    On that split: 100 % of the 388 falls detected, median lead 270 ms, 0.074 false
-    alarms/min of undisturbed motion (1.5 alarms/min on pushed motion that did not fall).
+    The defaults come from the same command, data and rule as
+    :class:`~pushbench.baselines.classifier.ClassifierParams`' bounds (``pushbench
+    tune-classifier`` on the training split only; the figures: ``docs/tuning.md``).
     """
 
     roll_angle: float = 0.4607

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -13,6 +15,7 @@ from pushbench.baselines.policies import make_policy
 from pushbench.baselines.policy_api import DetectorOutput, PolicyContext
 from pushbench.baselines.reflex import ReflexParams, ReflexPolicy
 from pushbench.envs.disturbances.events import Push
+from pushbench.envs.robot.motion_config import CaptureStepConfig
 
 PUSH = Push(force=14.5, duration=0.1, direction_deg=180.0, start_time=1.0)
 # The IMU part of the observation alone: without the walking command the speed term of the
@@ -262,3 +265,16 @@ def test_speed_term_needs_the_command_and_a_valid_slope() -> None:
     for bad in (-0.1, math.nan, math.inf):
         with pytest.raises(ValueError, match="capture_trigger_per_speed must be >= 0"):
             ReflexParams(capture_trigger_per_speed=bad)
+
+
+@pytest.mark.parametrize("cls", [ReflexParams, CaptureStepConfig])
+def test_the_parameter_docstrings_say_what_each_field_is_not_its_history(cls: type) -> None:
+    """If this fails, a field of ``ReflexParams`` or ``CaptureStepConfig`` is missing from its
+    docstring's field list (a user reads the class to learn what a field does and its range),
+    or a docstring holds a tuning diary again ("pushbench 0.5", "in 0.7"): that history
+    belongs in docs/tuning.md and CHANGELOG.md, where it does not go stale in the code."""
+    doc = cls.__doc__ or ""
+    for f in dataclasses.fields(cls):
+        assert f"* ``{f.name}`` (" in doc, f.name
+    assert not re.search(r"pushbench 0\.\d|\b(?:new|chosen|since|was|in) 0\.\d\b", doc)
+    assert "docs/tuning.md" in doc

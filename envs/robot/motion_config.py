@@ -55,8 +55,7 @@ class WalkConfig:
     yaw_rate_range: tuple[float, float] = (-0.8, 0.8)  # rad/s
     # Combined commands: sum over axes of (component / its range end)^2 at most this. Each
     # axis alone may reach its range end; fast forward walking with a sideways or turning
-    # part as well is where the open-loop gait stops being stable (measured on the training
-    # split: every undisturbed fall had vx >= 0.2 m/s plus a lateral or yaw command).
+    # part as well is where the open-loop gait stops being stable (docs/tuning.md).
     combined_limit: float = 1.5
 
     def __post_init__(self) -> None:
@@ -227,85 +226,77 @@ class CaptureStepConfig:
     steer them). Walking, the requests re-aim the direction too until ``walk_steer_steps``
     recovery steps have landed: the gait's own sway is in the capture-point estimate the
     trigger fires on, so its first direction can be far off the push's, and it comes right
-    as the push's part of it grows. On the training split (``pushbench tune-reflex
-    --walk-steer-steps 0 2 4 8``, before the hip strategy below: ``walk_hip_gain`` 0) 0 to 8
-    steps survive alike (0.342 to 0.350 of 120 walking episodes, no undisturbed fall or
-    step); per-direction bisections on training seeds, finer than that survival, rose with
-    the steps steered, and 8 (every step of a recovery of ``max_steps`` 8) was kept.
+    as the push's part of it grows.
 
-    Landing points are re-aimed until ``retarget_until`` of each swing, capped at
-    ``max_offset`` m and cut sideways so the soles stay ``min_width`` m apart (the legs never
-    cross). From standing or kicking the stepping starts at once, no weight shift first,
-    with the leg ``MotionEngine.first_step_leg`` picks (the kicking leg in a kick): the leg
-    on the falling side for a request with a sideways part, unless it is at least
-    ``unloaded_leg_ratio`` times as long backward as sideways; the unloaded leg for that
-    backward one and for a sagittal request. The falling-side leg carries the push's weight,
-    so its step starts with a push-off: over the first ``push_off_fraction`` of the swing its
-    foot target goes down by up to ``push_off_depth`` m (a sine bump) before it lifts. The
-    leg extends against the floor, which throws the trunk toward the other foot and unloads
-    it; lifting a loaded foot without it only rolls the trunk onto that side (the foot
-    stays down and the step lands 1-2 cm out). In per-direction bisections from standing
-    (seeds 11-14, 0.1 s pushes) the push-off step raised the sideways pushes survived from
-    1.77 N·s (as without a reflex) to 2.11 / 2.14 N·s and the forward-diagonal ones from
-    2.06 to 2.65-2.75 N·s; on the training split (``pushbench tune-reflex --motion
-    stand``) depths of 0.02 to 0.05 m survived alike. ``release_time`` s
-    after the last request, or once ``max_steps`` recovery steps have landed, the recovery
-    ends: the next swings land where the gait puts them, a robot that was standing puts its
-    feet down and re-centres its trunk over them (``settle_time``), and for
-    ``refractory_time`` no new recovery starts. ``cadence`` speeds the gait phase up while
-    recovering (1.3 saved fewer walking pushes with the oracle trigger of ``pushbench
-    bench-lunge``, 16 of 40 against 25 at 1.0, measured before the levelling was added).
+    From standing or kicking the stepping starts at once, no weight shift first, with the leg
+    ``MotionEngine.first_step_leg`` picks (the kicking leg in a kick): the leg on the falling
+    side for a request with a sideways part, unless it is at least ``unloaded_leg_ratio``
+    times as long backward as sideways; the unloaded leg for that backward one and for a
+    sagittal request. The falling-side leg carries the push's weight, so its step starts
+    with a push-off: over the first ``push_off_fraction`` of the swing its foot target goes
+    down by up to ``push_off_depth`` (a sine bump) before it lifts. The leg extends against
+    the floor, which throws the trunk toward the other foot and unloads it; lifting a loaded
+    foot without it only rolls the trunk onto that side. ``release_time`` after the last
+    request, or once ``max_steps`` recovery steps have landed, the recovery ends: the next
+    swings land where the gait puts them, a robot that was standing puts its feet down and
+    re-centres its trunk over them (``settle_time``), and for ``refractory_time`` no new
+    recovery starts.
 
-    ``level_gain`` and ``level_pitch_gain`` place the swing foot in the gravity-levelled
-    frame: those parts of the trunk's roll and of its pitch away from its held posture (the
-    onboard estimate minus its running mean over ``level_time_constant``) are rotated out of
-    the swing foot's pose. A trunk pitched by θ carries a foot held in the trunk frame
-    ``leg_height·sin θ`` back (5 cm at 0.2 rad). ``level_gain`` 0.5 was tuned, for both axes
-    at once, with the reflex on the training split (``pushbench tune-reflex``, see
-    ``ReflexParams``): levelling by half the estimated tilt beat 0.3 and 0.7 (the filtered
-    attitude lags and overshoots during the step, so the full tilt over-corrects). The pitch
-    has its own gain: pushed backward from standing the robot tips back onto its heels, and
-    a swing foot levelled by half the pitch, held in the trunk frame, swings forward in the
-    world while it is aimed back. On the training split, before the ankle strategy below
-    (``ankle_gain`` 0; ``pushbench tune-reflex --motion stand --sampler grid
-    --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.06 --level-gains 0.5
-    --level-pitch-gains 0.5 0.65 0.75 0.85``), those pitch gains survived 0.468 / 0.474 /
-    0.494 / 0.487 of 156 standing episodes (no reflex 0.365; no undisturbed fall or step),
-    and 0.75 was kept; walking (``--motion walk --capture-triggers 0.063
-    --level-pitch-gains 0.5 0.75``) 0.325 / 0.329 of 255 (no reflex 0.294). The roll stays
-    at 0.5: levelled by 0.75 too it survived 0.500 of those standing episodes, but in
-    per-direction bisections from standing (training seeds 1000011-14) it took the sideways
-    pushes survived back to no reflex's (2.14 to 1.77 N·s): it undoes the push-off step.
-    The executor takes that estimate ``attitude_lead_s`` ahead along its
-    filtered rate (:class:`~pushbench.envs.robot.step_controller.StepController`): during a
-    push the fixed-point filter's angle trails the trunk's by 30-40 ms.
+    The swing foot is placed in the gravity-levelled frame: the parts ``level_gain`` of the
+    trunk's roll and ``level_pitch_gain`` of its pitch away from its held posture (the
+    onboard estimate, taken ``attitude_lead_s`` ahead along its filtered rate by
+    :class:`~pushbench.envs.robot.step_controller.StepController`, minus its running mean
+    over ``level_time_constant``) are rotated out of the swing foot's pose. A trunk pitched
+    by θ carries a foot held in the trunk frame ``leg_height·sin θ`` back (5 cm at 0.2 rad).
+    Two strategies act on the trunk's pitch away from its held posture during a recovery:
+    walking, the trunk bends at the hips against it (``walk_hip_gain``, capped at
+    ``max_walk_hip_lean``; pitched back, it leans forward), whose reaction on the feet pushes
+    the centre of mass back toward the support while the step is in the air; and from
+    standing, walking or a kick, each foot on the floor is pitched against it, in the trunk
+    frame (``ankle_gain``; pitched back, its toes are raised), which with the sole on the
+    floor turns the leg, and the body on it, back toward upright about the ankle.
 
-    ``walk_hip_gain``: during a walking recovery the trunk also bends at the hips against its
-    pitch away from the held posture (the onboard estimate minus its running mean; pitched
-    back, it leans forward), ``walk_hip_gain`` rad per rad, capped at ``max_walk_hip_lean``:
-    the hip strategy, whose reaction on the feet pushes the centre of mass back toward the
-    support while the step is in the air. On the training split 0 / 0.25 / 0.5 survive
-    0.350 / 0.333 / 0.342 (``--walk-hip-gains 0 0.25 0.5``, within two of 120 episodes;
-    no undisturbed fall or step); training-seed bisections rose at 0.25 and 0.5 alike and less
-    at 1.0, and the lower gain was kept. From standing it lowered those bisections (gains 0.5
-    and 1.0, and -0.3, leaning with the fall), so a recovery from standing keeps its lean.
+    Fields (unit; allowed values; every number finite):
 
-    ``ankle_gain``: the ankle strategy. During a recovery (from standing, walking or a kick)
-    each foot on the floor is pitched, in the trunk frame, by ``ankle_gain`` rad per rad of the
-    trunk's pitch away from its held posture: pitched back, its toes are raised, which with the
-    sole on the floor turns the leg, and the body on it, forward about the ankle (pitched
-    forward, the other way). Without it a robot pushed backward pivots on its heels as one rigid
-    body while its steps land short of the capture point. On the training split, with
-    ``level_pitch_gain`` 0.75 (``pushbench tune-reflex --motion stand --sampler grid
-    --trigger-scales 0.9 --step-gains 0.15 --capture-triggers 0.06 --level-gains 0.5
-    --ankle-gains 0 0.3 0.5 1.0``), the gains survived 0.494 / 0.532 / 0.532 / 0.538 of 156
-    standing episodes (no reflex 0.365; no undisturbed fall or step); walking (``--motion walk
-    --capture-triggers 0.063 --ankle-gains 0 0.5 1.0``) 0.329 / 0.400 / 0.369 of 255 walking
-    episodes (no reflex 0.294; no undisturbed fall or step); kicking (``--motion kick
-    --capture-triggers 0.1 --ankle-gains 0 0.5``) 0.267 / 0.287 of 101 (no reflex 0.248). 0.5
-    was kept: walking's best, and standing one episode short of 1.0, which in per-direction
-    bisections from standing (training seeds 1000011-14) lost the forward-diagonal pushes where
-    0.5 raised every direction (2.94 N·s at 0.5, 2.28-2.29 at 1.0, 2.51-2.63 without).
+    * ``max_offset`` (m; > 0): the largest step offset; a longer request is scaled down to it
+      (the leg's reach may cut it further).
+    * ``min_width`` (m; > 0): the least sideways distance between the sole centres; landing
+      points are cut sideways to keep it, so the legs never cross.
+    * ``sweep`` ((x, y), of the offset; each in [0, 1]): the part of the offset the stance
+      foot sweeps as well (0: only the landing point moves).
+    * ``retarget_until`` (of the swing; [0, 1]): landing points are re-aimed until this part
+      of each swing.
+    * ``cadence`` (x the gait's phase rate; [0.5, 3]): the gait phase's speed while
+      recovering.
+    * ``release_time`` (s; > 0): the recovery ends this long after the last request.
+    * ``max_steps`` (int; >= 1): the recovery ends once this many recovery steps have landed.
+    * ``refractory_time`` (s; >= 0): after a recovery, no new one starts for this long.
+    * ``settle_time`` (s; > 0): a robot recovered from standing re-centres its trunk over its
+      feet over this long.
+    * ``min_lateral`` (m; >= 0): a request's sideways part above this makes it sideways when
+      the first leg is picked.
+    * ``level_gain`` (of the trunk's roll; [0, 1.5]): the part of the roll taken out of the
+      swing foot's pose.
+    * ``level_pitch_gain`` (of the trunk's pitch; [0, 1.5]): the same for the pitch.
+    * ``level_time_constant`` (s; > 0): the running mean of the attitude the motion holds.
+    * ``unloaded_leg_ratio`` (|dx| / |dy|; > 0): from standing, a request at least this many
+      times as long backward as sideways steps with the unloaded leg.
+    * ``push_off_depth`` (m; [0, 0.1]): how far the loaded leg's foot target goes down before
+      its first step (0: no push-off).
+    * ``push_off_fraction`` (of that swing; (0, 1)): the push-off's length.
+    * ``attitude_lead_s`` (s; [0, 0.2]): how far ahead along its filtered rate the attitude
+      estimate is predicted (during a push the fixed-point filter's angle trails the
+      trunk's).
+    * ``walk_steer_steps`` (int; >= 0): walking, the recovery steps whose direction follows
+      the requests (0: the first request's direction throughout).
+    * ``walk_hip_gain`` (rad of hip lean per rad of trunk pitch; [0, 2]): the hip strategy,
+      walking recoveries only (a recovery from standing keeps its lean; 0: off).
+    * ``max_walk_hip_lean`` (rad; [0, 0.6]): the hip lean's cap.
+    * ``ankle_gain`` (rad of stance-foot pitch per rad of trunk pitch; [0, 2]): the ankle
+      strategy, every recovery (0: off).
+
+    How the kid-size defaults (these) and the teen-size ones were chosen, with the commands,
+    the split and the figures: ``docs/tuning.md``.
     """
 
     max_offset: float = 0.1  # m

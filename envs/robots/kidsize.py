@@ -50,5 +50,6 @@ SPEC = RobotSpec(
     home_key=HOME_KEY,
 )
 
-# The motion configs' class defaults are the kid-size numbers (they were tuned on it first).
+# The motion configs' class defaults are the kid-size numbers (how they were chosen:
+# docs/tuning.md).
 ROBOT = Robot(spec=SPEC, tracking_camera=TRACKING_CAMERA)

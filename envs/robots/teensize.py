@@ -1,10 +1,14 @@
 """The teen-size humanoid shipped with pushbench (``assets/teensize``): names, constants and
 its motion parameters.
 
-0.95 m, 8.45 kg, 22 position servos (4 per arm). Its configs started from the kid-size ones
-under Froude scaling (lengths x 1.85, the ratio of the straight legs, 0.51 / 0.275 m; times x
-sqrt(1.85) = 1.36; velocities x 1.36; angles and accelerations unchanged) and were then tuned
-on it (see each config's comment).
+0.95 m, 8.45 kg, 22 position servos (4 per arm). Its configs are the kid-size ones under
+Froude scaling (lengths x 1.85, the ratio of the straight legs, 0.51 / 0.275 m; times x
+sqrt(1.85) = 1.36; velocities x 1.36; angles and accelerations unchanged) except the fields
+chosen on it: the gait, the forward speed limit, the kick's trunk shift, the capture steps'
+steering and pitch levelling, the sitting height of its fall criteria, the pendulum height
+and the walking and standing triggers; ``push_off_depth`` and ``attitude_lead_s`` are the
+kid-size values, unscaled (``tests/test_robot_scaling.py`` lists every such field). How each
+was chosen, with the commands and the figures: ``docs/tuning.md``.
 """
 
 from __future__ import annotations
@@ -64,12 +68,8 @@ SPEC = RobotSpec(
 
 LEG_HEIGHT = 0.46  # m, hip point to sole at home and while walking (knees bent)
 
-# Froude-scaled first, then tuned: ``pushbench tune-motion --robot teensize --trials 30
-# --workers 2`` (TPE over +-20 % of the seven gait fields, seed 1000, 20 s per run of
-# bench-motion's walking scenarios; stopped after 16 trials): trial 14, the best admissible,
-# no fall and at most 17 % velocity error (the Froude-scaled start: 2 falls at vx 0.27 m/s).
-# bench-motion then still saw 2 of 10 seeds fall within 60 s at 0.27 m/s and none at 0.24
-# (10 x 60 s, bench-motion's seeds 0-9), so the forward range ends at 0.24.
+# The gait fields are ``pushbench tune-motion --robot teensize``'s (docs/tuning.md), the
+# rest Froude-scaled; the forward range ends at 0.24 m/s, below the Froude-scaled 0.27.
 WALK = WalkConfig(
     step_frequency=1.7535,
     swing_fraction=0.2983,
@@ -82,15 +82,14 @@ WALK = WalkConfig(
     lean_per_vx=0.0881,
     start_cycles=1.0,
     accel_limit=(0.4, 0.3, 0.8),
-    vx_range=(-0.2, 0.24),  # 0.27 (Froude-scaled): 2 of 10 fell within 60 s in bench-motion
+    vx_range=(-0.2, 0.24),  # m/s (the Froude-scaled end would be 0.27)
     vy_range=(-0.11, 0.11),
     yaw_rate_range=(-0.6, 0.6),
     combined_limit=1.5,
 )
 
 # (duration s, trunk shift m, kick foot x m, lift m, foot pitch rad, support roll rad):
-# the kid-size kick Froude-scaled, trunk shift to over the wider-set support foot; not
-# searched further (bench-motion --robot teensize: 200 kicks, no fall).
+# the kid-size kick Froude-scaled, the trunk shifted to over the wider-set support foot.
 KICK = KickConfig(
     leg_height=LEG_HEIGHT,
     keyframes=(
@@ -117,9 +116,10 @@ LUNGE = LungeConfig(
     max_offset=0.185,
 )
 
-# Lunge and capture steps: the kid-size configs Froude-scaled (level_gain, sweep, cadence,
-# retarget_until kept). The trigger search below held level_gain at 0.5; the rest of these
-# fields is not searched.
+# Lunge (above) and capture steps: the lengths and times given are the kid-size ones
+# Froude-scaled; a field not given keeps the kid-size default (the gains and fractions are
+# scale-free; push_off_depth and attitude_lead_s are left unscaled). The last two fields were
+# chosen on this robot (docs/tuning.md).
 CAPTURE = CaptureStepConfig(
     max_offset=0.185,
     min_width=0.15,  # the soles are 0.14 m wide
@@ -128,20 +128,9 @@ CAPTURE = CaptureStepConfig(
     settle_time=0.8,
     min_lateral=0.0185,
     level_time_constant=0.68,
-    # Walking recovery steps keep the first request's direction here: steering them all
-    # (``pushbench tune-reflex --robot teensize --sampler grid --episodes 40 --trigger-scales
-    # 0.9 --step-gains 0.15 --capture-triggers 0.185 --capture-trigger-slopes 0
-    # --level-gains 0.5 --walk-steer-steps 0 8``) survived 0.550 against 0.475 but made one
-    # undisturbed episode fall, which rejects it. The walking hip strategy is the kid-size
-    # default: ``--walk-steer-steps 0 --walk-hip-gains 0 0.25`` survived 0.500 with it
-    # against 0.475 without (0.07 steps a minute undisturbed, no fall, either way).
+    # Walking recovery steps keep the first request's direction (kid-size: 8 steered).
     walk_steer_steps=0,
-    # The trigger search held the pitch's levelling at 0.5 too, as roll's (kid-size: 0.75).
-    level_pitch_gain=0.5,
-    # The ankle strategy is the kid-size default (0.5): ``--ankle-gains 0 0.5`` survived
-    # 0.602 / 0.677 of 161 standing episodes (``--motion stand --capture-triggers 0.14``, no
-    # reflex 0.522) and 0.451 / 0.478 of 255 walking ones (``--capture-triggers 0.185
-    # --capture-trigger-slopes 0``, no reflex 0.396), no undisturbed fall either way.
+    level_pitch_gain=0.5,  # the swing foot's pitch levelled as its roll (kid-size: 0.75)
 )
 
 ROBOT = Robot(
@@ -158,14 +147,9 @@ ROBOT = Robot(
     walk_command=(0.14, 0.0, 0.0),
     push_height=0.15,
     seed_block=1,
-    # ReflexParams scaled like the configs (lengths x 1.85, times x 1.36); the CoM stands
-    # 0.465 m high at home. The triggers were then searched on its training split only:
-    # ``pushbench tune-reflex --robot teensize --sampler grid --episodes 40 --trigger-scales 0.9
-    # --step-gains 0.15 0.25 --capture-triggers 0.185 0.25 --level-gains 0.5`` kept the scaled
-    # walking ones (survival 0.500 against 0.375-0.450 and 0.350 without a reflex, 0.07 steps
-    # a minute undisturbed); ``--motion stand --step-gains 0.15 --capture-triggers 0.08 0.11
-    # 0.14`` chose 0.14 m standing (0.525 against 0.500 / 0.475 and 0.475 without: 2 of 40
-    # episodes, no step undisturbed).
+    # ReflexParams: the kid-size lengths and times Froude-scaled (lengths x 1.85, times x
+    # 1.36), the CoM's 0.465 m at home as the pendulum height, and the triggers of its own
+    # training-split search: 0.185 m walking as kicking, without a speed term, 0.14 m standing.
     reflex={
         "pendulum_height": 0.465,
         "min_step": 0.055,

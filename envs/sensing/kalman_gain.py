@@ -28,19 +28,15 @@ __all__ = [
 DEFAULT_DT = 0.01
 """The paper's sample period: new sensor data every 10 ms (§2.2, footnote a)."""
 
-# Tuned against MuJoCo's ground truth on the training split only (`pushbench tune-filter`:
-# 60 episodes — walking at 16 commands, standing, kicking and pushed — read by the default
-# IMU; angle RMSE with every group weighted alike, the filtered rate's lag in pushes not
-# allowed to grow), in SI units (rad, rad/s). The paper only says "experimentally
-# determined"; this is that experiment. Only the ratios of Q and R set K, so R_ωω stays at
-# the gyro's noise plus one-count quantisation, (0.02 rad/s)².
-# * Q_ΦΦ = 5.88e-7 rad², R_ΦΦ = 5.66e-3 rad² ≈ (4.3°)²: K11 ≈ 0.0105, the accelerometer pulls
-#   the gyro-integrated angle back with a time constant δt/K11 ≈ 0.95 s (the hand-picked
-#   (3e-3)² / (0.16)² gave 0.5 s: walking impacts then leak into the angle).
-# * Q_ωω = 40 (rad/s)², the search's upper bound: the constant-rate model is not trusted at
-#   all, K22 = 1 − 1e-5 and K21 ≈ 0, so the filtered rate is the gyro's, without lag (any
-#   larger value gives the same K to 1e-5).
-# Training split: RMSE 1.107° → 0.911°, angle lag behind the truth in pushes 44 → 29 ms.
+# The filter's process noise Q and measurement noise R per axis, in SI units (rad, rad/s):
+# diag(Q_ΦΦ rad², Q_ωω (rad/s)²) and diag(R_ΦΦ rad², R_ωω (rad/s)²). Only the ratios of Q and
+# R set K; R_ωω is the gyro's noise plus one-count quantisation, (0.02 rad/s)².
+# * Q_ΦΦ / R_ΦΦ: K11 ≈ 0.0105, the accelerometer pulls the gyro-integrated angle back with a
+#   time constant δt/K11 ≈ 0.95 s.
+# * Q_ωω = 40 (rad/s)²: the constant-rate model is not trusted at all, K22 = 1 − 1e-5 and
+#   K21 ≈ 0, so the filtered rate is the gyro's, without lag (any larger value gives the same
+#   K to 1e-5).
+# How these were chosen (`pushbench tune-filter`, the training split): docs/tuning.md.
 DEFAULT_Q: NDArray[np.float64] = np.diag([5.88e-7, 40.0])
 DEFAULT_R: NDArray[np.float64] = np.diag([5.66e-3, 4.0e-4])
 
