@@ -97,3 +97,56 @@ def test_intervals_are_deterministic() -> None:
     (the bootstrap is not seeded)."""
     x = list(np.random.default_rng(2).normal(size=40))
     assert c.mean_ci(x) == c.mean_ci(x) and c.median_ci(x) == c.median_ci(x)
+
+
+@pytest.mark.parametrize(("name", "statistic"), [("mean", np.mean), ("median", np.median)])
+def test_mean_and_median_intervals_are_scipys_percentile_bootstrap(name: str, statistic) -> None:
+    """If this fails, ``mean_ci`` / ``median_ci`` (the lead-time and bisection intervals) are
+    not what the module says: scipy's percentile bootstrap, seeded (``SEED``), of
+    ``N_RESAMPLES`` resamples at the asked confidence; or they disagree with a resampler
+    written here independently (other seed, more resamples), so the interval would measure
+    something other than the spread of the statistic."""
+    from scipy import stats
+
+    ci = getattr(c, f"{name}_ci")
+    x = np.random.default_rng(2).normal(size=40)
+    for level in (0.95, 0.8):
+        res = stats.bootstrap(
+            (x,),
+            statistic,
+            n_resamples=c.N_RESAMPLES,
+            confidence_level=level,
+            method="percentile",
+            rng=np.random.default_rng(c.SEED),
+        )
+        expected = [res.confidence_interval.low, res.confidence_interval.high]
+        assert ci(list(x), level) == pytest.approx(expected, abs=1e-12), level
+        # The confidence level is two-sided: the endpoints are the (1 - level) / 2 and
+        # (1 + level) / 2 quantiles of the bootstrap distribution, not 0 / level or one tail.
+        tails = np.percentile(res.bootstrap_distribution, [50 * (1 - level), 50 * (1 + level)])
+        assert ci(list(x), level) == pytest.approx(tails, abs=1e-12), level
+    # Independently: resample by hand (another seed, 20 000 resamples); the endpoints agree
+    # to Monte Carlo error (about 0.007 for the mean here; the interval is about 0.6 wide).
+    idx = np.random.default_rng(99).integers(0, len(x), size=(20_000, len(x)))
+    by_hand = np.percentile(statistic(x[idx], axis=-1), [2.5, 97.5])
+    assert ci(list(x)) == pytest.approx(by_hand, abs=0.03)
+
+
+def test_mean_interval_matches_normal_theory_and_covers_at_its_level() -> None:
+    """If this fails, the 95 % bootstrap interval of a mean is not a 95 % interval: for
+    normal data it must be close to the textbook mean ± 1.96 · s / √n, and over 400
+    independent samples it must contain the true mean about 95 % of the time (the percentile
+    bootstrap covers a little less at n = 50, 0.93 measured; a 90 % or 99 % interval would
+    land near 0.88 or 0.98 and fail)."""
+    x = np.random.default_rng(5).normal(1.0, 2.0, size=200)
+    half = 1.959963984540054 * x.std() / math.sqrt(len(x))
+    low, high = c.mean_ci(list(x))
+    assert low == pytest.approx(x.mean() - half, abs=0.1 * half)
+    assert high == pytest.approx(x.mean() + half, abs=0.1 * half)
+
+    rng = np.random.default_rng(7)
+    covered = 0
+    for _ in range(400):
+        lo, hi = c.mean_ci(list(rng.normal(1.0, 1.0, size=50)))
+        covered += lo <= 1.0 <= hi
+    assert 0.91 <= covered / 400 <= 0.97, covered / 400

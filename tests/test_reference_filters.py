@@ -148,7 +148,9 @@ def test_kalman_filter_rejects_both_vibration_and_gyro_drift() -> None:
     """If this fails the filter does not do what the paper's Fig. 2 shows: on a walking-like
     signal with vibration and gyro bias, its angle RMSE must be well below both the
     accelerometer-only estimate (noisy) and the gyro integrator (drifting); the integer
-    filter must match the float one."""
+    filter, with the paper's real-valued gain and with the all-integer one, must match the
+    float one (an error of either form that the other hides, e.g. a broken paper-gain path,
+    fails here)."""
     acc, gyro, truth = _walking_signal()
 
     def rmse(filt: object) -> float:
@@ -161,13 +163,15 @@ def test_kalman_filter_rejects_both_vibration_and_gyro_drift() -> None:
     e_gyro = rmse(gyro_only)
     e_acc = rmse(AccelerometerEstimator(1))
     e_kf = rmse(FloatKalmanFilter(1))
-    e_int = rmse(FixedPointKalmanFilter(1))
-    e_int = rmse(FixedPointKalmanFilter(1, gain="integer"))
+    e_fixed = {
+        "paper": rmse(FixedPointKalmanFilter(1)),  # the default form, gain="paper"
+        "integer": rmse(FixedPointKalmanFilter(1, gain="integer")),
+    }
     assert e_kf < 0.25 * e_acc, (e_kf, e_acc)
     assert e_kf < 0.25 * e_gyro, (e_kf, e_gyro)
     assert e_kf < math.radians(2)
-    for e in (e_int, e_int):
-        assert abs(e - e_kf) < math.radians(0.2), (e, e_kf)
+    for form, e in e_fixed.items():  # both measured 0.04-0.07° from the float filter's 1.77°
+        assert abs(e - e_kf) < math.radians(0.2), (form, e, e_kf)
 
 
 def test_reference_filters_are_batched_like_the_integer_filter() -> None:

@@ -48,7 +48,7 @@ def test_tune_reflex_scores_every_candidate_against_no_reflex(capsys, tmp_path) 
     """On one pushed and one undisturbed training episode: the no-reflex reference, one line
     per grid trial, then the best admissible one; a rerun resumes the study from its file
     and runs nothing again. If this fails the tuning command behind ReflexParams' defaults
-    cannot be rerun."""
+    cannot be rerun, or it calls a candidate admissible that fell or stepped undisturbed."""
     argv = ["--episodes", "1", "--trigger-scales", "0.6", "--step-gains", "0.25"]
     argv += ["--capture-triggers", "0.06", "inf", "--level-gains", "0.5", "--workers", "1"]
     argv += ["--sampler", "grid", "--storage", f"sqlite:///{tmp_path / 'tune.db'}"]
@@ -63,8 +63,13 @@ def test_tune_reflex_scores_every_candidate_against_no_reflex(capsys, tmp_path) 
     for params in (grid, grid | {"walk_capture_trigger": float("inf")}):
         assert any(f"paper-reflex {params}: survival" in line for line in trials)
     assert all("lunges/min" in line for line in trials)
+    # A trigger at 0.6 x the alarm (the default is 0.9) fires on the gait's own sway: on the
+    # undisturbed episode both trials step 18 times a minute and fall, so both are rejected
+    # and none is admissible (an admissible one would mean the undisturbed fall or the
+    # lunge limit is no longer checked).
+    assert all(" (rejected) (" in line for line in trials)
     best = next(line for line in lines if line.startswith("best: "))
-    assert best == "best: none admissible" or "survival" in best
+    assert best == "best: none admissible"
     assert tune_reflex.main(argv) == 0
     rerun = capsys.readouterr().out.splitlines()
     assert not any(line.strip().startswith("trial ") for line in rerun)

@@ -152,10 +152,16 @@ def test_plot_fig2_writes_a_png(tmp_path: pytest.TempPathFactory) -> None:
 
 
 def test_sensor_report_runs_end_to_end(capsys: pytest.CaptureFixture[str]) -> None:
-    """If this fails ``pushbench sensor-report`` crashes or stops printing its tables."""
+    """If this fails ``pushbench sensor-report`` crashes, stops printing its tables, or no
+    longer fails a run too short to judge: 4 s hold only the first of the gyro integrator's
+    drift windows (0-10 s, 10-30 s, 30-60 s), so "RMSE grows window to window" cannot be
+    shown and the report must say FAIL and exit 1 (a PASS here would mean a target that
+    passes without its evidence)."""
     status = sensor_chain_report.main(["--duration", "4", "--extra-vx"])
     out = capsys.readouterr().out
     assert "| integer, gain=integer |" in out
     assert "### Standing" in out and "bias shift" in out
-    assert status in (0, 1)
-    assert ("all walking targets PASS" in out) == (status == 0)
+    drift = next(line for line in out.splitlines() if line.startswith("| gyro only: RMSE grows"))
+    assert drift.rstrip().endswith("| FAIL |"), drift
+    assert "walking targets FAIL" in out and "all walking targets PASS" not in out
+    assert status == 1
