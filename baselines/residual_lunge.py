@@ -27,8 +27,8 @@ class ResidualLunge:
     def __init__(self, context: PolicyContext, spec: RobotSpec | None = None) -> None:
         """``spec`` defaults to the spec of the robot ``context`` names; the engines run with
         that robot's default configs, as the env's engine does."""
+        entry = context.robot_entry or get_robot(context.robot, "context.robot")
         if spec is None:
-            entry = context.robot_entry or get_robot(context.robot, "context.robot")
             spec = entry.spec
         if context.action_shape != (len(spec.all_joints()),):
             raise ValueError(
@@ -37,7 +37,14 @@ class ResidualLunge:
             )
         self.context = context
         model = spec.load_model()
-        kw = {"dt": context.control_dt, "step_executor": context.step_executor}
+        kw = {
+            "walk": entry.walk,
+            "kick": entry.kick,
+            "lunge": entry.lunge,
+            "capture": entry.capture,
+            "dt": context.control_dt,
+            "step_executor": context.step_executor,
+        }
         self.nominal = MotionEngine(model, spec, **kw)
         self.actual = MotionEngine(model, spec, **kw)
         self.steps = StepController(self.actual, context.max_step_offset)

@@ -348,7 +348,7 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
             # An env made to never render carries no textures (5 MB less per env).
             model = build_env_model(robot, textures=render_mode is not None)
             self.sim = HumanoidSim(
-                robot,
+                entry,
                 walk=walk_config,
                 kick=kick_config,
                 falls=fall_criteria,
@@ -505,7 +505,7 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
         self._set_ctrl(action, self._steps.ctrl(self._request(action)))
 
     # _begin_step in parts: the vector env runs the leg IK of all robots at once between
-    # them (motion_engine.EngineRows).
+    # them (engine_rows.EngineRows).
     def _request(self, action: list[float]) -> tuple[float, float]:
         """The period's step request and disturbances; the attitude the engine gets (the
         step controller already predicted it: ``_begin_step`` passes it on without a rate)."""

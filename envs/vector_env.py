@@ -15,7 +15,7 @@ i)`` stepped alone, bit for bit (a test checks it). What is batched:
   accelerometer's period mean and the fixed-point filter, as arrays over the robots
   (``FixedPointKalmanFilter.update_rows``), and the IMU boards' arithmetic
   (``imu.ImuRows``: each board keeps its own noise stream, faults and latency);
-* the leg IK of all robots' feet (``motion_engine.EngineRows``: numpy arithmetic, every
+* the leg IK of all robots' feet (``engine_rows.EngineRows``: numpy arithmetic, every
   transcendental through ``math`` per element, so the scalar IK's numbers); the motion
   engines up to the IK, the step requests and the disturbances run per robot (the gait
   as arrays measured no faster in a development benchmark);
@@ -66,9 +66,9 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from pushbench.envs.engine_rows import EngineRows
 from pushbench.envs.push_env import _RESTING_ACC, PushRecoveryEnv
 from pushbench.envs.registration import ENV_SPECS
-from pushbench.envs.robot.motion_engine import EngineRows
 from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
 from pushbench.envs.sensing.imu import ImuRows, attitude_from_site
 from pushbench.envs.vector_rows import InfoRows, Sensed, finish_rows

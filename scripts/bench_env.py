@@ -52,8 +52,8 @@ import numpy as np
 from mujoco import rollout
 
 import pushbench  # noqa: F401  (registers the ids)
+from pushbench.envs.engine_rows import EngineRows
 from pushbench.envs.registration import ENV_IDS
-from pushbench.envs.robot.motion_engine import EngineRows
 from pushbench.envs.vector_env import (
     BATCHED_IK_MIN_ENVS,
     BATCHED_STEP_MIN_ENVS,

@@ -98,7 +98,7 @@ def run_episode(
 ) -> Outcome:
     """One scenario on ``robot`` (``walk`` / ``kick``: configs to try instead of its own)."""
     entry = get_robot(robot)
-    sim = HumanoidSim(entry.spec, walk=walk, kick=kick)
+    sim = HumanoidSim(entry, walk=walk, kick=kick)
     rng = np.random.default_rng(seed)
     motion = {"start-stop": "stand"}.get(scenario.kind, scenario.kind)
     sim.reset(rng, motion=motion, command=scenario.command, kick_leg=scenario.leg)
@@ -151,7 +151,7 @@ def run_episode(
 def physics_throughput(seconds: float = 20.0, robot: str = DEFAULT_ROBOT) -> tuple[float, float]:
     """Simulated seconds per wall second: bare ``mj_step`` standing, and sim + walk engine."""
     entry = get_robot(robot)
-    sim = HumanoidSim(entry.spec)
+    sim = HumanoidSim(entry)
     sim.reset(np.random.default_rng(0), motion="stand")
     n = round(seconds / sim.model.opt.timestep)
     t0 = time.perf_counter()

@@ -29,7 +29,7 @@ import numpy as np
 from pushbench.envs.push_env import build_env_model
 from pushbench.envs.robot.motion_config import CONTROL_DT
 from pushbench.envs.robot.simulation import HumanoidSim
-from pushbench.envs.robots.kidsize import SPEC
+from pushbench.envs.robots.kidsize import ROBOT, SPEC
 from pushbench.scripts.cli_support import ArgumentParser
 
 
@@ -74,7 +74,7 @@ class VariantRun:
         model = build_env_model(SPEC)
         variant.change(model.opt)
         self.variant = variant
-        self.sim = HumanoidSim(SPEC, model=model)
+        self.sim = HumanoidSim(ROBOT, model=model)
         self.falls, self.physics_s, self.periods, self.contacts = 0, 0.0, 0, 0
 
     def episode(self, name: str, motion: str, command: tuple, seed: int, duration: float) -> None:

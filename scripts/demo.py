@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from pushbench.envs.robot.simulation import HumanoidSim
+from pushbench.envs.robots.kidsize import ROBOT as KIDSIZE
 from pushbench.scripts.cli_support import ArgumentParser
 
 # (start time s, action, argument)
@@ -33,7 +34,7 @@ SCRIPT: tuple[tuple[float, str, object], ...] = (
 
 def run_demo(seed: int = 0, duration: float = 26.0, verbose: bool = True) -> dict[str, object]:
     """Run the script; return a summary (distance, heading change, fall, events)."""
-    sim = HumanoidSim()
+    sim = HumanoidSim(KIDSIZE)
     sim.reset(np.random.default_rng(seed), motion="stand")
     engine = sim.engine
     pending = list(SCRIPT)

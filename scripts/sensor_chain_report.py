@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pushbench.envs.robot.simulation import HumanoidSim
+from pushbench.envs.robots.kidsize import ROBOT as KIDSIZE
 from pushbench.envs.sensing.fixed_point_filter import FilterOutput, FixedPointKalmanFilter, gain_for
 from pushbench.envs.sensing.imu import ImuModel, ImuParams, MujocoImuReader, attitude_ground_truth
 from pushbench.envs.sensing.imu_calibration import ImuCalibration
@@ -115,7 +116,7 @@ def record(
     (reset noise) uses a separate stream, ``default_rng([seed, 1])``; motions are open loop,
     so the trajectory does not depend on the IMU.
     """
-    sim = HumanoidSim()
+    sim = HumanoidSim(KIDSIZE)
     sim.reset(np.random.default_rng([seed, 1]), motion=motion, command=command)
     reader = MujocoImuReader.from_spec(sim.model, sim.spec)
     reader.start_period(sim.data)

@@ -7,12 +7,13 @@ import dataclasses
 import numpy as np
 import pytest
 
+from pushbench.envs.engine_rows import EngineRows
 from pushbench.envs.robot.leg_ik import IKUnreachableError, leg_fk, rot_y
 from pushbench.envs.robot.motion_config import CONTROL_DT, KickConfig, WalkConfig
-from pushbench.envs.robot.motion_engine import EngineRows, FootTarget, MotionEngine
+from pushbench.envs.robot.motion_engine import FootTarget, MotionEngine
 from pushbench.envs.robot.simulation import HumanoidSim
 from pushbench.envs.robot.spec import SIDES
-from pushbench.envs.robots.kidsize import SPEC
+from pushbench.envs.robots.kidsize import ROBOT, SPEC
 
 
 @pytest.fixture(scope="module")
@@ -171,7 +172,7 @@ def test_physics_motion_stays_up(motion, command, seconds):
     """Short physics run with reset noise: the open-loop motion keeps the robot up, and a walk
     moves at the commanded speed within 30 % (the full 10-seed, 60 s table is
     ``pushbench bench-motion``)."""
-    sim = HumanoidSim()
+    sim = HumanoidSim(ROBOT)
     sim.reset(np.random.default_rng(3), motion=motion, command=command)
     vx = []
     for i in range(round(seconds / sim.control_dt)):
@@ -186,7 +187,7 @@ def test_physics_motion_stays_up(motion, command, seconds):
 @pytest.mark.parametrize("leg", ["left", "right"])
 def test_physics_kick_completes(leg):
     """The scripted kick finishes and the robot is still up and standing afterwards."""
-    sim = HumanoidSim()
+    sim = HumanoidSim(ROBOT)
     sim.reset(np.random.default_rng(5), motion="kick", kick_leg=leg)
     kick_time = sim.engine.kick_config.duration
     for _ in range(round((kick_time + 1.0) / sim.control_dt)):
@@ -197,7 +198,7 @@ def test_physics_kick_completes(leg):
 
 def test_reset_noise_is_seeded():
     """Same seed, same initial state bit for bit; another seed, another state."""
-    a, b = HumanoidSim(), HumanoidSim()
+    a, b = HumanoidSim(ROBOT), HumanoidSim(ROBOT)
     a.reset(np.random.default_rng(11))
     b.reset(np.random.default_rng(11))
     assert np.array_equal(a.data.qpos, b.data.qpos) and np.array_equal(a.data.qvel, b.data.qvel)
@@ -315,7 +316,7 @@ def test_physics_walking_lunge_undisturbed_keeps_walking(offset):
     """An undisturbed walking lunge of the size the tuned reflex asks for (3 cm) is a stable
     motion: the robot stays up and walks on. (Unprovoked bursts of 5 cm and more can topple
     it: they are meant for a robot already falling that way.)"""
-    sim = HumanoidSim()
+    sim = HumanoidSim(ROBOT)
     sim.reset(np.random.default_rng(1), motion="walk", command=(0.1, 0.0, 0.0))
     for _ in range(150):
         sim.step()
@@ -331,7 +332,7 @@ def test_physics_walking_lunge_undisturbed_keeps_walking(offset):
 def test_physics_lunge_while_standing_stays_up(leg, offset):
     """An undisturbed lunge from standing is a stable motion on its own (shift, step, hold,
     step back, settle): the robot is up and standing afterwards."""
-    sim = HumanoidSim()
+    sim = HumanoidSim(ROBOT)
     sim.reset(np.random.default_rng(1), motion="stand")
     for _ in range(50):
         sim.step()

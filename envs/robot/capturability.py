@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 
 from pushbench.envs.robot.leg_ik import IKUnreachableError
+from pushbench.envs.robot.motion_engine import MotionEngine
 from pushbench.envs.robot.spec import SIDES, RobotSpec
 
 G = 9.81
@@ -125,9 +126,10 @@ def model_capturability(
     hull; a step with the leg on the push's side (the right one for a sagittal push) moves
     that foot as far along the push direction as the leg IK reaches with the trunk at the
     stand height (bisection to 1 mm), and ``l`` is how much that moves the hull's edge.
+    ``leg_height`` is that stand height (m; None: the default
+    :class:`~pushbench.envs.robot.motion_config.WalkConfig`'s, the kid-size robot's);
+    :meth:`~pushbench.envs.robot.entry.Robot.capturability` passes its robot's own.
     """
-    from pushbench.envs.robot.motion_engine import MotionEngine
-
     model = spec.load_model() if model is None else model
     data = mujoco.MjData(model)
     key = model.key(spec.home_key).id

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from pushbench.envs.robot.entry import Robot
 from pushbench.envs.robot.falls import FallCriteria, FallDetector
 from pushbench.envs.robot.motion_config import (
     CONTROL_DT,
@@ -20,9 +21,7 @@ from pushbench.envs.robot.motion_config import (
     WalkConfig,
 )
 from pushbench.envs.robot.motion_engine import MotionEngine
-from pushbench.envs.robot.spec import RobotSpec, heading
-from pushbench.envs.robots import default_configs
-from pushbench.envs.robots.kidsize import SPEC as KIDSIZE
+from pushbench.envs.robot.spec import heading
 from pushbench.envs.validation import check_fields
 
 
@@ -51,7 +50,7 @@ class HumanoidSim:
 
     def __init__(
         self,
-        spec: RobotSpec = KIDSIZE,
+        robot: Robot,
         walk: WalkConfig | None = None,
         kick: KickConfig | None = None,
         falls: FallCriteria | None = None,
@@ -61,23 +60,25 @@ class HumanoidSim:
         capture: CaptureStepConfig | None = None,
         step_executor: str = "capture",
     ) -> None:
-        """``model`` overrides the spec's scene (e.g. one with a projectile added); it must
-        still hold everything the spec names."""
+        """``robot``: the robot's entry, as the caller resolved it; a config or the fall
+        criteria left None are the robot's own. ``model`` overrides the spec's scene (e.g.
+        one with a projectile added); it must still hold everything the spec names."""
+        spec = robot.spec
+        self.robot = robot
         self.spec = spec
         self.model = spec.load_model() if model is None else model
         self.data = mujoco.MjData(self.model)
         self.engine = MotionEngine(
             self.model,
             spec,
-            walk=walk,
-            kick=kick,
+            walk=walk or robot.walk,
+            kick=kick or robot.kick,
             dt=control_dt,
-            lunge=lunge,
-            capture=capture,
+            lunge=lunge or robot.lunge,
+            capture=capture or robot.capture,
             step_executor=step_executor,
         )
-        robot = default_configs(spec)
-        if falls is None and robot is not None:
+        if falls is None:
             falls = robot.falls  # the robot's own fall height
         self.fall_detector = FallDetector(self.model, spec, falls)
         self.n_substeps = self.engine.n_substeps

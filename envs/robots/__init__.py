@@ -17,18 +17,11 @@ processes, Ray workers and the commands' ``--robot`` choices with no registratio
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass, field
 from functools import cache
 from importlib import metadata
 from typing import Any
 
-from pushbench.envs.robot.falls import FallCriteria
-from pushbench.envs.robot.motion_config import (
-    CaptureStepConfig,
-    KickConfig,
-    LungeConfig,
-    WalkConfig,
-)
+from pushbench.envs.robot.entry import Robot  # defined beside the engine; public here too
 from pushbench.envs.robot.spec import RobotSpec
 
 ROBOTS: dict[str, str] = {
@@ -39,57 +32,6 @@ ROBOTS: dict[str, str] = {
 
 DEFAULT_ROBOT = "kidsize"
 ROBOT_ENTRY_POINT_GROUP = "pushbench.robots"
-
-
-@dataclass(frozen=True)
-class Robot:
-    """Everything pushbench needs to know about one robot beyond its MJCF.
-
-    Attributes:
-        spec: names of its joints, sites, sensors and the scene file.
-        tracking_camera: the MJCF camera ``render`` looks through.
-        walk, kick, lunge, capture: the motion engine's defaults for this robot (an env or
-            engine given ``None`` for a config uses these).
-        falls: its fall criteria (the trunk height below which it counts as fallen scales
-            with the robot).
-        max_step_offset: m of step request at a ``step`` action of +-1 (the env's default).
-        walk_command: the walking command its suites and ``bench-motion`` use (vx, vy, yaw).
-        push_height: m above the trunk origin where its suites push.
-        seed_block: which block of seeds its generated suites use (``scripts/make_suites``;
-            0: the kid-size robot, whose suites are the original ones; each robot its own).
-        reflex: ``ReflexParams`` field -> value that differ from the kid-size defaults
-            (plain data: ``envs`` does not import ``baselines``).
-    """
-
-    spec: RobotSpec
-    tracking_camera: str
-    walk: WalkConfig = field(default_factory=WalkConfig)
-    kick: KickConfig = field(default_factory=KickConfig)
-    lunge: LungeConfig = field(default_factory=LungeConfig)
-    capture: CaptureStepConfig = field(default_factory=CaptureStepConfig)
-    falls: FallCriteria = field(default_factory=FallCriteria)
-    max_step_offset: float = 0.1
-    walk_command: tuple[float, float, float] = (0.1, 0.0, 0.0)
-    push_height: float = 0.08
-    seed_block: int = 0
-    reflex: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def name(self) -> str:
-        return self.spec.name
-
-    @property
-    def step_time(self) -> float:
-        """s, the fastest step the robot makes: one swing of its gait (the capture-step
-        executor swings at once from standing, and while walking the swing is under way);
-        the step time of its capturability bounds."""
-        return self.walk.swing_fraction / self.walk.step_frequency
-
-    def capturability(self) -> Any:
-        """Its 0/1/2-step bounds per push direction (:mod:`pushbench.envs.robot.capturability`)."""
-        from pushbench.envs.robot.capturability import model_capturability
-
-        return model_capturability(self.spec, step_time=self.step_time)
 
 
 @cache
@@ -167,11 +109,3 @@ def resolve_robot(value: Any, argument: str = "robot") -> Robot:
         f"{argument} must be a registered robot name {robot_names()} or a RobotSpec, "
         f"got {describe(value)}"
     )
-
-
-def default_configs(spec: RobotSpec) -> Robot | None:
-    """The registered robot named like ``spec`` (its motion defaults), or None when no robot
-    of that name is registered (then the configs' class defaults apply)."""
-    if spec.name not in robot_names():
-        return None
-    return get_robot(spec.name)

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from pushbench.envs.robot.entry import Robot
 from pushbench.envs.robot.spec import LEG_JOINT_ROLES, LegSpec, RobotSpec, asset_path
-from pushbench.envs.robots import Robot
 
 SCENE_XML = asset_path("kidsize", "scene.xml")
 TRUNK_BODY = "trunk"

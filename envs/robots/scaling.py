@@ -17,6 +17,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
 
+from pushbench.envs.robot.entry import Robot
 from pushbench.envs.robot.falls import FallCriteria
 from pushbench.envs.robot.motion_config import (
     CaptureStepConfig,
@@ -25,7 +26,6 @@ from pushbench.envs.robot.motion_config import (
     WalkConfig,
 )
 from pushbench.envs.robot.spec import RobotSpec
-from pushbench.envs.robots import Robot
 
 # The exponent of L for each quantity (L ** exponent).
 QUANTITIES: dict[str, float] = {

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+from pushbench.envs.robot.entry import Robot
 from pushbench.envs.robot.falls import FallCriteria
 from pushbench.envs.robot.motion_config import (
     CaptureStepConfig,
@@ -19,7 +20,6 @@ from pushbench.envs.robot.motion_config import (
     WalkConfig,
 )
 from pushbench.envs.robot.spec import LEG_JOINT_ROLES, LegSpec, RobotSpec, asset_path
-from pushbench.envs.robots import Robot
 
 SCENE_XML = asset_path("teensize", "scene.xml")
 TRACKING_CAMERA = "follow"
