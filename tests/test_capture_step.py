@@ -492,3 +492,113 @@ def test_ankle_strategy_turns_the_feet_on_the_floor_against_the_trunk_pitch(mode
     calm = _recovery_feet(model, motion, -0.2, gain=0.5, request=False)
     plain = _recovery_feet(model, motion, -0.2, gain=0.0, request=False)
     assert calm == plain
+
+
+def _swing_ends(
+    engine: MotionEngine, periods: int, request: tuple[float, float] | None, max_offset: float
+) -> list[tuple[str, dict]]:
+    """Step ``engine`` for ``periods`` periods through a :class:`StepController` of
+    ``max_offset``, asking (``request``: the step action's (x, y), None: no request) every
+    period; each swing's last period in the air: (its side, both feet's targets), in order."""
+    from pushbench.envs.robot.step_controller import StepController
+
+    steps = StepController(engine, max_offset)
+    cfg = engine.walk_config
+    ends, prev = [], None
+    for _ in range(periods):
+        if request is not None:
+            steps.request(*steps.decode((1.0, *request)), attitude=None)
+        steps.ctrl(None)
+        swinging = {
+            side: (engine.phase - (0.0 if side == "left" else 0.5)) % 1.0 < cfg.swing_fraction
+            for side in ("left", "right")
+        }
+        if engine.motion == "stand" and not engine.stepping:
+            swinging = dict.fromkeys(swinging, False)
+        if prev is not None:
+            ends += [(s, prev[1]) for s in swinging if prev[0][s] and not swinging[s]]
+        prev = (swinging, _feet(engine))
+    return ends
+
+
+@pytest.mark.parametrize("sweep", [(1.0, 1.0), (0.0, 0.0), (0.5, 0.25)])
+@pytest.mark.parametrize(
+    ("action", "leg", "lands"),
+    [
+        ((0.4, 0.0), "right", (0.04, 0.0)),  # forward: the unloaded (right) leg
+        ((-0.4, 0.0), "right", (-0.04, 0.0)),
+        ((0.0, 0.4), "left", (0.0, 0.04)),  # sideways: out on the falling side
+        ((0.3, -0.3), "right", (0.03, -0.03)),
+        ((-0.1, 0.5), "left", (-0.01, 0.05)),  # backward-left, mostly sideways
+        ((0.8, 0.0), "right", (0.08, 0.0)),  # max_offset 0.1 m: 0.08 m is within it
+    ],
+)
+def test_step_from_standing_lands_where_the_step_action_asks(
+    model, action, leg, lands, sweep
+) -> None:
+    """From standing, the step action (trigger, x, y) held at max_step_offset 0.1 m puts the
+    stepping foot down (x, y) x 0.1 m from where it stood, in the heading frame, to 1e-12 m:
+    the swing foot's target at the last period of its swing, a millimetre above the floor,
+    whatever part ``sweep`` of it the stance foot sweeps under the trunk meanwhile (the
+    default all of it; it stays on the floor, and stays put at sweep 0). If this failed, a
+    step would land short of or past the capture point a policy asks for (a halved step
+    length fails it), or to the wrong side."""
+    engine = MotionEngine(model, SPEC, capture=CaptureStepConfig(sweep=sweep))
+    engine.reset("stand")
+    for _ in range(20):
+        engine.step()
+    stand = _feet(engine)
+    ends = _swing_ends(engine, 40, action, max_offset=0.1)
+    side, feet = ends[0]
+    assert side == leg
+    foot = feet[leg]
+    assert (foot[0] - stand[leg][0], foot[1] - stand[leg][1]) == pytest.approx(lands, abs=1e-12)
+    assert 0.0 < foot[2] - stand[leg][2] < 0.002  # about to touch down
+    other = "left" if leg == "right" else "right"
+    assert feet[other][2] == stand[other][2]  # on the floor
+    swept = (feet[other][0] - stand[other][0], feet[other][1] - stand[other][1])
+    if sweep == (0.0, 0.0):
+        assert swept == pytest.approx((0.0, 0.0), abs=1e-12)
+    else:  # the stance foot went back, against the step
+        assert swept[0] * lands[0] + swept[1] * lands[1] < 0.0
+
+
+@pytest.mark.parametrize(("request_xy", "lands"), [((0.2, 0.0), (0.1, 0.0)), ((0.15, -0.15), None)])
+def test_step_longer_than_max_offset_lands_at_max_offset_along_its_direction(
+    model, request_xy, lands
+) -> None:
+    """A request beyond ``CaptureStepConfig.max_offset`` (0.1 m) lands max_offset m along its
+    own direction, not at the request and not in another direction. If this failed, an
+    over-long step would overstretch the leg (or a capped one would turn)."""
+    engine = MotionEngine(model, SPEC)
+    cap = engine.capture_config.max_offset
+    engine.reset("stand")
+    for _ in range(20):
+        engine.step()
+    stand = _feet(engine)
+    side, feet = _swing_ends(engine, 40, request_xy, max_offset=1.0)[0]
+    foot = feet[side]
+    norm = math.hypot(*request_xy)
+    want = lands or (request_xy[0] * cap / norm, request_xy[1] * cap / norm)
+    got = (foot[0] - stand[side][0], foot[1] - stand[side][1])
+    assert got == pytest.approx(want, abs=1e-12)
+
+
+def test_walking_recovery_steps_land_the_request_ahead_of_the_gait(model) -> None:
+    """Walking at 0.1 m/s, a forward request of 0.04 m puts each recovery step down 0.04 m
+    ahead of where the open-loop gait (the same engine without requests) puts that step, at
+    the same period (``cadence`` 1: the timing is the gait's); "the footfalls land (dx, dy)
+    from where the gait would put them" (:class:`CaptureStepConfig`). If this failed, a
+    walking recovery would step short of or past the capture point, or off its timing."""
+    plain, asked = MotionEngine(model, SPEC), MotionEngine(model, SPEC)
+    for e in (plain, asked):
+        e.reset("walk", command=(0.1, 0.0, 0.0))
+        for _ in range(100):
+            e.step()
+    assert asked.capture_config.cadence == 1.0
+    gait = _swing_ends(plain, 45, None, max_offset=0.1)
+    steps = _swing_ends(asked, 45, (0.4, 0.0), max_offset=0.1)
+    assert [s for s, _ in steps] == [s for s, _ in gait] and len(steps) >= 2
+    for (side, feet), (_, free) in zip(steps, gait, strict=True):
+        offset = (feet[side][0] - free[side][0], feet[side][1] - free[side][1])
+        assert offset == pytest.approx((0.04, 0.0), abs=1e-12), side
