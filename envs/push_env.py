@@ -46,11 +46,13 @@ from pushbench.envs.robot.simulation import HumanoidSim, ResetNoise
 from pushbench.envs.robot.spec import RobotSpec
 from pushbench.envs.robot.step_controller import StepController
 from pushbench.envs.robots import DEFAULT_ROBOT, Robot, resolve_robot
+from pushbench.envs.sensing.bias_filter import FixedPointBiasKalmanFilter
 from pushbench.envs.sensing.fixed_point_filter import AttitudeFilter, FixedPointKalmanFilter
 from pushbench.envs.sensing.imu import ImuModel, ImuParams, MujocoImuReader, attitude_from_site
 from pushbench.envs.sensing.reference_filters import AccelerometerEstimator, FloatKalmanFilter
 
-IMU_FILTERS: tuple[str, ...] = ("fixed_point", "float", "none")
+_INTEGER_FILTERS = ("fixed_point", "fixed_point_bias")  # these filters offer update_one
+IMU_FILTERS: tuple[str, ...] = ("fixed_point", "fixed_point_bias", "float", "none")
 OBS_MODES: tuple[str, ...] = ("minimal", "proprio")
 ACTION_MODES: tuple[str, ...] = ("step", "joint_residual")
 RENDER_MODES: tuple[str, ...] = ("rgb_array", "human")
@@ -122,7 +124,8 @@ class PushRecoveryEnv(gym.Env):
     | proprio | joint_vel | 20 | actuated joint velocities | rad/s |
 
     ``imu_filter`` picks how the IMU counts become ``roll`` ... ``pitch_rate``:
-    ``fixed_point`` (the paper's integer filter, default), ``float`` (float64 Kalman filter
+    ``fixed_point`` (the paper's integer filter, default), ``fixed_point_bias`` (the same
+    integer arithmetic with a gyro-bias state per axis), ``float`` (float64 Kalman filter
     with exact arcsin), ``none`` (accelerometer angle and raw gyro rate, unfiltered).
 
     ## Rewards
@@ -172,7 +175,7 @@ class PushRecoveryEnv(gym.Env):
     | motion | "walk" | "stand", "walk" or "kick" |
     | command | (0.1, 0.0, 0.0) | walking command (vx m/s, vy m/s, yaw rate rad/s) |
     | kick_leg | "left" | leg of the kick motion |
-    | imu_filter | "fixed_point" | "fixed_point", "float" or "none" |
+    | imu_filter | "fixed_point" | "fixed_point", "fixed_point_bias", "float" or "none" |
     | obs_mode | "minimal" | "minimal" or "proprio" |
     | action_mode | "step" | "step" or "joint_residual" |
     | disturbances | "train" | "train" (TRAIN_PUSHES), "boundary" (BOUNDARY_PUSHES), \
@@ -603,6 +606,8 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
     def _make_filter(self) -> AttitudeFilter:
         if self._imu_filter == "fixed_point":
             return FixedPointKalmanFilter(1, calibration=self._calibration, dt=CONTROL_DT)
+        if self._imu_filter == "fixed_point_bias":
+            return FixedPointBiasKalmanFilter(1, calibration=self._calibration, dt=CONTROL_DT)
         if self._imu_filter == "float":
             return FloatKalmanFilter(1, calibration=self._calibration, dt=CONTROL_DT)
         return AccelerometerEstimator(
@@ -624,7 +629,7 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
         else:
             acc_si, gyro_si = self._read_imu()
         sample = self._digitise(acc_si, gyro_si)
-        if self._imu_filter == "fixed_point":
+        if self._imu_filter in _INTEGER_FILTERS:
             angle, rate = self._filter.update_one(
                 sample.acc_counts.tolist(), sample.gyro_counts.tolist()
             )

@@ -69,6 +69,7 @@ from gymnasium.vector.utils import batch_space
 from pushbench.envs.engine_rows import EngineRows
 from pushbench.envs.push_env import _RESTING_ACC, PushRecoveryEnv
 from pushbench.envs.registration import ENV_SPECS
+from pushbench.envs.sensing.bias_filter import FixedPointBiasKalmanFilter
 from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
 from pushbench.envs.sensing.imu import ImuRows, attitude_from_site
 from pushbench.envs.vector_rows import InfoRows, Sensed, finish_rows
@@ -83,6 +84,11 @@ BATCHED_STEP_MIN_ENVS = 8
 BATCHED_IK_MIN_ENVS = 16
 # info keys whose values may be None, a string or a list: object arrays, values as they are.
 _OBJECT_KEYS = frozenset({"fall_time", "fall_cause", "motion", "disturbances"})
+# The integer filters whose batch rows (update_rows / reset_rows) serve the batched sensing.
+_ROWS_FILTERS = {
+    "fixed_point": FixedPointKalmanFilter,
+    "fixed_point_bias": FixedPointBiasKalmanFilter,
+}
 
 
 class PushVectorEnv(VectorEnv):
@@ -157,10 +163,10 @@ class PushVectorEnv(VectorEnv):
         # Batched sensing (the default IMU chain): the accelerometer's period mean and the
         # fixed-point filter for all robots at once; other chains run per robot.
         self._batched = (
-            rows_step and first._imu_filter == "fixed_point" and first._imu_params.acc_period_mean
+            rows_step and first._imu_filter in _ROWS_FILTERS and first._imu_params.acc_period_mean
         )
         if self._batched:
-            self._kf = FixedPointKalmanFilter(
+            self._kf = _ROWS_FILTERS[first._imu_filter](
                 n, calibration=first._calibration, dt=first.control_dt
             )
             reader = first._imu_reader

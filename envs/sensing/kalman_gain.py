@@ -16,12 +16,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "DEFAULT_BIAS_Q",
+    "DEFAULT_BIAS_R",
     "DEFAULT_DT",
     "DEFAULT_Q",
     "DEFAULT_R",
     "GainResult",
     "attitude_gain",
     "attitude_model",
+    "bias_model",
     "steady_state_gain",
 ]
 
@@ -39,6 +42,11 @@ DEFAULT_DT = 0.01
 # How these were chosen (`pushbench tune-filter`, the training split): docs/tuning.md.
 DEFAULT_Q: NDArray[np.float64] = np.diag([5.88e-7, 40.0])
 DEFAULT_R: NDArray[np.float64] = np.diag([5.66e-3, 4.0e-4])
+
+# The bias filter's model (:func:`bias_model`): angle, rate, gyro bias. Tuned on the training
+# split as the paper filter's (docs/tuning.md has the command and the figures).
+DEFAULT_BIAS_Q: NDArray[np.float64] = np.diag([5.88e-7, 40.0, 1.0e-8])
+DEFAULT_BIAS_R: NDArray[np.float64] = DEFAULT_R.copy()
 
 
 class GainResult(NamedTuple):
@@ -61,6 +69,16 @@ def attitude_model(dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]
         raise ValueError(f"dt={dt!r} is outside the allowed range (0, inf) seconds")
     A = np.array([[1.0, float(dt)], [0.0, 1.0]])
     H = np.eye(2)
+    return A, H
+
+
+def bias_model(dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(A, H)`` of the per-axis model with a gyro bias, state ``(Φ, ω, β)``: the bias is
+    constant (a random walk through ``Q``) and the gyro reads ``ω + β``."""
+    A2, _ = attitude_model(dt)
+    A = np.eye(3)
+    A[:2, :2] = A2
+    H = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 1.0]])
     return A, H
 
 

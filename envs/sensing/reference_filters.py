@@ -3,6 +3,9 @@
 * :class:`FloatKalmanFilter` — the same model and the same steady-state K as
   :class:`~pushbench.envs.sensing.fixed_point_filter.FixedPointKalmanFilter`, in float64 with the
   exact ``arcsin`` measurement (or the same linearisation, for apples-to-apples checks).
+* :class:`FloatBiasKalmanFilter` — the float64 twin of
+  :class:`~pushbench.envs.sensing.bias_filter.FixedPointBiasKalmanFilter` (angle, rate and
+  gyro bias per axis).
 * :class:`AccelerometerEstimator` — angle from the accelerometer alone: unbiased at rest,
   but every vibration and push acceleration goes straight into the angle ("very noisy").
 * :class:`GyroIntegrator` — angle by integrating the gyro alone: smooth, but any bias
@@ -26,6 +29,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from pushbench.envs.sensing.bias_filter import bias_gain_for
 from pushbench.envs.sensing.fixed_point_filter import (
     FilterOutput,
     check_batch_size,
@@ -35,7 +39,7 @@ from pushbench.envs.sensing.fixed_point_filter import (
 from pushbench.envs.sensing.imu_calibration import ImuCalibration, tilt_and_rate_counts
 from pushbench.envs.sensing.kalman_gain import DEFAULT_DT, attitude_model
 
-__all__ = ["AccelerometerEstimator", "FloatKalmanFilter", "GyroIntegrator"]
+__all__ = ["AccelerometerEstimator", "FloatBiasKalmanFilter", "FloatKalmanFilter", "GyroIntegrator"]
 
 
 class _CountsEstimator:
@@ -137,6 +141,69 @@ class FloatKalmanFilter(_CountsEstimator):
         K = self._K
         self._phi = phi_prior + (K[0, 0] * y_phi + K[0, 1] * y_omega)
         self._omega = self._omega + (K[1, 0] * y_phi + K[1, 1] * y_omega)
+        return self.output()
+
+
+class FloatBiasKalmanFilter(_CountsEstimator):
+    """Float64 steady-state Kalman filter with a gyro-bias state, ``(Φ, ω, β)`` per axis.
+
+    The same model and gain as the integer bias filter; ``gain`` (3×2) overrides the K of
+    ``(dt, Q, R)``, e.g. with the integer filter's :attr:`effective_gain`, and
+    ``linearize=True`` uses its ``arcsin x ≈ x``: together, the exact twin of the integer
+    arithmetic but for its roundings.
+    """
+
+    def __init__(
+        self,
+        batch_size: int = 1,
+        calibration: ImuCalibration | None = None,
+        dt: float = DEFAULT_DT,
+        Q: ArrayLike | None = None,
+        R: ArrayLike | None = None,
+        gain: ArrayLike | None = None,
+        linearize: bool = False,
+    ) -> None:
+        super().__init__(batch_size, calibration, dt, linearize)
+        if gain is None:
+            self._K = bias_gain_for(self._dt, Q, R)
+        else:
+            K = np.array(gain, dtype=np.float64)
+            if K.shape != (3, 2) or not np.all(np.isfinite(K)):
+                raise ValueError(f"gain must be a finite 3x2 matrix, got {gain!r}")
+            self._K = K
+        self.reset()
+
+    @property
+    def gain(self) -> NDArray[np.float64]:
+        """The steady-state K in use (3×2)."""
+        return self._K.copy()
+
+    @property
+    def bias(self) -> NDArray[np.float64]:
+        """The gyro-bias estimate (N, 2), rad/s."""
+        return self._bias.copy()
+
+    def reset(self, initial_angle: ArrayLike | None = None) -> FilterOutput:
+        """Start from ``initial_angle`` (rad, broadcast to (N, 2); default 0), zero rate, bias."""
+        self._phi = check_initial_angle(initial_angle, self._n)
+        self._omega = np.zeros((self._n, 2))
+        self._bias = np.zeros((self._n, 2))
+        return self.output()
+
+    def output(self) -> FilterOutput:
+        """Current estimate (copies); the rate is the bias-corrected one."""
+        return FilterOutput(self._phi.copy(), self._omega.copy())
+
+    def update(self, acc_counts: ArrayLike, gyro_counts: ArrayLike) -> FilterOutput:
+        """One δt step: predict, then correct with the constant K (elementwise per robot)."""
+        z_phi, z_omega = self._measure(acc_counts, gyro_counts)
+        phi_prior = self._phi + self._omega * self._dt
+        y_phi = z_phi - phi_prior
+        y_omega = z_omega - self._omega - self._bias
+        K = self._K
+        self._phi = phi_prior + (K[0, 0] * y_phi + K[0, 1] * y_omega)
+        self._omega = self._omega + (K[1, 0] * y_phi + K[1, 1] * y_omega)
+        self._bias = self._bias + (K[2, 0] * y_phi + K[2, 1] * y_omega)
         return self.output()
 
 
