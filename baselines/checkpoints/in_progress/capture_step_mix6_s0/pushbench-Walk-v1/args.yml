@@ -2,7 +2,7 @@
 - - - algo
     - ppo
   - - conf_file
-    - /work/train-pkg5/pushbench/baselines/hyperparams/ppo_capture_step.yml
+    - /work/train-pkg6/pushbench/baselines/hyperparams/ppo_capture_step.yml
   - - device
     - auto
   - - env
@@ -23,7 +23,7 @@
   - - hyperparams
     - null
   - - log_folder
-    - logs/capture_step_mix_s0
+    - logs/capture_step_mix6_s0
   - - log_interval
     - -1
   - - max_total_trials
