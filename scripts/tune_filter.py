@@ -1,7 +1,7 @@
 """Choose the Kalman filter's Q and R against MuJoCo's ground truth, on the training split only.
 
 Run: ``pushbench tune-filter [--walk 16 --stand 6 --kick 6 --push 32] [--cache runs/tune_cache]
-[--per-axis] [--plot runs/figs]``.
+[--per-axis] [--plot runs/figs] [--filter fixed_point_bias]``.
 
 The paper determines Q and R "experimentally" (§2.3); this is that experiment.
 
@@ -40,6 +40,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,10 +49,20 @@ from scipy.optimize import differential_evolution, minimize
 from scipy.signal import lfilter, ss2tf
 
 from pushbench.envs.disturbances.events import is_mechanical
+from pushbench.envs.sensing.bias_filter import FixedPointBiasKalmanFilter, bias_gain_for
 from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
 from pushbench.envs.sensing.imu import ImuModel, ImuParams
 from pushbench.envs.sensing.imu_calibration import ImuCalibration, tilt_and_rate_counts
-from pushbench.envs.sensing.kalman_gain import DEFAULT_DT, DEFAULT_Q, DEFAULT_R, attitude_gain
+from pushbench.envs.sensing.kalman_gain import (
+    DEFAULT_BIAS_Q,
+    DEFAULT_BIAS_R,
+    DEFAULT_DT,
+    DEFAULT_Q,
+    DEFAULT_R,
+    attitude_gain,
+    attitude_model,
+    bias_model,
+)
 
 GROUPS: tuple[str, ...] = ("walk", "stand", "kick", "push")
 UNDISTURBED_SUITE = "train-undisturbed-v0"
@@ -64,6 +75,15 @@ MAX_LAG_STEPS = 10
 # the pasted defaults searches the same box. Q_ωω = 40 already gives K22 = 1 − 1e-5 (the rate
 # is the gyro's): larger values cannot change the filter.
 LOG_BOUNDS: tuple[tuple[float, float], ...] = ((-10.0, -2.0), (-4.0, math.log10(40.0)), (-5.0, 1.0))
+# The bias filter's box: log10 of (Q_ΦΦ, Q_ωω, Q_ββ (rad/s)² per step, R_ΦΦ); Q_ββ from a bias
+# that is constant for hours (1e-13) to one that wanders by 0.1 °/s a second (1e-6).
+BIAS_LOG_BOUNDS: tuple[tuple[float, float], ...] = (
+    (-11.0, -2.0),
+    (-4.0, math.log10(40.0)),
+    (-13.0, -6.0),
+    (-5.0, 1.0),
+)
+FILTERS: tuple[str, ...] = ("fixed_point", "fixed_point_bias")  # what --filter tunes
 
 
 # ----------------------------------------------------------------------------- recording
@@ -273,13 +293,16 @@ def transfer_functions(K: NDArray[np.float64], dt: float = DEFAULT_DT) -> list[l
     """``tf[out][inp] = (num, den)``: the steady-state filter from a zero start as IIR filters
     from input (0 accelerometer angle, 1 gyro rate) to output (0 angle, 1 rate).
 
-    With s_k = x_{k-1}: s_{k+1} = F s_k + K z_k and x_k = F s_k + K z_k, F = (I − K)A — the
-    filters' own predict/correct recursion."""
-    A = np.array([[1.0, dt], [0.0, 1.0]])
-    F = (np.eye(2) - K) @ A
+    With s_k = x_{k-1}: s_{k+1} = F s_k + K z_k and x_k = F s_k + K z_k, F = (I − KH)A — the
+    filters' own predict/correct recursion. A 2×2 K is the paper's filter (H = I), a 3×2 K
+    the bias filter's (state angle, rate, gyro bias)."""
+    K = np.asarray(K, dtype=np.float64)
+    A, H = bias_model(dt) if K.shape == (3, 2) else attitude_model(dt)
+    n = A.shape[0]
+    F = (np.eye(n) - K @ H) @ A
     out = []
     for row in range(2):
-        C = np.eye(2)[row : row + 1]
+        C = np.eye(n)[row : row + 1]
         tfs = []
         for col in range(2):
             num, den = ss2tf(F, K[:, col : col + 1], C @ F, C @ K[:, col : col + 1])
@@ -353,13 +376,20 @@ def linear_outputs(
     return out
 
 
+def integer_filter(cal: ImuCalibration, Q: NDArray, R: NDArray) -> Any:
+    """The env's integer filter for (Q, R): the paper's (2×2 Q) or the bias filter (3×3 Q)."""
+    if np.shape(Q) == (3, 3):
+        return FixedPointBiasKalmanFilter(1, cal, Q=Q, R=R)
+    return FixedPointKalmanFilter(1, cal, Q=Q, R=R)
+
+
 def integer_outputs(data: Sequence[Measured], Q: NDArray, R: NDArray) -> Outputs:
     """(T, 2) angle and rate per episode of the real integer filter (``gain="paper"``, as in
-    the env) on the same counts."""
+    the env) on the same counts; a 3×3 Q is the bias filter's."""
     cal = ImuParams().nominal_calibration()
     out = []
     for m in data:
-        f = FixedPointKalmanFilter(1, cal, Q=Q, R=R)
+        f = integer_filter(cal, Q, R)
         angle = np.empty((len(m.truth), 2))
         rate = np.empty((len(m.truth), 2))
         for k, (a, w) in enumerate(zip(m.acc_counts.tolist(), m.gyro_counts.tolist(), strict=True)):
@@ -430,9 +460,22 @@ def dare_gain(Q: NDArray[np.float64], R: NDArray[np.float64]) -> NDArray[np.floa
     return np.linalg.solve(P + R, P).T
 
 
+def bias_dare_gain(Q: NDArray[np.float64], R: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:func:`dare_gain` of the bias filter's model (the same K as
+    :func:`~pushbench.envs.sensing.bias_filter.bias_gain_for`, without its cache)."""
+    A, H = bias_model(DEFAULT_DT)
+    P = solve_discrete_are(A.T, H.T, Q, R)
+    return np.linalg.solve(H @ P @ H.T + R, H @ P).T
+
+
 def _params_to_qr(x: NDArray[np.float64], r_rate: float) -> tuple[NDArray, NDArray]:
     q_angle, q_rate, r_angle = 10.0 ** np.asarray(x, dtype=np.float64)
     return np.diag([q_angle, q_rate]), np.diag([r_angle, r_rate])
+
+
+def _bias_params_to_qr(x: NDArray[np.float64], r_rate: float) -> tuple[NDArray, NDArray]:
+    q_angle, q_rate, q_bias, r_angle = 10.0 ** np.asarray(x, dtype=np.float64)
+    return np.diag([q_angle, q_rate, q_bias]), np.diag([r_angle, r_rate])
 
 
 def optimise(
@@ -444,14 +487,18 @@ def optimise(
     seed: int = 0,
     maxiter: int = 40,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
-    """Q, R (2×2 diagonal) minimising :func:`score`'s RMSE over ``axes``, the push rate lag at
+    """Q, R (diagonal) minimising :func:`score`'s RMSE over ``axes``, the push rate lag at
     most ``max_lag_ms``: differential evolution over log10(Q_ΦΦ, Q_ωω, R_ΦΦ) in
     :data:`LOG_BOUNDS` from (Q0, R0), R_ωω = R0's (only ratios set K), then Nelder–Mead.
-    Returns (Q, R, objective evaluations)."""
-    bounds = list(LOG_BOUNDS)
+    A 3×3 ``Q0`` tunes the bias filter: log10(Q_ΦΦ, Q_ωω, Q_ββ, R_ΦΦ) in
+    :data:`BIAS_LOG_BOUNDS`. Returns (Q, R, objective evaluations)."""
+    bias = np.shape(Q0) == (3, 3)
+    bounds = list(BIAS_LOG_BOUNDS if bias else LOG_BOUNDS)
     lo, hi = np.array(bounds).T
-    x0 = np.clip(np.log10([Q0[0, 0], Q0[1, 1], R0[0, 0]]), lo, hi)
+    diag = [Q0[i, i] for i in range(len(Q0))] + [R0[0, 0]]
+    x0 = np.clip(np.log10(diag), lo, hi)
     r_rate = float(R0[1, 1])
+    to_qr, to_gain = (_bias_params_to_qr, bias_dare_gain) if bias else (_params_to_qr, dare_gain)
     calls = 0
     lagged = math.isfinite(max_lag_ms)
 
@@ -459,7 +506,7 @@ def optimise(
         nonlocal calls
         calls += 1
         x = np.clip(x, lo, hi)  # Nelder–Mead may step outside the box
-        K = dare_gain(*_params_to_qr(x, r_rate))
+        K = to_gain(*to_qr(x, r_rate))
         s = score(data, K, axes, with_lag=lagged)
         penalty = 10.0 * max(0.0, s.rate_lag_ms - max_lag_ms) if lagged else 0.0
         return s.rmse + penalty  # deg, + 10° per ms of lag beyond the limit
@@ -470,7 +517,7 @@ def optimise(
     )  # fmt: skip
     polished = minimize(objective, res.x, method="Nelder-Mead", options={"xatol": 1e-3})
     best = polished.x if polished.fun <= res.fun else res.x
-    Q, R = _params_to_qr(np.clip(best, lo, hi), r_rate)
+    Q, R = to_qr(np.clip(best, lo, hi), r_rate)
     return Q, R, calls
 
 
@@ -577,7 +624,7 @@ def accuracy_check(
                 off = unit.acc_offset_mps2
                 offset_deg = np.degrees([math.asin(off[1] / cal.g), -math.asin(off[0] / cal.g)])
                 for name, (Q, R) in candidates.items():
-                    f = FixedPointKalmanFilter(1, cal, Q=Q, R=R)
+                    f = integer_filter(cal, Q, R)
                     angle = np.array(
                         [
                             f.update_one(a, w)[0]
@@ -676,6 +723,65 @@ def plot(out_dir: Path, data: Sequence[Measured], candidates: dict[str, NDArray]
     return path
 
 
+def _fmt_diag(M: NDArray[np.float64]) -> str:
+    return "np.diag([" + ", ".join(f"{M[i, i]:.3g}" for i in range(len(M))) + "])"
+
+
+def tune_bias_filter(
+    args: argparse.Namespace, episodes: Sequence[Episode], data: Sequence[Measured]
+) -> None:
+    """``--filter fixed_point_bias``: tune the bias filter's Q_ΦΦ, Q_ωω, Q_ββ and R_ΦΦ on the
+    same episodes and objective, the push rate lag limited by the paper filter's (+ slack);
+    print the figures beside the paper filter's and the block for ``DEFAULT_BIAS_Q/R``."""
+    K_paper = attitude_gain(DEFAULT_DT, DEFAULT_Q, DEFAULT_R).K
+    max_lag = score(data, K_paper).rate_lag_ms + args.lag_slack_ms
+    t1 = time.perf_counter()
+    Q, R, calls = optimise(data, DEFAULT_BIAS_Q, DEFAULT_BIAS_R, max_lag_ms=max_lag, seed=args.seed)
+    print(
+        f"Optimiser (bias filter): differential evolution + Nelder–Mead over "
+        f"log10(Q_ΦΦ, Q_ωω, Q_ββ, R_ΦΦ), {calls} evaluations in {time.perf_counter() - t1:.1f} "
+        f"s; push rate lag limit {max_lag:.2f} ms.\n"
+    )
+    K = bias_gain_for(DEFAULT_DT, Q, R)
+    rows = {
+        "bias filter, current defaults (linear)": score(
+            data, bias_gain_for(DEFAULT_DT, None, None)
+        ),
+        "bias filter, tuned (linear)": score(data, K),
+    }
+    int_outputs = {
+        "paper filter, its defaults": integer_outputs(data, DEFAULT_Q, DEFAULT_R),
+        "bias filter, current defaults": integer_outputs(data, DEFAULT_BIAS_Q, DEFAULT_BIAS_R),
+        "bias filter, tuned": integer_outputs(data, Q, R),
+    }
+    for name, out in int_outputs.items():
+        rows[f"{name} (integer filter)"] = score_outputs(data, out)
+    print(format_scores(rows), "\n")
+    print("Detection on the same training episodes, default classifier bounds:\n")
+    for name, out in int_outputs.items():
+        m = detection_figures(episodes, out)
+        print(
+            f"- {name}: {100 * m['tpr']:.1f} % of falls detected, median lead "
+            f"{1000 * m['lead']:.0f} ms, {m['fa']:.3f} false alarms/min undisturbed"
+        )
+    print(f"\ntuned: K = {np.round(K, 6).tolist()}")
+    print("\nPaste into envs/sensing/kalman_gain.py:\n")
+    print(f"DEFAULT_BIAS_Q: NDArray[np.float64] = {_fmt_diag(Q)}")
+    print(f"DEFAULT_BIAS_R: NDArray[np.float64] = {_fmt_diag(R)}\n")
+    if args.check_seeds:
+        cands = {
+            "paper filter": (DEFAULT_Q, DEFAULT_R),
+            "bias filter, current defaults": (DEFAULT_BIAS_Q, DEFAULT_BIAS_R),
+            "bias filter, tuned now": (Q, R),
+        }
+        rows_c = accuracy_check(cands, args.check_seeds, args.check_duration)
+        print(
+            f"Held-out check (not used for tuning): integer filters, seeds {args.check_seeds}, "
+            f"{args.check_duration:g} s, t ≥ 2 s\n"
+        )
+        print(format_check(rows_c), "\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Record (or load), optimise, print the figures and the paste block."""
     ap = argparse.ArgumentParser(prog="pushbench tune-filter", description=__doc__.splitlines()[0])
@@ -698,6 +804,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--check-duration", type=float, default=60.0, help="s per check run")
     ap.add_argument("--plot", type=Path, default=None, help="folder for the before/after PNG")
+    ap.add_argument(
+        "--filter",
+        choices=FILTERS,
+        default="fixed_point",
+        help="the filter to tune: the paper's (default) or the one with a gyro-bias state",
+    )
     args = ap.parse_args(argv)
     if args.workers < 1:
         ap.error(f"--workers must be >= 1, got {args.workers}")
@@ -717,6 +829,10 @@ def main(argv: list[str] | None = None) -> int:
         f"## tune-filter: {len(data)} training episodes {counts}, {n_scored} scored samples, "
         f"{'from cache' if cached else 'simulated'} in {t_rec:.1f} s\n"
     )
+    if args.filter == "fixed_point_bias":
+        tune_bias_filter(args, episodes, data)
+        print(f"(tune-filter took {time.perf_counter() - t0:.1f} s)")
+        return 0
     K0 = attitude_gain(DEFAULT_DT, DEFAULT_Q, DEFAULT_R).K
     base = score(data, K0)
     max_lag = base.rate_lag_ms + args.lag_slack_ms

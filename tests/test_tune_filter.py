@@ -16,9 +16,10 @@ import pytest
 from scipy.linalg import solve_discrete_are
 
 from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
+from pushbench.envs.sensing.bias_filter import bias_gain_for
 from pushbench.envs.sensing.imu import ImuParams
 from pushbench.envs.sensing.kalman_gain import attitude_model
-from pushbench.envs.sensing.reference_filters import FloatKalmanFilter
+from pushbench.envs.sensing.reference_filters import FloatBiasKalmanFilter, FloatKalmanFilter
 from pushbench.scripts import tune_filter
 from pushbench.scripts.tune_filter import (
     Episode,
@@ -97,6 +98,51 @@ def test_linear_filter_equals_the_float_reference_filter_on_counts() -> None:
     for ax in range(2):
         angle, _ = linear_filter(K, tilt[:, ax], rate[:, ax])
         np.testing.assert_allclose(angle, expected[:, ax], rtol=0, atol=1e-12)
+
+
+def test_linear_bias_filter_equals_the_float_bias_filter_on_counts() -> None:
+    """If this fails ``--filter fixed_point_bias`` scores another filter than the one the env
+    runs: the IIR form of a 3×2 gain against FloatBiasKalmanFilter (linearised), random counts
+    with a gyro offset so that the bias state is exercised."""
+    rng = np.random.default_rng(1)
+    n = 800
+    acc = rng.integers(430, 594, size=(n, 3)).astype(np.int32)
+    gyro = (rng.integers(470, 554, size=(n, 3)) + 9).astype(np.int32)
+    cal = ImuParams().nominal_calibration()
+    Q, R = np.diag([1e-9, 40.0, 1e-7]), np.diag([0.05, 4e-4])
+    K = tune_filter.bias_dare_gain(Q, R)
+    np.testing.assert_allclose(K, bias_gain_for(DT, Q, R), rtol=1e-9)
+    ref = FloatBiasKalmanFilter(1, cal, gain=K, linearize=True)
+    expected = np.array([ref.update(acc[k : k + 1], gyro[k : k + 1]).rate[0] for k in range(n)])
+    assert np.abs(ref.bias).max() > 0.01  # the gyro offset went into the bias state
+    tilt = np.stack([acc[:, 1] - 512, -(acc[:, 0] - 512)], axis=1) / cal.f_a
+    rate = (gyro[:, :2] - 512) / cal.f_omega
+    for ax in range(2):
+        _, rate_est = linear_filter(K, tilt[:, ax], rate[:, ax])
+        np.testing.assert_allclose(rate_est, expected[:, ax], rtol=0, atol=1e-9)
+
+
+def test_optimise_tunes_the_bias_filter_from_a_3x3_q() -> None:
+    """A 3×3 Q0 tunes the bias filter: on data with a constant gyro bias the tuned filter
+    beats the paper filter tuned on the same data (what the extra state is for)."""
+    rng = np.random.default_rng(2)
+    n = 3000
+    true_rate = np.cumsum(rng.normal(0, 0.02, n))
+    true_rate -= np.linspace(0, 1, n) * true_rate[-1]
+    angle = np.cumsum(true_rate) * DT
+    truth = np.zeros((n, 4))
+    truth[:, 0] = truth[:, 1] = angle
+    truth[:, 2] = truth[:, 3] = true_rate
+    z_angle = np.stack([angle, angle], 1) + rng.normal(0, 0.03, (n, 2))
+    z_rate = np.stack([true_rate, true_rate], 1) + 0.05 + rng.normal(0, 0.01, (n, 2))
+    m = Measured("walk", z_angle, z_rate, np.zeros((n, 3), np.int32), np.zeros((n, 3), np.int32),
+                 truth, np.arange(n) > 1000, ())  # fmt: skip
+    Qp, Rp, _ = optimise([m], maxiter=4)
+    Qb, Rb, _ = optimise([m], np.diag([1e-7, 1.0, 1e-8]), np.diag([1e-3, 1e-4]), maxiter=4)
+    assert Qb.shape == (3, 3)
+    paper = score([m], _dare_gain(Qp, Rp), with_lag=False).rmse
+    bias = score([m], tune_filter.bias_dare_gain(Qb, Rb), with_lag=False).rmse
+    assert bias < 0.5 * paper
 
 
 @pytest.mark.parametrize("delay_steps", [0.0, 3.0, 4.5])
