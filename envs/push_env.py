@@ -15,56 +15,52 @@ import numpy as np
 from gymnasium import spaces
 
 from pushbench.envs import validation
-from pushbench.envs.disturbances.events import (
-    DomainRandomization,
-    RandomPushes,
-)
+from pushbench.envs.disturbances.events import DomainRandomization, RandomPushes
 from pushbench.envs.disturbances.manager import (
     DisturbanceManager,
     add_projectile,
     check_random_horizon,
     draw_schedule,
 )
-from pushbench.envs.domain_randomization import DomainRandomizer, LatencyBuffer
-from pushbench.envs.episode_options import (
-    EpisodeOptions,
-    checked_command,
-    parse_disturbances,
+from pushbench.envs.domain_randomization import DomainRandomizer
+from pushbench.envs.env_arguments import (
+    ACTION_MODES,
+    IMU_FILTERS,
+    MAX_STEP_OFFSET,
+    OBS_MODES,
+    RENDER_MODES,
+    EnvArguments,
+    check_env_arguments,
 )
+from pushbench.envs.episode_options import EpisodeOptions
+from pushbench.envs.rewards import MAX_REWARD_WEIGHT, REWARD_TERMS
 from pushbench.envs.robot.falls import FallCriteria, add_ground_contact_sensors
 from pushbench.envs.robot.motion_config import (
     CONTROL_DT,
-    STEP_EXECUTORS,
     CaptureStepConfig,
     KickConfig,
     LungeConfig,
     WalkConfig,
 )
-from pushbench.envs.robot.motion_engine import KICK_LEGS, MOTIONS
 from pushbench.envs.robot.motion_reach import check_lunge_phases, check_motion_reachable
 from pushbench.envs.robot.simulation import HumanoidSim, ResetNoise
 from pushbench.envs.robot.spec import RobotSpec
 from pushbench.envs.robot.step_controller import StepController
-from pushbench.envs.robots import DEFAULT_ROBOT, Robot, resolve_robot
-from pushbench.envs.sensing.bias_filter import FixedPointBiasKalmanFilter
-from pushbench.envs.sensing.fixed_point_filter import AttitudeFilter, FixedPointKalmanFilter
-from pushbench.envs.sensing.imu import ImuModel, ImuParams, MujocoImuReader, attitude_from_site
-from pushbench.envs.sensing.reference_filters import AccelerometerEstimator, FloatKalmanFilter
+from pushbench.envs.robots import DEFAULT_ROBOT, Robot
+from pushbench.envs.sensing.imu import ImuParams
+from pushbench.envs.step_phases import SensorChain, StepPhases
 
-_INTEGER_FILTERS = ("fixed_point", "fixed_point_bias")  # these filters offer update_one
-IMU_FILTERS: tuple[str, ...] = ("fixed_point", "fixed_point_bias", "float", "none")
-OBS_MODES: tuple[str, ...] = ("minimal", "proprio")
-ACTION_MODES: tuple[str, ...] = ("step", "joint_residual")
-RENDER_MODES: tuple[str, ...] = ("rgb_array", "human")
-REWARD_TERMS: tuple[str, ...] = (
-    "reward_alive",
-    "reward_upright",
-    "reward_effort",
-    "reward_fall",
-    "reward_step",
-)
-MAX_STEP_OFFSET = 1.0  # m: four times the leg's reach; LungeConfig.max_offset caps it anyway
-MAX_REWARD_WEIGHT = 1e6  # keeps every reward term finite (tilt^2 <= pi^2, effort <= 1)
+__all__ = [  # the argument choices and limits, re-exported from where they live
+    "ACTION_MODES",
+    "IMU_FILTERS",
+    "MAX_REWARD_WEIGHT",
+    "MAX_STEP_OFFSET",
+    "OBS_MODES",
+    "RENDER_MODES",
+    "REWARD_TERMS",
+    "PushRecoveryEnv",
+    "build_env_model",
+]
 
 
 class PushRecoveryEnv(gym.Env):
@@ -262,156 +258,94 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
         step_executor: str = "capture",
         capture_config: CaptureStepConfig | None = None,
     ) -> None:
-        # Every argument is checked here, by name (envs/validation.py), so that a bad one
-        # fails at make and never inside reset or step.
-        entry: Robot = resolve_robot(robot, "robot")  # its defaults fill the Nones below
-        robot = entry.spec
-        if max_step_offset is None:
-            max_step_offset = entry.max_step_offset
-        motion = validation.choice("motion", motion, MOTIONS)
-        kick_leg = validation.choice("kick_leg", kick_leg, KICK_LEGS)
-        imu_filter = validation.choice("imu_filter", imu_filter, IMU_FILTERS)
-        obs_mode = validation.choice("obs_mode", obs_mode, OBS_MODES)
-        action_mode = validation.choice("action_mode", action_mode, ACTION_MODES)
-        step_executor = validation.choice("step_executor", step_executor, STEP_EXECUTORS)
-        if render_mode is not None:
-            validation.choice("render_mode", render_mode, RENDER_MODES)
-        max_step_offset = validation.real(
-            "max_step_offset", max_step_offset, 0.0, MAX_STEP_OFFSET, low_open=True, unit="m"
-        )
-        residual_scale = validation.real(
-            "residual_scale", residual_scale, 0.0, math.pi, low_open=True, unit="rad"
-        )
-        episode_horizon_s = validation.real(
-            "episode_horizon_s", episode_horizon_s, 0.0, low_open=True, unit="s"
-        )
-        weights = {
-            name: validation.real(name, value, 0.0, MAX_REWARD_WEIGHT)
-            for name, value in (
-                ("alive_reward", alive_reward),
-                ("upright_weight", upright_weight),
-                ("effort_weight", effort_weight),
-                ("fall_penalty", fall_penalty),
-                ("step_cost", step_cost),
-            )
-        }
-        width = validation.integer("width", width, 16, 4096, unit="px")
-        height = validation.integer("height", height, 16, 4096, unit="px")
-        walk_config = validation.config(
-            "walk_config", entry.walk if walk_config is None else walk_config, WalkConfig
-        )
-        kick_config = validation.config(
-            "kick_config", entry.kick if kick_config is None else kick_config, KickConfig
-        )
-        lunge_config = validation.config(
-            "lunge_config", entry.lunge if lunge_config is None else lunge_config, LungeConfig
-        )
-        capture_config = validation.config(
-            "capture_config",
-            entry.capture if capture_config is None else capture_config,
-            CaptureStepConfig,
-        )
-        fall_criteria = validation.config(
-            "fall_criteria", entry.falls if fall_criteria is None else fall_criteria, FallCriteria
-        )
-        imu_params = validation.config("imu_params", imu_params, ImuParams)
-        reset_noise = validation.config("reset_noise", reset_noise, ResetNoise)
-        if domain_randomization is not None:
-            domain_randomization = validation.config(
-                "domain_randomization", domain_randomization, DomainRandomization
-            )
-        command = checked_command("command", command, walk_config)
-        schedule = parse_disturbances(disturbances)
-        if isinstance(schedule, RandomPushes):
-            check_random_horizon(schedule, episode_horizon_s)
-        self._robot = entry
-        self._walk_config = walk_config
-        self._motion = motion
-        self._command = command
-        self._kick_leg = kick_leg
-        self._imu_filter = imu_filter
-        self._obs_mode = obs_mode
-        self._action_mode = action_mode
-        self._schedule = schedule
-        self._domain_randomization = domain_randomization
-        self._imu_params = imu_params
-        self._reset_noise = reset_noise
-        self._max_step_offset = max_step_offset
-        self._residual_scale = residual_scale
-        self._alive_reward = weights["alive_reward"]
-        self._upright_weight = weights["upright_weight"]
-        self._effort_weight = weights["effort_weight"]
-        self._fall_penalty = weights["fall_penalty"]
-        self._step_cost = weights["step_cost"]
-        self._episode_horizon_s = episode_horizon_s
-        self.render_mode = render_mode
-        self._width, self._height = width, height
+        # Every argument is checked first (envs/env_arguments.py), so that a bad one fails
+        # at make and never inside reset or step.
+        args = check_env_arguments(
+            motion=motion, command=command, kick_leg=kick_leg, imu_filter=imu_filter,
+            obs_mode=obs_mode, action_mode=action_mode, disturbances=disturbances,
+            domain_randomization=domain_randomization, imu_params=imu_params,
+            reset_noise=reset_noise, fall_criteria=fall_criteria,
+            max_step_offset=max_step_offset, residual_scale=residual_scale,
+            alive_reward=alive_reward, upright_weight=upright_weight,
+            effort_weight=effort_weight, fall_penalty=fall_penalty, step_cost=step_cost,
+            episode_horizon_s=episode_horizon_s, render_mode=render_mode, width=width,
+            height=height, robot=robot, walk_config=walk_config, kick_config=kick_config,
+            lunge_config=lunge_config, step_executor=step_executor,
+            capture_config=capture_config,
+        )  # fmt: skip
+        self._args = args
+        self._robot = args.robot
+        self._motion = args.motion
+        self._command = args.command
+        self.render_mode = args.render_mode
+        self._build_sim(args)
+        self._build_phases(args)
+        self._renderer = None
 
+    def _build_sim(self, args: EnvArguments) -> None:
+        """The simulation, checked against the motion (leg IK) and the lunge's phases."""
         with validation.argument("robot"):
             # An env made to never render carries no textures (5 MB less per env).
-            model = build_env_model(robot, textures=render_mode is not None)
+            model = build_env_model(args.robot.spec, textures=args.render_mode is not None)
             self.sim = HumanoidSim(
-                entry,
-                walk=walk_config,
-                kick=kick_config,
-                falls=fall_criteria,
-                lunge=lunge_config,
+                args.robot,
+                walk=args.walk_config,
+                kick=args.kick_config,
+                falls=args.fall_criteria,
+                lunge=args.lunge_config,
                 model=model,
-                capture=capture_config,
-                step_executor=step_executor,
+                capture=args.capture_config,
+                step_executor=args.step_executor,
             )
-        check_motion_reachable(self.sim.engine, motion, command, kick_leg)
+        engine, motion, kick_leg = self.sim.engine, args.motion, args.kick_leg
+        check_motion_reachable(engine, motion, args.command, kick_leg)
         self._episodes = EpisodeOptions(
             motion=motion,
-            command=command,
-            schedule=schedule,
-            walk_config=self.sim.engine.walk_config,
-            check_reachable=lambda c: check_motion_reachable(self.sim.engine, motion, c, kick_leg),
-            check_horizon=lambda pushes: check_random_horizon(pushes, episode_horizon_s),
+            command=args.command,
+            schedule=args.schedule,
+            walk_config=engine.walk_config,
+            check_reachable=lambda c: check_motion_reachable(engine, motion, c, kick_leg),
+            check_horizon=lambda pushes: check_random_horizon(pushes, args.episode_horizon_s),
         )
-        check_lunge_phases(lunge_config, self.sim.control_dt)
+        check_lunge_phases(args.lunge_config, self.sim.control_dt)
         self.model, self.data = self.sim.model, self.sim.data
-        self._steps = StepController(self.sim.engine, max_step_offset)
-        self._nu = self.model.nu
-        self._imu_site = self.model.site(robot.imu_site).id
-        self._imu_reader = MujocoImuReader.from_spec(self.model, robot)
-        with validation.argument("imu_params"):  # the filters' own limits on the ADC range
-            self._calibration = self._imu_params.nominal_calibration()
-            self._imu = ImuModel(self._imu_params, np.random.default_rng(0))
-            self._filter = self._make_filter()
+
+    def _build_phases(self, args: EnvArguments) -> None:
+        """The step phases (sensor chain, disturbances, step controller) and the spaces."""
+        robot = args.robot.spec
+        steps = StepController(self.sim.engine, args.max_step_offset)
+        sensors = SensorChain(
+            self.model, self.data, robot, args.imu_params, args.imu_filter, self.sim.control_dt
+        )
+        # (scripts/record_log.py and scripts/classifier_agreement.py read these two.)
+        self._imu, self._calibration = sensors.board, sensors.calibration
         self.disturbances = DisturbanceManager(
-            self.model, self.data, robot, CONTROL_DT, imu=self._imu
+            self.model, self.data, robot, CONTROL_DT, imu=sensors.board
         )
         with validation.argument("robot"):  # its trunk and feet, not the kid-size names
             self._randomizer = DomainRandomizer.from_spec(self.model, robot)
         joints = robot.all_joints()
-        jids = [self.model.joint(j).id for j in joints]
-        self._qpos_adr = self.model.jnt_qposadr[jids]
-        self._dof_adr = self.model.jnt_dofadr[jids]
-
         structure: OrderedDict[str, int] = OrderedDict(
             roll=1, pitch=1, roll_rate=1, pitch_rate=1, gait_phase=2, command=3, lunge_active=1
         )
-        if obs_mode == "proprio":
+        if args.obs_mode == "proprio":
             structure["joint_pos"] = len(joints)
             structure["joint_vel"] = len(joints)
         self.observation_structure = structure
         n_obs = sum(structure.values())
         self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
-        n_act = 3 if action_mode == "step" else self._nu
+        n_act = 3 if args.action_mode == "step" else self.model.nu
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), np.float32)
-        self._renderer = None
-        self._action_delay = LatencyBuffer(0, np.zeros(self._nu))
-        self._sensor_delay: LatencyBuffer | None = None
-        self._fallen = False
-        self._fall_time = 0.0  # s; read only once _fallen
-        self._fall_cause: str | None = None
-        self._attitude: tuple[float, float] = (0.0, 0.0)  # the filter's roll, pitch (rad)
-        self._rate: tuple[float, float] = (0.0, 0.0)  # and its roll, pitch rates (rad/s)
+        self.phases = StepPhases(
+            self.sim, steps, self.disturbances, sensors,
+            action_mode=args.action_mode, obs_mode=args.obs_mode,
+            residual_scale=args.residual_scale, weights=args.weights,
+            joint_ids=[self.model.joint(j).id for j in joints], obs_size=n_obs,
+        )  # fmt: skip
 
     @property
     def action_mode(self) -> str:
-        return self._action_mode
+        return self._args.action_mode
 
     @property
     def robot(self) -> str:
@@ -427,7 +361,7 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
     @property
     def max_step_offset(self) -> float:
         """m of step offset at action +-1 (``step`` mode)."""
-        return self._max_step_offset
+        return self._args.max_step_offset
 
     @property
     def step_executor(self) -> str:
@@ -437,7 +371,7 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
     @property
     def residual_scale(self) -> float:
         """rad of joint offset at action +-1 (``joint_residual`` mode)."""
-        return self._residual_scale
+        return self._args.residual_scale
 
     @property
     def control_dt(self) -> float:
@@ -454,7 +388,7 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
 
     @property
     def kick_leg(self) -> str:
-        return self._kick_leg
+        return self._args.kick_leg
 
     # ------------------------------------------------------------------ gym API
     def reset(
@@ -464,103 +398,40 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
         super().reset(seed=seed)
         self._command = command
         rng = self.np_random
+        args, phases = self._args, self.phases
         # Independent streams for each consumer, all drawn from the episode's seed.
         child = rng.spawn(4)
-        action_latency, sensor_latency = self._randomizer.apply(
-            child[0], self._domain_randomization
-        )
+        action_latency, sensor_latency = self._randomizer.apply(child[0], args.domain_randomization)
         self.sim.reset(
             child[1],
             motion=self._motion,
             command=command,
-            kick_leg=self._kick_leg,
-            noise=self._reset_noise,
+            kick_leg=args.kick_leg,
+            noise=args.reset_noise,
         )
-        self._imu.reset(child[2])
-        self._imu_reader.start_period(self.data)
+        phases.sensors.start(child[2])
         if isinstance(schedule, RandomPushes):
             events = draw_schedule(
-                schedule, self._episode_horizon_s, child[3], walking=self._motion == "walk"
+                schedule, args.episode_horizon_s, child[3], walking=self._motion == "walk"
             )
         else:
             events = list(schedule)
         self.disturbances.reset(events)
-        self._filter = self._make_filter()
-        self._action_delay = LatencyBuffer(action_latency, self.sim.engine.home_ctrl.copy())
-        self._sensor_delay = LatencyBuffer(sensor_latency, None) if sensor_latency else None
-        self._fallen = False
-        sample = self._sense()
-        return self._observation(sample), self._info(sample, diverged=False, rewards=None)
+        phases.reset(action_latency, sensor_latency)
+        sample = phases.sensors.sense()
+        info = phases.info(sample, False, self.disturbances.events_so_far(), None)
+        return phases.observation(sample), info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """One control period: ``phases.begin``, ``phases.physics``, ``phases.end``
+        (envs/step_phases.py; the native vector env runs the same phases per robot)."""
         values = self._check_action(action)
-        self._begin_step(values)
-        diverged = self._physics_step()
-        obs, reward, terminated, info = self._end_step(values, diverged)
+        self.phases.begin(values)
+        diverged = self.phases.physics()
+        obs, reward, terminated, info = self.phases.end(values, diverged)
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, False, info
-
-    # The three parts of step(), apart so that the native vector env (envs/vector_env.py)
-    # runs the very same code per robot and batches only the physics between them.
-    def _begin_step(self, action: list[float]) -> None:
-        """Everything before the physics: step request, disturbances, engine, ctrl."""
-        self._set_ctrl(action, self._steps.ctrl(self._request(action)))
-
-    # _begin_step in parts: the vector env runs the leg IK of all robots at once between
-    # them (engine_rows.EngineRows).
-    def _request(self, action: list[float]) -> tuple[float, float]:
-        """The period's step request and disturbances; the attitude the engine gets (the
-        step controller already predicted it: ``_begin_step`` passes it on without a rate)."""
-        engine = self.sim.engine
-        attitude, rate = self._attitude, self._rate  # the onboard filter's, never ground truth
-        if self._action_mode == "step":
-            self._steps.request(*self._steps.decode(action), attitude=attitude, rate=rate)
-        self.disturbances.apply(self.data.time, engine.phase if engine.motion == "walk" else None)
-        # The engine gets the estimate predicted ahead along its rate (the filter's lag).
-        return self._steps.predicted(attitude, rate)
-
-    def _set_ctrl(self, action: list[float], ctrl: np.ndarray) -> None:
-        """The engine's actuator targets (plus the residual) through the action latency."""
-        if self._action_mode == "joint_residual":
-            ctrl = ctrl + np.asarray(action) * self._residual_scale
-        self.data.ctrl[:] = self._action_delay.push(ctrl)
-
-    def _physics_step(self) -> bool:
-        """The control period's substeps; whether the physics diverged (thread-safe: MuJoCo
-        releases the GIL in ``mj_step`` and touches only this env's model and data)."""
-        t_before = self.data.time
-        try:
-            mujoco.mj_step(self.model, self.data, nstep=self.sim.n_substeps)
-            # On NaN/inf state or a bad acceleration MuJoCo warns and resets the data, so
-            # time going backwards is the cheap test; the warning counters confirm it.
-            return bool(self.data.time <= t_before and _diverged(self.data))
-        except mujoco.FatalError:
-            return True
-
-    def _end_step(
-        self, action: list[float], diverged: bool, sample: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, float, bool, dict[str, Any]]:
-        """Everything after the physics: sensing (unless ``sample`` holds it already), fall
-        check, rewards, observation, info."""
-        if sample is None:
-            sample = self._sense(diverged)
-        cause = self._check_fall(diverged)
-        terminated = diverged or cause is not None
-        requested = self._action_mode == "step" and action[0] > 0.0
-        unprovoked = requested and not self.disturbances.events_so_far()
-        rewards = self._rewards(sample, action, fell=terminated, unprovoked_step=unprovoked)
-        obs = self._observation(sample, diverged)
-        info = self._info(sample, diverged=diverged, rewards=rewards)
-        return obs, sum(rewards.values()), terminated, info
-
-    def _check_fall(self, diverged: bool) -> str | None:
-        """This step's fall cause (None: standing, or the physics diverged), recorded as the
-        episode's fall the first time (the native vector env's step end calls it too)."""
-        cause = None if diverged else self.sim.fall_cause()
-        if cause is not None and not self._fallen:
-            self._fallen, self._fall_time, self._fall_cause = True, float(self.data.time), cause
-        return cause
 
     def _check_action(self, action: Any) -> list[float]:
         """The action as Python floats, or a ValueError naming what is wrong with it."""
@@ -591,8 +462,8 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
             self._renderer = MujocoRenderer(
                 self.model,
                 self.data,
-                width=self._width,
-                height=self._height,
+                width=self._args.width,
+                height=self._args.height,
                 camera_id=self.model.camera(self._robot.tracking_camera).id,
             )
         return self._renderer.render(self.render_mode)
@@ -601,124 +472,6 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-
-    # ------------------------------------------------------------------ internals
-    def _make_filter(self) -> AttitudeFilter:
-        if self._imu_filter == "fixed_point":
-            return FixedPointKalmanFilter(1, calibration=self._calibration, dt=CONTROL_DT)
-        if self._imu_filter == "fixed_point_bias":
-            return FixedPointBiasKalmanFilter(1, calibration=self._calibration, dt=CONTROL_DT)
-        if self._imu_filter == "float":
-            return FloatKalmanFilter(1, calibration=self._calibration, dt=CONTROL_DT)
-        return AccelerometerEstimator(
-            1, calibration=self._calibration, dt=CONTROL_DT, rate_source="gyro"
-        )
-
-    def _read_imu(self) -> tuple[list[float], list[float]]:
-        """The sensor values the board digitises this step (period mean or instantaneous),
-        as Python floats."""
-        if self._imu_params.acc_period_mean:
-            return self._imu_reader.read_period_mean_values(self.data, self.sim.control_dt)
-        acc, gyro = self._imu_reader.read(self.data)
-        return acc.tolist(), gyro.tolist()
-
-    def _sense(self, diverged: bool = False) -> dict[str, Any]:
-        """IMU sample (counts), the filter's estimate and MuJoCo's ground truth, this step."""
-        if diverged:  # NaN physics: the step reports it; feed the sensor a resting reading
-            acc_si, gyro_si = _RESTING_ACC.tolist(), [0.0, 0.0, 0.0]
-        else:
-            acc_si, gyro_si = self._read_imu()
-        sample = self._digitise(acc_si, gyro_si)
-        if self._imu_filter in _INTEGER_FILTERS:
-            angle, rate = self._filter.update_one(
-                sample.acc_counts.tolist(), sample.gyro_counts.tolist()
-            )
-        else:
-            est = self._filter.update(sample.acc_counts[None, :], sample.gyro_counts[None, :])
-            angle, rate = est.angle[0].tolist(), est.rate[0].tolist()
-        return self._sensed(sample, angle, rate, gyro_si)
-
-    # _sense in parts: the vector env reads the IMUs and runs the filter for all robots at
-    # once and calls these two per robot around it.
-    def _digitise(self, acc_si: list[float], gyro_si: list[float]) -> Any:
-        """The board's sample of this reading (after the sensor latency, if any)."""
-        return self._delayed(self._imu.sample_values(acc_si + gyro_si))
-
-    def _delayed(self, sample: Any) -> Any:
-        """``sample`` through the sensor latency (itself without one)."""
-        if self._sensor_delay is not None:
-            sample = self._sensor_delay.push(sample) or sample
-        return sample
-
-    def _sensed(
-        self, sample: Any, angle: Sequence[float], rate: Sequence[float], gyro_si: Sequence[float]
-    ) -> dict[str, Any]:
-        self._attitude = (angle[0], angle[1])
-        self._rate = (rate[0], rate[1])
-        truth = attitude_from_site(self.data.site_xmat[self._imu_site], gyro_si)
-        return {"imu": sample, "angle": angle, "rate": rate, "truth": truth}
-
-    def _observation(self, sample: dict[str, Any], diverged: bool = False) -> np.ndarray:
-        if diverged:
-            return np.zeros(self.observation_space.shape, dtype=np.float32)
-        engine = self.sim.engine
-        angle, rate = sample["angle"], sample["rate"]
-        if engine.motion == "walk":
-            phase = 2.0 * math.pi * engine.phase
-            gait = [math.sin(phase), math.cos(phase)]
-        else:
-            gait = [0.0, 0.0]
-        values = [angle[0], angle[1], rate[0], rate[1], *gait, *engine.command]
-        values.append(1.0 if engine.stepping else 0.0)
-        if self._obs_mode == "minimal":
-            return np.array(values, dtype=np.float32)
-        return np.concatenate(
-            [
-                np.array(values, dtype=np.float32),
-                self.data.qpos[self._qpos_adr].astype(np.float32),
-                self.data.qvel[self._dof_adr].astype(np.float32),
-            ]
-        )
-
-    def _rewards(
-        self, sample: dict[str, Any], action: list[float], fell: bool, unprovoked_step: bool = False
-    ) -> dict[str, float]:
-        roll, pitch = sample["truth"][0], sample["truth"][1]
-        tilt2 = roll * roll + pitch * pitch if math.isfinite(roll + pitch) else 0.0
-        effort = sum(a * a for a in action) / len(action)
-        return {
-            "reward_alive": 0.0 if fell else self._alive_reward,
-            "reward_upright": -self._upright_weight * tilt2,
-            "reward_effort": -self._effort_weight * effort,
-            "reward_fall": -self._fall_penalty if fell else 0.0,  # a divergence counts as one
-            "reward_step": -self._step_cost if unprovoked_step else 0.0,
-        }
-
-    def _info(
-        self, sample: dict[str, Any], diverged: bool, rewards: dict[str, float] | None
-    ) -> dict[str, Any]:
-        roll, pitch, roll_rate, pitch_rate = sample["truth"]
-        imu = sample["imu"]
-        info: dict[str, Any] = {
-            "true_roll": roll,
-            "true_pitch": pitch,
-            "true_roll_rate": roll_rate,
-            "true_pitch_rate": pitch_rate,
-            "imu_counts": {"acc": imu.acc_counts.copy(), "gyro": imu.gyro_counts.copy()},
-            "imu_dropped": imu.dropped,
-            "disturbances": self.disturbances.events_so_far(),
-            "fallen": self._fallen,
-            "fall_time": self._fall_time if self._fallen else None,
-            "fall_cause": self._fall_cause if self._fallen else None,
-            "physics_diverged": diverged,
-            "is_success": not (self._fallen or diverged),
-            "motion": "lunge" if self.sim.engine.stepping else self.sim.engine.motion,
-            "ik_clamped_steps": self.sim.engine.ik_clamped_steps,
-            "gait_phase": self.sim.engine.phase,
-            "time": float(self.data.time),
-        }
-        info.update(rewards or dict.fromkeys(REWARD_TERMS, 0.0))
-        return info
 
 
 def build_env_model(robot: RobotSpec, textures: bool = True) -> mujoco.MjModel:
@@ -754,18 +507,3 @@ def build_env_model(robot: RobotSpec, textures: bool = True) -> mujoco.MjModel:
 
 
 _MODEL_TEMPLATES: dict[tuple[str, bool], mujoco.MjModel] = {}
-
-
-_RESTING_ACC = np.array([0.0, 0.0, 9.81])  # what a diverged step feeds the sensor
-_DIVERGENCE_WARNINGS = [
-    int(mujoco.mjtWarning.mjWARN_BADQACC),
-    int(mujoco.mjtWarning.mjWARN_BADQPOS),
-    int(mujoco.mjtWarning.mjWARN_BADQVEL),
-]
-
-
-def _diverged(data: mujoco.MjData) -> bool:
-    """MuJoCo flags NaN/inf state and bad accelerations itself (and then resets the state),
-    so its warning counters are the complete test; ``reset`` clears them."""
-    counts = data.warning.number
-    return bool(counts[_DIVERGENCE_WARNINGS].any())

@@ -3,8 +3,9 @@
 ``gym.make_vec("pushbench/Walk-v1", num_envs=N, vectorization_mode="vector_entry_point",
 **env_kwargs)`` (and ``Stand-v1``, ``Kick-v1``) returns a :class:`PushVectorEnv`. Each
 sub-env is a :class:`~pushbench.envs.push_env.PushRecoveryEnv` built from the same kwargs
-and stepped through the very same code as ``gym.make(...)`` (``_begin_step``,
-``_physics_step``, ``_end_step``), so sub-env ``i`` reset with seed ``seed + i`` produces the
+and stepped through the very same code as ``gym.make(...)``: its public step phases
+(``env.phases``, ``envs/step_phases.py``: ``begin``, ``physics``, ``end`` and their parts),
+so sub-env ``i`` reset with seed ``seed + i`` produces the
 observations, rewards, terminations, truncations and infos of ``gym.make(id).reset(seed=seed +
 i)`` stepped alone, bit for bit (a test checks it). What is batched:
 
@@ -29,7 +30,7 @@ i)`` stepped alone, bit for bit (a test checks it). What is batched:
 The leg IK, the IMU chain and the step's end run as arrays from ``BATCHED_IK_MIN_ENVS`` and
 ``BATCHED_STEP_MIN_ENVS`` robots on (``batched=None``; ``True``/``False`` force one path):
 with fewer, numpy's fixed cost per call outweighs the per-robot work it saves, and each
-robot runs its own env's ``_begin_step`` and ``_end_step`` instead.
+robot runs its own env's ``phases.begin`` and ``phases.end`` instead.
 
 Why per-robot ``mj_step`` and not ``mujoco.rollout``: every part of a step after the physics
 reads the ``MjData`` the single env reads (kinematics and contacts at the start of the last
@@ -67,11 +68,12 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from pushbench.envs.engine_rows import EngineRows
-from pushbench.envs.push_env import _RESTING_ACC, PushRecoveryEnv
+from pushbench.envs.push_env import PushRecoveryEnv
 from pushbench.envs.registration import ENV_SPECS
 from pushbench.envs.sensing.bias_filter import FixedPointBiasKalmanFilter
 from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
-from pushbench.envs.sensing.imu import ImuRows, attitude_from_site
+from pushbench.envs.sensing.imu import ImuRows
+from pushbench.envs.step_phases import RESTING_ACC
 from pushbench.envs.vector_rows import InfoRows, Sensed, finish_rows
 
 MAX_THREADS = 256
@@ -158,24 +160,25 @@ class PushVectorEnv(VectorEnv):
         self._reset_once = False
         rows_ik = n >= BATCHED_IK_MIN_ENVS if batched is None else batched
         rows_step = n >= BATCHED_STEP_MIN_ENVS if batched is None else batched
-        # The leg IK of all robots at once (None: each robot's own _begin_step).
+        # The leg IK of all robots at once (None: each robot's own phases.begin).
         self._engines = EngineRows([env.sim.engine for env in self.envs]) if rows_ik else None
         # Batched sensing (the default IMU chain): the accelerometer's period mean and the
         # fixed-point filter for all robots at once; other chains run per robot.
+        sensors = first.phases.sensors
         self._batched = (
-            rows_step and first._imu_filter in _ROWS_FILTERS and first._imu_params.acc_period_mean
+            rows_step and sensors.filter_name in _ROWS_FILTERS and sensors.params.acc_period_mean
         )
         if self._batched:
-            self._kf = _ROWS_FILTERS[first._imu_filter](
-                n, calibration=first._calibration, dt=first.control_dt
+            self._kf = _ROWS_FILTERS[sensors.filter_name](
+                n, calibration=sensors.calibration, dt=first.control_dt
             )
-            reader = first._imu_reader
+            reader = sensors.reader
             self._site, self._gyro_adr = reader.site_id, reader.gyro_adr
             self._period = first.sim.control_dt
             self._gravity = np.array(first.model.opt.gravity, dtype=np.float64)
             self._v0 = np.zeros((n, 3))
             self._R0 = np.zeros((n, 3, 3))
-            self._imu_rows = ImuRows([env._imu for env in self.envs])
+            self._imu_rows = ImuRows([env.phases.sensors.board for env in self.envs])
             # Views into each robot's MjData (its buffers live as long as the data does).
             self._mjs = [(env.model, env.data) for env in self.envs]
             self._xmat_of = [env.data.site_xmat[self._site] for env in self.envs]
@@ -258,7 +261,7 @@ class PushVectorEnv(VectorEnv):
             self._finish(active, values, diverged, resetting, rewards, terminated)
         else:
             for i, d in zip(active, diverged, strict=True):
-                obs, reward, term, info = envs[i]._end_step(values[i], d)
+                obs, reward, term, info = envs[i].phases.end(values[i], d)
                 self._obs[i] = obs
                 rewards[i] = reward
                 terminated[i] = term
@@ -297,9 +300,9 @@ class PushVectorEnv(VectorEnv):
         self._elapsed[i] = 0
         self._needs_reset[i] = False
         if self._batched:  # take over the robot's filter state and averaging window
-            env = self.envs[i]
-            self._kf.reset_rows([i], env._filter.raw_state)  # after the reset's first update
-            v, R = env._imu_reader.window_start
+            sensors = self.envs[i].phases.sensors
+            self._kf.reset_rows([i], sensors.filter.raw_state)  # after the reset's first update
+            v, R = sensors.reader.window_start
             self._v0[i], self._R0[i] = v, R
 
     def _check_actions(self, actions: Any) -> list[list[float]]:
@@ -327,7 +330,7 @@ class PushVectorEnv(VectorEnv):
         return arr.tolist()
 
     def _sense(self, active: list[int], diverged: list[bool]) -> Sensed:
-        """``PushRecoveryEnv._sense`` for the active robots: the period-mean accelerometer
+        """``SensorChain.sense`` for the active robots: the period-mean accelerometer
         (``MujocoImuReader.read_period_mean``) and the fixed-point filter as arrays, the
         per-robot IMU boards (own noise streams, faults, latency) in between; same
         operations in the same order, so the same numbers."""
@@ -377,22 +380,21 @@ class PushVectorEnv(VectorEnv):
                 )
             )
         if len(ok_pos) < m:
-            acc_si[[k for k, d in enumerate(diverged) if d]] = _RESTING_ACC
+            acc_si[[k for k, d in enumerate(diverged) if d]] = RESTING_ACC
         boards, counts = self._imu_rows.sample(active, acc_si, gyro_si)
-        if any(envs[i]._sensor_delay is not None for i in active):
-            samples = [envs[i]._delayed(b) for i, b in zip(active, boards, strict=True)]
+        chains = [envs[i].phases.sensors for i in active]
+        if any(c.delay is not None for c in chains):
+            samples = [c.delayed(b) for c, b in zip(chains, boards, strict=True)]
             acc_counts, gyro_counts = _counts(samples)
         else:
             samples, acc_counts, gyro_counts = boards, counts[:, :3], counts[:, 3:]
         est = self._kf.update_rows(active, acc_counts, gyro_counts)
         angles, rates = est.angle.tolist(), est.rate.tolist()
-        for i, a, r in zip(active, angles, rates, strict=True):  # PushRecoveryEnv._sensed
-            envs[i]._attitude = (a[0], a[1])
-            envs[i]._rate = (r[0], r[1])
+        for c, a, r in zip(chains, angles, rates, strict=True):
+            c.set_estimate(a, r)
         for k in range(m):
             if k not in truths:  # a diverged robot: its data's own numbers
-                env = envs[active[k]]
-                truths[k] = attitude_from_site(env.data.site_xmat[env._imu_site], gyro_si[k])
+                truths[k] = chains[k].truth(gyro_si[k])
         truth = [truths[k] for k in range(m)]
         return Sensed(samples, acc_counts, gyro_counts, angles, rates, truth)
 
@@ -417,29 +419,31 @@ class PushVectorEnv(VectorEnv):
         self.sub_infos = rows
 
     def _begin(self, active: list[int], values: list[list[float]]) -> None:
-        """``PushRecoveryEnv._begin_step`` for the active robots: each robot's step request,
+        """``StepPhases.begin`` for the active robots: each robot's step request,
         disturbances and motion engine up to the IK, then the leg IK of all of them at once
         (``EngineRows``: the scalar IK's numbers), then each robot's ctrl; below
-        ``BATCHED_IK_MIN_ENVS`` robots (``batched=None``), each robot's own ``_begin_step``."""
-        envs = self.envs
+        ``BATCHED_IK_MIN_ENVS`` robots (``batched=None``), each robot's own ``begin``."""
+        phases = [self.envs[i].phases for i in active]
         if self._engines is None:
-            for i in active:
-                envs[i]._begin_step(values[i])
+            for p, i in zip(phases, active, strict=True):
+                p.begin(values[i])
             return
-        # _request hands back the attitude already predicted: advance gets no rate.
-        targets = [envs[i]._steps.advance(envs[i]._request(values[i])) for i in active]
-        for i, ctrl in zip(active, self._engines.ctrl(active, targets), strict=True):
-            envs[i]._set_ctrl(values[i], ctrl)
+        # request hands back the attitude already predicted: advance gets no rate.
+        targets = [
+            p.steps.advance(p.request(values[i])) for p, i in zip(phases, active, strict=True)
+        ]
+        for p, i, ctrl in zip(phases, active, self._engines.ctrl(active, targets), strict=True):
+            p.set_ctrl(values[i], ctrl)
 
     def _physics(self, active: list[int]) -> list[bool]:
         """``mj_step`` for the ``active`` robots, chunked over the threads; divergence flags."""
         envs = self.envs
         if self._pool is None or len(active) < 2:
-            return [envs[i]._physics_step() for i in active]
+            return [envs[i].phases.physics() for i in active]
         chunks = _chunks(len(active), self.num_threads)
 
         def run(lo: int, hi: int) -> list[bool]:
-            return [envs[i]._physics_step() for i in active[lo:hi]]
+            return [envs[i].phases.physics() for i in active[lo:hi]]
 
         futures = [self._pool.submit(run, lo, hi) for lo, hi in chunks[1:]]
         out = run(*chunks[0])  # the calling thread takes the first chunk

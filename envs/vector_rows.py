@@ -1,26 +1,28 @@
 """The end of the native vector env's step for all robots at once: fall checks, rewards,
 observations and infos as arrays, and the per-robot info dicts built only when read.
 
-``PushRecoveryEnv._end_step`` builds a reward dict, an observation and an info dict per
-robot, and the vector env then stacked the info dicts into arrays again. Here one loop over
-the robots reads what only each robot has (its fall check, its fallen state, its events, its
-engine's phase and command) and the rest is done as arrays: the same IEEE operations in the
-same order as the single env's code (``_rewards``, ``_observation``, ``_info``), so each row
-equals what the single env returns (``tests/test_vector_env.py`` compares every key).
+The single env's step end (``StepPhases.end``, ``envs/step_phases.py``) builds an
+observation and an info dict per robot, and the vector env would then stack the info dicts
+into arrays again. Here one loop over the robots calls the parts of that step end which
+compute something (``StepPhases.outcome``: the fall check, the events, the reward terms of
+``rewards.reward_terms``; ``StepPhases.observation_head``) and reads what only each robot
+has (its fallen state, its engine's phase); the observations and info columns are then
+assembled as arrays, so each row equals what the single env returns
+(``tests/test_vector_env.py`` compares every key).
 :class:`InfoRows` holds the columns and gives sub-env ``i``'s info dict, with the single
 env's Python types, when someone asks for it (the SB3 adapter, ``reset``).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from pushbench.envs.push_env import REWARD_TERMS, PushRecoveryEnv
+from pushbench.envs.push_env import PushRecoveryEnv
+from pushbench.envs.rewards import REWARD_TERMS
 
 # The single env's info keys in its order, and how each is stacked (see vector_env).
 _FLOAT_KEYS = ("true_roll", "true_pitch", "true_roll_rate", "true_pitch_rate")
@@ -64,20 +66,20 @@ def finish_rows(
     rewards: np.ndarray,
     terminated: np.ndarray,
 ) -> dict[str, Any]:
-    """``PushRecoveryEnv._end_step`` of the ``active`` robots: writes their rows of ``obs``,
-    ``rewards`` and ``terminated`` and returns the info columns over all ``len(envs)``
-    rows (other rows zero/None: the caller fills them). The robots' fall state is updated
-    as their own ``_end_step`` would."""
+    """``StepPhases.end`` of the ``active`` robots after the batched sensing: writes their
+    rows of ``obs``, ``rewards`` and ``terminated`` and returns the info columns over all
+    ``len(envs)`` rows (other rows zero/None: the caller fills them). Each robot's
+    ``StepPhases.outcome`` gives its termination, events and reward terms (and records its
+    fall) and its ``observation_head`` and ``joint_state`` its observation, as in the single
+    env's step."""
     n, m = len(envs), len(active)
-    first = envs[0]
-    step_mode = first._action_mode == "step"
-    two_pi = 2.0 * math.pi
-    causes: list[str | None] = []
+    proprio = envs[0].phases.obs_mode == "proprio"
+    terms: list[tuple[float, ...]] = []
+    term: list[bool] = []
     events: list[Any] = []
     fallen: list[bool] = []
     fall_time: list[float | None] = []
     fall_cause: list[str | None] = []
-    unprovoked: list[bool] = []
     motion: list[str] = []
     ik_steps: list[int] = []
     phase: list[float] = []
@@ -85,70 +87,42 @@ def finish_rows(
     obs_rows: list[list[float]] = []
     for k, i in enumerate(active):
         env = envs[i]
+        phases = env.phases
         d = diverged[k]
-        causes.append(env._check_fall(d))
-        ev = env.disturbances.events_so_far()
+        t, ev, r = phases.outcome(values[i], d, sensed.truth[k])
+        term.append(t)
         events.append(ev)
-        unprovoked.append(step_mode and values[i][0] > 0.0 and not ev)
-        f = env._fallen
+        terms.append(r)
+        f = phases.fallen
         fallen.append(f)
-        fall_time.append(env._fall_time if f else None)
-        fall_cause.append(env._fall_cause if f else None)
+        fall_time.append(phases.fall_time if f else None)
+        fall_cause.append(phases.fall_cause if f else None)
         engine = env.sim.engine
-        stepping = engine.stepping
-        motion.append("lunge" if stepping else engine.motion)
+        motion.append("lunge" if engine.stepping else engine.motion)
         ik_steps.append(engine.ik_clamped_steps)
         phase.append(engine.phase)
         times.append(float(env.data.time))
-        if not d:  # PushRecoveryEnv._observation
-            a, r = sensed.angle[k], sensed.rate[k]
-            if engine.motion == "walk":
-                p = two_pi * engine.phase
-                gait = [math.sin(p), math.cos(p)]
-            else:
-                gait = [0.0, 0.0]
-            obs_rows.append(
-                [a[0], a[1], r[0], r[1], *gait, *engine.command, 1.0 if stepping else 0.0]
-            )
+        if not d:
+            obs_rows.append(phases.observation_head(sensed.angle[k], sensed.rate[k]))
     div = np.array(diverged, dtype=bool)
-    term = div | np.array([c is not None for c in causes], dtype=bool)
     rows = np.asarray(active, dtype=np.intp)
     ok = rows[~div]
     if obs_rows:
         head = np.array(obs_rows, dtype=np.float32)
-        obs[ok, : head.shape[1]] = head
-        if first._obs_mode == "proprio":
+        width = head.shape[1]
+        obs[ok, :width] = head
+        if proprio:
             for i in ok.tolist():
-                env = envs[i]
-                width = head.shape[1] + len(env._qpos_adr)
-                obs[i, head.shape[1] : width] = env.data.qpos[env._qpos_adr].astype(np.float32)
-                obs[i, width:] = env.data.qvel[env._dof_adr].astype(np.float32)
+                qpos, qvel = envs[i].phases.joint_state()
+                obs[i, width : width + len(qpos)] = qpos
+                obs[i, width + len(qpos) :] = qvel
     if div.any():
         obs[rows[div]] = 0.0
-    # PushRecoveryEnv._rewards, as arrays: the same operations in the same order.
-    truth = np.array(sensed.truth, dtype=np.float64).reshape(m, 4)
-    roll, pitch = truth[:, 0], truth[:, 1]
-    with np.errstate(invalid="ignore", over="ignore"):
-        tilt2 = np.where(np.isfinite(roll + pitch), roll * roll + pitch * pitch, 0.0)
-    act = np.array([values[i] for i in active], dtype=np.float64).reshape(m, -1)
-    effort = np.zeros(m)
-    for j in range(act.shape[1]):  # sum(a * a for a in action): left to right from 0
-        effort = effort + act[:, j] * act[:, j]
-    effort = effort / act.shape[1]
-    terms = {
-        "reward_alive": np.where(term, 0.0, first._alive_reward),
-        "reward_upright": -first._upright_weight * tilt2,
-        "reward_effort": -first._effort_weight * effort,
-        "reward_fall": np.where(term, -first._fall_penalty, 0.0),
-        "reward_step": np.where(np.array(unprovoked, dtype=bool), -first._step_cost, 0.0),
-    }
-    total = np.zeros(m)
-    for key in REWARD_TERMS:  # sum(rewards.values()): left to right from 0
-        total = total + terms[key]
-    rewards[rows] = total
+    rewards[rows] = [sum(r) for r in terms]  # the single env's reward: sum(terms)
     terminated[rows] = term
     # The info columns (vector_env's stacking: floats float64, bools, ints int64, objects).
     samples = sensed.samples
+    truth = np.array(sensed.truth, dtype=np.float64).reshape(m, 4)
     cols: dict[str, Any] = {}
     for j, key in enumerate(_FLOAT_KEYS):
         cols[key] = _full(n, rows, truth[:, j], np.float64)
@@ -168,8 +142,9 @@ def finish_rows(
     cols["ik_clamped_steps"] = _full(n, rows, ik_steps, np.int64)
     cols["gait_phase"] = _full(n, rows, phase, np.float64)
     cols["time"] = _full(n, rows, times, np.float64)
-    for key in REWARD_TERMS:
-        cols[key] = _full(n, rows, terms[key], np.float64)
+    reward_cols = np.array(terms, dtype=np.float64).reshape(m, len(REWARD_TERMS))
+    for j, key in enumerate(REWARD_TERMS):
+        cols[key] = _full(n, rows, reward_cols[:, j], np.float64)
     return cols
 
 
