@@ -76,6 +76,11 @@ class PushRecoveryEnv(gym.Env):
     filter, plus the gait phase and the motion command; it answers with a step request (the
     paper's lunge) or with joint offsets on top of the motion.
 
+    ``env.phases`` (:class:`~pushbench.envs.step_phases.StepPhases`) is the control period in
+    its phases, with the state they carry (the IMU chain ``phases.sensors``, the fall
+    record): ``step`` runs ``phases.begin``, ``phases.physics`` and ``phases.end``, and the
+    native vector env runs the same phases per robot.
+
     ## Action space
 
     | action_mode | shape | index | meaning | range | unit after scaling |
