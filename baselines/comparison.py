@@ -23,6 +23,7 @@ from typing import Any
 from pushbench.baselines import confidence
 from pushbench.baselines.evaluation import metrics
 from pushbench.baselines.evaluation.store import BISECTION_FILE, EPISODES_FILE, read_jsonl
+from pushbench.baselines.policies import PolicySpec
 
 WIDTH = 110
 """Characters the terminal headline table may take."""
@@ -36,12 +37,13 @@ HEADLINE_LEGEND: tuple[str, str] = (
 """The two legend lines printed under the headline table (each at most ``WIDTH`` wide)."""
 
 
-def short_policy_label(name: str) -> str:
+def short_policy_label(policy: str | PolicySpec) -> str:
     """A policy name for a narrow column: a checkpoint's (``NAME:PATH``) as its file's stem,
     a user's file policy as ``stem:factory(args)``."""
     from pushbench.baselines.policies import user_policy_spec
 
-    user = user_policy_spec(name)
+    name = str(policy)
+    user = user_policy_spec(policy)
     if user is not None:  # "dir/reflex.py:make(gain=1)" -> "reflex:make(gain=1)"
         if user.source != "file":
             return name

@@ -15,6 +15,7 @@ import functools
 import json
 import os
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -74,14 +75,107 @@ POLICY_ENV_KWARGS: dict[str, dict[str, Any]] = {"paper-lunge": {"step_executor":
 """Env settings a policy needs: ``paper-lunge`` is the paper's one-shot lunge executor."""
 
 
-def policy_env_kwargs(name: str, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
-    """``env_kwargs`` with what policy ``name`` needs (``POLICY_ENV_KWARGS``) added; a
-    contradicting setting is a ``ValueError`` naming both."""
+POLICY_KINDS: tuple[str, ...] = (
+    "no-reflex",
+    "reflex",
+    "learned-detector",
+    "sb3",
+    "residual-reflex",
+    "user",
+)
+"""What a :class:`PolicySpec` can be: the motion engine alone, the reflex with a built-in
+detector (``threshold``, ``paper-reflex``, ``paper-lunge``), the reflex with a fitted
+detector file, an SB3 checkpoint, a residual-reflex checkpoint, a user's own policy."""
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """A policy name parsed once (plain data: it crosses processes and Ray tasks).
+
+    ``name`` is the string as the user wrote it: what results files, identities and labels
+    record. :func:`parse_policy` makes one; everything below the command line and the
+    public API entry points (the runner, the bisection, the episode, the store) takes it
+    instead of reparsing the string. ``detector``: a ``reflex`` spec's built-in detector;
+    ``algo`` and ``path``: a checkpoint's algorithm (``ppo`` …, or ``residual-reflex``) and
+    file as written (``learned-detector``: the ``.npz``); ``user``: a ``user`` spec's
+    parsed :class:`~pushbench.baselines.user_policies.UserPolicySpec`."""
+
+    name: str
+    kind: str
+    detector: str | None = None
+    algo: str | None = None
+    path: str | None = None
+    user: UserPolicySpec | None = None
+
+    def __str__(self) -> str:
+        return self.name
+
+
+def _parse(name: str) -> PolicySpec | None:
+    """The spec of ``name``, None for an unknown name; a known form that is broken (a
+    checkpoint name without its path, bad factory arguments) is a ValueError naming it."""
+    if name == "no-reflex":
+        return PolicySpec(name, "no-reflex")
+    if name in _REFLEX_DETECTORS:
+        return PolicySpec(name, "reflex", detector=_REFLEX_DETECTORS[name])
+    if name.startswith(LEARNED_DETECTOR_PREFIX):
+        path = name[len(LEARNED_DETECTOR_PREFIX) :]
+        if not path:
+            raise ValueError(
+                f"policy {name!r} names no file; use learned-detector:PATH/TO/file.npz"
+            )
+        return PolicySpec(name, "learned-detector", path=path)
+    if name == RESIDUAL_REFLEX_PREFIX[:-1]:
+        raise ValueError(f"policy {name!r} names no checkpoint; use {name}:PATH/TO/model.zip")
+    sb3 = _split_sb3(name)
+    if sb3 is not None:
+        kind = "residual-reflex" if name.startswith(RESIDUAL_REFLEX_PREFIX) else "sb3"
+        return PolicySpec(name, kind, algo=sb3[0], path=name.partition(":")[2])
+    user = parse_user_policy(name)
+    return None if user is None else PolicySpec(name, "user", user=user)
+
+
+def parse_policy(policy: str | PolicySpec, argument: str | None = None) -> PolicySpec:
+    """``policy`` parsed into a :class:`PolicySpec` (a spec is returned as it is), checking
+    its form only: no file is opened and nothing is imported (:func:`check_policy_name`
+    does that). An unknown or broken name is a one-line ``ValueError`` naming the value and
+    the allowed names, prefixed by ``argument`` (the option or parameter it came from,
+    e.g. ``--policy``) when given."""
+    if isinstance(policy, PolicySpec):
+        return policy
+    if not isinstance(policy, str):
+        where = f"{argument}: " if argument else ""
+        raise ValueError(
+            f"{where}a policy is a name (str) or a PolicySpec, got {type(policy).__name__} "
+            f"{policy!r}; choose from {list(POLICY_NAMES)}"
+        )
+    try:
+        spec = _parse(policy)
+        if spec is None:
+            raise _unknown(policy)
+    except ValueError as exc:
+        if argument is None:
+            raise
+        raise ValueError(f"{argument}: {exc}") from None
+    return spec
+
+
+def _known(policy: str | PolicySpec) -> PolicySpec | None:
+    """The spec of ``policy``, None for an unknown name (callers that tolerate one)."""
+    return policy if isinstance(policy, PolicySpec) else _parse(policy)
+
+
+def policy_env_kwargs(
+    policy: str | PolicySpec, env_kwargs: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """``env_kwargs`` with what ``policy`` needs (``POLICY_ENV_KWARGS``, a user factory's
+    declared env kwargs) added; a contradicting setting is a ``ValueError`` naming both."""
+    spec = _known(policy)
+    name = policy if spec is None else spec.name
     out = dict(env_kwargs or {})
-    needs = POLICY_ENV_KWARGS.get(name, {})
-    if not needs:
-        user = user_policy_spec(name)
-        needs = user_policy_env_kwargs(user) if user is not None else {}
+    needs = POLICY_ENV_KWARGS.get(str(name), {})
+    if not needs and spec is not None and spec.user is not None:
+        needs = user_policy_env_kwargs(spec.user)
     for key, value in needs.items():
         if key in out and out[key] != value:
             raise ValueError(
@@ -91,12 +185,14 @@ def policy_env_kwargs(name: str, env_kwargs: dict[str, Any] | None = None) -> di
     return out
 
 
-def user_policy_spec(name: str) -> UserPolicySpec | None:
-    """The user policy ``name`` stands for (``file.py:factory``, ``module:factory``, an
+def user_policy_spec(policy: str | PolicySpec) -> UserPolicySpec | None:
+    """The user policy ``policy`` stands for (``file.py:factory``, ``module:factory``, an
     installed entry point), or None for a built-in or SB3 name and for an unknown one."""
-    if name in POLICY_NAMES or name.startswith(LEARNED_DETECTOR_PREFIX) or _split_sb3(name):
+    if isinstance(policy, PolicySpec):
+        return policy.user
+    if policy in POLICY_NAMES or policy.startswith(LEARNED_DETECTOR_PREFIX) or _split_sb3(policy):
         return None
-    return parse_user_policy(name)
+    return parse_user_policy(policy)
 
 
 def _unknown(name: str) -> ValueError:
@@ -126,17 +222,29 @@ def _checkpoint(name: str, path: Path) -> Path:
     raise ValueError(f"policy {name!r}: checkpoint file {str(path)!r} does not exist")
 
 
-def training_record(name: str) -> tuple[Path, dict[str, Any]] | None:
+def _sb3_of(policy: str | PolicySpec) -> tuple[str, str, Path] | None:
+    """(name, algo, path) of an SB3 checkpoint policy (``residual-reflex`` counts as one)."""
+    if isinstance(policy, PolicySpec):
+        if policy.kind not in ("sb3", "residual-reflex"):
+            return None
+        assert policy.algo is not None and policy.path is not None
+        return policy.name, policy.algo, Path(policy.path)
+    sb3 = _split_sb3(policy)
+    return None if sb3 is None else (policy, *sb3)
+
+
+def training_record(policy: str | PolicySpec) -> tuple[Path, dict[str, Any]] | None:
     """The training record of an SB3 checkpoint policy: the ``.json`` beside the ``.zip``
     (shipped checkpoints), the rl-baselines3-zoo run's ``<env>/config.yml`` and ``args.yml``
     (:func:`pushbench.baselines.zoo.run_record`), or an older run folder's ``config.yml``;
     None for other policies, a missing checkpoint or no record. A record that cannot be
     read is a ValueError naming it."""
-    sb3 = _split_sb3(name)
+    sb3 = _sb3_of(policy)
     if sb3 is None:
         return None
+    name = sb3[0]
     try:
-        file = _checkpoint(name, sb3[1])
+        file = _checkpoint(name, sb3[2])
     except ValueError:
         return None  # make_policy reports the missing file by name
     if not file.with_suffix(".json").is_file():
@@ -179,12 +287,13 @@ def _zoo_record(file: Path) -> tuple[Path, dict[str, Any]] | None:
     return pdir / "config.yml", rec
 
 
-def checkpoint_env_kwargs(name: str) -> dict[str, Any]:
+def checkpoint_env_kwargs(policy: str | PolicySpec) -> dict[str, Any]:
     """The env kwargs an SB3 checkpoint was trained with (its :func:`training_record`'s
     ``env_kwargs``; ``{}`` without one), the default env of its evaluation."""
-    found = training_record(name)
+    found = training_record(policy)
     if found is None:
         return {}
+    name = str(policy)
     rec, data = found
     kwargs = data.get("env_kwargs") or {}
     if not isinstance(kwargs, dict):
@@ -192,33 +301,39 @@ def checkpoint_env_kwargs(name: str) -> dict[str, Any]:
     return dict(kwargs)
 
 
-def check_policy_name(name: str) -> None:
-    """Validate a name without building anything (the CLI calls this before any work).
+def check_policy_name(policy: str | PolicySpec, argument: str | None = None) -> PolicySpec:
+    """Validate a policy without building it (the CLI calls this before any work) and return
+    its :class:`PolicySpec`, to pass on instead of the name.
 
-    Raises ``ValueError`` for unknown names and for SB3 checkpoints that are not there.
+    Raises ``ValueError`` (prefixed by ``argument`` when given, see :func:`parse_policy`)
+    for unknown names, checkpoint or detector files that are not there and user factories
+    that cannot be loaded.
     """
-    if name == "no-reflex" or name in _REFLEX_DETECTORS:
-        return
-    if name.startswith(LEARNED_DETECTOR_PREFIX):
-        _learned_detector(name)
-        return
-    if name == RESIDUAL_REFLEX_PREFIX[:-1]:
-        raise ValueError(f"policy {name!r} names no checkpoint; use {name}:PATH/TO/model.zip")
-    sb3 = _split_sb3(name)
-    if sb3 is None:
-        user = parse_user_policy(name)
-        if user is None:
-            raise _unknown(name)
-        load_factory(user)
-        return
-    _checkpoint(name, sb3[1])
+    spec = parse_policy(policy, argument)
+    try:
+        if spec.kind == "learned-detector":
+            _learned_detector(spec)
+        elif spec.kind == "user":
+            assert spec.user is not None
+            load_factory(spec.user)
+        elif spec.kind in ("sb3", "residual-reflex"):
+            assert spec.path is not None
+            _checkpoint(spec.name, Path(spec.path))
+    except ValueError as exc:
+        if argument is None:
+            raise
+        raise ValueError(f"{argument}: {exc}") from None
+    return spec
 
 
-def make_policy(name: str, context: PolicyContext) -> Policy:
-    """A fresh policy (its own state) for one episode in the env ``context`` describes."""
-    if name == "no-reflex":
+def make_policy(policy: str | PolicySpec, context: PolicyContext) -> Policy:
+    """A fresh policy (its own state) for one episode in the env ``context`` describes
+    (``policy``: a name, parsed here, or the :class:`PolicySpec` the runner carries)."""
+    spec = parse_policy(policy)
+    name = spec.name
+    if spec.kind == "no-reflex":
         return NoReflexPolicy(context)
-    if name in _REFLEX_DETECTORS:
+    if spec.kind == "reflex":
         from pushbench.baselines.reflex import PAPER_LUNGE_PARAMS, ReflexPolicy
 
         if name == "paper-lunge":
@@ -228,27 +343,25 @@ def make_policy(name: str, context: PolicyContext) -> Policy:
                     f"{context.step_executor!r} (the runner sets it; see policy_env_kwargs)"
                 )
             return ReflexPolicy(context, detector="paper", params=PAPER_LUNGE_PARAMS)
-        return ReflexPolicy(context, detector=_REFLEX_DETECTORS[name])
-    if name.startswith(LEARNED_DETECTOR_PREFIX):
+        assert spec.detector is not None
+        return ReflexPolicy(context, detector=spec.detector)
+    if spec.kind == "learned-detector":
         from pushbench.baselines.reflex import ReflexPolicy
 
-        return ReflexPolicy(context, detector=_learned_detector(name))
-    sb3 = _split_sb3(name)
-    if sb3 is None:
-        user = parse_user_policy(name)
-        if user is None:
-            raise _unknown(name)
-        return make_user_policy(user, context)
-    algo, path = sb3
-    file = _checkpoint(name, path)
+        return ReflexPolicy(context, detector=_learned_detector(spec))
+    if spec.kind == "user":
+        assert spec.user is not None
+        return make_user_policy(spec.user, context)
+    assert spec.algo is not None and spec.path is not None
+    file = _checkpoint(name, Path(spec.path))
     normalizer = _obs_normalizer(file)
-    if name.startswith(RESIDUAL_REFLEX_PREFIX):
+    if spec.kind == "residual-reflex":
         from pushbench.baselines.residual_reflex import ResidualReflexParams, ResidualReflexPolicy
 
-        params = ResidualReflexParams(**_residual_kwargs(name))
-        model = _load_file(_record_algo(name), file)
+        params = ResidualReflexParams(**_residual_kwargs(spec))
+        model = _load_file(_record_algo(spec), file)
         return ResidualReflexPolicy(model, context, params, normalizer, name=name)
-    model = _load_file(algo, file)
+    model = _load_file(spec.algo, file)
     return SB3Policy(model, context, name=name, obs_normalizer=normalizer)
 
 
@@ -257,9 +370,10 @@ def _load_file(algo: str, file: Path) -> Any:
     return _load_sb3(algo, os.fspath(file.resolve()), stat.st_mtime_ns, stat.st_size)
 
 
-def _record_algo(name: str) -> str:
+def _record_algo(spec: PolicySpec) -> str:
     """The algorithm of a residual-reflex checkpoint: its record's ``algo`` (PPO without)."""
-    found = training_record(name)
+    name = spec.name
+    found = training_record(spec)
     data = found[1] if found is not None else {}
     algo = data.get("algo") or (data.get("args") or {}).get("algo") or "ppo"
     if algo not in SB3_ALGOS:
@@ -267,11 +381,12 @@ def _record_algo(name: str) -> str:
     return algo
 
 
-def _residual_kwargs(name: str) -> dict[str, Any]:
+def _residual_kwargs(spec: PolicySpec) -> dict[str, Any]:
     """ResidualReflexWrapper kwargs of a residual-reflex checkpoint: the zoo run's
     ``env_wrapper`` entry, or the shipped ``.json``'s ``residual_reflex``; a record without
     either is a ValueError (the action's meaning would be guessed)."""
-    found = training_record(name)
+    name = spec.name
+    found = training_record(spec)
     if found is None:
         raise ValueError(
             f"policy {name!r} has no training record (a zoo run's <env>/config.yml or a .json "
@@ -300,12 +415,11 @@ def _obs_normalizer(file: Path) -> Any:
     return None if path is None else zoo.load_obs_normalizer(path)
 
 
-def _learned_detector(name: str) -> Detector:
+def _learned_detector(spec: PolicySpec) -> Detector:
     """The paper's lunge reflex driven by a learned detector: a fresh one from the file
     (missing or corrupt: ValueError naming it; the file is parsed once per process)."""
-    path = name[len(LEARNED_DETECTOR_PREFIX) :]
-    if not path:
-        raise ValueError(f"policy {name!r} names no file; use learned-detector:PATH/TO/file.npz")
+    path = spec.path
+    assert path
     from pushbench.baselines.learned_detector import LearnedDetector
 
     return LearnedDetector.load(path)
@@ -409,11 +523,14 @@ class SB3Policy:
 
 __all__ = [
     "POLICY_ENV_KWARGS",
+    "POLICY_KINDS",
     "POLICY_NAMES",
+    "PolicySpec",
     "SB3Policy",
     "check_policy_name",
     "checkpoint_env_kwargs",
     "make_policy",
+    "parse_policy",
     "policy_env_kwargs",
     "training_record",
 ]

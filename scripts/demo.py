@@ -113,8 +113,8 @@ def _video(args: argparse.Namespace) -> int:
     from pushbench.scripts.demo_video import RenderingUnavailable, make_video
 
     try:
-        for name in (args.policy, args.beside):
-            check_policy_name(name)
+        for option, name in (("--policy", args.policy), ("--beside", args.beside)):
+            check_policy_name(name, option)
         path, episode = make_video(args.video, args.policy, args.beside, args.suite, args.episode)
     except (ValueError, RenderingUnavailable) as exc:
         return fail("pushbench demo", str(exc))

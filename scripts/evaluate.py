@@ -87,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 2
     try:
-        check_policy_name(args.policy)
+        policy = check_policy_name(args.policy, "--policy")  # parsed once, here
         suite = load_suite(args.suite)
         env_kwargs = parse_key_values(getattr(args, "env_kwargs", []))
     except ValueError as exc:
@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     try:
         summary = evaluate(
-            args.policy,
+            policy,
             suite,
             args.out,
             workers=args.workers,

@@ -83,9 +83,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from pushbench.baselines.policies import check_policy_name
 
-    try:
-        for name in args.policy:
-            check_policy_name(name)
+    try:  # each parsed once, here; evaluate gets the specs
+        extra = [check_policy_name(name, "--policy") for name in args.policy]
     except ValueError as exc:
         return fail(PROG, str(exc))
     if out_folder(PROG, args.out) is None:
@@ -96,8 +95,8 @@ def main(argv: list[str] | None = None) -> int:
 
     t0 = time.perf_counter()
     runs = []
-    for policy in (*POLICIES, *args.policy):
-        run = args.out / run_folder_name(policy)
+    for policy in (*POLICIES, *extra):
+        run = args.out / run_folder_name(str(policy))
         try:
             evaluate(
                 policy,

@@ -24,7 +24,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from pushbench.baselines.policies import check_policy_name
+from pushbench.baselines.policies import PolicySpec, check_policy_name
 from pushbench.scripts.cli_support import (
     ArgumentParser,
     add_backend_options,
@@ -71,7 +71,12 @@ the shipped SB3 agents follow. A new built-in policy is one more entry here."""
 
 
 def _run(
-    policy: str, suite: str, out: Path, workers: int, detection: bool, options: dict[str, Any]
+    policy: str | PolicySpec,
+    suite: str,
+    out: Path,
+    workers: int,
+    detection: bool,
+    options: dict[str, Any],
 ) -> Path:
     """One resumable ``pushbench evaluate`` run (recovery runs add the bisection)."""
     from pushbench.baselines.evaluation import evaluate
@@ -103,7 +108,8 @@ def build_tables(out: Path, workers: int, options: dict[str, Any] | None = None)
     ``options``: ``episodes`` (first N of each suite), ``backend`` / ``address``
     (:mod:`~pushbench.baselines.evaluation.backends`) and ``bisect`` (``bisect_samples``,
     ``bisect_rel_tol`` of :func:`~pushbench.baselines.evaluation.evaluate`) and
-    ``extra_policies`` (more recovery rows: any policy name, a user's own included)."""
+    ``extra_policies`` (more recovery rows: any policy name or
+    :class:`~pushbench.baselines.policies.PolicySpec`, a user's own included)."""
     options = options or {}
     from pushbench.baselines import comparison as cmp
 
@@ -196,9 +202,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not backend_checked(PROG, args.backend, args.workers, args.address):
         return 2
-    try:
-        for name in args.policy:
-            check_policy_name(name)
+    try:  # each parsed once, here; the runs get the specs
+        extra = tuple(check_policy_name(name, "--policy") for name in args.policy)
     except ValueError as exc:
         return fail(PROG, str(exc))
     if args.readme is not None and not args.readme.is_file():
@@ -208,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         options = {
             "episodes": args.episodes,
-            "extra_policies": tuple(args.policy),
+            "extra_policies": extra,
             "backend": args.backend,
             "address": args.address,
             "bisect": {

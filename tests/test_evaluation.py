@@ -359,3 +359,78 @@ def test_a_folder_of_an_older_record_version_is_refused(
     path.write_text("".join(json.dumps(r) + "\n" for r in old), encoding="utf-8")
     with pytest.raises(ValueError, match=r"record_version: folder has None, this run 2"):
         evaluate("no-reflex", str(suite_file), out, workers=1, progress=False)
+
+
+def test_the_policy_name_is_parsed_once_per_run(
+    suite_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """If this fails, the runner hands the policy's name string down again and every episode,
+    bisection and bisection trial reparses it (about four parses per trial before, 67 over
+    this run for a user policy): slow on a user policy, and a worker could read the name
+    otherwise than the command line did. The results still record the name string."""
+    from pushbench.baselines import policies
+    from pushbench.baselines.evaluation import backends
+
+    calls: list[str] = []
+    real = policies._parse
+
+    def counting(name: str) -> policies.PolicySpec | None:
+        calls.append(name)
+        return real(name)
+
+    monkeypatch.setattr(policies, "_parse", counting)
+    jobs_seen: list[Any] = []
+    real_run = backends.Executor.run
+
+    def run(self: Any, jobs: Any, on_result: Any) -> None:
+        jobs_seen.extend(arg for _fn, arg in jobs)
+        real_run(self, jobs, on_result)
+
+    monkeypatch.setattr(backends.Executor, "run", run)
+    s = evaluate(
+        "no-reflex", str(suite_file), tmp_path / "once", episodes=1, progress=False,
+        bisect=True, bisect_range=(0.0, 2.0), bisect_samples=1, bisect_rel_tol=0.5,
+    ).values  # fmt: skip
+    assert calls == ["no-reflex"]
+    assert len(jobs_seen) == 1 + 8
+    for job in jobs_seen:
+        spec = job.spec.policy if isinstance(job, evaluation.EpisodeTask) else job.policy
+        assert spec == policies.PolicySpec("no-reflex", "no-reflex")
+    assert s["policy"] == "no-reflex"
+    records = read_jsonl(tmp_path / "once" / "episodes.jsonl")
+    assert [r["policy"] for r in records] == ["no-reflex"]
+    bisections = read_jsonl(tmp_path / "once" / "bisection.jsonl")
+    assert {r["policy"] for r in bisections} == {"no-reflex"}
+
+
+def test_policy_specs_parse_every_name_form_and_explain_a_bad_one(tmp_path: Path) -> None:
+    """If this fails, a policy name parses into the wrong kind (a checkpoint run as a user
+    factory, a reflex with the wrong detector), or a typo's error does not say which option,
+    which value and what is allowed, or spans several lines."""
+    from pushbench.baselines.policies import PolicySpec, check_policy_name, parse_policy
+
+    assert parse_policy("paper-lunge") == PolicySpec("paper-lunge", "reflex", detector="paper")
+    assert parse_policy("threshold").detector == "threshold"
+    assert parse_policy("PPO:runs/a.zip") == PolicySpec(
+        "PPO:runs/a.zip", "sb3", algo="ppo", path="runs/a.zip"
+    )
+    rr = parse_policy("residual-reflex:m.zip")
+    assert (rr.kind, rr.algo, rr.path) == ("residual-reflex", "residual-reflex", "m.zip")
+    assert parse_policy("learned-detector:d.npz").path == "d.npz"
+    user = parse_policy("dir/mine.py:make(gain=0.4)")
+    assert user.kind == "user" and user.user is not None and user.user.kwargs == {"gain": 0.4}
+    assert parse_policy(user) is user and str(user) == "dir/mine.py:make(gain=0.4)"
+    for bad, why in (
+        ("paper_reflex", "unknown policy 'paper_reflex'; choose from ['no-reflex'"),
+        ("sac:", "names no checkpoint"),
+        ("residual-reflex", "names no checkpoint"),
+        ("learned-detector:", "names no file"),
+    ):
+        with pytest.raises(ValueError) as err:
+            parse_policy(bad, "--policy")
+        msg = str(err.value)
+        assert msg.startswith("--policy: ") and why in msg and "\n" not in msg, msg
+    with pytest.raises(ValueError, match=r"^--beside: .*nothere\.zip.*does not exist"):
+        check_policy_name(f"ppo:{tmp_path / 'nothere.zip'}", "--beside")
+    with pytest.raises(ValueError, match="a policy is a name"):
+        parse_policy(3)  # type: ignore[arg-type]

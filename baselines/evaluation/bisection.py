@@ -22,6 +22,7 @@ from pushbench.baselines import confidence
 from pushbench.baselines.evaluation import metrics
 from pushbench.baselines.evaluation.episode import simulate
 from pushbench.baselines.evaluation.protocol import EpisodeSpec
+from pushbench.baselines.policies import PolicySpec, parse_policy
 from pushbench.envs.disturbances.events import Push, event_to_dict
 from pushbench.envs.suites import Suite
 
@@ -35,7 +36,7 @@ BISECT_ABS_TOL = 0.01
 
 
 def push_spec(
-    policy: str,
+    policy: str | PolicySpec,
     motion: str,
     direction_deg: float,
     seed: int,
@@ -81,7 +82,7 @@ def push_spec(
 
 
 def bisect_impulse(
-    policy: str,
+    policy: str | PolicySpec,
     motion: str,
     direction_deg: float,
     seed: int,
@@ -100,7 +101,10 @@ def bisect_impulse(
     detection: bool = False,
     env_kwargs: Mapping[str, Any] | None = None,
 ) -> tuple[float, list[tuple[float, bool]]]:
-    """:func:`largest_survivable_impulse` plus its trials ``[(impulse, survived)]``."""
+    """:func:`largest_survivable_impulse` plus its trials ``[(impulse, survived)]``
+    (``policy``: a name, parsed once here, or a :class:`~pushbench.baselines.policies.
+    PolicySpec`)."""
+    policy = parse_policy(policy)
     if not (0.0 <= lo < hi and math.isfinite(hi)):
         raise ValueError(f"bisection needs 0 <= lo < hi (finite), got lo={lo!r}, hi={hi!r}")
     if not (math.isfinite(rel_tol) and 0.0 < rel_tol < 1.0):
@@ -157,19 +161,20 @@ def largest_survivable_impulse(*args: Any, **kwargs: Any) -> float:
 
 @dataclass(frozen=True)
 class BisectionTask:
-    """One (direction, sample) bisection (a pool job like an episode)."""
+    """One (direction, sample) bisection (a pool job like an episode). ``policy``: the
+    run's parsed policy (None: parsed from ``identity["policy"]``, the name it records)."""
 
     identity: Mapping[str, Any]
     config: Mapping[str, Any]
+    policy: PolicySpec | None = None
 
 
 def run_bisection(task: BisectionTask) -> dict[str, Any]:
     """Top-level (spawn-safe) worker: one bisection → its JSON record."""
     t0 = time.perf_counter()
     c = {k: v for k, v in task.config.items() if k != "sample"}  # bisect_impulse's arguments
-    value, trials = bisect_impulse(
-        task.identity["policy"], **c, env_kwargs=task.identity["env_kwargs"]
-    )
+    policy = task.policy if task.policy is not None else task.identity["policy"]
+    value, trials = bisect_impulse(policy, **c, env_kwargs=task.identity["env_kwargs"])
     return {
         **task.identity,
         "config": dict(task.config),

@@ -95,8 +95,8 @@ def simulate(
 ) -> dict[str, Any]:
     """Run one episode; return its outcome fields (no suite identity: see :func:`run_episode`).
 
-    ``policy_factory`` builds the policy from the env's context instead of ``spec.policy``'s
-    name (tuning scripts try parameters that no name stands for)."""
+    ``policy_factory`` builds the policy from the env's context instead of ``spec.policy``
+    (tuning scripts try parameters that no name stands for)."""
     t0 = time.perf_counter()
     env = make_env(spec)
     try:

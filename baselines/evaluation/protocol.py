@@ -15,7 +15,12 @@ from typing import Any
 
 import gymnasium as gym
 
-from pushbench.baselines.policies import checkpoint_env_kwargs, policy_env_kwargs
+from pushbench.baselines.policies import (
+    PolicySpec,
+    checkpoint_env_kwargs,
+    parse_policy,
+    policy_env_kwargs,
+)
 from pushbench.envs.disturbances.events import event_from_dict
 from pushbench.envs.registration import ENV_IDS
 from pushbench.envs.robot.motion_config import CONTROL_DT
@@ -45,7 +50,10 @@ _RESERVED_ENV_KWARGS = frozenset({"motion", "command", "kick_leg", "disturbances
 
 @dataclass(frozen=True)
 class EpisodeSpec:
-    """Everything a worker needs to run one episode (plain data: it crosses processes)."""
+    """Everything a worker needs to run one episode (plain data: it crosses processes).
+
+    ``policy`` is a :class:`~pushbench.baselines.policies.PolicySpec`; a name given here is
+    parsed once, at construction, so the worker never parses it again."""
 
     motion: str
     command: tuple[float, float, float]
@@ -53,16 +61,20 @@ class EpisodeSpec:
     seed: int
     events: tuple[dict[str, Any], ...]
     duration_s: float
-    policy: str
+    policy: PolicySpec
     detection: bool = False
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.policy, PolicySpec):
+            object.__setattr__(self, "policy", parse_policy(self.policy))
 
     @classmethod
     def from_suite(
         cls,
         suite: Suite,
         index: int,
-        policy: str,
+        policy: str | PolicySpec,
         detection: bool = False,
         env_kwargs: Mapping[str, Any] | None = None,
     ) -> EpisodeSpec:
@@ -121,7 +133,9 @@ def canonical_env_kwargs(env_kwargs: Mapping[str, Any] | None) -> dict[str, Any]
         ) from None
 
 
-def resolve_env_kwargs(policy: str, env_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
+def resolve_env_kwargs(
+    policy: str | PolicySpec, env_kwargs: Mapping[str, Any] | None
+) -> dict[str, Any]:
     """The env kwargs a run uses: the checkpoint's training record (the ``.json`` beside an
     SB3 ``.zip``, or the run's ``config.yml``) names the env it was trained in, less what
     the suite fixes per episode (its training pushes, command); explicit ``env_kwargs``

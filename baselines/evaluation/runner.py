@@ -47,7 +47,7 @@ from pushbench.baselines.evaluation.store import (
     prepare_out,
     read_jsonl,
 )
-from pushbench.baselines.policies import make_policy
+from pushbench.baselines.policies import PolicySpec, make_policy, parse_policy
 from pushbench.baselines.policy_api import PolicyContext
 from pushbench.envs.suites import Suite, content_hash, load_suite
 
@@ -68,7 +68,7 @@ class EvaluationInterrupted(KeyboardInterrupt):
 
 
 def evaluate(
-    policy: str,
+    policy: str | PolicySpec,
     suite: str | Suite,
     out: Path | str,
     workers: int = 1,
@@ -84,6 +84,10 @@ def evaluate(
     address: str | None = None,
 ) -> Summary:
     """Evaluate ``policy`` on ``suite`` (name, file path or :class:`Suite`) into ``out``.
+
+    ``policy`` is a name or the :class:`~pushbench.baselines.policies.PolicySpec` of one
+    (:func:`~pushbench.baselines.policies.check_policy_name`); a name is parsed once, here,
+    and the spec goes to every episode and bisection (the records keep the name).
 
     ``episodes`` runs only the suite's first N episodes (file order); ``detection`` selects
     the detection track (zero actions to the env, detector still run); ``bisect`` adds the
@@ -104,8 +108,9 @@ def evaluate(
     if not (math.isfinite(bisect_rel_tol) and 0.0 < bisect_rel_tol < 1.0):
         raise ValueError(f"bisect_rel_tol must be in (0, 1), got {bisect_rel_tol!r}")
     suite_obj = suite if isinstance(suite, Suite) else load_suite(suite)
+    policy_spec = parse_policy(policy)
     kwargs = canonical_env_kwargs(
-        with_suite_robot(suite_obj, resolve_env_kwargs(policy, env_kwargs))
+        with_suite_robot(suite_obj, resolve_env_kwargs(policy_spec, env_kwargs))
     )
     track = "detection" if detection else "recovery"
     identity = {
@@ -113,8 +118,8 @@ def evaluate(
         "suite": suite_obj.name,
         "suite_hash": content_hash(suite_obj),
         "env_ids": list(suite_obj.env_ids),
-        "policy": policy,
-        "policy_sha256": policy_file_hash(policy),
+        "policy": policy_spec.name,
+        "policy_sha256": policy_file_hash(policy_spec),
         "track": track,
         "env_kwargs": kwargs,
         "pushbench_version": pushbench.__version__,
@@ -126,7 +131,7 @@ def evaluate(
             episode_id=ep.id,
             tags=dict(ep.tags),
             identity=identity,
-            spec=EpisodeSpec.from_suite(suite_obj, i, policy, detection, kwargs),
+            spec=EpisodeSpec.from_suite(suite_obj, i, policy_spec, detection, kwargs),
         )
         for i, ep in selected
     ]
@@ -139,7 +144,7 @@ def evaluate(
     # One prediction too: a user policy's wrong action shape stops here, not in a worker.
     probe = make_env(tasks[0].spec)
     try:
-        probe_policy = make_policy(policy, PolicyContext.from_env(probe))
+        probe_policy = make_policy(policy_spec, PolicyContext.from_env(probe))
         obs, _ = probe.reset(seed=tasks[0].spec.seed)
         probe_policy.predict(obs, state=None, episode_start=np.array([True]), deterministic=True)
     finally:
@@ -163,7 +168,7 @@ def evaluate(
     bis_todo = [c for c in bis_configs if bisection_key(c) not in bis_done]
 
     jobs: list[tuple[Callable[[Any], dict[str, Any]], Any]] = [(run_episode, t) for t in todo]
-    jobs += [(run_bisection, BisectionTask(identity, c)) for c in bis_todo]
+    jobs += [(run_bisection, BisectionTask(identity, c, policy_spec)) for c in bis_todo]
     from tqdm import tqdm
 
     wanted = {t.episode_id for t in tasks}
@@ -180,7 +185,7 @@ def evaluate(
         total=n_total,
         initial=n_saved(),
         disable=not progress,
-        desc=f"{policy} on {suite_obj.name} ({what})",
+        desc=f"{policy_spec.name} on {suite_obj.name} ({what})",
         unit="run",
     )
 

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from pushbench.baselines.evaluation.protocol import IDENTITY_KEYS
+from pushbench.baselines.policies import PolicySpec, parse_policy
 
 EPISODES_FILE = "episodes.jsonl"
 BISECTION_FILE = "bisection.jsonl"
@@ -62,21 +63,20 @@ def append_record(path: Path, record: Mapping[str, Any]) -> None:
         os.fsync(f.fileno())
 
 
-def policy_file_hash(policy: str) -> str | None:
+def policy_file_hash(policy: str | PolicySpec) -> str | None:
     """What a user policy's results are pinned to (:func:`~pushbench.baselines.user_policies.
     user_policy_pin`), or the sha256 of the checkpoint a ``NAME:PATH`` policy loads (None
     for built-in policies),
     with the VecNormalize statistics its loader applies when the run has them: a retrained
     file (or re-fitted statistics) at the same path is another policy, and resuming must not
     mix them."""
-    from pushbench.baselines.policies import user_policy_spec
     from pushbench.baselines.user_policies import user_policy_pin
 
-    user = user_policy_spec(policy)
-    if user is not None:
-        return user_policy_pin(user)
-    _, sep, path = policy.partition(":")
-    if not sep:
+    spec = parse_policy(policy)
+    if spec.user is not None:
+        return user_policy_pin(spec.user)
+    path = spec.path
+    if path is None:
         return None
     file = Path(path)
     if not file.is_file() and Path(path + ".zip").is_file():
