@@ -125,15 +125,25 @@ def suite(
 
 
 # ---------------------------------------------------------------------------- eval suites
-def stand_push_v0() -> dict[str, Any]:
+def stand_push_episodes(
+    impulses: Sequence[float], height: float = PUSH_HEIGHT
+) -> list[dict[str, Any]]:
+    """``stand-push-v0``'s grid, every robot's: 2 x 8 directions x ``impulses`` at 2.0 s,
+    ``height`` above the trunk origin (numbered and seeded as ``stand-push-v0``)."""
     name = "stand-push-v0"
-    eps = []
+    eps: list[dict[str, Any]] = []
     for _ in range(2):  # outermost, so each half of the suite is one whole grid
         for direction in DIRECTIONS:
-            for impulse in STAND_IMPULSES:
+            for impulse in impulses:
                 tags = {"direction_deg": direction, "impulse": impulse, "phase": None}
-                ev = [push(impulse, direction, start_time=2.0)]
+                ev = [push(impulse, direction, start_time=2.0, height=height)]
                 eps.append(episode(name, len(eps), "stand", events=ev, tags=tags))
+    return eps
+
+
+def stand_push_v0() -> dict[str, Any]:
+    name = "stand-push-v0"
+    eps = stand_push_episodes(STAND_IMPULSES)
     return suite(
         name,
         "both",
@@ -145,17 +155,27 @@ def stand_push_v0() -> dict[str, Any]:
     )
 
 
-def walk_push_v0() -> dict[str, Any]:
+def walk_push_episodes(
+    impulses: Sequence[float],
+    command: Sequence[float] = WALK_COMMAND,
+    height: float = PUSH_HEIGHT,
+) -> list[dict[str, Any]]:
+    """``walk-push-v0``'s grid, every robot's: walking at ``command``, 8 directions x
+    ``impulses`` x 4 gait phases after 3.0 s, ``height`` above the trunk origin."""
     name = "walk-push-v0"
-    eps = []
+    eps: list[dict[str, Any]] = []
     for direction in DIRECTIONS:
-        for impulse in WALK_IMPULSES:
+        for impulse in impulses:
             for phase in (0.0, 0.25, 0.5, 0.75):
                 tags = {"direction_deg": direction, "impulse": impulse, "phase": phase}
-                ev = [push(impulse, direction, start_time=3.0, start_phase=phase)]
-                eps.append(
-                    episode(name, len(eps), "walk", command=WALK_COMMAND, events=ev, tags=tags)
-                )
+                ev = [push(impulse, direction, start_time=3.0, start_phase=phase, height=height)]
+                eps.append(episode(name, len(eps), "walk", command=command, events=ev, tags=tags))
+    return eps
+
+
+def walk_push_v0() -> dict[str, Any]:
+    name = "walk-push-v0"
+    eps = walk_push_episodes(WALK_IMPULSES)
     return suite(
         name,
         "both",
@@ -356,37 +376,55 @@ def _random_motion(
     return motion, command, kick_leg
 
 
-def train_push_v0() -> dict[str, Any]:
-    name = "train-push-v0"
-    duration = 10.0
-    draw = _Draw(SEED_BASE[name])
-    eps = []
-    for _ in range(512):
-        motion, command, kick_leg = _random_motion(draw)
-        events = []
-        n_pushes = 1 + draw.index(3)
-        t = draw.uniform(1.0, 3.0)
-        while len(events) < n_pushes and t < duration - 1.0:
-            impulse = round(draw.log_uniform(0.3, 6.0), 3)
-            push_duration = round(draw.uniform(0.05, 0.15), 3)
-            phase = None
-            if motion == "walk" and draw.index(2):
-                phase = draw.index(1000) / 1000
-            events.append(
-                push(
-                    impulse,
-                    round(draw.uniform(0.0, 360.0), 1) % 360.0,
-                    start_time=round(t, 3),
-                    start_phase=phase,
-                    duration=push_duration,
-                    height=round(draw.uniform(0.0, 0.12), 3),
-                )
+TRAIN_PUSH_DURATION_S = 10.0
+
+
+def random_pushes(
+    draw: _Draw, motion: str, low: float, high: float, top: float, duration: float
+) -> list[Push]:
+    """One training episode's 1-3 trunk pushes, the draws every robot's ``train-push`` makes:
+    impulse log-uniform ``low``..``high`` N*s, 0.05..0.15 s, any direction, height
+    0..``top`` m, the first at 1..3 s, then every 2..3.5 s (walking: half of them at a random
+    gait phase), none later than 1 s before the end of ``duration``."""
+    events: list[Push] = []
+    n_pushes = 1 + draw.index(3)
+    t = draw.uniform(1.0, 3.0)
+    while len(events) < n_pushes and t < duration - 1.0:
+        impulse = round(draw.log_uniform(low, high), 3)
+        push_duration = round(draw.uniform(0.05, 0.15), 3)
+        phase = None
+        if motion == "walk" and draw.index(2):
+            phase = draw.index(1000) / 1000
+        events.append(
+            push(
+                impulse,
+                round(draw.uniform(0.0, 360.0), 1) % 360.0,
+                start_time=round(t, 3),
+                start_phase=phase,
+                duration=push_duration,
+                height=round(draw.uniform(0.0, top), 3),
             )
-            t += draw.uniform(2.0, 3.5)
-        tags = {
-            "n_pushes": len(events),
-            "max_impulse": max(round(e.impulse, 3) for e in events),
-        }
+        )
+        t += draw.uniform(2.0, 3.5)
+    return events
+
+
+def train_push_episodes(
+    seed: int,
+    walk: WalkConfig | None = None,
+    low: float = 0.3,
+    high: float = 6.0,
+    top: float = 0.12,
+) -> list[dict[str, Any]]:
+    """``train-push-v0``'s 512 episodes, every robot's: random motion (commands within
+    ``walk``'s limits) with :func:`random_pushes`, all drawn from ``_Draw(seed)``."""
+    name = "train-push-v0"
+    draw = _Draw(seed)
+    eps: list[dict[str, Any]] = []
+    for _ in range(512):
+        motion, command, kick_leg = _random_motion(draw, walk)
+        events = random_pushes(draw, motion, low, high, top, TRAIN_PUSH_DURATION_S)
+        tags = {"n_pushes": len(events), "max_impulse": max(round(e.impulse, 3) for e in events)}
         eps.append(
             episode(
                 name,
@@ -398,6 +436,13 @@ def train_push_v0() -> dict[str, Any]:
                 tags=tags,
             )
         )
+    return eps
+
+
+def train_push_v0() -> dict[str, Any]:
+    name = "train-push-v0"
+    duration = TRAIN_PUSH_DURATION_S
+    eps = train_push_episodes(SEED_BASE[name])
     return suite(
         name,
         "both",
@@ -411,13 +456,20 @@ def train_push_v0() -> dict[str, Any]:
     )
 
 
+def train_undisturbed_episodes(seed: int, walk: WalkConfig | None = None) -> list[dict[str, Any]]:
+    """``train-undisturbed-v0``'s 128 episodes of random motion, every robot's."""
+    name = "train-undisturbed-v0"
+    draw = _Draw(seed)
+    eps: list[dict[str, Any]] = []
+    for _ in range(128):
+        motion, command, kick_leg = _random_motion(draw, walk)
+        eps.append(episode(name, len(eps), motion, command=command, kick_leg=kick_leg))
+    return eps
+
+
 def train_undisturbed_v0() -> dict[str, Any]:
     name = "train-undisturbed-v0"
-    draw = _Draw(SEED_BASE[name])
-    eps = []
-    for _ in range(128):
-        motion, command, kick_leg = _random_motion(draw)
-        eps.append(episode(name, len(eps), motion, command=command, kick_leg=kick_leg))
+    eps = train_undisturbed_episodes(SEED_BASE[name])
     return suite(
         name,
         "detection",
@@ -489,13 +541,7 @@ def robot_stand_push_v0(robot: str) -> dict[str, Any]:
     name = f"{robot}-stand-push-v0"
     entry, ratio = get_robot(robot), mass_ratio(robot)
     impulses = _scaled(STAND_IMPULSES, ratio)
-    eps = []
-    for _ in range(2):
-        for direction in DIRECTIONS:
-            for impulse in impulses:
-                tags = {"direction_deg": direction, "impulse": impulse, "phase": None}
-                ev = [push(impulse, direction, start_time=2.0, height=entry.push_height)]
-                eps.append(episode("stand-push-v0", 0, "stand", events=ev, tags=tags))
+    eps = stand_push_episodes(impulses, height=entry.push_height)
     return _robot_suite(
         robot,
         name,
@@ -516,23 +562,7 @@ def robot_walk_push_v0(robot: str) -> dict[str, Any]:
     entry, ratio = get_robot(robot), mass_ratio(robot)
     impulses = _scaled(WALK_IMPULSES, ratio)
     command = entry.walk_command
-    eps = []
-    for direction in DIRECTIONS:
-        for impulse in impulses:
-            for phase in (0.0, 0.25, 0.5, 0.75):
-                tags = {"direction_deg": direction, "impulse": impulse, "phase": phase}
-                ev = [
-                    push(
-                        impulse,
-                        direction,
-                        start_time=3.0,
-                        start_phase=phase,
-                        height=entry.push_height,
-                    )
-                ]
-                eps.append(
-                    episode("walk-push-v0", 0, "walk", command=command, events=ev, tags=tags)
-                )
+    eps = walk_push_episodes(impulses, command, height=entry.push_height)
     return _robot_suite(
         robot,
         name,
@@ -552,45 +582,10 @@ def robot_train_push_v0(robot: str) -> dict[str, Any]:
 
     name = f"{robot}-train-push-v0"
     entry, ratio = get_robot(robot), mass_ratio(robot)
-    duration = 10.0
-    draw = _Draw(robot_seed_bases(robot)[name])
     low, high = round(0.3 * ratio, 3), round(6.0 * ratio, 3)
     top = round(0.12 / PUSH_HEIGHT * entry.push_height, 3)  # train-push-v0's 0.12 m, scaled
-    eps = []
-    for _ in range(512):
-        motion, command, kick_leg = _random_motion(draw, entry.walk)
-        events = []
-        n_pushes = 1 + draw.index(3)
-        t = draw.uniform(1.0, 3.0)
-        while len(events) < n_pushes and t < duration - 1.0:
-            impulse = round(draw.log_uniform(low, high), 3)
-            push_duration = round(draw.uniform(0.05, 0.15), 3)
-            phase = None
-            if motion == "walk" and draw.index(2):
-                phase = draw.index(1000) / 1000
-            events.append(
-                push(
-                    impulse,
-                    round(draw.uniform(0.0, 360.0), 1) % 360.0,
-                    start_time=round(t, 3),
-                    start_phase=phase,
-                    duration=push_duration,
-                    height=round(draw.uniform(0.0, top), 3),
-                )
-            )
-            t += draw.uniform(2.0, 3.5)
-        tags = {"n_pushes": len(events), "max_impulse": max(round(e.impulse, 3) for e in events)}
-        eps.append(
-            episode(
-                "train-push-v0",
-                0,
-                motion,
-                command=command,
-                kick_leg=kick_leg,
-                events=events,
-                tags=tags,
-            )
-        )
+    seed = robot_seed_bases(robot)[name]
+    eps = train_push_episodes(seed, entry.walk, low, high, top)
     return _robot_suite(
         robot,
         name,
@@ -600,7 +595,7 @@ def robot_train_push_v0(robot: str) -> dict[str, Any]:
         "30%, walk 50% at a command within its engine's limits, kick 20%; 1-3 trunk pushes) "
         f"with impulses log-uniform {low}..{high} N*s (x {ratio:.3f}, the mass ratio) and "
         f"heights 0..{top} m.",
-        duration,
+        TRAIN_PUSH_DURATION_S,
         eps,
     )
 
@@ -609,12 +604,7 @@ def robot_train_undisturbed_v0(robot: str) -> dict[str, Any]:
     from pushbench.envs.robots import get_robot
 
     name = f"{robot}-train-undisturbed-v0"
-    draw = _Draw(robot_seed_bases(robot)[name])
-    walk = get_robot(robot).walk
-    eps = []
-    for _ in range(128):
-        motion, command, kick_leg = _random_motion(draw, walk)
-        eps.append(episode("train-undisturbed-v0", 0, motion, command=command, kick_leg=kick_leg))
+    eps = train_undisturbed_episodes(robot_seed_bases(robot)[name], get_robot(robot).walk)
     return _robot_suite(
         robot,
         name,

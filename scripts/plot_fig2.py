@@ -4,7 +4,7 @@ Run: ``pushbench plot-fig2 --out DIR [--duration 12] [--seed 0]``. Left column: 
 accelerometer angle (dashed, "very noisy") against the integer Kalman filter (solid); right
 column: the integrated gyro (dashed, drifting) against the same filter; the thin line is
 MuJoCo's ground truth, which the paper could not show. One row per axis (roll, pitch). The
-data come from :func:`pushbench.scripts.sensor_chain_report.record` with the default IMU, so
+data come from :func:`pushbench.envs.sensing.recording.record` with the default IMU, so
 the figure and the report describe the same run.
 """
 
@@ -18,8 +18,7 @@ matplotlib.use("Agg")  # headless: files only, never a window
 import matplotlib.pyplot as plt
 import numpy as np
 
-from pushbench.scripts.cli_support import ArgumentParser, out_folder
-from pushbench.scripts.sensor_chain_report import (
+from pushbench.envs.sensing.recording import (
     ACC_ONLY,
     AXES,
     GYRO_ONLY,
@@ -28,6 +27,7 @@ from pushbench.scripts.sensor_chain_report import (
     record,
     run_all,
 )
+from pushbench.scripts.cli_support import ArgumentParser, out_folder
 
 FILTER_COLOR = "tab:blue"
 RAW_COLORS = ("tab:red", "tab:orange")  # accelerometer, gyro

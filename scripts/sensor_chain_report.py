@@ -27,26 +27,31 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from pushbench.envs.robot.simulation import HumanoidSim
-from pushbench.envs.robots.kidsize import ROBOT as KIDSIZE
-from pushbench.envs.sensing.fixed_point_filter import FilterOutput, FixedPointKalmanFilter, gain_for
-from pushbench.envs.sensing.imu import ImuModel, ImuParams, MujocoImuReader, attitude_ground_truth
-from pushbench.envs.sensing.imu_calibration import ImuCalibration
+from pushbench.envs.sensing.fixed_point_filter import gain_for
+from pushbench.envs.sensing.imu import ImuParams
 from pushbench.envs.sensing.kalman_gain import DEFAULT_DT
-from pushbench.envs.sensing.reference_filters import (
-    AccelerometerEstimator,
-    FloatKalmanFilter,
-    GyroIntegrator,
+from pushbench.envs.sensing.recording import (
+    ACC_ONLY,
+    ESTIMATORS,
+    FLOAT,
+    GYRO_ONLY,
+    INTEGER_FILTERS,
+    WALK_COMMAND,
+    Recording,
+    UnitCounts,
+    record,
+    run_all,
+    run_estimator,
 )
+from pushbench.envs.sensing.reference_filters import FloatKalmanFilter
 from pushbench.scripts.cli_support import ArgumentParser
 
-WALK_COMMAND = (0.1, 0.0, 0.0)
 EXTRA_WALK_VX = (0.2,)
 MISCALIBRATED_OFFSET_MPS2 = (0.5, -0.5, 0.0)
 GYRO_WINDOWS_S = ((0.0, 10.0), (10.0, 30.0), (30.0, 60.0))
@@ -54,131 +59,11 @@ GYRO_WINDOWS_S = ((0.0, 10.0), (10.0, 30.0), (30.0, 60.0))
 # biased reading: after six accelerometer time constants δt/K11 (≈ 1 s each for the default
 # gain) less than e^-6 (0.25 %) of the initial error is left.
 SETTLE_S = round(6.0 * DEFAULT_DT / gain_for(DEFAULT_DT, None, None)[0, 0], 1)
-AXES = ("roll", "pitch")
 
 # The issue's targets for walking.
 MAX_INTEGER_VS_FLOAT_DEG = 0.5
 MAX_INTEGER_RMSE_DEG = 2.0
 MIN_ACC_OVER_INTEGER_RMSE = 3.0
-
-Estimator = Callable[[ImuCalibration], object]
-INTEGER_PAPER = "integer, gain=paper"
-INTEGER_INT = "integer, gain=integer"
-FLOAT = "float64, exact arcsin"
-ACC_ONLY = "accelerometer only"
-GYRO_ONLY = "gyro only"
-INTEGER_FILTERS = (INTEGER_PAPER, INTEGER_INT)
-ESTIMATORS: dict[str, Estimator] = {
-    INTEGER_PAPER: lambda cal: FixedPointKalmanFilter(1, cal, gain="paper"),
-    INTEGER_INT: lambda cal: FixedPointKalmanFilter(1, cal, gain="integer"),
-    FLOAT: lambda cal: FloatKalmanFilter(1, cal),
-    ACC_ONLY: lambda cal: AccelerometerEstimator(1, cal),
-    GYRO_ONLY: lambda cal: GyroIntegrator(1, cal),
-}
-
-
-# --------------------------------------------------------------------------- simulation
-
-
-@dataclass(frozen=True)
-class UnitCounts:
-    """Counts of one simulated IMU unit (T, 3) int32, and its realised errors at reset."""
-
-    acc: NDArray[np.int32]
-    gyro: NDArray[np.int32]
-    acc_offset_mps2: NDArray[np.float64]
-    gyro_bias_radps: NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class Recording:
-    """One simulated run: sample times, ground truth (T, 4) and the counts of each unit."""
-
-    t: NDArray[np.float64]
-    truth: NDArray[np.float64]  # roll, pitch (rad), roll rate, pitch rate (rad/s)
-    truth_at_reset: tuple[float, float, float, float]
-    units: list[UnitCounts]
-    fell: tuple[float, str] | None
-
-
-def record(
-    duration: float,
-    seed: int,
-    motion: str,
-    command: tuple[float, float, float] = (0.0, 0.0, 0.0),
-    units: Sequence[ImuParams] = (ImuParams(),),
-    stop_on_fall: bool = True,
-) -> Recording:
-    """Simulate ``duration`` s and digitise the sensors with one ImuModel per ``units`` entry.
-
-    Every unit gets ``np.random.default_rng(seed)``: units that differ only by a fault see the
-    same noise (common random numbers), so their difference is the fault alone. The physics
-    (reset noise) uses a separate stream, ``default_rng([seed, 1])``; motions are open loop,
-    so the trajectory does not depend on the IMU.
-    """
-    sim = HumanoidSim(KIDSIZE)
-    sim.reset(np.random.default_rng([seed, 1]), motion=motion, command=command)
-    reader = MujocoImuReader.from_spec(sim.model, sim.spec)
-    reader.start_period(sim.data)
-    imus = [ImuModel(p, np.random.default_rng(seed)) for p in units]
-    realised = [(imu.acc_offset_error_mps2, imu.gyro_bias_radps) for imu in imus]
-    truth0 = attitude_ground_truth(sim.model, sim.data, reader.site_id)
-    n = round(duration / sim.control_dt)
-    t = np.zeros(n)
-    truth = np.zeros((n, 4))
-    acc = np.zeros((len(imus), n, 3), dtype=np.int32)
-    gyro = np.zeros((len(imus), n, 3), dtype=np.int32)
-    substep = float(sim.model.opt.timestep)
-    fell = None
-    k = 0
-    for k in range(n):
-        sim.step()
-        # Each unit reads as its board does (period mean or instantaneous accelerometer).
-        a_mean, g_si = reader.read_period_mean(sim.data, sim.control_dt)
-        a_now, _ = reader.read(sim.data)
-        for j, imu in enumerate(imus):
-            sample = imu.sample(a_mean if imu.params.acc_period_mean else a_now, g_si)
-            acc[j, k], gyro[j, k] = sample.acc_counts, sample.gyro_counts
-        truth[k] = attitude_ground_truth(sim.model, sim.data, reader.site_id)
-        t[k] = sim.time - substep  # the instant the sensors describe
-        cause = sim.fall_cause()
-        if cause and fell is None:
-            fell = (sim.time, cause)
-            if stop_on_fall:
-                break
-    end = k + 1
-    return Recording(
-        t=t[:end],
-        truth=truth[:end],
-        truth_at_reset=truth0,
-        units=[
-            UnitCounts(acc[j, :end], gyro[j, :end], off, bias)
-            for j, (off, bias) in enumerate(realised)
-        ],
-        fell=fell,
-    )
-
-
-def run_estimator(
-    make: Estimator, calibration: ImuCalibration, unit: UnitCounts
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Angles and rates (T, 2) of one estimator fed a unit's counts sample by sample."""
-    est = make(calibration)
-    update: Callable[[NDArray[np.int32], NDArray[np.int32]], FilterOutput] = est.update  # type: ignore[attr-defined]
-    angle = np.empty((len(unit.acc), 2))
-    rate = np.empty((len(unit.acc), 2))
-    for k in range(len(unit.acc)):
-        out = update(unit.acc[k : k + 1], unit.gyro[k : k + 1])
-        angle[k], rate[k] = out.angle[0], out.rate[0]
-    return angle, rate
-
-
-def run_all(
-    rec: Recording, unit: int = 0, calibration: ImuCalibration | None = None
-) -> dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]:
-    """Every estimator of :data:`ESTIMATORS` on the same counts (believed calibration)."""
-    cal = calibration or ImuParams().nominal_calibration()
-    return {name: run_estimator(make, cal, rec.units[unit]) for name, make in ESTIMATORS.items()}
 
 
 # --------------------------------------------------------------------------- statistics

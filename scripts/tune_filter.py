@@ -564,7 +564,7 @@ def accuracy_check(
     candidate Q/R): RMSE of roll and pitch together and mean error per axis over
     ``t >= skip_s``, and the RMSE once the unit's accelerometer offset angle — a tilt no
     filter can tell from a real one — is taken off the error."""
-    from pushbench.scripts.sensor_chain_report import record as record_run
+    from pushbench.envs.sensing.recording import record as record_run
 
     cal = ImuParams().nominal_calibration()
     names, params = zip(*CHECK_UNITS, strict=True)

@@ -37,8 +37,8 @@ from pushbench.baselines.tuning_study import (
     write_best,
 )
 from pushbench.envs.robot.motion_config import WalkConfig
+from pushbench.envs.robot.motion_scenarios import VELOCITY_TOLERANCE, robot_scenarios, run_scenario
 from pushbench.envs.robots import DEFAULT_ROBOT, get_robot, robot_names
-from pushbench.scripts.bench_motion import VELOCITY_TOLERANCE, robot_scenarios, run_episode
 from pushbench.scripts.cli_support import ArgumentParser
 
 FIELDS: tuple[str, ...] = (
@@ -68,7 +68,7 @@ def run_error(scenario: Any, outcome: Any, yaw_range: float) -> float:
 
 def _job(args: tuple[Any, int, float, str, WalkConfig]) -> float:
     scenario, seed, duration, robot, walk = args
-    out = run_episode(scenario, seed, duration, robot, walk=walk)
+    out = run_scenario(scenario, seed, duration, robot, walk=walk)
     return run_error(scenario, out, max(abs(r) for r in walk.yaw_rate_range))
 
 

@@ -164,3 +164,24 @@ def test_tune_motion_scores_walks_and_prints_the_best(capsys, tmp_path) -> None:
     with pytest.raises(SystemExit):
         tune_motion.main(["--spread", "1.5"])
     assert "--spread" in capsys.readouterr().err
+
+
+def test_motion_scenarios_measure_the_walk_and_scale_the_commands() -> None:
+    """If this fails, :func:`~pushbench.envs.robot.motion_scenarios.run_scenario` (what
+    bench-motion tabulates and tune-motion scores) reports a fall that did not happen, measures
+    the velocity before the start transition is over or in the world frame instead of the
+    heading frame, or the teen-size robot is commanded the kid-size speeds."""
+    from pushbench.envs.robot import motion_scenarios as ms
+    from pushbench.envs.robots import get_robot
+
+    walk = next(s for s in ms.SCENARIOS if s.name == "walk vx=0.1")
+    out = ms.run_scenario(walk, seed=0, duration=ms.SETTLE_S + 2.0)
+    assert out.fell_at is None and out.cause is None
+    vx, vy, _ = out.velocity
+    assert abs(vx - 0.1) <= ms.VELOCITY_TOLERANCE * 0.1 and abs(vy) < 0.05
+    assert ms.robot_scenarios(get_robot("kidsize")) == ms.SCENARIOS
+    teen = get_robot("teensize")
+    k = teen.walk_command[0] / ms.KID_WALK_SPEED
+    scaled = {s.name: s.command for s in ms.robot_scenarios(teen)}
+    assert k > 1 and scaled["walk vx=0.1"][0] == pytest.approx(round(0.1 * k, 4))
+    assert scaled["walk yaw=0.5"][2] == pytest.approx(round(0.5 / k, 4))

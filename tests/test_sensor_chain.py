@@ -15,17 +15,21 @@ import numpy as np
 import pytest
 
 from pushbench.envs.sensing.imu import ImuParams
-from pushbench.scripts import plot_fig2, sensor_chain_report
-from pushbench.scripts.sensor_chain_report import (
+from pushbench.envs.sensing.recording import (
     ACC_ONLY,
+    ESTIMATORS,
     FLOAT,
     GYRO_ONLY,
     INTEGER_FILTERS,
     WALK_COMMAND,
+    record,
+    run_estimator,
+)
+from pushbench.scripts import plot_fig2, sensor_chain_report
+from pushbench.scripts.sensor_chain_report import (
     WalkResult,
     evaluate_miscalibration,
     evaluate_walk,
-    record,
 )
 
 SEED = 0
@@ -165,3 +169,31 @@ def test_sensor_report_runs_end_to_end(capsys: pytest.CaptureFixture[str]) -> No
     assert drift.rstrip().endswith("| FAIL |"), drift
     assert "walking targets FAIL" in out and "all walking targets PASS" not in out
     assert status == 1
+
+
+def test_recorded_units_share_their_noise_and_the_truth_their_instant() -> None:
+    """If this fails, two IMU units of one recording no longer see the same noise draws (the
+    miscalibration section's healthy-vs-faulty difference would be noise, not the fault), the
+    sample times drift off the control grid, or a fall no longer ends the recording."""
+    units = (ImuParams(), ImuParams(), ImuParams(acc_offset_error_mps2=OFFSET))
+    rec = record(0.5, SEED, "stand", units=units)
+    assert len(rec.t) == 50 and rec.fell is None
+    assert np.allclose(np.diff(rec.t), 0.01) and rec.truth.shape == (50, 4)
+    a, b, c = rec.units
+    assert np.array_equal(a.acc, b.acc) and np.array_equal(a.gyro, b.gyro)
+    assert np.array_equal(a.gyro, c.gyro) and not np.array_equal(a.acc, c.acc)
+    assert np.allclose(c.acc_offset_mps2 - a.acc_offset_mps2, OFFSET)
+    shorter = record(0.3, SEED, "stand", units=units[:1])
+    assert np.array_equal(shorter.units[0].acc, a.acc[:30])  # a prefix of the same run
+
+
+def test_run_estimator_starts_each_estimator_afresh() -> None:
+    """If this fails, :func:`run_estimator` reuses an estimator's state across calls (a second
+    report section would start from the first one's end, not from angle 0) or drops samples."""
+    rec = record(0.3, SEED, "stand")
+    cal = ImuParams().nominal_calibration()
+    for name in (INTEGER_FILTERS[0], GYRO_ONLY):
+        first = run_estimator(ESTIMATORS[name], cal, rec.units[0])
+        again = run_estimator(ESTIMATORS[name], cal, rec.units[0])
+        assert first[0].shape == first[1].shape == (len(rec.t), 2)
+        assert np.array_equal(first[0], again[0]) and np.array_equal(first[1], again[1])

@@ -482,3 +482,20 @@ def test_teensize_seeds_follow_the_seed_rule() -> None:
             assert seed not in seen, f"seed {seed} in {name} and {seen[seed]}"
             seen[seed] = name
         assert all((seed >= TRAIN_SEED_START) == (suite.split == "train") for seed in suite.seeds)
+
+
+def test_every_robots_training_pushes_come_from_one_recipe() -> None:
+    """If this fails, a robot's training pushes are no longer train-push-v0's draws at its
+    scale (a copy of the recipe drifted): impulses outside the scaled range, heights above
+    the scaled top, more than three pushes, or a push too late to fall from; or the
+    kid-size recipe at the kid-size scale is not train-push-v0 itself."""
+    ms = make_suites
+    draw = ms._Draw(7)
+    for motion in ("stand", "walk", "kick") * 40:
+        pushes = ms.random_pushes(draw, motion, 0.6, 12.0, 0.2, 10.0)
+        assert 1 <= len(pushes) <= 3
+        for p in pushes:
+            assert 0.6 - 1e-3 <= p.impulse <= 12.0 + 1e-3 and 0.0 <= p.height <= 0.2
+            assert p.start_time < 9.0 and (motion == "walk" or p.start_phase is None)
+    kid = ms.train_push_episodes(ms.SEED_BASE["train-push-v0"])
+    assert kid == ms.train_push_v0()["episodes"]
