@@ -453,6 +453,14 @@ def content_hash(suite: Suite) -> str:
     return hashlib.sha256(canonical_json(suite).encode("ascii")).hexdigest()
 
 
+def train_suites(robot: str) -> tuple[str, str]:
+    """The robot's training suites: pushed, undisturbed (``<robot>-train-*`` but kid-size's,
+    which are ``train-push-v0`` and ``train-undisturbed-v0``)."""
+    if robot == "kidsize":
+        return "train-push-v0", "train-undisturbed-v0"
+    return f"{robot}-train-push-v0", f"{robot}-train-undisturbed-v0"
+
+
 __all__ = [
     "SPLITS",
     "SUITE_TRACKS",
@@ -468,4 +476,5 @@ __all__ = [
     "parse_suite",
     "suite_names",
     "suite_path",
+    "train_suites",
 ]

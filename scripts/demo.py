@@ -6,7 +6,7 @@ the benchmark builds on. Exit code 1 if the robot fell.
 ``--video FILE`` (``.gif`` or ``.mp4``) instead renders one suite episode with ``--policy``
 beside the same episode with ``--beside`` (default ``no-reflex``):
 ``pushbench demo --video runs/push.gif --policy paper-reflex --suite walk-push-v0``
-(:mod:`pushbench.scripts.demo_video`). Rendering needs ``MUJOCO_GL=egl`` (or ``osmesa``) on a
+(:mod:`pushbench.baselines.demo_video`). Rendering needs ``MUJOCO_GL=egl`` (or ``osmesa``) on a
 machine without a display.
 """
 
@@ -108,9 +108,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _video(args: argparse.Namespace) -> int:
+    from pushbench.baselines.demo_video import RenderingUnavailable, make_video
     from pushbench.baselines.policies import check_policy_name
     from pushbench.scripts.cli_support import fail
-    from pushbench.scripts.demo_video import RenderingUnavailable, make_video
 
     try:
         for option, name in (("--policy", args.policy), ("--beside", args.beside)):

@@ -96,7 +96,7 @@ def detect(
         "alarm": unstable,
         "pushes": _pushes(log.comments),
     }
-    from pushbench.scripts.plot_fig4 import draw_instability_figure, plt
+    from pushbench.baselines.instability_figure import draw_instability_figure, plt
 
     fig = draw_instability_figure(
         rec,

@@ -126,8 +126,7 @@ def _episode(job: tuple[str, int]) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     from pushbench.baselines.evaluation.backends import make_executor
     from pushbench.envs.robots import robot_names
-    from pushbench.envs.suites import load_suite
-    from pushbench.scripts.tune_reflex import train_suites
+    from pushbench.envs.suites import load_suite, train_suites
 
     parser = ArgumentParser(prog=PROG, description=__doc__)
     parser.add_argument("--motion", default="walk", choices=("stand", "walk", "kick"))

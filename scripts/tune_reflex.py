@@ -69,7 +69,7 @@ from pushbench.baselines.tuning_study import (
     trials_to_reach,
     write_best,
 )
-from pushbench.envs.suites import content_hash
+from pushbench.envs.suites import content_hash, train_suites
 from pushbench.scripts.cli_support import (
     ArgumentParser,
     add_backend_options,
@@ -80,19 +80,10 @@ from pushbench.scripts.cli_support import (
 )
 
 PROG = "pushbench tune-reflex"
-SUITE = "train-push-v0"
-UNDISTURBED = "train-undisturbed-v0"
 TRIGGER_SCALES = (0.9, 1.0)
 STEP_GAINS = (0.15, 0.25)
 CAPTURE_TRIGGERS = (0.05, 0.06, 0.08, math.inf)
 LEVEL_GAINS = (0.3, 0.5, 0.7)
-
-
-def train_suites(robot: str) -> tuple[str, str]:
-    """The robot's training suites: pushed, undisturbed (``<robot>-train-*`` but kid-size's)."""
-    if robot == "kidsize":
-        return SUITE, UNDISTURBED
-    return f"{robot}-{SUITE}", f"{robot}-{UNDISTURBED}"
 
 
 def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, int]:

@@ -158,7 +158,7 @@ def test_demo_video_writes_the_same_episode_twice_side_by_side(
     cropped and labelled; the two halves differ once the pushed episode diverges."""
     from PIL import Image
 
-    from pushbench.scripts.demo_video import make_video
+    from pushbench.baselines.demo_video import make_video
     from pushbench.tests.test_evaluation import write_suite
 
     suite = write_suite(tmp_path)
