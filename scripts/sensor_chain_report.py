@@ -1,10 +1,13 @@
 """Sensor-chain report: every attitude estimator against MuJoCo's ground truth (paper §2, Fig. 2).
 
-Run: ``pushbench sensor-report [--duration 60] [--seed 0]``. Simulates walking and standing,
-digitises the MuJoCo accelerometer and gyro with :class:`~pushbench.envs.sensing.imu.ImuModel` every
-control step, runs the integer Kalman filter (both gain forms), the float64 filter (exact
-arcsin), the accelerometer-only and the gyro-only estimators on the *same* counts, and prints
-Markdown tables of their errors against :func:`~pushbench.envs.sensing.imu.attitude_ground_truth`.
+Run: ``pushbench sensor-report [--duration 60] [--seed 0]``. Simulates walking, standing and
+kicking, digitises the MuJoCo accelerometer and gyro with
+:class:`~pushbench.envs.sensing.imu.ImuModel` every control step, runs the integer Kalman
+filter (both gain forms), the integer filter with a gyro-bias state (both forms), the float64
+filter (exact arcsin), the accelerometer-only and the gyro-only estimators and, with the
+optional ``ahrs`` package, its Mahony, Madgwick and complementary filters on the *same*
+counts, and prints Markdown tables of their errors against
+:func:`~pushbench.envs.sensing.imu.attitude_ground_truth`.
 
 Conventions, so that every estimator is judged alike:
 
@@ -33,11 +36,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from pushbench.envs.sensing.ahrs_peers import ahrs_available, peer_angles
 from pushbench.envs.sensing.fixed_point_filter import gain_for
 from pushbench.envs.sensing.imu import ImuParams
 from pushbench.envs.sensing.kalman_gain import DEFAULT_DT
 from pushbench.envs.sensing.recording import (
     ACC_ONLY,
+    BIAS_PAPER,
     ESTIMATORS,
     FLOAT,
     GYRO_ONLY,
@@ -292,6 +297,51 @@ def time_scalar_filters(unit: UnitCounts, steps: int = 2000, repeats: int = 5) -
     return out
 
 
+PEER_RUNS = ("walk", "stand", "kick")
+
+
+def compare_peers(recordings: dict[str, Recording]) -> dict[str, dict[str, float]]:
+    """Angle RMSE (°, roll and pitch together, t ≥ ``SETTLE_S``) of the integer filters and the
+    ``ahrs`` peers on each run's default unit: ``{run: {estimator: rmse}}``."""
+    cal = ImuParams().nominal_calibration()
+    out: dict[str, dict[str, float]] = {}
+    for run, rec in recordings.items():
+        keep = rec.t >= min(SETTLE_S, float(rec.t[-1]))
+        angles = {n: run_estimator(ESTIMATORS[n], cal, rec.units[0])[0] for n in ESTIMATORS}
+        angles |= peer_angles(cal, rec.units[0].acc, rec.units[0].gyro)
+        out[run] = {
+            n: float(np.degrees(np.sqrt(np.mean((a[keep] - rec.truth[keep, :2]) ** 2))))
+            for n, a in angles.items()
+        }
+    return out
+
+
+def format_peers(rmse: dict[str, dict[str, float]]) -> str:
+    """Markdown section: integer filters beside the float AHRS peers, and the bias filter's
+    standing against the best peer on each run."""
+    runs = list(rmse)
+    names = list(rmse[runs[0]])
+    lines = [
+        f"### The integer filters beside the float AHRS peers (default unit, t ≥ {SETTLE_S:g} s)",
+        "",
+        "| estimator | " + " | ".join(f"{r} RMSE (°)" for r in runs) + " |",
+        "|---|" + "---:|" * len(runs),
+    ]
+    for n in names:
+        lines.append(f"| {n} | " + " | ".join(f"{rmse[r][n]:.3f}" for r in runs) + " |")
+    lines += ["", "| run | best peer | its RMSE (°) | " + BIAS_PAPER + " (°) | result |"]
+    lines.append("|---|---|---:|---:|---|")
+    for r in runs:
+        peers = {n: v for n, v in rmse[r].items() if "(ahrs" in n}
+        best = min(peers, key=peers.__getitem__)
+        ok = rmse[r][BIAS_PAPER] <= peers[best]
+        lines.append(
+            f"| {r} | {best} | {peers[best]:.3f} | {rmse[r][BIAS_PAPER]:.3f} | "
+            f"{'no worse' if ok else 'WORSE'} |"
+        )
+    return "\n".join(lines)
+
+
 # --------------------------------------------------------------------------- formatting
 
 
@@ -429,7 +479,15 @@ def main(argv: list[str] | None = None) -> int:
         cmd = (vx, 0.0, 0.0)
         res = evaluate_walk(record(args.duration, args.seed, "walk", cmd), cmd)
         print(format_walk(res).replace("### Walking", "### (informational) Walking", 1), "\n")
-    print(format_miscalibration(evaluate_miscalibration(args.duration, args.seed)), "\n")
+    miscal = evaluate_miscalibration(args.duration, args.seed)
+    print(format_miscalibration(miscal), "\n")
+    if ahrs_available():
+        runs = {"walk": main_res.rec, "stand": miscal.rec}
+        runs["kick"] = record(min(args.duration, 20.0), args.seed, "kick")
+        print(format_peers(compare_peers(runs)), "\n")
+    else:
+        print("(The float AHRS peers need the optional ahrs package: pip install "
+              "'pushbench[ahrs]'.)\n")  # fmt: skip
     cost = time_scalar_filters(main_res.rec.units[0])
     print(
         "Per-update cost, scalar (N=1), this machine: "

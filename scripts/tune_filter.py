@@ -76,11 +76,13 @@ MAX_LAG_STEPS = 10
 # is the gyro's): larger values cannot change the filter.
 LOG_BOUNDS: tuple[tuple[float, float], ...] = ((-10.0, -2.0), (-4.0, math.log10(40.0)), (-5.0, 1.0))
 # The bias filter's box: log10 of (Q_ΦΦ, Q_ωω, Q_ββ (rad/s)² per step, R_ΦΦ); Q_ββ from a bias
-# that is constant for hours (1e-13) to one that wanders by 0.1 °/s a second (1e-6).
+# that is constant for hours (1e-13) to one that wanders by 0.6 °/s a second (1e-4). Q_ΦΦ
+# down to 1e-14: with the bias state, trusting the gyro's integral is no longer capped by
+# its drift, and the optimum may sit where the angle's own process noise is negligible.
 BIAS_LOG_BOUNDS: tuple[tuple[float, float], ...] = (
-    (-11.0, -2.0),
+    (-14.0, -2.0),
     (-4.0, math.log10(40.0)),
-    (-13.0, -6.0),
+    (-13.0, -4.0),
     (-5.0, 1.0),
 )
 FILTERS: tuple[str, ...] = ("fixed_point", "fixed_point_bias")  # what --filter tunes

@@ -197,3 +197,18 @@ def test_run_estimator_starts_each_estimator_afresh() -> None:
         again = run_estimator(ESTIMATORS[name], cal, rec.units[0])
         assert first[0].shape == first[1].shape == (len(rec.t), 2)
         assert np.array_equal(first[0], again[0]) and np.array_equal(first[1], again[1])
+
+
+def test_peer_section_names_the_best_peer_and_judges_the_bias_filter() -> None:
+    """The peers table compares the bias filter with the best ``ahrs`` peer of each run: a
+    wrong minimum or an inverted comparison would print a verdict the figures contradict."""
+    from pushbench.envs.sensing.recording import BIAS_PAPER
+    from pushbench.scripts.sensor_chain_report import format_peers
+
+    rmse = {
+        "walk": {BIAS_PAPER: 0.8, "mahony (ahrs, k_P=1)": 0.9, "madgwick (ahrs, gain=1)": 1.5},
+        "stand": {BIAS_PAPER: 0.5, "mahony (ahrs, k_P=1)": 0.7, "madgwick (ahrs, gain=1)": 0.2},
+    }
+    text = format_peers(rmse)
+    assert "| walk | mahony (ahrs, k_P=1) | 0.900 | 0.800 | no worse |" in text
+    assert "| stand | madgwick (ahrs, gain=1) | 0.200 | 0.500 | WORSE |" in text

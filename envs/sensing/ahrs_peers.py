@@ -18,7 +18,15 @@ from numpy.typing import NDArray
 from pushbench.envs.sensing.imu_calibration import ImuCalibration
 from pushbench.envs.sensing.kalman_gain import DEFAULT_DT
 
-__all__ = ["AHRS_FILTERS", "ahrs_angles", "counts_to_si", "quaternion_roll_pitch"]
+__all__ = [
+    "AHRS_FILTERS",
+    "PEER_GAINS",
+    "ahrs_angles",
+    "ahrs_available",
+    "counts_to_si",
+    "peer_angles",
+    "quaternion_roll_pitch",
+]
 
 # The filters and the gains each takes (keyword names of the ahrs classes).
 AHRS_FILTERS: dict[str, tuple[str, ...]] = {
@@ -26,6 +34,36 @@ AHRS_FILTERS: dict[str, tuple[str, ...]] = {
     "madgwick": ("gain",),
     "complementary": ("gain",),
 }
+
+# Each peer at its best gains on the training seeds' sensor-report runs (default IMU units;
+# walking at 0.1 and 0.2 m/s and standing 60 s, kicking 20 s, every run weighted alike; the
+# grid and its figures are in docs/tuning.md).
+PEER_GAINS: dict[str, dict[str, float]] = {
+    "mahony": {"k_P": 0.3, "k_I": 0.3},
+    "madgwick": {"gain": 0.01},
+    "complementary": {"gain": 0.995},
+}
+
+
+def ahrs_available() -> bool:
+    """Whether the optional ``ahrs`` package is installed."""
+    try:
+        import ahrs  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def peer_angles(
+    calibration: ImuCalibration, acc_counts: NDArray[Any], gyro_counts: NDArray[Any]
+) -> dict[str, NDArray[np.float64]]:
+    """Roll and pitch (T, 2) of every peer at :data:`PEER_GAINS` over one unit's counts."""
+    return {
+        f"{name} (ahrs, {', '.join(f'{k}={v:g}' for k, v in gains.items())})": ahrs_angles(
+            name, calibration, acc_counts, gyro_counts, **gains
+        )
+        for name, gains in PEER_GAINS.items()
+    }
 
 
 def counts_to_si(

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from pushbench.envs.robot.simulation import HumanoidSim
 from pushbench.envs.robots.kidsize import ROBOT as KIDSIZE
+from pushbench.envs.sensing.bias_filter import FixedPointBiasKalmanFilter
 from pushbench.envs.sensing.fixed_point_filter import FilterOutput, FixedPointKalmanFilter
 from pushbench.envs.sensing.imu import ImuModel, ImuParams, MujocoImuReader, attitude_ground_truth
 from pushbench.envs.sensing.imu_calibration import ImuCalibration
@@ -42,10 +43,15 @@ INTEGER_INT = "integer, gain=integer"
 FLOAT = "float64, exact arcsin"
 ACC_ONLY = "accelerometer only"
 GYRO_ONLY = "gyro only"
+BIAS_PAPER = "integer with gyro bias, gain=paper"
+BIAS_INT = "integer with gyro bias, gain=integer"
 INTEGER_FILTERS = (INTEGER_PAPER, INTEGER_INT)
+BIAS_FILTERS = (BIAS_PAPER, BIAS_INT)
 ESTIMATORS: dict[str, Estimator] = {
     INTEGER_PAPER: lambda cal: FixedPointKalmanFilter(1, cal, gain="paper"),
     INTEGER_INT: lambda cal: FixedPointKalmanFilter(1, cal, gain="integer"),
+    BIAS_PAPER: lambda cal: FixedPointBiasKalmanFilter(1, cal, gain="paper"),
+    BIAS_INT: lambda cal: FixedPointBiasKalmanFilter(1, cal, gain="integer"),
     FLOAT: lambda cal: FloatKalmanFilter(1, cal),
     ACC_ONLY: lambda cal: AccelerometerEstimator(1, cal),
     GYRO_ONLY: lambda cal: GyroIntegrator(1, cal),
@@ -156,6 +162,9 @@ def run_all(
 __all__ = [
     "ACC_ONLY",
     "AXES",
+    "BIAS_FILTERS",
+    "BIAS_INT",
+    "BIAS_PAPER",
     "ESTIMATORS",
     "FLOAT",
     "GYRO_ONLY",
