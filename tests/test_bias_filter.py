@@ -138,7 +138,10 @@ def test_bias_estimate_converges_to_the_units_gyro_bias() -> None:
         out_b, out_p = bias_f.update(acc, gyro), paper_f.update(acc, gyro)
     expected = np.array([6, -6]) / cal.gyro_counts_per_radps
     np.testing.assert_allclose(bias_f.bias[0], expected, rtol=0.02)
-    assert np.abs(out_b.angle).max() < math.radians(0.02)
+    # Within the integer dead band: a correction rounds to 0 while |K11·y| < ½ state unit,
+    # |y| < 1/(2·K11) ≈ 75 units ≈ 0.03° for the default gain.
+    dead_band = 1.0 / (2.0 * bias_f.gain[0, 0] * bias_f.state_scale)
+    assert np.abs(out_b.angle).max() <= dead_band + 1.0 / bias_f.state_scale
     assert np.abs(out_b.rate).max() < math.radians(0.05)
     K11 = paper_f.gain[0, 0]
     np.testing.assert_allclose(np.abs(out_p.angle[0]), np.abs(expected) * 0.01 / K11, rtol=0.05)
