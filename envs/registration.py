@@ -14,32 +14,15 @@ from typing import Any
 
 import gymnasium as gym
 
+# The ids and their specs live in a leaf module (the vector env reads them too); they are
+# re-exported here, their public home.
+from pushbench.envs.env_ids import ENV_IDS as ENV_IDS
+from pushbench.envs.env_ids import ENV_SPECS as ENV_SPECS
+from pushbench.envs.env_ids import LEGACY_ENV_IDS as LEGACY_ENV_IDS
+
 ENTRY_POINT = "pushbench.envs.push_env:PushRecoveryEnv"
 # gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point"): N robots, one process.
 VECTOR_ENTRY_POINT = "pushbench.envs.vector_env:make_vector_env"
-ENV_IDS: dict[str, str] = {
-    "stand": "pushbench/Stand-v1",
-    "walk": "pushbench/Walk-v1",
-    "kick": "pushbench/Kick-v1",
-}
-"""The current Gymnasium id of each motion: the one place the ids are spelled."""
-LEGACY_ENV_IDS: dict[str, str] = {
-    "pushbench/Stand-v0": ENV_IDS["stand"],
-    "pushbench/Walk-v0": ENV_IDS["walk"],
-    "pushbench/Kick-v0": ENV_IDS["kick"],
-}
-"""Each unstable 0.x id and the frozen id that is the same env today."""
-_MOTION_SPECS: dict[str, tuple[dict, int]] = {
-    "stand": ({"motion": "stand"}, 1000),
-    "walk": ({"motion": "walk", "command": (0.1, 0.0, 0.0)}, 1000),
-    "kick": ({"motion": "kick", "kick_leg": "left"}, 600),
-}
-_V1_SPECS = {ENV_IDS[motion]: spec for motion, spec in _MOTION_SPECS.items()}
-ENV_SPECS: dict[str, tuple[dict, int]] = {
-    **_V1_SPECS,
-    **{old: _V1_SPECS[new] for old, new in LEGACY_ENV_IDS.items()},
-}
-"""Every registered id -> (kwargs, max_episode_steps at the 10 ms control period)."""
 
 
 class UnstableEnvIdWarning(UserWarning):

@@ -68,8 +68,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from pushbench.envs.engine_rows import EngineRows
+from pushbench.envs.env_ids import ENV_SPECS
 from pushbench.envs.push_env import PushRecoveryEnv
-from pushbench.envs.registration import ENV_SPECS
 from pushbench.envs.sensing.bias_filter import FixedPointBiasKalmanFilter
 from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
 from pushbench.envs.sensing.imu import ImuRows

@@ -23,7 +23,7 @@ from concurrent.futures import ProcessPoolExecutor
 import mujoco
 import numpy as np
 
-from pushbench.envs.robot.motion_scenarios import (
+from pushbench.envs.motion_scenarios import (
     VELOCITY_TOLERANCE,
     Outcome,
     Scenario,

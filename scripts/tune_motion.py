@@ -36,8 +36,8 @@ from pushbench.baselines.tuning_study import (
     trial_params,
     write_best,
 )
+from pushbench.envs.motion_scenarios import VELOCITY_TOLERANCE, robot_scenarios, run_scenario
 from pushbench.envs.robot.motion_config import WalkConfig
-from pushbench.envs.robot.motion_scenarios import VELOCITY_TOLERANCE, robot_scenarios, run_scenario
 from pushbench.envs.robots import DEFAULT_ROBOT, get_robot, robot_names
 from pushbench.scripts.cli_support import ArgumentParser
 

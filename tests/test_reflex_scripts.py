@@ -167,11 +167,11 @@ def test_tune_motion_scores_walks_and_prints_the_best(capsys, tmp_path) -> None:
 
 
 def test_motion_scenarios_measure_the_walk_and_scale_the_commands() -> None:
-    """If this fails, :func:`~pushbench.envs.robot.motion_scenarios.run_scenario` (what
+    """If this fails, :func:`~pushbench.envs.motion_scenarios.run_scenario` (what
     bench-motion tabulates and tune-motion scores) reports a fall that did not happen, measures
     the velocity before the start transition is over or in the world frame instead of the
     heading frame, or the teen-size robot is commanded the kid-size speeds."""
-    from pushbench.envs.robot import motion_scenarios as ms
+    from pushbench.envs import motion_scenarios as ms
     from pushbench.envs.robots import get_robot
 
     walk = next(s for s in ms.SCENARIOS if s.name == "walk vx=0.1")
