@@ -265,23 +265,44 @@ def report(root: Path = ROOT) -> str:
 # --- the tests ----------------------------------------------------------------------------------
 
 
-def test_graph_sees_the_package():
-    """The builder reads the tree; were it blind, the tests below would pass vacuously.
-
-    Checked on edges of each kind it must resolve: absolute, inside a function body, relative.
-    """
-    graph = import_graph()
-    assert "pushbench.envs.registration" in graph["pushbench"]  # absolute, top level
-    assert "pushbench.envs.push_env" in graph["pushbench.envs.registration"]  # in a function
-    tree = ast.parse("from . import b\nfrom ..c import d\nfrom .b import x")
-    files = {n: Path(n) for n in ("p", "p.q", "p.q.a", "p.q.b", "p.c", "p.c.d")}
-    resolved = set()
-    for node in tree.body:
-        for alias in node.names:
-            prefix = _resolve("p.q.a", False, node)
-            full = f"{prefix}.{alias.name}"
-            resolved.add(full if full in files else _longest_module(prefix, files))
-    assert resolved == {"p.q.b", "p.c.d"}
+def test_graph_sees_every_kind_of_import(tmp_path: Path):
+    """The builder resolves each form of import; were it blind to one, the tests below would
+    pass over the arrows of that form. A tiny package: ``q/a.py`` imports ``b`` relatively,
+    ``c.d`` two levels up, an attribute of ``b``, one module inside a function and one under
+    ``TYPE_CHECKING``; ``e`` and ``d`` import each other (a cycle)."""
+    files = {
+        "__init__.py": "",
+        "q/__init__.py": "",
+        "q/a.py": (
+            "from typing import TYPE_CHECKING\n"
+            "from . import b\n"
+            "from ..c import d\n"
+            "from .b import NAME\n"
+            "if TYPE_CHECKING:\n"
+            "    import pushbench.c\n"
+            "def f():\n"
+            "    from pushbench.e import g\n"
+        ),
+        "q/b.py": "NAME = 1\n",
+        "c/__init__.py": "",
+        "c/d.py": "import pushbench.e\n",
+        "e.py": "from pushbench.c import d\ng = 1\n",
+    }
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    graph = import_graph(tmp_path)
+    assert graph["pushbench.q.a"] == {
+        "pushbench.q.b",
+        "pushbench.c.d",
+        "pushbench.c",
+        "pushbench.e",
+    }
+    assert cycles(graph) == [["pushbench.c.d", "pushbench.e"]]
+    assert cycles(graph, without=frozenset({("pushbench.e", "pushbench.c.d")})) == []
+    real = import_graph()
+    assert "pushbench.envs.registration" in real["pushbench"]
+    assert "pushbench.envs.push_env" in real["pushbench.envs.registration"]  # in a function
 
 
 def test_no_import_cycles():
