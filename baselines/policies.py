@@ -14,8 +14,8 @@ from __future__ import annotations
 import functools
 import json
 import os
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -32,48 +32,6 @@ from pushbench.baselines.user_policies import (
     user_policy_env_kwargs,
 )
 from pushbench.envs.registration import ENV_IDS
-
-POLICY_NAMES: tuple[str, ...] = (
-    "no-reflex",
-    "threshold",
-    "paper-reflex",
-    "paper-lunge",
-    "ppo:PATH",
-    "sac:PATH",
-    "td3:PATH",
-    "residual-reflex:PATH",
-    "learned-detector:PATH",
-)
-"""What ``make_policy`` accepts (``PATH``: an SB3 ``.zip`` checkpoint, or for
-``learned-detector`` a :mod:`~pushbench.baselines.learned_detector` ``.npz``).
-``residual-reflex:PATH`` is a PPO model trained on
-:class:`~pushbench.baselines.residual_reflex.ResidualReflexWrapper` (the reference reflex plus
-its correction, or in its ``capture`` mode the capture-step action; the mode comes from the
-run's record). SB3 checkpoints load their VecNormalize statistics when the run has them
-(:func:`pushbench.baselines.zoo.find_vecnormalize`)."""
-POLICY_DESCRIPTIONS: dict[str, str] = {
-    "no-reflex": "does nothing: the motion engine alone (the floor)",
-    "threshold": "a RoboCup-style threshold detector driving the capture-step controller",
-    "paper-reflex": "the paper's classifier driving the capture-step controller (the reference)",
-    "paper-lunge": "the paper's literal one-shot lunge (env step_executor='lunge')",
-    "ppo:PATH": "an SB3 PPO checkpoint (.zip; its VecNormalize statistics load)",
-    "sac:PATH": "an SB3 SAC checkpoint",
-    "td3:PATH": "an SB3 TD3 checkpoint",
-    "residual-reflex:PATH": "a PPO correction to the paper reflex's step request",
-    "learned-detector:PATH": "a fitted detector (.npz) driving the capture-step controller",
-}
-"""One line per built-in name, for ``pushbench policies``."""
-LEARNED_DETECTOR_PREFIX = "learned-detector:"
-RESIDUAL_REFLEX_PREFIX = "residual-reflex:"
-SB3_ALGOS: tuple[str, ...] = ("ppo", "sac", "td3")
-_REFLEX_DETECTORS: dict[str, str] = {
-    "threshold": "threshold",
-    "paper-reflex": "paper",
-    "paper-lunge": "paper",
-}
-POLICY_ENV_KWARGS: dict[str, dict[str, Any]] = {"paper-lunge": {"step_executor": "lunge"}}
-"""Env settings a policy needs: ``paper-lunge`` is the paper's one-shot lunge executor."""
-
 
 POLICY_KINDS: tuple[str, ...] = (
     "no-reflex",
@@ -111,13 +69,186 @@ class PolicySpec:
         return self.name
 
 
+_NAME_KINDS: tuple[str, ...] = ("no-reflex", "reflex")
+_PATH_KINDS: tuple[str, ...] = ("learned-detector", "sb3", "residual-reflex")
+PolicyBuilder = Callable[[PolicySpec, PolicyContext], Policy]
+"""How a built-in policy is made: its parsed spec and the episode's context -> a fresh policy."""
+
+
+@dataclass(frozen=True)
+class BuiltinPolicy:
+    """Everything pushbench knows about one built-in policy name, in one place.
+
+    ``name`` is what ``--policy`` takes (``…:PATH``: a form whose path the user writes);
+    ``description`` its line in ``pushbench policies``; ``kind`` the :data:`POLICY_KINDS`
+    member its :class:`PolicySpec` gets; ``build`` makes it for an episode; ``detector`` a
+    ``reflex``'s built-in detector (:data:`pushbench.baselines.reflex.DETECTORS`);
+    ``env_kwargs`` the env settings it needs (the runner adds them, a contradicting one is
+    refused). A name without ``:PATH`` is a ``no-reflex`` or ``reflex`` policy."""
+
+    name: str
+    description: str
+    kind: str
+    build: PolicyBuilder
+    detector: str | None = None
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        kinds = _PATH_KINDS if self.takes_path else _NAME_KINDS
+        if self.kind not in kinds:
+            raise ValueError(f"built-in policy {self.name!r}: kind must be one of {kinds}")
+        if (self.kind == "reflex") != (self.detector is not None):
+            raise ValueError(
+                f"built-in policy {self.name!r}: a reflex, and only one, names a detector"
+            )
+
+    @property
+    def takes_path(self) -> bool:
+        """A ``prefix:PATH`` form (a checkpoint or detector file), not a name on its own."""
+        return self.name.endswith(":PATH")
+
+
+def _build_no_reflex(spec: PolicySpec, context: PolicyContext) -> Policy:
+    return NoReflexPolicy(context)
+
+
+def _build_reflex(spec: PolicySpec, context: PolicyContext) -> Policy:
+    """The reflex with its built-in detector and the robot's reflex parameters."""
+    from pushbench.baselines.reflex import ReflexPolicy
+
+    assert spec.detector is not None
+    return ReflexPolicy(context, detector=spec.detector)
+
+
+def _build_paper_lunge(spec: PolicySpec, context: PolicyContext) -> Policy:
+    """The paper's literal one-shot lunge: its parameters, on the lunge executor."""
+    from pushbench.baselines.reflex import PAPER_LUNGE_PARAMS, ReflexPolicy
+
+    if context.step_executor != "lunge":
+        raise ValueError(
+            f"policy {spec.name!r} needs the env's step_executor='lunge', got "
+            f"{context.step_executor!r} (the runner sets it; see policy_env_kwargs)"
+        )
+    assert spec.detector is not None
+    return ReflexPolicy(context, detector=spec.detector, params=PAPER_LUNGE_PARAMS)
+
+
+def _build_sb3(spec: PolicySpec, context: PolicyContext) -> Policy:
+    assert spec.algo is not None and spec.path is not None
+    file = _checkpoint(spec.name, Path(spec.path))
+    normalizer = _obs_normalizer(file)
+    model = _load_file(spec.algo, file)
+    return SB3Policy(model, context, name=spec.name, obs_normalizer=normalizer)
+
+
+def _build_residual_reflex(spec: PolicySpec, context: PolicyContext) -> Policy:
+    assert spec.algo is not None and spec.path is not None
+    file = _checkpoint(spec.name, Path(spec.path))
+    normalizer = _obs_normalizer(file)
+    from pushbench.baselines.residual_reflex import ResidualReflexParams, ResidualReflexPolicy
+
+    params = ResidualReflexParams(**_residual_kwargs(spec))
+    model = _load_file(_record_algo(spec), file)
+    return ResidualReflexPolicy(model, context, params, normalizer, name=spec.name)
+
+
+def _build_learned_detector(spec: PolicySpec, context: PolicyContext) -> Policy:
+    from pushbench.baselines.reflex import ReflexPolicy
+
+    return ReflexPolicy(context, detector=_learned_detector(spec))
+
+
+BUILTIN_POLICIES: tuple[BuiltinPolicy, ...] = (
+    BuiltinPolicy(
+        "no-reflex", "does nothing: the motion engine alone (the floor)", "no-reflex",
+        _build_no_reflex,
+    ),
+    BuiltinPolicy(
+        "threshold", "a RoboCup-style threshold detector driving the capture-step controller",
+        "reflex", _build_reflex, detector="threshold",
+    ),
+    BuiltinPolicy(
+        "paper-reflex",
+        "the paper's classifier driving the capture-step controller (the reference)",
+        "reflex", _build_reflex, detector="paper",
+    ),
+    BuiltinPolicy(
+        "paper-lunge", "the paper's literal one-shot lunge (env step_executor='lunge')",
+        "reflex", _build_paper_lunge, detector="paper", env_kwargs={"step_executor": "lunge"},
+    ),
+    BuiltinPolicy(
+        "ppo:PATH", "an SB3 PPO checkpoint (.zip; its VecNormalize statistics load)", "sb3",
+        _build_sb3,
+    ),
+    BuiltinPolicy("sac:PATH", "an SB3 SAC checkpoint", "sb3", _build_sb3),
+    BuiltinPolicy("td3:PATH", "an SB3 TD3 checkpoint", "sb3", _build_sb3),
+    BuiltinPolicy(
+        "residual-reflex:PATH", "a PPO correction to the paper reflex's step request",
+        "residual-reflex", _build_residual_reflex,
+    ),
+    BuiltinPolicy(
+        "learned-detector:PATH", "a fitted detector (.npz) driving the capture-step controller",
+        "learned-detector", _build_learned_detector,
+    ),
+)  # fmt: skip
+"""The built-in policies, in the order ``pushbench policies`` lists them: adding one is one
+entry here (and its builder when it is made in a new way). ``PATH``: an SB3 ``.zip``
+checkpoint, or for ``learned-detector`` a :mod:`~pushbench.baselines.learned_detector`
+``.npz``. ``residual-reflex:PATH`` is a PPO model trained on
+:class:`~pushbench.baselines.residual_reflex.ResidualReflexWrapper` (the reference reflex plus
+its correction, or in its ``capture`` mode the capture-step action; the mode comes from the
+run's record). SB3 checkpoints load their VecNormalize statistics when the run has them
+(:func:`pushbench.baselines.zoo.find_vecnormalize`). An ``sb3`` entry's prefix is its
+Stable-Baselines3 class (``ppo`` -> ``stable_baselines3.PPO``). The tables below are derived
+from it; the functions of this module read it when called."""
+
+
+def _names() -> tuple[str, ...]:
+    return tuple(p.name for p in BUILTIN_POLICIES)
+
+
+def _sb3_algos() -> tuple[str, ...]:
+    return tuple(p.name.partition(":")[0] for p in BUILTIN_POLICIES if p.kind == "sb3")
+
+
+POLICY_NAMES: tuple[str, ...] = _names()
+"""What ``make_policy`` accepts besides a user's own policy (derived from
+:data:`BUILTIN_POLICIES`, as the three tables below)."""
+POLICY_DESCRIPTIONS: dict[str, str] = {p.name: p.description for p in BUILTIN_POLICIES}
+"""One line per built-in name, for ``pushbench policies``."""
+POLICY_ENV_KWARGS: dict[str, dict[str, Any]] = {
+    p.name: dict(p.env_kwargs) for p in BUILTIN_POLICIES if p.env_kwargs
+}
+"""Env settings a policy needs: ``paper-lunge`` is the paper's one-shot lunge executor."""
+SB3_ALGOS: tuple[str, ...] = _sb3_algos()
+"""The Stable-Baselines3 algorithms a checkpoint name may start with."""
+LEARNED_DETECTOR_PREFIX = "learned-detector:"
+RESIDUAL_REFLEX_PREFIX = "residual-reflex:"
+
+
+def _builtin(name: str) -> BuiltinPolicy | None:
+    """The registry entry listed as ``name`` (a ``…:PATH`` form by that literal name)."""
+    return next((p for p in BUILTIN_POLICIES if p.name == name), None)
+
+
+def _entry_of(spec: PolicySpec) -> BuiltinPolicy:
+    """The registry entry a built-in spec was parsed from."""
+    if spec.kind in ("no-reflex", "reflex"):
+        listed = spec.name
+    else:
+        listed = f"{spec.algo if spec.kind == 'sb3' else spec.kind}:PATH"
+    entry = _builtin(listed)
+    if entry is None or entry.kind != spec.kind:
+        raise _unknown(spec.name)
+    return entry
+
+
 def _parse(name: str) -> PolicySpec | None:
     """The spec of ``name``, None for an unknown name; a known form that is broken (a
     checkpoint name without its path, bad factory arguments) is a ValueError naming it."""
-    if name == "no-reflex":
-        return PolicySpec(name, "no-reflex")
-    if name in _REFLEX_DETECTORS:
-        return PolicySpec(name, "reflex", detector=_REFLEX_DETECTORS[name])
+    entry = _builtin(name)
+    if entry is not None and not entry.takes_path:
+        return PolicySpec(name, entry.kind, detector=entry.detector)
     if name.startswith(LEARNED_DETECTOR_PREFIX):
         path = name[len(LEARNED_DETECTOR_PREFIX) :]
         if not path:
@@ -147,7 +278,7 @@ def parse_policy(policy: str | PolicySpec, argument: str | None = None) -> Polic
         where = f"{argument}: " if argument else ""
         raise ValueError(
             f"{where}a policy is a name (str) or a PolicySpec, got {type(policy).__name__} "
-            f"{policy!r}; choose from {list(POLICY_NAMES)}"
+            f"{policy!r}; choose from {list(_names())}"
         )
     try:
         spec = _parse(policy)
@@ -173,7 +304,8 @@ def policy_env_kwargs(
     spec = _known(policy)
     name = policy if spec is None else spec.name
     out = dict(env_kwargs or {})
-    needs = POLICY_ENV_KWARGS.get(str(name), {})
+    entry = _builtin(str(name))
+    needs = dict(entry.env_kwargs) if entry is not None else {}
     if not needs and spec is not None and spec.user is not None:
         needs = user_policy_env_kwargs(spec.user)
     for key, value in needs.items():
@@ -190,7 +322,7 @@ def user_policy_spec(policy: str | PolicySpec) -> UserPolicySpec | None:
     installed entry point), or None for a built-in or SB3 name and for an unknown one."""
     if isinstance(policy, PolicySpec):
         return policy.user
-    if policy in POLICY_NAMES or policy.startswith(LEARNED_DETECTOR_PREFIX) or _split_sb3(policy):
+    if policy in _names() or policy.startswith(LEARNED_DETECTOR_PREFIX) or _split_sb3(policy):
         return None
     return parse_user_policy(policy)
 
@@ -198,7 +330,7 @@ def user_policy_spec(policy: str | PolicySpec) -> UserPolicySpec | None:
 def _unknown(name: str) -> ValueError:
     named = entry_point_names()
     return ValueError(
-        f"unknown policy {name!r}; choose from {list(POLICY_NAMES)}"
+        f"unknown policy {name!r}; choose from {list(_names())}"
         + (f", the installed {list(named)}" if named else "")
         + ", or your own as path/to/file.py:factory or package.module:factory"
     )
@@ -207,7 +339,7 @@ def _unknown(name: str) -> ValueError:
 def _split_sb3(name: str) -> tuple[str, Path] | None:
     """(algo, path) of an SB3 checkpoint policy (``residual-reflex`` counts as one)."""
     algo, sep, path = name.partition(":")
-    if not sep or (algo.lower() not in SB3_ALGOS and f"{algo}:" != RESIDUAL_REFLEX_PREFIX):
+    if not sep or (algo.lower() not in _sb3_algos() and f"{algo}:" != RESIDUAL_REFLEX_PREFIX):
         return None
     if not path:
         raise ValueError(f"policy {name!r} names no checkpoint; use {algo}:PATH/TO/model.zip")
@@ -330,39 +462,10 @@ def make_policy(policy: str | PolicySpec, context: PolicyContext) -> Policy:
     """A fresh policy (its own state) for one episode in the env ``context`` describes
     (``policy``: a name, parsed here, or the :class:`PolicySpec` the runner carries)."""
     spec = parse_policy(policy)
-    name = spec.name
-    if spec.kind == "no-reflex":
-        return NoReflexPolicy(context)
-    if spec.kind == "reflex":
-        from pushbench.baselines.reflex import PAPER_LUNGE_PARAMS, ReflexPolicy
-
-        if name == "paper-lunge":
-            if context.step_executor != "lunge":
-                raise ValueError(
-                    "policy 'paper-lunge' needs the env's step_executor='lunge', got "
-                    f"{context.step_executor!r} (the runner sets it; see policy_env_kwargs)"
-                )
-            return ReflexPolicy(context, detector="paper", params=PAPER_LUNGE_PARAMS)
-        assert spec.detector is not None
-        return ReflexPolicy(context, detector=spec.detector)
-    if spec.kind == "learned-detector":
-        from pushbench.baselines.reflex import ReflexPolicy
-
-        return ReflexPolicy(context, detector=_learned_detector(spec))
     if spec.kind == "user":
         assert spec.user is not None
         return make_user_policy(spec.user, context)
-    assert spec.algo is not None and spec.path is not None
-    file = _checkpoint(name, Path(spec.path))
-    normalizer = _obs_normalizer(file)
-    if spec.kind == "residual-reflex":
-        from pushbench.baselines.residual_reflex import ResidualReflexParams, ResidualReflexPolicy
-
-        params = ResidualReflexParams(**_residual_kwargs(spec))
-        model = _load_file(_record_algo(spec), file)
-        return ResidualReflexPolicy(model, context, params, normalizer, name=name)
-    model = _load_file(spec.algo, file)
-    return SB3Policy(model, context, name=name, obs_normalizer=normalizer)
+    return _entry_of(spec).build(spec, context)
 
 
 def _load_file(algo: str, file: Path) -> Any:
@@ -376,8 +479,9 @@ def _record_algo(spec: PolicySpec) -> str:
     found = training_record(spec)
     data = found[1] if found is not None else {}
     algo = data.get("algo") or (data.get("args") or {}).get("algo") or "ppo"
-    if algo not in SB3_ALGOS:
-        raise ValueError(f"policy {name!r}: its record names algo {algo!r}, not one of {SB3_ALGOS}")
+    algos = _sb3_algos()
+    if algo not in algos:
+        raise ValueError(f"policy {name!r}: its record names algo {algo!r}, not one of {algos}")
     return algo
 
 
@@ -522,9 +626,14 @@ class SB3Policy:
 
 
 __all__ = [
+    "BUILTIN_POLICIES",
+    "POLICY_DESCRIPTIONS",
     "POLICY_ENV_KWARGS",
     "POLICY_KINDS",
     "POLICY_NAMES",
+    "SB3_ALGOS",
+    "BuiltinPolicy",
+    "PolicyBuilder",
     "PolicySpec",
     "SB3Policy",
     "check_policy_name",

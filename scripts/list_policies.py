@@ -7,7 +7,7 @@ Built-in names first, then the policies of installed packages (entry-point group
 
 from __future__ import annotations
 
-from pushbench.baselines.policies import POLICY_DESCRIPTIONS, POLICY_NAMES
+from pushbench.baselines import policies
 from pushbench.baselines.user_policies import (
     ENTRY_POINT_GROUP,
     entry_point_names,
@@ -21,8 +21,8 @@ def main(argv: list[str] | None = None) -> int:
     ArgumentParser(prog="pushbench policies", description=__doc__).parse_args(argv)
     print("| policy | from | description |")
     print("|---|---|---|")
-    for name in POLICY_NAMES:
-        print(f"| {name} | pushbench | {POLICY_DESCRIPTIONS[name]} |")
+    for entry in policies.BUILTIN_POLICIES:
+        print(f"| {entry.name} | pushbench | {entry.description} |")
     for name in entry_point_names():
         spec = parse_user_policy(name)
         assert spec is not None  # an installed entry point parses as itself
