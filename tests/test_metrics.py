@@ -154,3 +154,69 @@ def test_resume_rate_and_effort() -> None:
     ]
     assert metrics.resume_rate(records) == 0.5
     assert metrics.mean_effort(records) == pytest.approx((1.0 + 2.0 + 1.0) / 3)
+
+
+# The column list summary.md / summary.csv / comparison.md had before the metric table: the
+# table must keep producing it (results folders and comparisons read these columns).
+COLUMNS = (
+    "policy", "suite", "track", "episodes", "falls", "survival_rate", "tpr",
+    "false_alarms_per_min", "false_alarms_per_min_pre_push", "lead_time_median_s",
+    "latency_median_s", "resume_rate", "lunges_per_episode", "lunges_per_min_undisturbed",
+    "max_impulse_bisection_mean", "mean_effort_per_s", "physics_diverged",
+)  # fmt: skip
+
+
+def _values(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """A summary.json as the runner writes it, without a bisection."""
+    from pushbench.baselines.evaluation import report
+
+    return {
+        "policy": "p", "suite": "s", "track": "recovery", **metrics.summarize(records),
+        **report.interval_values(records), "max_impulse_bisection_mean": None,
+    }  # fmt: skip
+
+
+def test_every_summary_key_is_one_table_entry_and_every_column_a_summary_key() -> None:
+    """If this fails, the metric table and what is written disagree: a figure summarised
+    but missing from the table (so it can have no column), a column naming a key no summary
+    has (an always-empty column, e.g. a typo), a column lost or moved in summary.csv, or
+    ``SCALAR_COLUMNS`` stale against the table."""
+    from pushbench.baselines.evaluation import report
+
+    records = [rec(fell=True, fall_time=2.5, onsets=(2.1,)), rec(push=None)]
+    summary = metrics.summarize(records)
+    assert list(summary) == [m.key for m in metrics.METRICS if m.compute is not None]
+    assert len({m.key for m in metrics.METRICS}) == len(metrics.METRICS)
+    columns = report.scalar_columns()
+    assert report.SCALAR_COLUMNS == columns
+    assert tuple(k for k, _ in columns) == COLUMNS
+    values = _values(records)
+    assert set(COLUMNS) <= set(values)
+    labelled = {m.key: m.label for m in metrics.METRICS if m.label is not None}
+    assert dict(columns[len(report.IDENTITY_COLUMNS) :]) == labelled
+    markdown = report.summary_markdown(values)
+    for label in labelled.values():
+        assert f"| {label} |" in markdown
+    assert list(report.table_row(values))[: len(COLUMNS)] == list(COLUMNS)
+
+
+def test_a_new_metric_is_one_table_entry(monkeypatch: pytest.MonkeyPatch, tmp_path) -> None:
+    """If this fails, adding a metric takes more than its table entry: the new figure is
+    missing from summary.json, from summary.md's table or from summary.csv's row, or its
+    column is not where the table puts it (before the diverged count, which closes the row)."""
+    from pushbench.baselines.evaluation import report
+
+    entry = metrics.Metric(
+        "max_tilt_deg", lambda rs: max(r["max_tilt_deg"] for r in rs), "max tilt (deg)"
+    )
+    monkeypatch.setattr(metrics, "METRICS", (*metrics.METRICS, entry))
+    records = [rec(max_tilt_deg=12.5), rec(push=None, max_tilt_deg=3.0)]
+    values = _values(records)
+    assert values["max_tilt_deg"] == 12.5
+    keys = [k for k, _ in report.scalar_columns()]
+    assert keys[-2:] == ["max_tilt_deg", "physics_diverged"]
+    report.write_summary_files(tmp_path, values)
+    assert '"max_tilt_deg": 12.5' in (tmp_path / "summary.json").read_text(encoding="utf-8")
+    assert "| max tilt (deg) | 12.5 | – |" in (tmp_path / "summary.md").read_text(encoding="utf-8")
+    header, row = (tmp_path / "summary.csv").read_text(encoding="utf-8").splitlines()
+    assert dict(zip(header.split(","), row.split(","), strict=True))["max_tilt_deg"] == "12.5"

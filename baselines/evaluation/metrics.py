@@ -73,7 +73,8 @@ from __future__ import annotations
 import math
 import statistics
 from collections import defaultdict
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from pushbench.baselines import detection_scoring
@@ -367,48 +368,99 @@ def mean_effort(records: Sequence[Record]) -> float | None:
 
 
 # ----------------------------------------------------------------------- summary
+def diverged_episodes(records: Sequence[Record]) -> int:
+    """Episodes whose physics blew up."""
+    return sum(1 for r in records if r.get("physics_diverged"))
+
+
+def has_detector(records: Sequence[Record]) -> bool:
+    """Some episode's policy exposed a detector (else the detection figures are None)."""
+    return bool(_detecting(records))
+
+
+def undisturbed_minutes(records: Sequence[Record]) -> float:
+    """Minutes of the undisturbed motion :func:`false_alarms_per_min` counts over."""
+    return sum(r["duration_s"] for r in _undisturbed(records)) / 60.0
+
+
+def lunges_per_episode(records: Sequence[Record]) -> float | None:
+    return _ratio(sum(r.get("lunges", 0) for r in records), len(records))
+
+
+def simulated_s(records: Sequence[Record]) -> float:
+    """Seconds simulated over all episodes."""
+    return sum(r["duration_s"] for r in records)
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One figure of ``summary.json``: its ``key``, the function of the records that
+    computes it (None: a figure of the bisection, :mod:`~pushbench.baselines.evaluation.bisection`,
+    listed for its column) and, when it is a column of ``summary.md``, ``summary.csv`` and
+    ``comparison.md``, its ``label`` there. Columns follow this table's order, except that
+    those marked ``column_last`` close the row."""
+
+    key: str
+    compute: Callable[[Sequence[Record]], Any] | None
+    label: str | None = None
+    column_last: bool = False
+
+
+METRICS: tuple[Metric, ...] = (
+    Metric("episodes", episodes, "episodes"),
+    Metric("falls", falls, "falls"),
+    Metric("survival_rate", survival_rate, "survival"),
+    Metric("physics_diverged", diverged_episodes, "diverged", column_last=True),
+    Metric("has_detector", has_detector),
+    Metric("tpr", tpr, "TPR"),
+    Metric("false_alarms_per_min", false_alarms_per_min, "false alarms/min"),
+    Metric(
+        "false_alarms_per_min_pre_push", false_alarms_per_min_pre_push,
+        "false alarms/min (pre-push)",
+    ),
+    Metric("false_alarms_per_min_survived", false_alarms_per_min_survived),
+    Metric("undisturbed_minutes", undisturbed_minutes),
+    Metric("lead_time_median_s", lead_time_median_s, "lead time median (s)"),
+    Metric("lead_time_s", lead_times),
+    Metric("latency_median_s", latency_median_s, "latency after push median (s)"),
+    Metric("latency_s", latencies),
+    Metric("roc", roc),
+    Metric("max_impulse_by_direction", max_impulse_by_direction),
+    Metric("survival_by_cell", survival_by_cell),
+    Metric("resume_rate", resume_rate, "resume rate"),
+    Metric("lunges_per_episode", lunges_per_episode, "lunges/episode"),
+    Metric("lunges_per_min_undisturbed", lunges_per_min_undisturbed, "lunges/min undisturbed"),
+    Metric("max_impulse_bisection_mean", None, "max impulse, bisection mean (N·s)"),
+    Metric("mean_effort_per_s", mean_effort, "effort (N²m²)/s"),
+    Metric("simulated_s", simulated_s),
+)  # fmt: skip
+"""Every figure :func:`summarize` computes, in ``summary.json``'s order, and the report's
+columns (:func:`pushbench.baselines.evaluation.report.scalar_columns`): adding a metric is
+its function and one entry here (and the record's field in
+:mod:`~pushbench.baselines.evaluation.episode` when it needs new data)."""
+
+
 def summarize(records: Sequence[Record]) -> dict[str, Any]:
-    """Every metric of this module over ``records`` (JSON-ready; None where undefined).
+    """Every metric of :data:`METRICS` over ``records`` (JSON-ready; None where undefined).
 
     The Public-names keys (``episodes``, ``falls``, ``survival_rate``, ``tpr``,
     ``false_alarms_per_min``, ``lead_time_median_s``, ``max_impulse_by_direction``) are
     always present.
     """
-    detecting = bool(_detecting(records))
-    return {
-        "episodes": episodes(records),
-        "falls": falls(records),
-        "survival_rate": survival_rate(records),
-        "physics_diverged": sum(1 for r in records if r.get("physics_diverged")),
-        "has_detector": detecting,
-        "tpr": tpr(records),
-        "false_alarms_per_min": false_alarms_per_min(records),
-        "false_alarms_per_min_pre_push": false_alarms_per_min_pre_push(records),
-        "false_alarms_per_min_survived": false_alarms_per_min_survived(records),
-        "undisturbed_minutes": sum(r["duration_s"] for r in _undisturbed(records)) / 60.0,
-        "lead_time_median_s": lead_time_median_s(records),
-        "lead_time_s": lead_times(records),
-        "latency_median_s": latency_median_s(records),
-        "latency_s": latencies(records),
-        "roc": roc(records),
-        "max_impulse_by_direction": max_impulse_by_direction(records),
-        "survival_by_cell": survival_by_cell(records),
-        "resume_rate": resume_rate(records),
-        "lunges_per_episode": _ratio(sum(r.get("lunges", 0) for r in records), len(records)),
-        "lunges_per_min_undisturbed": lunges_per_min_undisturbed(records),
-        "mean_effort_per_s": mean_effort(records),
-        "simulated_s": sum(r["duration_s"] for r in records),
-    }
+    return {m.key: m.compute(records) for m in METRICS if m.compute is not None}
 
 
 __all__ = [
     "EXCURSION_FLOOR",
+    "METRICS",
     "ROC_SCALES",
+    "Metric",
     "alarm_window",
     "alarms_at_scale",
     "detected_at_scale",
     "detected_falls",
     "direction_key",
+    "diverged_episodes",
     "episodes",
     "falls",
     "false_alarm_count",
@@ -416,19 +468,23 @@ __all__ = [
     "false_alarms_per_min_pre_push",
     "false_alarms_per_min_survived",
     "first_alarm_in_window",
+    "has_detector",
     "latencies",
     "latency_median_s",
     "lead_time_median_s",
     "lead_times",
+    "lunges_per_episode",
     "lunges_per_min_undisturbed",
     "max_impulse_by_direction",
     "mean_effort",
     "resume_rate",
     "roc",
+    "simulated_s",
     "summarize",
     "survival_by_cell",
     "survival_rate",
     "survived",
     "tpr",
     "undisturbed_lunges",
+    "undisturbed_minutes",
 ]

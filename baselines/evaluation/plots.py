@@ -28,7 +28,7 @@ import matplotlib
 matplotlib.use("Agg")  # files only; never open a window (headless workers, CI)
 import matplotlib.pyplot as plt
 
-from pushbench.baselines.evaluation.report import SCALAR_COLUMNS, fmt_value, table_row
+from pushbench.baselines.evaluation.report import fmt_value, scalar_columns, table_row
 
 
 def load_summary(run_dir: Path | str) -> dict[str, Any]:
@@ -211,7 +211,7 @@ def compare(run_dirs: Sequence[Path | str], out: Path | str) -> dict[str, Path]:
         for row in rows:
             w.writerow({c: "" if row.get(c) is None else row.get(c) for c in columns})
     suites = sorted({str(s.get("suite")) for s in summaries})
-    labels = dict(SCALAR_COLUMNS)
+    labels = dict(scalar_columns())
     md = [f"# Comparison on {', '.join(suites)}", ""]
     if len(suites) > 1:
         md += ["**Warning**: these runs used different suites; rows are not comparable.", ""]

@@ -59,25 +59,25 @@ class Summary:
         return summary_markdown(self.values)
 
 
-SCALAR_COLUMNS: tuple[tuple[str, str], ...] = (
+IDENTITY_COLUMNS: tuple[tuple[str, str], ...] = (
     ("policy", "policy"),
     ("suite", "suite"),
     ("track", "track"),
-    ("episodes", "episodes"),
-    ("falls", "falls"),
-    ("survival_rate", "survival"),
-    ("tpr", "TPR"),
-    ("false_alarms_per_min", "false alarms/min"),
-    ("false_alarms_per_min_pre_push", "false alarms/min (pre-push)"),
-    ("lead_time_median_s", "lead time median (s)"),
-    ("latency_median_s", "latency after push median (s)"),
-    ("resume_rate", "resume rate"),
-    ("lunges_per_episode", "lunges/episode"),
-    ("lunges_per_min_undisturbed", "lunges/min undisturbed"),
-    ("max_impulse_bisection_mean", "max impulse, bisection mean (N·s)"),
-    ("mean_effort_per_s", "effort (N²m²)/s"),
-    ("physics_diverged", "diverged"),
 )
+"""The run's identity, the first columns of ``summary.csv`` (the title of ``summary.md``)."""
+
+
+def scalar_columns() -> tuple[tuple[str, str], ...]:
+    """(key, label) of every column: the identity, then each
+    :data:`~pushbench.baselines.evaluation.metrics.METRICS` entry with a label in its order,
+    those marked ``column_last`` at the end."""
+    labelled = [m for m in metrics.METRICS if m.label is not None]
+    ordered = [m for m in labelled if not m.column_last] + [m for m in labelled if m.column_last]
+    return IDENTITY_COLUMNS + tuple((m.key, str(m.label)) for m in ordered)
+
+
+SCALAR_COLUMNS: tuple[tuple[str, str], ...] = scalar_columns()
+"""The columns at import (:func:`scalar_columns`, which the report reads when it writes)."""
 
 
 CI_KEYS: tuple[str, ...] = (
@@ -120,7 +120,7 @@ def fmt_value(v: Any) -> str:
 
 def table_row(values: Mapping[str, Any]) -> dict[str, Any]:
     """A summary as one flat row (scalars + ``max_impulse_<dir>``): the CSV/compare format."""
-    row = {key: values.get(key) for key, _ in SCALAR_COLUMNS}
+    row = {key: values.get(key) for key, _ in scalar_columns()}
     for key in CI_KEYS:
         ci = values.get(f"{key}_ci95")
         row[f"{key}_ci95_low"], row[f"{key}_ci95_high"] = ci if ci else (None, None)
@@ -137,7 +137,7 @@ def summary_markdown(values: Mapping[str, Any]) -> str:
     if not values.get("complete", True):
         lines += [f"**Incomplete**: {values['episodes']} of {values['episodes_requested']}.", ""]
     lines += ["| metric | value | 95 % interval |", "|---|---|---|"]
-    for k, label in SCALAR_COLUMNS[3:]:
+    for k, label in scalar_columns()[len(IDENTITY_COLUMNS) :]:
         ci = values.get(f"{k}_ci95")
         ci_text = "–" if ci is None else f"[{fmt_value(ci[0])}, {fmt_value(ci[1])}]"
         lines.append(f"| {label} | {fmt_value(values.get(k))} | {ci_text} |")
@@ -198,10 +198,12 @@ def write_summary_files(out: Path, values: Mapping[str, Any]) -> None:
 
 __all__ = [
     "CI_KEYS",
+    "IDENTITY_COLUMNS",
     "SCALAR_COLUMNS",
     "Summary",
     "fmt_value",
     "interval_values",
+    "scalar_columns",
     "summary_markdown",
     "table_row",
     "write_summary_files",
