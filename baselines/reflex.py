@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from pushbench.baselines.policy_api import DetectorOutput, PolicyContext
+from pushbench.envs.robot.reflex_defaults import REFLEX_DEFAULTS as _DEFAULTS
 
 G = 9.81
 
@@ -75,23 +76,25 @@ class ReflexParams:
     * ``stand_capture_trigger`` (m; > 0, ``inf``: off): the same while the env's motion is
       standing.
 
-    How the defaults were chosen, on the training split only (the commands, the episodes and
-    the figures): ``docs/tuning.md``.
+    The defaults are the kid-size robot's, kept as plain data in
+    :data:`pushbench.envs.robot.reflex_defaults.REFLEX_DEFAULTS` so that a robot module can
+    scale them without importing ``baselines``. How they were chosen, on the training split
+    only (the commands, the episodes and the figures): ``docs/tuning.md``.
     """
 
-    pendulum_height: float = 0.27  # m, CoM height of the pendulum model (at ``home``)
-    step_gain: float = 0.15  # x capture-point offset
-    min_step: float = 0.03  # m, never a step smaller than this once triggered
-    neutral_time_constant: float = 0.5  # s, running mean of the held posture
-    min_lateral: float = 0.015  # m, capture point's sideways excursion: a sideways request
-    trigger_scale: float = 0.9  # step when the detector's score exceeds this (1: its alarm)
-    latency_s: float = 0.0  # s, capture point predicted this far ahead
-    continue_offset: float = 0.02  # m, keep requesting while stepping and ξ is this far out
-    tilt_source: str = "filter"  # "filter": angle - its running mean; "gyro": leaky ∫rate
-    capture_trigger: float = 0.1  # m, also step when the capture point is this far out (kick)
-    walk_capture_trigger: float = 0.063  # m, the same while walking, at zero commanded speed
-    capture_trigger_per_speed: float = 0.28  # m per m/s of the walking command's speed
-    stand_capture_trigger: float = 0.06  # m, the same while the env's motion is standing
+    pendulum_height: float = _DEFAULTS["pendulum_height"]
+    step_gain: float = _DEFAULTS["step_gain"]
+    min_step: float = _DEFAULTS["min_step"]
+    neutral_time_constant: float = _DEFAULTS["neutral_time_constant"]
+    min_lateral: float = _DEFAULTS["min_lateral"]
+    trigger_scale: float = _DEFAULTS["trigger_scale"]
+    latency_s: float = _DEFAULTS["latency_s"]
+    continue_offset: float = _DEFAULTS["continue_offset"]
+    tilt_source: str = _DEFAULTS["tilt_source"]
+    capture_trigger: float = _DEFAULTS["capture_trigger"]
+    walk_capture_trigger: float = _DEFAULTS["walk_capture_trigger"]
+    capture_trigger_per_speed: float = _DEFAULTS["capture_trigger_per_speed"]
+    stand_capture_trigger: float = _DEFAULTS["stand_capture_trigger"]
 
     def __post_init__(self) -> None:
         for name in ("pendulum_height", "step_gain", "neutral_time_constant", "trigger_scale"):

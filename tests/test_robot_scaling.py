@@ -62,6 +62,23 @@ def test_every_config_field_has_exactly_one_rule() -> None:
                 assert q in QUANTITIES
 
 
+def test_the_reflex_defaults_below_baselines_are_reflex_params_defaults() -> None:
+    """If this fails, ``scaling.REFLEX_DEFAULTS`` (what a robot module of ``envs/robots/``
+    scales the reflex from, as it may not import ``baselines``) has drifted from
+    ``ReflexParams``' own defaults: a shipped scaled robot would get other reflex parameters
+    than a plugin scaled with ``dataclasses.asdict(ReflexParams())``."""
+    from pushbench.envs.robots.scaling import REFLEX_DEFAULTS as ENV_DEFAULTS
+
+    assert list(ENV_DEFAULTS.items()) == list(REFLEX_DEFAULTS.items())
+    assert list(ENV_DEFAULTS) == list(RULES["ReflexParams"])
+    with pytest.raises(TypeError):
+        ENV_DEFAULTS["pendulum_height"] = 1.0  # type: ignore[index]
+    for ratio in (0.9, 1.85):
+        assert froude_scale(KID, KID.spec, ratio, ENV_DEFAULTS) == froude_scale(
+            KID, KID.spec, ratio, REFLEX_DEFAULTS
+        )
+
+
 def test_scaling_by_one_is_the_identity_and_scalings_compose() -> None:
     assert froude_scale(KID, KID.spec, 1.0, REFLEX_DEFAULTS) == KID
     for cls_config in (KID.walk, KID.kick, KID.lunge, KID.capture, KID.falls):

@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,7 @@ from pushbench.envs.robot.motion_config import (
     LungeConfig,
     WalkConfig,
 )
+from pushbench.envs.robot.reflex_defaults import REFLEX_DEFAULTS
 from pushbench.envs.robot.spec import RobotSpec
 
 # The exponent of L for each quantity (L ** exponent).
@@ -102,7 +104,8 @@ RULES: dict[str, dict[str, Any]] = {
     },
     "FallCriteria": {"max_tilt": "angle", "min_trunk_height": "length", "non_foot_contact": "flag"},
     # The reflex's parameters (pushbench.baselines.reflex.ReflexParams; plain names here,
-    # envs does not import baselines): Robot.reflex holds the scaled values that differ.
+    # envs does not import baselines, and their defaults are REFLEX_DEFAULTS): Robot.reflex
+    # holds the scaled values that differ.
     "ReflexParams": {
         "pendulum_height": "length",
         "step_gain": "ratio",
@@ -157,7 +160,9 @@ def scale_config(config: Any, length_ratio: float) -> Any:
     return dataclasses.replace(config, **changes)
 
 
-def scale_reflex(reflex: dict[str, Any], defaults: dict[str, Any], length_ratio: float) -> dict:
+def scale_reflex(
+    reflex: Mapping[str, Any], defaults: Mapping[str, Any], length_ratio: float
+) -> dict:
     """``Robot.reflex`` for the scaled robot: every ReflexParams field whose scaled value
     differs from ``defaults`` (the reference robot's reflex values over ReflexParams')."""
     rules = RULES["ReflexParams"]
@@ -174,13 +179,14 @@ def froude_scale(
     reference: Robot,
     spec: RobotSpec,
     length_ratio: float,
-    reflex_defaults: dict[str, Any] | None = None,
+    reflex_defaults: Mapping[str, Any] | None = None,
     **overrides: Any,
 ) -> Robot:
     """``reference``'s configs scaled to a robot whose legs are ``length_ratio`` times as
     long, on ``spec``; ``overrides`` replace whole Robot fields after scaling (a tuned walk,
-    its own seed block). ``reflex_defaults``: ReflexParams' defaults as a dict (pass
-    ``dataclasses.asdict(ReflexParams())``), needed to scale the reflex's parameters."""
+    its own seed block). ``reflex_defaults``: ReflexParams' defaults as a mapping (pass
+    :data:`REFLEX_DEFAULTS`, which needs no ``baselines`` import), needed to scale the reflex's
+    parameters; without it the reference's ``reflex`` dict is kept unscaled."""
     if not (isinstance(length_ratio, int | float) and math.isfinite(length_ratio)):
         raise ValueError(f"length_ratio must be a finite number, got {length_ratio!r}")
     if not 0.1 <= length_ratio <= 10.0:
@@ -263,6 +269,7 @@ def scale_mjcf(scene_xml: str | Path, out_dir: str | Path, length_ratio: float, 
 __all__ = [
     "MJCF_RULES",
     "QUANTITIES",
+    "REFLEX_DEFAULTS",
     "RULES",
     "factor",
     "froude_scale",

@@ -12,9 +12,8 @@ import os
 import tempfile
 from pathlib import Path
 
-from pushbench.baselines.reflex import ReflexParams
 from pushbench.envs.robots import get_robot
-from pushbench.envs.robots.scaling import froude_scale, scale_mjcf
+from pushbench.envs.robots.scaling import REFLEX_DEFAULTS, froude_scale, scale_mjcf
 
 NAME = "kidlarge"
 RATIO = 1.2
@@ -40,6 +39,4 @@ def _model_dir() -> Path:
 
 KID = get_robot("kidsize")
 SPEC = dataclasses.replace(KID.spec, name=NAME, scene_xml=_model_dir() / "scene.xml")
-ROBOT = froude_scale(
-    KID, SPEC, RATIO, reflex_defaults=dataclasses.asdict(ReflexParams()), seed_block=SEED_BLOCK
-)
+ROBOT = froude_scale(KID, SPEC, RATIO, reflex_defaults=REFLEX_DEFAULTS, seed_block=SEED_BLOCK)
