@@ -35,13 +35,13 @@ AHRS_FILTERS: dict[str, tuple[str, ...]] = {
     "complementary": ("gain",),
 }
 
-# Each peer at its best gains on the training seeds' sensor-report runs (default IMU units;
+# Each peer at its best gains on training seeds' sensor-report runs (default IMU units;
 # walking at 0.1 and 0.2 m/s and standing 60 s, kicking 20 s, every run weighted alike; the
 # grid and its figures are in docs/tuning.md).
 PEER_GAINS: dict[str, dict[str, float]] = {
-    "mahony": {"k_P": 0.3, "k_I": 0.3},
-    "madgwick": {"gain": 0.01},
-    "complementary": {"gain": 0.995},
+    "mahony": {"k_P": 0.5, "k_I": 1.0},
+    "madgwick": {"gain": 0.3},
+    "complementary": {"gain": 0.99},
 }
 
 
