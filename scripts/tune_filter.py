@@ -27,32 +27,66 @@ The paper determines Q and R "experimentally" (§2.3); this is that experiment.
 4. **Check** the chosen Q and R with the real integer filter (``gain="paper"``, the env's)
    on the same counts, and print the block to paste into ``envs/sensing/kalman_gain.py`` with the
    figures before (current defaults) and after.
+
+The library (recording, digitising, the offline filter, scoring, the optimiser and the checks)
+is :mod:`pushbench.baselines.filter_tuning`; this command parses the arguments and prints.
 """
 
 from __future__ import annotations
 
 import argparse
-import hashlib
-import json
 import math
-import os
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import solve_discrete_are
-from scipy.optimize import differential_evolution, minimize
-from scipy.signal import lfilter, ss2tf
 
-from pushbench.envs.disturbances.events import is_mechanical
-from pushbench.envs.sensing.bias_filter import FixedPointBiasKalmanFilter, bias_gain_for
-from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
-from pushbench.envs.sensing.imu import ImuModel, ImuParams
-from pushbench.envs.sensing.imu_calibration import ImuCalibration, tilt_and_rate_counts
+from pushbench.baselines.filter_tuning import (
+    BIAS_LOG_BOUNDS,
+    CALIBRATED_IMU,
+    CHECK_RUNS,
+    CHECK_UNITS,
+    FILTERS,
+    GROUPS,
+    HAND_PICKED,
+    LOG_BOUNDS,
+    MAX_ANGLE_RAD,
+    MAX_LAG_STEPS,
+    PUSH_SUITE,
+    PUSH_WINDOW_S,
+    SKIP_S,
+    UNDISTURBED_SUITE,
+    Episode,
+    Measured,
+    Outputs,
+    Score,
+    accuracy_check,
+    bias_dare_gain,
+    dare_gain,
+    detection_figures,
+    digitise,
+    gain,
+    integer_filter,
+    integer_outputs,
+    lag_ms,
+    linear_filter,
+    linear_outputs,
+    load_episodes,
+    neutral_settle_s,
+    optimise,
+    record,
+    record_episode,
+    save_episodes,
+    score,
+    score_outputs,
+    select_jobs,
+    transfer_functions,
+)
+from pushbench.baselines.filter_tuning.data import _cache_path
+from pushbench.baselines.filter_tuning.linear import _apply, _bias_params_to_qr, _params_to_qr
+from pushbench.envs.sensing.bias_filter import bias_gain_for
 from pushbench.envs.sensing.kalman_gain import (
     DEFAULT_BIAS_Q,
     DEFAULT_BIAS_R,
@@ -60,593 +94,59 @@ from pushbench.envs.sensing.kalman_gain import (
     DEFAULT_Q,
     DEFAULT_R,
     attitude_gain,
-    attitude_model,
-    bias_model,
 )
 
-GROUPS: tuple[str, ...] = ("walk", "stand", "kick", "push")
-UNDISTURBED_SUITE = "train-undisturbed-v0"
-PUSH_SUITE = "train-push-v0"
-MAX_ANGLE_RAD = math.radians(20.0)  # the paper: only [-20°, 20°] matters for detection
-SKIP_S = 0.5  # the first half second is the filter's start from 0, not its accuracy
-PUSH_WINDOW_S = 0.5  # rate lag: from each push's start for this long
-MAX_LAG_STEPS = 10
-# The search box, log10 of (Q_ΦΦ rad², Q_ωω (rad/s)², R_ΦΦ rad²), fixed so that a rerun from
-# the pasted defaults searches the same box. Q_ωω = 40 already gives K22 = 1 − 1e-5 (the rate
-# is the gyro's): larger values cannot change the filter.
-LOG_BOUNDS: tuple[tuple[float, float], ...] = ((-10.0, -2.0), (-4.0, math.log10(40.0)), (-5.0, 1.0))
-# The bias filter's box: log10 of (Q_ΦΦ, Q_ωω, Q_ββ (rad/s)² per step, R_ΦΦ); Q_ββ from a bias
-# that is constant for hours (1e-13) to one that wanders by 0.6 °/s a second (1e-4). Q_ΦΦ
-# down to 1e-14: with the bias state, trusting the gyro's integral is no longer capped by
-# its drift, and the optimum may sit where the angle's own process noise is negligible.
-BIAS_LOG_BOUNDS: tuple[tuple[float, float], ...] = (
-    (-14.0, -2.0),
-    (-4.0, math.log10(40.0)),
-    (-13.0, -4.0),
-    (-5.0, 1.0),
-)
-FILTERS: tuple[str, ...] = ("fixed_point", "fixed_point_bias")  # what --filter tunes
-
-
-# ----------------------------------------------------------------------------- recording
-@dataclass(frozen=True)
-class Episode:
-    """One recorded episode: SI sensor values (T, 3), truth (T, 4), times (T,)."""
-
-    id: str
-    group: str
-    seed: int
-    t: NDArray[np.float64]
-    acc_si: NDArray[np.float64]
-    gyro_si: NDArray[np.float64]
-    truth: NDArray[np.float64]  # roll, pitch (rad), roll rate, pitch rate (rad/s)
-    fall_time: float  # nan: no fall
-    pushes: tuple[float, ...]  # start times (s)
-
-
-def select_jobs(walk: int, stand: int, kick: int, push: int) -> list[tuple[str, int, str]]:
-    """The first ``walk``/``stand``/``kick`` undisturbed and ``push`` pushed training episodes,
-    in suite order: (suite, index, group)."""
-    from pushbench.envs.suites import load_suite
-
-    for name, n in (("walk", walk), ("stand", stand), ("kick", kick), ("push", push)):
-        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-            raise ValueError(f"{name}={n!r} must be an integer >= 0 (episodes of that group)")
-    want = {"walk": walk, "stand": stand, "kick": kick}
-    jobs: list[tuple[str, int, str]] = []
-    for i, ep in enumerate(load_suite(UNDISTURBED_SUITE).episodes):
-        if want.get(ep.motion, 0) > 0:
-            want[ep.motion] -= 1
-            jobs.append((UNDISTURBED_SUITE, i, ep.motion))
-    pushed = load_suite(PUSH_SUITE).episodes
-    jobs += [(PUSH_SUITE, i, "push") for i in range(min(push, len(pushed)))]
-    return jobs
-
-
-def record_episode(job: tuple[str, int, str]) -> Episode:
-    """Simulate one training episode open loop and keep the SI sensor values and the truth."""
-    from pushbench.baselines.evaluation import EpisodeSpec, make_env
-    from pushbench.envs.sensing.imu import MujocoImuReader
-    from pushbench.envs.suites import load_suite
-
-    suite_name, index, group = job
-    suite = load_suite(suite_name)
-    ep = suite.episodes[index]
-    # The protocol's env of that episode, open loop (the runner's own construction).
-    env = make_env(EpisodeSpec.from_suite(suite, index, "no-reflex")).unwrapped
-    reader = MujocoImuReader.from_spec(env.model, env.sim.spec)
-    _, info = env.reset(seed=ep.seed)
-    reader.start_period(env.data)  # in step with the env's own reader
-    zero = np.zeros(env.action_space.shape, dtype=np.float32)
-    t, acc, gyro, truth = [], [], [], []
-    for _ in range(round(suite.episode_duration_s / env.control_dt)):
-        _, _, terminated, truncated, info = env.step(zero)
-        if info["physics_diverged"]:
-            break
-        a, w = reader.read_period_mean(env.data, env.control_dt)  # what the env's IMU read
-        t.append(info["time"])
-        acc.append(a)
-        gyro.append(w)
-        truth.append(
-            [info["true_roll"], info["true_pitch"], info["true_roll_rate"], info["true_pitch_rate"]]
-        )
-        if terminated or truncated:
-            break
-    env.close()
-    pushes = tuple(float(d["start_time"]) for d in info["disturbances"] if is_mechanical(d["type"]))
-    return Episode(
-        id=ep.id,
-        group=group,
-        seed=int(ep.seed),
-        t=np.asarray(t),
-        acc_si=np.asarray(acc),
-        gyro_si=np.asarray(gyro),
-        truth=np.asarray(truth),
-        fall_time=float(info["fall_time"]) if info["fallen"] else math.nan,
-        pushes=pushes,
-    )
-
-
-def _cache_path(cache_dir: Path, jobs: list[tuple[str, int, str]]) -> Path:
-    from pushbench.envs.suites import content_hash, load_suite
-
-    suites = (UNDISTURBED_SUITE, PUSH_SUITE)
-    # The recording holds the period-mean accelerometer (ImuParams.acc_period_mean).
-    key = json.dumps([[content_hash(load_suite(s)) for s in suites], jobs, "period-mean"])
-    return cache_dir / f"filter_truth_{hashlib.sha256(key.encode()).hexdigest()[:12]}.npz"
-
-
-def record(
-    jobs: list[tuple[str, int, str]], cache_dir: Path, workers: int = 1
-) -> tuple[list[Episode], bool]:
-    """The episodes from the cache, or simulated and cached (the sensor values do not depend
-    on the filter: the motions are open loop)."""
-    path = _cache_path(cache_dir, jobs)
-    if path.exists():
-        return load_episodes(path), True
-    if workers > 1:
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(workers) as pool:
-            episodes = list(pool.map(record_episode, jobs))
-    else:
-        episodes = [record_episode(j) for j in jobs]
-    save_episodes(path, episodes)
-    return episodes, False
-
-
-def save_episodes(path: Path, episodes: Sequence[Episode]) -> None:
-    """One compressed ``.npz`` (written to a temporary name, then moved: never half a file)."""
-    arrays: dict[str, NDArray] = {}
-    meta = []
-    for i, e in enumerate(episodes):
-        for name in ("t", "acc_si", "gyro_si", "truth"):
-            arrays[f"{i}_{name}"] = getattr(e, name)
-        meta.append([e.id, e.group, e.seed, e.fall_time, list(e.pushes)])
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **arrays)
-    os.replace(tmp, path)
-
-
-def load_episodes(path: Path) -> list[Episode]:
-    z = np.load(path, allow_pickle=False)
-    out = []
-    for i, (eid, group, seed, fall, pushes) in enumerate(json.loads(str(z["meta"]))):
-        out.append(
-            Episode(
-                eid,
-                group,
-                int(seed),
-                *(z[f"{i}_{n}"] for n in ("t", "acc_si", "gyro_si", "truth")),
-                fall_time=float(fall),
-                pushes=tuple(pushes),
-            )
-        )
-    return out
-
-
-# ----------------------------------------------------------------------------- measurements
-@dataclass(frozen=True)
-class Measured:
-    """One episode as the filter sees it: linearised accelerometer angle and gyro rate (T, 2),
-    per axis, decoded from the counts with the nominal calibration; the truth; the scored
-    samples; the push windows."""
-
-    group: str
-    z_angle: NDArray[np.float64]
-    z_rate: NDArray[np.float64]
-    acc_counts: NDArray[np.int32]
-    gyro_counts: NDArray[np.int32]
-    truth: NDArray[np.float64]
-    scored: NDArray[np.bool_]
-    push_windows: tuple[tuple[int, int], ...]
-
-
-def digitise(
-    episodes: Sequence[Episode],
-    imu: ImuParams | None = None,
-    calibration: ImuCalibration | None = None,
-) -> list[Measured]:
-    """Counts of each episode from a fresh IMU unit seeded with the episode's seed."""
-    imu = imu or ImuParams()
-    cal = calibration or imu.nominal_calibration()
-    out = []
-    for e in episodes:
-        seq = ImuModel(imu, np.random.default_rng(e.seed)).sample_sequence(e.acc_si, e.gyro_si)
-        tilt, rate = tilt_and_rate_counts(cal, seq.acc_counts, seq.gyro_counts, len(e.t))
-        alive = np.ones(len(e.t), dtype=bool)
-        if math.isfinite(e.fall_time):
-            alive = e.t < e.fall_time
-        # Once the trunk has passed 20° the sample stays out (a fall in progress).
-        upright = np.cumprod(np.all(np.abs(e.truth[:, :2]) <= MAX_ANGLE_RAD, axis=1)) > 0
-        scored = alive & upright & (e.t >= SKIP_S)
-        dt = float(e.t[1] - e.t[0]) if len(e.t) > 1 else DEFAULT_DT
-        windows = []
-        for p in e.pushes:
-            lo = int(np.searchsorted(e.t, p))
-            hi = int(np.searchsorted(e.t, p + PUSH_WINDOW_S))
-            hi = min(hi, int(np.sum(alive & upright)))
-            if hi - lo > 2 * MAX_LAG_STEPS:
-                windows.append((lo, hi))
-        del dt
-        out.append(
-            Measured(
-                e.group,
-                tilt / cal.f_a,
-                rate / cal.f_omega,
-                seq.acc_counts,
-                seq.gyro_counts,
-                e.truth,
-                scored,
-                tuple(windows),
-            )
-        )
-    return out
-
-
-# ----------------------------------------------------------------------------- the filter
-def gain(q_angle: float, q_rate: float, r_angle: float, r_rate: float) -> NDArray[np.float64]:
-    """Steady-state K for diagonal Q = diag(q_angle, q_rate), R = diag(r_angle, r_rate)."""
-    return attitude_gain(DEFAULT_DT, np.diag([q_angle, q_rate]), np.diag([r_angle, r_rate])).K
-
-
-def transfer_functions(K: NDArray[np.float64], dt: float = DEFAULT_DT) -> list[list[tuple]]:
-    """``tf[out][inp] = (num, den)``: the steady-state filter from a zero start as IIR filters
-    from input (0 accelerometer angle, 1 gyro rate) to output (0 angle, 1 rate).
-
-    With s_k = x_{k-1}: s_{k+1} = F s_k + K z_k and x_k = F s_k + K z_k, F = (I − KH)A — the
-    filters' own predict/correct recursion. A 2×2 K is the paper's filter (H = I), a 3×2 K
-    the bias filter's (state angle, rate, gyro bias)."""
-    K = np.asarray(K, dtype=np.float64)
-    A, H = bias_model(dt) if K.shape == (3, 2) else attitude_model(dt)
-    n = A.shape[0]
-    F = (np.eye(n) - K @ H) @ A
-    out = []
-    for row in range(2):
-        C = np.eye(n)[row : row + 1]
-        tfs = []
-        for col in range(2):
-            num, den = ss2tf(F, K[:, col : col + 1], C @ F, C @ K[:, col : col + 1])
-            tfs.append((num[0], den))
-        out.append(tfs)
-    return out
-
-
-def linear_filter(
-    K: NDArray[np.float64], z_angle: NDArray[np.float64], z_rate: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Angle and rate (T,) of one axis: the float64 filter with the linearised measurement,
-    from a zero start (what the integer filter computes, up to its rounding)."""
-    tf = transfer_functions(K)
-    return _apply(tf, z_angle, z_rate)
-
-
-def _apply(tf: list[list[tuple]], z_angle: NDArray, z_rate: NDArray) -> tuple[NDArray, NDArray]:
-    angle = lfilter(*tf[0][0], z_angle) + lfilter(*tf[0][1], z_rate)
-    rate = lfilter(*tf[1][0], z_angle) + lfilter(*tf[1][1], z_rate)
-    return angle, rate
-
-
-def lag_ms(est: NDArray[np.float64], truth: NDArray[np.float64], dt: float = DEFAULT_DT) -> float:
-    """Delay (ms) of ``est`` behind ``truth``: the shift minimising their RMS difference,
-    refined between steps by a parabola through the three best shifts."""
-    n = len(truth)
-    m = MAX_LAG_STEPS
-    cost = np.array([np.mean((est[m:] - truth[m - d : n - d]) ** 2) for d in range(m + 1)])
-    d = int(np.argmin(cost))
-    frac = 0.0
-    if 0 < d < m:
-        c0, c1, c2 = cost[d - 1], cost[d], cost[d + 1]
-        denom = c0 - 2 * c1 + c2
-        frac = 0.5 * (c0 - c2) / denom if denom > 0 else 0.0
-    return 1000.0 * dt * (d + frac)
-
-
-@dataclass(frozen=True)
-class Score:
-    """Angle RMSE (deg) overall (groups weighted alike), per group and per axis; push lags."""
-
-    rmse: float
-    by_group: dict[str, float]
-    by_axis: tuple[float, float]
-    mean_error: tuple[float, float]  # deg, roll / pitch, over every scored sample
-    rate_lag_ms: float  # median delay of the filtered rate behind the true rate in pushes
-    angle_lag_ms: float
-    rate_rmse_push: float  # deg/s during pushes
-
-
-Outputs = list[tuple[NDArray[np.float64], NDArray[np.float64]]]
-
-
-def linear_outputs(
-    data: Sequence[Measured],
-    K: NDArray[np.float64] | Sequence[NDArray[np.float64]],
-    axes: Sequence[int] = (0, 1),
-) -> Outputs:
-    """(T, 2) angle and rate per episode of the linear filter, one 2×2 gain for both axes or
-    one per axis; axes not in ``axes`` are NaN."""
-    Ks = [K, K] if np.ndim(K) == 2 else list(K)
-    tfs = {ax: transfer_functions(np.asarray(Ks[ax])) for ax in axes}
-    out = []
-    for m in data:
-        angle = np.full((len(m.truth), 2), np.nan)
-        rate = np.full((len(m.truth), 2), np.nan)
-        for ax in axes:
-            angle[:, ax], rate[:, ax] = _apply(tfs[ax], m.z_angle[:, ax], m.z_rate[:, ax])
-        out.append((angle, rate))
-    return out
-
-
-def integer_filter(cal: ImuCalibration, Q: NDArray, R: NDArray) -> Any:
-    """The env's integer filter for (Q, R): the paper's (2×2 Q) or the bias filter (3×3 Q)."""
-    if np.shape(Q) == (3, 3):
-        return FixedPointBiasKalmanFilter(1, cal, Q=Q, R=R)
-    return FixedPointKalmanFilter(1, cal, Q=Q, R=R)
-
-
-def integer_outputs(data: Sequence[Measured], Q: NDArray, R: NDArray) -> Outputs:
-    """(T, 2) angle and rate per episode of the real integer filter (``gain="paper"``, as in
-    the env) on the same counts; a 3×3 Q is the bias filter's."""
-    cal = ImuParams().nominal_calibration()
-    out = []
-    for m in data:
-        f = integer_filter(cal, Q, R)
-        angle = np.empty((len(m.truth), 2))
-        rate = np.empty((len(m.truth), 2))
-        for k, (a, w) in enumerate(zip(m.acc_counts.tolist(), m.gyro_counts.tolist(), strict=True)):
-            angle[k], rate[k] = f.update_one(a, w)
-        out.append((angle, rate))
-    return out
-
-
-def score_outputs(
-    data: Sequence[Measured], outputs: Outputs, axes: Sequence[int] = (0, 1), with_lag: bool = True
-) -> Score:
-    """The figures of filter outputs against the truth (the tuning objective is ``rmse``)."""
-    axes = list(axes)
-    sq = {g: [0.0, 0] for g in GROUPS}
-    ax_sq, ax_n, ax_sum = np.zeros(2), np.zeros(2), np.zeros(2)
-    rate_lags, angle_lags, rate_sq, rate_n = [], [], 0.0, 0
-    for m, (angle, rate) in zip(data, outputs, strict=True):
-        es = (angle[:, axes] - m.truth[:, axes])[m.scored]
-        sq[m.group][0] += float(np.sum(es**2))
-        sq[m.group][1] += es.size
-        ax_sq[axes] += np.sum(es**2, axis=0)
-        ax_n[axes] += len(es)
-        ax_sum[axes] += es.sum(axis=0)
-        if not with_lag:
-            continue
-        for lo, hi in m.push_windows:
-            for ax in axes:
-                rate_lags.append(lag_ms(rate[lo:hi, ax], m.truth[lo:hi, 2 + ax]))
-                angle_lags.append(lag_ms(angle[lo:hi, ax], m.truth[lo:hi, ax]))
-                er = rate[lo:hi, ax] - m.truth[lo:hi, 2 + ax]
-                rate_sq += float(er @ er)
-                rate_n += len(er)
-    by_group = {g: math.degrees(math.sqrt(s / n)) for g, (s, n) in sq.items() if n > 0}
-    # Every group weighted alike: the mean of the groups' mean squared errors.
-    ms = [math.radians(v) ** 2 for v in by_group.values()]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        by_axis = np.degrees(np.sqrt(ax_sq / ax_n))
-        mean_err = np.degrees(ax_sum / ax_n)
-    return Score(
-        rmse=math.degrees(math.sqrt(sum(ms) / len(ms))) if ms else math.nan,
-        by_group=by_group,
-        by_axis=(float(by_axis[0]), float(by_axis[1])),
-        mean_error=(float(mean_err[0]), float(mean_err[1])),
-        rate_lag_ms=float(np.median(rate_lags)) if rate_lags else math.nan,
-        angle_lag_ms=float(np.median(angle_lags)) if angle_lags else math.nan,
-        rate_rmse_push=math.degrees(math.sqrt(rate_sq / rate_n)) if rate_n else math.nan,
-    )
-
-
-def score(
-    data: Sequence[Measured],
-    K: NDArray[np.float64] | Sequence[NDArray[np.float64]],
-    axes: Sequence[int] = (0, 1),
-    with_lag: bool = True,
-) -> Score:
-    """:func:`score_outputs` of the linear filter with gain ``K``."""
-    return score_outputs(data, linear_outputs(data, K, axes), axes, with_lag)
-
-
-# ----------------------------------------------------------------------------- optimisation
-def dare_gain(Q: NDArray[np.float64], R: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The steady-state K from ``scipy.linalg.solve_discrete_are``: the same K as
-    :func:`~pushbench.envs.sensing.kalman_gain.attitude_gain` (its tests check that), without the
-    Riccati iteration's many steps for slow filters — the optimiser calls this thousands of
-    times; the chosen Q and R go through ``attitude_gain`` like every default."""
-    A = np.array([[1.0, DEFAULT_DT], [0.0, 1.0]])
-    P = solve_discrete_are(A.T, np.eye(2), Q, R)
-    return np.linalg.solve(P + R, P).T
-
-
-def bias_dare_gain(Q: NDArray[np.float64], R: NDArray[np.float64]) -> NDArray[np.float64]:
-    """:func:`dare_gain` of the bias filter's model (the same K as
-    :func:`~pushbench.envs.sensing.bias_filter.bias_gain_for`, without its cache)."""
-    A, H = bias_model(DEFAULT_DT)
-    P = solve_discrete_are(A.T, H.T, Q, R)
-    return np.linalg.solve(H @ P @ H.T + R, H @ P).T
-
-
-def _params_to_qr(x: NDArray[np.float64], r_rate: float) -> tuple[NDArray, NDArray]:
-    q_angle, q_rate, r_angle = 10.0 ** np.asarray(x, dtype=np.float64)
-    return np.diag([q_angle, q_rate]), np.diag([r_angle, r_rate])
-
-
-def _bias_params_to_qr(x: NDArray[np.float64], r_rate: float) -> tuple[NDArray, NDArray]:
-    q_angle, q_rate, q_bias, r_angle = 10.0 ** np.asarray(x, dtype=np.float64)
-    return np.diag([q_angle, q_rate, q_bias]), np.diag([r_angle, r_rate])
-
-
-def optimise(
-    data: Sequence[Measured],
-    Q0: NDArray[np.float64] = DEFAULT_Q,
-    R0: NDArray[np.float64] = DEFAULT_R,
-    axes: Sequence[int] = (0, 1),
-    max_lag_ms: float = math.inf,
-    seed: int = 0,
-    maxiter: int = 40,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
-    """Q, R (diagonal) minimising :func:`score`'s RMSE over ``axes``, the push rate lag at
-    most ``max_lag_ms``: differential evolution over log10(Q_ΦΦ, Q_ωω, R_ΦΦ) in
-    :data:`LOG_BOUNDS` from (Q0, R0), R_ωω = R0's (only ratios set K), then Nelder–Mead.
-    A 3×3 ``Q0`` tunes the bias filter: log10(Q_ΦΦ, Q_ωω, Q_ββ, R_ΦΦ) in
-    :data:`BIAS_LOG_BOUNDS`. Returns (Q, R, objective evaluations)."""
-    bias = np.shape(Q0) == (3, 3)
-    bounds = list(BIAS_LOG_BOUNDS if bias else LOG_BOUNDS)
-    lo, hi = np.array(bounds).T
-    diag = [Q0[i, i] for i in range(len(Q0))] + [R0[0, 0]]
-    x0 = np.clip(np.log10(diag), lo, hi)
-    r_rate = float(R0[1, 1])
-    to_qr, to_gain = (_bias_params_to_qr, bias_dare_gain) if bias else (_params_to_qr, dare_gain)
-    calls = 0
-    lagged = math.isfinite(max_lag_ms)
-
-    def objective(x: NDArray[np.float64]) -> float:
-        nonlocal calls
-        calls += 1
-        x = np.clip(x, lo, hi)  # Nelder–Mead may step outside the box
-        K = to_gain(*to_qr(x, r_rate))
-        s = score(data, K, axes, with_lag=lagged)
-        penalty = 10.0 * max(0.0, s.rate_lag_ms - max_lag_ms) if lagged else 0.0
-        return s.rmse + penalty  # deg, + 10° per ms of lag beyond the limit
-
-    res = differential_evolution(
-        objective, bounds, seed=seed, maxiter=maxiter, popsize=8, tol=1e-3, polish=False,
-        x0=x0,
-    )  # fmt: skip
-    polished = minimize(objective, res.x, method="Nelder-Mead", options={"xatol": 1e-3})
-    best = polished.x if polished.fun <= res.fun else res.x
-    Q, R = to_qr(np.clip(best, lo, hi), r_rate)
-    return Q, R, calls
-
-
-# ----------------------------------------------------------------------------- Fig. 3
-def neutral_settle_s(
-    K: NDArray[np.float64],
-    beta: float,
-    alpha_phi: float = 1.0,
-    alpha_omega: float = 0.1,
-    duration: float = 5.0,
-    dt: float = DEFAULT_DT,
-) -> tuple[float, float]:
-    """Noise-free Fig. 3: an accelerometer offset present from the zero start. Returns the
-    times (s) after which the filtered angle, and the classifier's neutral N_L (EMA with
-    ``beta`` of L = α_Φ·Φ + α_ω·ω, one axis), stay within 10 % of the offset."""
-    n = round(duration / dt)
-    angle, rate = linear_filter(K, np.ones(n), np.zeros(n))
-    L = alpha_phi * angle + alpha_omega * rate
-    N = lfilter([beta], [1.0, -(1.0 - beta)], L)
-    t = dt * np.arange(1, n + 1)
-
-    def settle(x: NDArray) -> float:
-        bad = np.flatnonzero(np.abs(x - 1.0) > 0.1)
-        return float(t[bad[-1] + 1]) if len(bad) and bad[-1] + 1 < n else float(t[0])
-
-    return settle(angle), settle(N)
-
-
-# ----------------------------------------------------------------------------- detection
-def detection_figures(episodes: Sequence[Episode], outputs: Outputs) -> dict[str, float]:
-    """The default classifier (paper §3) on filter outputs of the recorded training episodes,
-    scored by ``tune-classifier``'s own rule: share of falls detected, median lead, false
-    alarms per minute of undisturbed motion. The recording is open loop, so every filter
-    sees the same falls; this tells whether the classifier's bounds still fit a new filter
-    without looking at any evaluation suite."""
-    from pushbench.baselines import detection_rollouts as tc
-    from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
-
-    lengths = np.array([len(e.t) for e in episodes])
-    stop = np.cumsum(lengths)
-    data = tc.Data(
-        obs=np.concatenate([np.hstack([a, r]) for a, r in outputs]),
-        t=np.concatenate([e.t for e in episodes]),
-        start=stop - lengths,
-        stop=stop,
-        undisturbed=np.array([e.group != "push" for e in episodes]),
-        fall_time=np.array([e.fall_time for e in episodes]),
-        pushes=[list(e.pushes) for e in episodes],
-        ids=[e.id for e in episodes],
-        motions=[e.group for e in episodes],
-    )
-    return tc.check_with_detector(
-        lambda: InstabilityClassifier(ClassifierParams(), DEFAULT_DT), data, tc.windows(data)
-    )
-
-
-# ----------------------------------------------------------------------------- held-out check
-CALIBRATED_IMU = ImuParams(
-    acc_offset_error_std_mps2=0.0,
-    acc_scale_error_std=0.0,
-    gyro_bias_std_radps=0.0,
-    gyro_scale_error_std=0.0,
-)
-CHECK_UNITS: tuple[tuple[str, ImuParams], ...] = (
-    ("default IMU", ImuParams()),
-    ("calibrated IMU", CALIBRATED_IMU),
-    ("calibrated IMU, instantaneous acc", replace(CALIBRATED_IMU, acc_period_mean=False)),
-)
-# The defaults before this tuning existed (hand-picked), for the before/after figures.
-HAND_PICKED: tuple[NDArray[np.float64], NDArray[np.float64]] = (
-    np.diag([1.0e-5, 4.0e-2]),
-    np.diag([2.5e-2, 4.0e-4]),
-)
-CHECK_RUNS: tuple[tuple[str, str, tuple[float, float, float]], ...] = (
-    ("walk 0.1 m/s", "walk", (0.1, 0.0, 0.0)),
-    ("walk 0.2 m/s", "walk", (0.2, 0.0, 0.0)),
-    ("stand", "stand", (0.0, 0.0, 0.0)),
-    ("kick", "kick", (0.0, 0.0, 0.0)),
-)
-
-
-def accuracy_check(
-    candidates: dict[str, tuple[NDArray, NDArray]],
-    seeds: Sequence[int],
-    duration: float,
-    skip_s: float = 2.0,
-) -> list[dict]:
-    """Not used for tuning: the integer filter (env's form) on fresh simulations (``seeds``,
-    the sensor report's recording) read by the units of :data:`CHECK_UNITS` (calibrated:
-    per-unit calibration residuals off, noise and drift on). Per row (run, seed, unit,
-    candidate Q/R): RMSE of roll and pitch together and mean error per axis over
-    ``t >= skip_s``, and the RMSE once the unit's accelerometer offset angle — a tilt no
-    filter can tell from a real one — is taken off the error."""
-    from pushbench.envs.sensing.recording import record as record_run
-
-    cal = ImuParams().nominal_calibration()
-    names, params = zip(*CHECK_UNITS, strict=True)
-    rows = []
-    for label, motion, command in CHECK_RUNS:
-        for seed in seeds:
-            rec = record_run(duration, seed, motion, command, units=params)
-            keep = rec.t >= skip_s
-            for unit_name, unit in zip(names, rec.units, strict=True):
-                off = unit.acc_offset_mps2
-                offset_deg = np.degrees([math.asin(off[1] / cal.g), -math.asin(off[0] / cal.g)])
-                for name, (Q, R) in candidates.items():
-                    f = integer_filter(cal, Q, R)
-                    angle = np.array(
-                        [
-                            f.update_one(a, w)[0]
-                            for a, w in zip(unit.acc.tolist(), unit.gyro.tolist(), strict=True)
-                        ]
-                    )
-                    e = np.degrees(angle - rec.truth[:, :2])[keep]
-                    rows.append(
-                        {
-                            "run": label,
-                            "seed": seed,
-                            "unit": unit_name,
-                            "filter": name,
-                            "rmse": float(np.sqrt(np.mean(e**2))),
-                            "rmse_no_offset": float(np.sqrt(np.mean((e - offset_deg) ** 2))),
-                            "mean": e.mean(axis=0).tolist(),
-                            "fell": rec.fell is not None,
-                        }
-                    )
-    return rows
+# The library moved to baselines/filter_tuning/; its names stay importable from here.
+__all__ = [
+    "BIAS_LOG_BOUNDS",
+    "CALIBRATED_IMU",
+    "CHECK_RUNS",
+    "CHECK_UNITS",
+    "FILTERS",
+    "GROUPS",
+    "HAND_PICKED",
+    "LOG_BOUNDS",
+    "MAX_ANGLE_RAD",
+    "MAX_LAG_STEPS",
+    "PUSH_SUITE",
+    "PUSH_WINDOW_S",
+    "SKIP_S",
+    "UNDISTURBED_SUITE",
+    "Episode",
+    "Measured",
+    "Outputs",
+    "Score",
+    "_apply",
+    "_bias_params_to_qr",
+    "_cache_path",
+    "_params_to_qr",
+    "accuracy_check",
+    "bias_dare_gain",
+    "dare_gain",
+    "detection_figures",
+    "digitise",
+    "format_check",
+    "format_scores",
+    "gain",
+    "integer_filter",
+    "integer_outputs",
+    "lag_ms",
+    "linear_filter",
+    "linear_outputs",
+    "load_episodes",
+    "main",
+    "neutral_settle_s",
+    "optimise",
+    "plot",
+    "record",
+    "record_episode",
+    "save_episodes",
+    "score",
+    "score_outputs",
+    "select_jobs",
+    "transfer_functions",
+    "tune_bias_filter",
+]
 
 
 # ----------------------------------------------------------------------------- output
@@ -784,8 +284,8 @@ def tune_bias_filter(
         print(format_check(rows_c), "\n")
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Record (or load), optimise, print the figures and the paste block."""
+def _parser() -> argparse.ArgumentParser:
+    """The command's arguments."""
     ap = argparse.ArgumentParser(prog="pushbench tune-filter", description=__doc__.splitlines()[0])
     ap.add_argument("--walk", type=int, default=16, help="walking episodes (train-undisturbed)")
     ap.add_argument("--stand", type=int, default=6, help="standing episodes (train-undisturbed)")
@@ -812,29 +312,15 @@ def main(argv: list[str] | None = None) -> int:
         default="fixed_point",
         help="the filter to tune: the paper's (default) or the one with a gyro-bias state",
     )
-    args = ap.parse_args(argv)
-    if args.workers < 1:
-        ap.error(f"--workers must be >= 1, got {args.workers}")
-    if not args.lag_slack_ms >= 0:
-        ap.error(f"--lag-slack-ms must be >= 0, got {args.lag_slack_ms}")
+    return ap
 
-    t0 = time.perf_counter()
-    jobs = select_jobs(args.walk, args.stand, args.kick, args.push)
-    if not jobs:
-        ap.error("no episodes selected")
-    episodes, cached = record(jobs, args.cache, args.workers)
-    t_rec = time.perf_counter() - t0
-    data = digitise(episodes)
-    n_scored = sum(int(m.scored.sum()) for m in data)
-    counts = {g: sum(m.group == g for m in data) for g in GROUPS}
-    print(
-        f"## tune-filter: {len(data)} training episodes {counts}, {n_scored} scored samples, "
-        f"{'from cache' if cached else 'simulated'} in {t_rec:.1f} s\n"
-    )
-    if args.filter == "fixed_point_bias":
-        tune_bias_filter(args, episodes, data)
-        print(f"(tune-filter took {time.perf_counter() - t0:.1f} s)")
-        return 0
+
+def tune_paper_filter(
+    args: argparse.Namespace, episodes: Sequence[Episode], data: Sequence[Measured]
+) -> None:
+    """The default ``--filter fixed_point``: tune the paper filter's Q_ΦΦ, Q_ωω and R_ΦΦ (and
+    per axis with ``--per-axis``); print the figures before and after, the detection, the
+    Fig. 3 settling times, the paste block, the held-out check and the plot."""
     K0 = attitude_gain(DEFAULT_DT, DEFAULT_Q, DEFAULT_R).K
     base = score(data, K0)
     max_lag = base.rate_lag_ms + args.lag_slack_ms
@@ -905,6 +391,35 @@ def main(argv: list[str] | None = None) -> int:
     if args.plot is not None:
         K_hand = attitude_gain(DEFAULT_DT, *HAND_PICKED).K
         print(plot(args.plot, data, {"hand-picked (before tuning)": K_hand, "tuned": K}))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Record (or load), optimise, print the figures and the paste block."""
+    ap = _parser()
+    args = ap.parse_args(argv)
+    if args.workers < 1:
+        ap.error(f"--workers must be >= 1, got {args.workers}")
+    if not args.lag_slack_ms >= 0:
+        ap.error(f"--lag-slack-ms must be >= 0, got {args.lag_slack_ms}")
+
+    t0 = time.perf_counter()
+    jobs = select_jobs(args.walk, args.stand, args.kick, args.push)
+    if not jobs:
+        ap.error("no episodes selected")
+    episodes, cached = record(jobs, args.cache, args.workers)
+    t_rec = time.perf_counter() - t0
+    data = digitise(episodes)
+    n_scored = sum(int(m.scored.sum()) for m in data)
+    counts = {g: sum(m.group == g for m in data) for g in GROUPS}
+    print(
+        f"## tune-filter: {len(data)} training episodes {counts}, {n_scored} scored samples, "
+        f"{'from cache' if cached else 'simulated'} in {t_rec:.1f} s\n"
+    )
+    if args.filter == "fixed_point_bias":
+        tune_bias_filter(args, episodes, data)
+        print(f"(tune-filter took {time.perf_counter() - t0:.1f} s)")
+        return 0
+    tune_paper_filter(args, episodes, data)
     print(f"(tune-filter took {time.perf_counter() - t0:.1f} s)")
     return 0
 
