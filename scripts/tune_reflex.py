@@ -46,6 +46,7 @@ script's run time.
 
 from __future__ import annotations
 
+import argparse
 import math
 import time
 from collections.abc import Callable
@@ -172,11 +173,9 @@ def _indices(suite_name: str, motion: str, n: int | None) -> list[int]:
     return indices[:n] if n else indices
 
 
-def main(argv: list[str] | None = None) -> int:
-    import pushbench
-    from pushbench.baselines.reflex import robot_reflex_params
-    from pushbench.envs.robots import get_robot, robot_names
-    from pushbench.envs.suites import load_suite
+def _parser() -> ArgumentParser:
+    """The command's arguments."""
+    from pushbench.envs.robots import robot_names
 
     parser = ArgumentParser(prog=PROG, description=__doc__)
     parser.add_argument("--motion", default="walk", choices=("stand", "walk", "kick"))
@@ -211,7 +210,11 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     add_study_options(parser)
     add_backend_options(parser)
-    args = parser.parse_args(argv)
+    return parser
+
+
+def _check_args(parser: ArgumentParser, args: argparse.Namespace) -> None:
+    """``parser.error`` (exit 2) on the first argument out of its range or for another setting."""
     for name, values in (
         ("--trigger-scales", args.trigger_scales),
         ("--step-gains", args.step_gains),
@@ -253,15 +256,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
     if not args.max_lunges_per_min >= 0:
         parser.error(f"--max-lunges-per-min must be >= 0, got {args.max_lunges_per_min}")
-    if (problem := study_error(args)) is not None:
-        return fail(PROG, problem)
-    if not backend_checked(PROG, args.backend, args.workers, args.address):
-        return 2
-    t0 = time.perf_counter()
-    pushed_suite, calm_suite = train_suites(args.robot)
-    pushed = _indices(pushed_suite, args.motion, args.episodes)
-    calm = _indices(calm_suite, args.motion, args.episodes)
-    calm_min = len(calm) * load_suite(calm_suite).episode_duration_s / 60.0
+
+
+def _search_space(args: argparse.Namespace) -> list[Param]:
+    """The searched parameters and their grids."""
     # Standing, walking and kicking have their own capture-point triggers (gait sway).
     ct_key = {"stand": "stand_capture_trigger", "walk": "walk_capture_trigger"}.get(
         args.motion, "capture_trigger"
@@ -278,7 +276,19 @@ def main(argv: list[str] | None = None) -> int:
     for o in CAPTURE_OPTIONS:
         if (values := getattr(args, o.field)) is not None:
             space.append(Param(o.field, tuple(values)))
-    settings = {
+    return space
+
+
+def _settings(
+    args: argparse.Namespace, space: list[Param], pushed_suite: str, calm_suite: str
+) -> dict[str, Any]:
+    """What the study is of (its name is derived from it)."""
+    import pushbench
+    from pushbench.baselines.reflex import robot_reflex_params
+    from pushbench.envs.robots import get_robot
+    from pushbench.envs.suites import load_suite
+
+    return {
         "motion": args.motion,
         "episodes": args.episodes,
         "executor": args.executor,
@@ -292,20 +302,21 @@ def main(argv: list[str] | None = None) -> int:
             "pushbench": pushbench.__version__,
         },
     }
-    try:
-        study = open_study(
-            args.study or study_name("tune-reflex", args.sampler, settings),
-            args.storage, args.sampler, space, settings, args.seed,
-        )  # fmt: skip
-    except ValueError as exc:
-        return fail(PROG, str(exc))
-    n_trials = args.trials or grid_size(space)
-    print(
-        f"{pushed_suite}: {len(pushed)} {args.motion} episodes; {calm_suite}: {len(calm)} "
-        f"({calm_min:.1f} min); executor {args.executor!r}; study {study.study_name!r} in "
-        f"{args.storage} ({args.sampler}, {n_trials} trials of {len(pushed) + len(calm)} "
-        f"episodes; {len(completed(study))} done)"
-    )
+
+
+def _run_trials(
+    args: argparse.Namespace,
+    study: Any,
+    space: list[Param],
+    n_trials: int,
+    suites: tuple[str, str],
+    pushed: list[int],
+    calm: list[int],
+    calm_min: float,
+) -> tuple[dict[str, Any], str | None]:
+    """The no-reflex reference (once per study) and the trials, printed as they finish;
+    returns the reference and the study's error, if any."""
+    pushed_suite, calm_suite = suites
     with make_executor(args.backend, args.workers, args.address) as executor:
 
         def run(params: dict[str, float] | None) -> tuple[float, int, float]:
@@ -349,7 +360,12 @@ def main(argv: list[str] | None = None) -> int:
         try:
             run_study(study, args.sampler, space, objective, n_trials, report)
         except ValueError as exc:
-            return fail(PROG, str(exc))
+            return {}, str(exc)
+    return reference, None
+
+
+def _print_best(args: argparse.Namespace, study: Any, reference: dict[str, Any]) -> None:
+    """The best admissible trial, its parameter block (and file), the trials to the target."""
     trials = completed(study)
     best = best_admissible(trials)
     if best is None:
@@ -372,6 +388,45 @@ def main(argv: list[str] | None = None) -> int:
     if args.target is not None:
         k = trials_to_reach(trials, args.target)
         print(f"trials to reach survival {args.target:g}: {'not reached' if k is None else k}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    from pushbench.envs.suites import load_suite
+
+    parser = _parser()
+    args = parser.parse_args(argv)
+    _check_args(parser, args)
+    if (problem := study_error(args)) is not None:
+        return fail(PROG, problem)
+    if not backend_checked(PROG, args.backend, args.workers, args.address):
+        return 2
+    t0 = time.perf_counter()
+    pushed_suite, calm_suite = train_suites(args.robot)
+    pushed = _indices(pushed_suite, args.motion, args.episodes)
+    calm = _indices(calm_suite, args.motion, args.episodes)
+    calm_min = len(calm) * load_suite(calm_suite).episode_duration_s / 60.0
+    space = _search_space(args)
+    settings = _settings(args, space, pushed_suite, calm_suite)
+    try:
+        study = open_study(
+            args.study or study_name("tune-reflex", args.sampler, settings),
+            args.storage, args.sampler, space, settings, args.seed,
+        )  # fmt: skip
+    except ValueError as exc:
+        return fail(PROG, str(exc))
+    n_trials = args.trials or grid_size(space)
+    print(
+        f"{pushed_suite}: {len(pushed)} {args.motion} episodes; {calm_suite}: {len(calm)} "
+        f"({calm_min:.1f} min); executor {args.executor!r}; study {study.study_name!r} in "
+        f"{args.storage} ({args.sampler}, {n_trials} trials of {len(pushed) + len(calm)} "
+        f"episodes; {len(completed(study))} done)"
+    )
+    reference, error = _run_trials(
+        args, study, space, n_trials, (pushed_suite, calm_suite), pushed, calm, calm_min
+    )
+    if error is not None:
+        return fail(PROG, error)
+    _print_best(args, study, reference)
     print(f"run time {time.perf_counter() - t0:.0f} s")
     return 0
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -101,29 +102,13 @@ def evaluate(
     records are the same either way.
     """
     check_backend(backend, workers, address)
-    if episodes is not None and not (isinstance(episodes, int) and episodes >= 1):
-        raise ValueError(f"episodes must be an int >= 1 or None, got {episodes!r}")
-    if bisect and detection:
-        raise ValueError("bisection measures recovery; it cannot run on the detection track")
-    if not (math.isfinite(bisect_rel_tol) and 0.0 < bisect_rel_tol < 1.0):
-        raise ValueError(f"bisect_rel_tol must be in (0, 1), got {bisect_rel_tol!r}")
+    _check_arguments(episodes, detection, bisect, bisect_rel_tol)
     suite_obj = suite if isinstance(suite, Suite) else load_suite(suite)
     policy_spec = parse_policy(policy)
     kwargs = canonical_env_kwargs(
         with_suite_robot(suite_obj, resolve_env_kwargs(policy_spec, env_kwargs))
     )
-    track = "detection" if detection else "recovery"
-    identity = {
-        "record_version": RECORD_VERSION,
-        "suite": suite_obj.name,
-        "suite_hash": content_hash(suite_obj),
-        "env_ids": list(suite_obj.env_ids),
-        "policy": policy_spec.name,
-        "policy_sha256": policy_file_hash(policy_spec),
-        "track": track,
-        "env_kwargs": kwargs,
-        "pushbench_version": pushbench.__version__,
-    }
+    identity = _identity(suite_obj, policy_spec, "detection" if detection else "recovery", kwargs)
     selected = list(enumerate(suite_obj.episodes))[: episodes or len(suite_obj)]
     tasks = [
         EpisodeTask(
@@ -140,39 +125,128 @@ def evaluate(
         if bisect
         else []
     )
-    # Fail fast (before any pool or file) on a policy that cannot be built for this env.
-    # One prediction too: a user policy's wrong action shape stops here, not in a worker.
-    probe = make_env(tasks[0].spec)
+    _probe_policy(policy_spec, tasks[0].spec)
+
+    out = prepare_out(out)
+    saved = _Saved.read(out, identity, bisect, bis_configs)
+    todo = [t for t in tasks if t.episode_id not in saved.done]
+    bis_todo = [c for c in bis_configs if bisection_key(c) not in saved.bis_done]
+    jobs: list[tuple[Callable[[Any], dict[str, Any]], Any]] = [(run_episode, t) for t in todo]
+    jobs += [(run_bisection, BisectionTask(identity, c, policy_spec)) for c in bis_todo]
+    wanted = {t.episode_id for t in tasks}
+    what = f"{len(tasks)} episodes" + (f" + {len(bis_configs)} bisections" if bisect else "")
+    _run_jobs(
+        jobs,
+        len(todo),
+        saved,
+        wanted,
+        (len(tasks), len(bis_configs)),
+        out,
+        desc=f"{policy_spec.name} on {suite_obj.name} ({what})",
+        progress=progress,
+        executor_args=(backend, workers, address),
+    )
+
+    records = sorted(
+        (r for r in saved.done.values() if r["id"] in wanted), key=lambda r: r["index"]
+    )
+    values = _summary_values(identity, records, len(tasks), bisect, bis_configs, saved, kwargs)
+    write_summary_files(out, values)
+    # matplotlib only where a summary is plotted (pool workers import this package too)
+    from pushbench.baselines.evaluation.plots import plot_summary
+
+    plot_summary(out)
+    return Summary(values=values, out=out, records=tuple(records))
+
+
+def _check_arguments(
+    episodes: int | None, detection: bool, bisect: bool, bisect_rel_tol: float
+) -> None:
+    """:func:`evaluate`'s ValueErrors for its arguments (the backend's are its own)."""
+    if episodes is not None and not (isinstance(episodes, int) and episodes >= 1):
+        raise ValueError(f"episodes must be an int >= 1 or None, got {episodes!r}")
+    if bisect and detection:
+        raise ValueError("bisection measures recovery; it cannot run on the detection track")
+    if not (math.isfinite(bisect_rel_tol) and 0.0 < bisect_rel_tol < 1.0):
+        raise ValueError(f"bisect_rel_tol must be in (0, 1), got {bisect_rel_tol!r}")
+
+
+def _identity(
+    suite_obj: Suite, policy_spec: PolicySpec, track: str, kwargs: dict[str, Any]
+) -> dict[str, Any]:
+    """What every record of the run carries: a results folder holds one identity."""
+    return {
+        "record_version": RECORD_VERSION,
+        "suite": suite_obj.name,
+        "suite_hash": content_hash(suite_obj),
+        "env_ids": list(suite_obj.env_ids),
+        "policy": policy_spec.name,
+        "policy_sha256": policy_file_hash(policy_spec),
+        "track": track,
+        "env_kwargs": kwargs,
+        "pushbench_version": pushbench.__version__,
+    }
+
+
+def _probe_policy(policy_spec: PolicySpec, spec: EpisodeSpec) -> None:
+    """Fail fast (before any pool or file) on a policy that cannot be built for this env.
+    One prediction too: a user policy's wrong action shape stops here, not in a worker."""
+    probe = make_env(spec)
     try:
         probe_policy = make_policy(policy_spec, PolicyContext.from_env(probe))
-        obs, _ = probe.reset(seed=tasks[0].spec.seed)
+        obs, _ = probe.reset(seed=spec.seed)
         probe_policy.predict(obs, state=None, episode_start=np.array([True]), deterministic=True)
     finally:
         probe.close()
 
-    out = prepare_out(out)
-    ep_path = out / EPISODES_FILE
-    existing = read_jsonl(ep_path)
-    check_identity(ep_path, existing, identity)
-    done = {r["id"]: r for r in existing}
-    todo = [t for t in tasks if t.episode_id not in done]
 
-    bis_path = out / BISECTION_FILE
-    bis_done: dict[tuple[str, int], dict[str, Any]] = {}
-    if bisect:
-        old = read_jsonl(bis_path)
-        check_identity(bis_path, old, identity)
-        for rec in old:
-            if rec.get("config") in bis_configs:
-                bis_done[bisection_key(rec["config"])] = rec
-    bis_todo = [c for c in bis_configs if bisection_key(c) not in bis_done]
+@dataclass
+class _Saved:
+    """The records already in the results folder (a rerun resumes from them), by episode id
+    and by bisection key, and the files the new ones are appended to."""
 
-    jobs: list[tuple[Callable[[Any], dict[str, Any]], Any]] = [(run_episode, t) for t in todo]
-    jobs += [(run_bisection, BisectionTask(identity, c, policy_spec)) for c in bis_todo]
+    ep_path: Path
+    bis_path: Path
+    done: dict[str, dict[str, Any]]
+    bis_done: dict[tuple[str, int], dict[str, Any]]
+
+    @classmethod
+    def read(
+        cls, out: Path, identity: dict[str, Any], bisect: bool, bis_configs: list[Any]
+    ) -> _Saved:
+        ep_path = out / EPISODES_FILE
+        existing = read_jsonl(ep_path)
+        check_identity(ep_path, existing, identity)
+        done = {r["id"]: r for r in existing}
+        bis_path = out / BISECTION_FILE
+        bis_done: dict[tuple[str, int], dict[str, Any]] = {}
+        if bisect:
+            old = read_jsonl(bis_path)
+            check_identity(bis_path, old, identity)
+            for rec in old:
+                if rec.get("config") in bis_configs:
+                    bis_done[bisection_key(rec["config"])] = rec
+        return cls(ep_path, bis_path, done, bis_done)
+
+
+def _run_jobs(
+    jobs: list[tuple[Callable[[Any], dict[str, Any]], Any]],
+    n_episode_jobs: int,
+    saved: _Saved,
+    wanted: set[str],
+    totals: tuple[int, int],
+    out: Path,
+    desc: str,
+    progress: bool,
+    executor_args: tuple[str, int, str | None],
+) -> None:
+    """Run the episode jobs (the first ``n_episode_jobs``) and the bisections, each record
+    appended to its file as it comes; a progress bar over ``totals`` (episodes, bisections).
+    Ctrl-C raises :class:`EvaluationInterrupted`."""
     from tqdm import tqdm
 
-    wanted = {t.episode_id for t in tasks}
-    n_total = len(tasks) + len(bis_configs)
+    n_tasks, n_bisections = totals
+    done, bis_done = saved.done, saved.bis_done
 
     def n_saved() -> int:
         return sum(1 for i in done if i in wanted) + len(bis_done)
@@ -180,58 +254,62 @@ def evaluate(
     def n_episodes_saved() -> int:
         return sum(1 for i in done if i in wanted)
 
-    what = f"{len(tasks)} episodes" + (f" + {len(bis_configs)} bisections" if bisect else "")
     bar = tqdm(
-        total=n_total,
+        total=n_tasks + n_bisections,
         initial=n_saved(),
         disable=not progress,
-        desc=f"{policy_spec.name} on {suite_obj.name} ({what})",
+        desc=desc,
         unit="run",
     )
 
     def on_result(i: int, rec: dict[str, Any]) -> None:
-        if i < len(todo):
-            append_record(ep_path, rec)
+        if i < n_episode_jobs:
+            append_record(saved.ep_path, rec)
             done[rec["id"]] = rec
         else:
-            append_record(bis_path, rec)
+            append_record(saved.bis_path, rec)
             bis_done[bisection_key(rec["config"])] = rec
         bar.update(1)
 
     try:
-        with make_executor(backend, workers, address) as executor:
+        with make_executor(*executor_args) as executor:
             executor.run(jobs, on_result)
     except KeyboardInterrupt:
         bar.close()
         raise EvaluationInterrupted(
-            n_episodes_saved(), len(tasks), out, (len(bis_done), len(bis_configs))
+            n_episodes_saved(), n_tasks, out, (len(bis_done), n_bisections)
         ) from None
     finally:
         bar.close()
 
-    records = sorted((r for r in done.values() if r["id"] in wanted), key=lambda r: r["index"])
+
+def _summary_values(
+    identity: dict[str, Any],
+    records: list[dict[str, Any]],
+    n_tasks: int,
+    bisect: bool,
+    bis_configs: list[Any],
+    saved: _Saved,
+    kwargs: dict[str, Any],
+) -> dict[str, Any]:
+    """``summary.json``'s values: the identity, the metrics, the intervals, the bisection's."""
     values: dict[str, Any] = {
         **identity,
-        "episodes_requested": len(tasks),
-        "complete": len(records) == len(tasks),
+        "episodes_requested": n_tasks,
+        "complete": len(records) == n_tasks,
         **metrics.summarize(records),
         **interval_values(records),
         "max_impulse_bisection_mean": None,
         "max_impulse_bisection_mean_ci95": None,
     }
     if bisect:
-        values.update(bisection_values(bis_configs, bis_done))
+        values.update(bisection_values(bis_configs, saved.bis_done))
         values.update(
             capturability_summary(
                 values["max_impulse_bisection_by_direction"], kwargs.get("robot", "kidsize")
             )
         )
-    write_summary_files(out, values)
-    # matplotlib only where a summary is plotted (pool workers import this package too)
-    from pushbench.baselines.evaluation.plots import plot_summary
-
-    plot_summary(out)
-    return Summary(values=values, out=out, records=tuple(records))
+    return values
 
 
 __all__ = ["EvaluationInterrupted", "evaluate"]
