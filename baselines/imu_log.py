@@ -146,12 +146,7 @@ def read_log(
     the first gap / non-increasing time.
     """
     cal = calibration or ImuCalibration()
-    if units not in UNITS:
-        raise ValueError(f"units={units!r} is not one of {UNITS}")
-    if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt={dt!r} must be a finite number of seconds > 0")
-    if not (isinstance(time_tolerance, int | float) and 0 <= time_tolerance < 1):
-        raise ValueError(f"time_tolerance={time_tolerance!r} is outside the allowed range [0, 1)")
+    _check_read_args(units, dt, time_tolerance)
     cmap = {name: name for name in LOG_COLUMNS} | dict(columns or {})
     path = Path(path)
     where = str(path)
@@ -169,9 +164,6 @@ def read_log(
         idx: list[int] = []
         extra_names: list[str] = []
         extra_idx: list[int] = []
-        zeros = (*cal.acc_zero, *cal.gyro_zero)
-        sens = (cal.acc_counts_per_mps2,) * 3 + (cal.gyro_counts_per_radps,) * 3
-        hi = cal.adc_max
         for row in reader:
             line = reader.line_num
             if not row or not "".join(row).strip():
@@ -180,18 +172,7 @@ def read_log(
                 comments.append(",".join(row).lstrip()[1:].strip())
                 continue
             if header is None:
-                header = [h.strip() for h in row]
-                missing = [
-                    f"{k} (CSV column {cmap[k]!r})" for k in LOG_COLUMNS if cmap[k] not in header
-                ]
-                if missing:
-                    raise ValueError(
-                        f"{where} line {line}: header {header} lacks the columns "
-                        + ", ".join(missing)
-                    )
-                idx = [header.index(cmap[k]) for k in LOG_COLUMNS]
-                used = set(idx)
-                extra_idx = [j for j in range(len(header)) if j not in used]
+                header, idx, extra_idx = _read_header(row, cmap, where, line)
                 extra_names = [header[j] for j in extra_idx]
                 continue
             if len(row) != len(header):
@@ -200,33 +181,9 @@ def read_log(
                 )
             t = _number(row[idx[0]], where, line, cmap["time"])
             if times:
-                step = t - times[-1]
-                if step <= 0:
-                    raise ValueError(
-                        f"{where} line {line}: time {t!r} s does not increase (previous "
-                        f"{times[-1]!r} s)"
-                    )
-                if step > (1.0 + time_tolerance) * dt:
-                    raise ValueError(
-                        f"{where} line {line}: gap of {step:.6g} s after {times[-1]!r} s "
-                        f"(the filter period is {dt:g} s, tolerance {time_tolerance:g})"
-                    )
+                _check_step(t, times[-1], dt, time_tolerance, where, line)
             times.append(t)
-            counts = []
-            for k, j in enumerate(idx[1:]):
-                name = cmap[COUNT_COLUMNS[k]]
-                if units == "counts":
-                    c = _integer(row[j], where, line, name)
-                else:
-                    v = _number(row[j], where, line, name)
-                    c = round(zeros[k] + sens[k] * v)
-                if not 0 <= c <= hi:
-                    raise ValueError(
-                        f"{where} line {line}, column {name!r}: {row[j].strip()!r} is "
-                        f"{c} counts, outside the ADC range [0, {hi}]"
-                    )
-                counts.append(c)
-            rows.append(counts)
+            rows.append(_row_counts(row, idx, cmap, units, cal, where, line))
             extra_rows.append([_number(row[j], where, line, header[j]) for j in extra_idx])
         if header is None or not rows:
             raise ValueError(f"{where}: no header and data rows found")
@@ -237,6 +194,77 @@ def read_log(
         extra={name: extra_arr[:, k] for k, name in enumerate(extra_names)},
         comments=tuple(comments),
     )
+
+
+def _check_read_args(units: str, dt: float, time_tolerance: float) -> None:
+    """:func:`read_log`'s ValueErrors for its settings."""
+    if units not in UNITS:
+        raise ValueError(f"units={units!r} is not one of {UNITS}")
+    if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt={dt!r} must be a finite number of seconds > 0")
+    if not (isinstance(time_tolerance, int | float) and 0 <= time_tolerance < 1):
+        raise ValueError(f"time_tolerance={time_tolerance!r} is outside the allowed range [0, 1)")
+
+
+def _read_header(
+    row: list[str], cmap: Mapping[str, str], where: str, line: int
+) -> tuple[list[str], list[int], list[int]]:
+    """The header, the indices of :data:`LOG_COLUMNS` in it and those of the extra columns."""
+    header = [h.strip() for h in row]
+    missing = [f"{k} (CSV column {cmap[k]!r})" for k in LOG_COLUMNS if cmap[k] not in header]
+    if missing:
+        raise ValueError(
+            f"{where} line {line}: header {header} lacks the columns " + ", ".join(missing)
+        )
+    idx = [header.index(cmap[k]) for k in LOG_COLUMNS]
+    used = set(idx)
+    return header, idx, [j for j in range(len(header)) if j not in used]
+
+
+def _check_step(
+    t: float, previous: float, dt: float, time_tolerance: float, where: str, line: int
+) -> None:
+    """A ValueError for a time that does not increase or leaves a gap beyond the tolerance."""
+    step = t - previous
+    if step <= 0:
+        raise ValueError(
+            f"{where} line {line}: time {t!r} s does not increase (previous {previous!r} s)"
+        )
+    if step > (1.0 + time_tolerance) * dt:
+        raise ValueError(
+            f"{where} line {line}: gap of {step:.6g} s after {previous!r} s "
+            f"(the filter period is {dt:g} s, tolerance {time_tolerance:g})"
+        )
+
+
+def _row_counts(
+    row: list[str],
+    idx: list[int],
+    cmap: Mapping[str, str],
+    units: str,
+    cal: ImuCalibration,
+    where: str,
+    line: int,
+) -> list[int]:
+    """One data row's six counts (SI values converted with ``cal``), in the ADC range."""
+    zeros = (*cal.acc_zero, *cal.gyro_zero)
+    sens = (cal.acc_counts_per_mps2,) * 3 + (cal.gyro_counts_per_radps,) * 3
+    hi = cal.adc_max
+    counts = []
+    for k, j in enumerate(idx[1:]):
+        name = cmap[COUNT_COLUMNS[k]]
+        if units == "counts":
+            c = _integer(row[j], where, line, name)
+        else:
+            v = _number(row[j], where, line, name)
+            c = round(zeros[k] + sens[k] * v)
+        if not 0 <= c <= hi:
+            raise ValueError(
+                f"{where} line {line}, column {name!r}: {row[j].strip()!r} is "
+                f"{c} counts, outside the ADC range [0, {hi}]"
+            )
+        counts.append(c)
+    return counts
 
 
 def _number(text: str, where: str, line: int, column: str) -> float:

@@ -6,23 +6,40 @@ Names are a public contract (the README's policy list): ``no-reflex``, ``thresho
 Stable-Baselines3 checkpoints. Heavy or
 optional modules (the reflex, SB3 and torch) are imported only when their name is asked for,
 so ``pushbench evaluate --policy no-reflex`` never pays for torch and a machine without the
-``rl`` extra can still run the hand-made baselines.
+``rl`` extra can still run the hand-made baselines. The registry's plain data is
+:mod:`~pushbench.baselines.policy_spec`, the builders that read no training record
+:mod:`~pushbench.baselines.policy_builders` (both re-exported here).
 """
 
 from __future__ import annotations
 
-import functools
 import json
-import os
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from pushbench.baselines.extras import install_hint
-from pushbench.baselines.policy_api import Detector, NoReflexPolicy, Policy, PolicyContext
+from pushbench.baselines.policy_api import Policy, PolicyContext
+from pushbench.baselines.policy_builders import (
+    _build_learned_detector,
+    _build_no_reflex,
+    _build_paper_lunge,
+    _build_reflex,
+    _checkpoint,
+    _learned_detector,
+    _load_file,
+    _load_sb3,  # noqa: F401  (re-exported: defined here before; tests clear its cache)
+)
+from pushbench.baselines.policy_spec import (  # noqa: F401  (re-exported)
+    _NAME_KINDS,
+    _PATH_KINDS,
+    POLICY_KINDS,
+    BuiltinPolicy,
+    PolicyBuilder,
+    PolicySpec,
+)
 from pushbench.baselines.user_policies import (
     UserPolicySpec,
     entry_point_names,
@@ -32,105 +49,6 @@ from pushbench.baselines.user_policies import (
     user_policy_env_kwargs,
 )
 from pushbench.envs.registration import ENV_IDS
-
-POLICY_KINDS: tuple[str, ...] = (
-    "no-reflex",
-    "reflex",
-    "learned-detector",
-    "sb3",
-    "residual-reflex",
-    "user",
-)
-"""What a :class:`PolicySpec` can be: the motion engine alone, the reflex with a built-in
-detector (``threshold``, ``paper-reflex``, ``paper-lunge``), the reflex with a fitted
-detector file, an SB3 checkpoint, a residual-reflex checkpoint, a user's own policy."""
-
-
-@dataclass(frozen=True)
-class PolicySpec:
-    """A policy name parsed once (plain data: it crosses processes and Ray tasks).
-
-    ``name`` is the string as the user wrote it: what results files, identities and labels
-    record. :func:`parse_policy` makes one; everything below the command line and the
-    public API entry points (the runner, the bisection, the episode, the store) takes it
-    instead of reparsing the string. ``detector``: a ``reflex`` spec's built-in detector;
-    ``algo`` and ``path``: a checkpoint's algorithm (``ppo`` …, or ``residual-reflex``) and
-    file as written (``learned-detector``: the ``.npz``); ``user``: a ``user`` spec's
-    parsed :class:`~pushbench.baselines.user_policies.UserPolicySpec`."""
-
-    name: str
-    kind: str
-    detector: str | None = None
-    algo: str | None = None
-    path: str | None = None
-    user: UserPolicySpec | None = None
-
-    def __str__(self) -> str:
-        return self.name
-
-
-_NAME_KINDS: tuple[str, ...] = ("no-reflex", "reflex")
-_PATH_KINDS: tuple[str, ...] = ("learned-detector", "sb3", "residual-reflex")
-PolicyBuilder = Callable[[PolicySpec, PolicyContext], Policy]
-"""How a built-in policy is made: its parsed spec and the episode's context -> a fresh policy."""
-
-
-@dataclass(frozen=True)
-class BuiltinPolicy:
-    """Everything pushbench knows about one built-in policy name, in one place.
-
-    ``name`` is what ``--policy`` takes (``…:PATH``: a form whose path the user writes);
-    ``description`` its line in ``pushbench policies``; ``kind`` the :data:`POLICY_KINDS`
-    member its :class:`PolicySpec` gets; ``build`` makes it for an episode; ``detector`` a
-    ``reflex``'s built-in detector (:data:`pushbench.baselines.reflex.DETECTORS`);
-    ``env_kwargs`` the env settings it needs (the runner adds them, a contradicting one is
-    refused). A name without ``:PATH`` is a ``no-reflex`` or ``reflex`` policy."""
-
-    name: str
-    description: str
-    kind: str
-    build: PolicyBuilder
-    detector: str | None = None
-    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        kinds = _PATH_KINDS if self.takes_path else _NAME_KINDS
-        if self.kind not in kinds:
-            raise ValueError(f"built-in policy {self.name!r}: kind must be one of {kinds}")
-        if (self.kind == "reflex") != (self.detector is not None):
-            raise ValueError(
-                f"built-in policy {self.name!r}: a reflex, and only one, names a detector"
-            )
-
-    @property
-    def takes_path(self) -> bool:
-        """A ``prefix:PATH`` form (a checkpoint or detector file), not a name on its own."""
-        return self.name.endswith(":PATH")
-
-
-def _build_no_reflex(spec: PolicySpec, context: PolicyContext) -> Policy:
-    return NoReflexPolicy(context)
-
-
-def _build_reflex(spec: PolicySpec, context: PolicyContext) -> Policy:
-    """The reflex with its built-in detector and the robot's reflex parameters."""
-    from pushbench.baselines.reflex import ReflexPolicy
-
-    assert spec.detector is not None
-    return ReflexPolicy(context, detector=spec.detector)
-
-
-def _build_paper_lunge(spec: PolicySpec, context: PolicyContext) -> Policy:
-    """The paper's literal one-shot lunge: its parameters, on the lunge executor."""
-    from pushbench.baselines.reflex import PAPER_LUNGE_PARAMS, ReflexPolicy
-
-    if context.step_executor != "lunge":
-        raise ValueError(
-            f"policy {spec.name!r} needs the env's step_executor='lunge', got "
-            f"{context.step_executor!r} (the runner sets it; see policy_env_kwargs)"
-        )
-    assert spec.detector is not None
-    return ReflexPolicy(context, detector=spec.detector, params=PAPER_LUNGE_PARAMS)
 
 
 def _build_sb3(spec: PolicySpec, context: PolicyContext) -> Policy:
@@ -150,12 +68,6 @@ def _build_residual_reflex(spec: PolicySpec, context: PolicyContext) -> Policy:
     params = ResidualReflexParams(**_residual_kwargs(spec))
     model = _load_file(_record_algo(spec), file)
     return ResidualReflexPolicy(model, context, params, normalizer, name=spec.name)
-
-
-def _build_learned_detector(spec: PolicySpec, context: PolicyContext) -> Policy:
-    from pushbench.baselines.reflex import ReflexPolicy
-
-    return ReflexPolicy(context, detector=_learned_detector(spec))
 
 
 BUILTIN_POLICIES: tuple[BuiltinPolicy, ...] = (
@@ -346,14 +258,6 @@ def _split_sb3(name: str) -> tuple[str, Path] | None:
     return algo.lower(), Path(path)
 
 
-def _checkpoint(name: str, path: Path) -> Path:
-    """The file SB3 will read (it appends ``.zip`` itself), or a ValueError naming it."""
-    for candidate in (path, path.with_name(path.name + ".zip")):
-        if candidate.is_file():
-            return candidate
-    raise ValueError(f"policy {name!r}: checkpoint file {str(path)!r} does not exist")
-
-
 def _sb3_of(policy: str | PolicySpec) -> tuple[str, str, Path] | None:
     """(name, algo, path) of an SB3 checkpoint policy (``residual-reflex`` counts as one)."""
     if isinstance(policy, PolicySpec):
@@ -468,11 +372,6 @@ def make_policy(policy: str | PolicySpec, context: PolicyContext) -> Policy:
     return _entry_of(spec).build(spec, context)
 
 
-def _load_file(algo: str, file: Path) -> Any:
-    stat = file.stat()
-    return _load_sb3(algo, os.fspath(file.resolve()), stat.st_mtime_ns, stat.st_size)
-
-
 def _record_algo(spec: PolicySpec) -> str:
     """The algorithm of a residual-reflex checkpoint: its record's ``algo`` (PPO without)."""
     name = spec.name
@@ -517,35 +416,6 @@ def _obs_normalizer(file: Path) -> Any:
         return None
     path = zoo.find_vecnormalize(file)
     return None if path is None else zoo.load_obs_normalizer(path)
-
-
-def _learned_detector(spec: PolicySpec) -> Detector:
-    """The paper's lunge reflex driven by a learned detector: a fresh one from the file
-    (missing or corrupt: ValueError naming it; the file is parsed once per process)."""
-    path = spec.path
-    assert path
-    from pushbench.baselines.learned_detector import LearnedDetector
-
-    return LearnedDetector.load(path)
-
-
-@functools.lru_cache(maxsize=8)
-def _load_sb3(algo: str, path: str, _mtime_ns: int, _size: int) -> Any:
-    """Load once per process and file version (an evaluation builds a policy per episode;
-    mtime and size in the key make an overwritten checkpoint load afresh)."""
-    try:
-        import stable_baselines3
-    except ImportError:
-        raise ValueError(
-            f"policy '{algo}:{path}' needs stable-baselines3: {install_hint('rl')}"
-        ) from None
-    cls: Callable[..., Any] = getattr(stable_baselines3, algo.upper())
-    try:
-        return cls.load(path, device="cpu")
-    except Exception as exc:  # SB3 raises zipfile, pickle, KeyError ... for a bad file
-        raise ValueError(
-            f"could not load a {algo.upper()} model from {path!r}: {type(exc).__name__}: {exc}"
-        ) from None
 
 
 def _fitting_kwargs(name: str, obs_shape: tuple, act_shape: tuple) -> str:
