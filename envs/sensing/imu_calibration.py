@@ -33,7 +33,7 @@ G = 9.81
 """Gravity used by the paper (§2.2) and by the nominal calibration, m/s²."""
 
 ADC_COUNTS_PER_VOLT = 1024.0 / 3.3
-"""10-bit ADC referenced to a 3.3 V supply (same figure as ``envs/sensing/imu.py``)."""
+"""10-bit ADC referenced to a 3.3 V supply (same figure as ``envs/sensing/imu_params.py``)."""
 
 # ADXL330 (±3 g): 300 mV/g typical → 0.3 * 310.3 / 9.81 ≈ 9.50 counts per m/s² (≈ 93 counts/g).
 _ACC_COUNTS_PER_MPS2 = 0.300 * ADC_COUNTS_PER_VOLT / G
