@@ -52,10 +52,9 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from pushbench.envs.sensing.fixed_point_filter import (
+from pushbench.envs.sensing.filter_common import (
     DEFAULT_STATE_SHIFT,
     GAIN_FORMS,
     INT32_MAX,
@@ -65,13 +64,10 @@ from pushbench.envs.sensing.fixed_point_filter import (
     check_initial_angle,
     fdt_from_dt,
 )
+from pushbench.envs.sensing.filter_gains import bias_gain_for
 from pushbench.envs.sensing.imu_calibration import ImuCalibration, tilt_and_rate_counts
-from pushbench.envs.sensing.kalman_gain import (
-    DEFAULT_BIAS_Q,
-    DEFAULT_BIAS_R,
-    DEFAULT_DT,
-    bias_model,
-)
+from pushbench.envs.sensing.kalman_gain import DEFAULT_DT
+from pushbench.envs.sensing.overflow_bounds import BOUND_MARGIN, blocked_closed_loop_sums
 
 __all__ = [
     "MAX_BIAS_SHIFT",
@@ -83,7 +79,6 @@ __all__ = [
 
 MAX_BIAS_SHIFT = 12
 _MAX_GAIN_BITS = 15
-_BOUND_MARGIN = 1.0 + 1e-9
 
 
 class BiasFilterState(NamedTuple):
@@ -92,44 +87,6 @@ class BiasFilterState(NamedTuple):
     angle: NDArray[np.int32]
     rate: NDArray[np.int32]
     bias: NDArray[np.int32]
-
-
-_GAIN_CACHE: dict[tuple[Any, ...], NDArray[np.float64]] = {}
-
-
-def bias_gain_for(dt: float, Q: ArrayLike | None, R: ArrayLike | None) -> NDArray[np.float64]:
-    """Steady-state K (3×2) of the bias model for ``(dt, Q, R)``, memoised (K is offline).
-
-    The a-priori covariance solves the filter DARE (``scipy.linalg.solve_discrete_are``; the
-    Riccati iteration of :func:`~pushbench.envs.sensing.kalman_gain.steady_state_gain` reaches
-    the same K but needs ~10⁴ iterations for the slow bias state)."""
-    Qa = _covariance("Q", DEFAULT_BIAS_Q if Q is None else Q, 3, "(angle, rate, bias)")
-    Ra = _covariance("R", DEFAULT_BIAS_R if R is None else R, 2, "(accelerometer, gyro)")
-    if not np.all(np.linalg.eigvalsh(Ra) > 0):
-        raise ValueError(f"R={Ra.tolist()} must be positive definite")
-    key = (float(dt), Qa.tobytes(), Ra.tobytes())
-    if key not in _GAIN_CACHE:
-        A, H = bias_model(dt)
-        try:
-            P = scipy.linalg.solve_discrete_are(A.T, H.T, Qa, Ra)
-        except (ValueError, np.linalg.LinAlgError) as exc:
-            msg = f"Q={Qa.tolist()}, R={Ra.tolist()}: no steady-state gain ({exc})"
-            raise ValueError(msg) from None
-        K = np.linalg.solve(H @ P @ H.T + Ra, H @ P).T
-        K.setflags(write=False)
-        _GAIN_CACHE[key] = K
-    return _GAIN_CACHE[key].copy()
-
-
-def _covariance(name: str, value: ArrayLike, n: int, axes: str) -> NDArray[np.float64]:
-    arr = np.asarray(value, dtype=np.float64)
-    if arr.shape != (n, n):
-        raise ValueError(f"{name} must have shape ({n}, {n}) {axes}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)) or not np.allclose(arr, arr.T):
-        raise ValueError(f"{name}={arr.tolist()} must be a finite symmetric matrix")
-    if np.linalg.eigvalsh(arr).min() < 0:
-        raise ValueError(f"{name}={arr.tolist()} must be positive semi-definite")
-    return arr
 
 
 def _bias_scale(sb: int) -> NDArray[np.float64]:
@@ -143,49 +100,6 @@ def _transition(fdt: int) -> NDArray[np.float64]:
 
 def _measurement(sb: int) -> NDArray[np.float64]:
     return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 2.0**-sb]])
-
-
-_SUMS_CACHE: dict[bytes, tuple[NDArray[np.float64], float]] = {}
-
-
-def blocked_closed_loop_sums(
-    F: NDArray[np.float64], tail_ratio: float = 1e-9, block: int = 256, max_blocks: int = 100_000
-) -> tuple[NDArray[np.float64], float]:
-    """Upper bounds on ``Σ_j |F^j|`` (elementwise) and ``sup_j ‖F^j‖∞``, ``block`` powers per
-    matrix product.
-
-    The same bound as :func:`~pushbench.envs.sensing.fixed_point_filter.closed_loop_sums`
-    (every power summed exactly until ``ρ_J = ‖F^J‖∞ < tail_ratio``, then the geometric tail
-    ``ρ_J/(1−ρ_J)·Σ_{j<J} ‖F^j‖``), with J a multiple of ``block``: the bias state's slow
-    mode needs ~10⁵ powers, which one product at a time takes seconds."""
-    key = np.ascontiguousarray(F, dtype=np.float64).tobytes() + repr((tail_ratio, block)).encode()
-    if key not in _SUMS_CACHE:
-        n = F.shape[0]
-        powers = np.empty((block, n, n))
-        powers[0] = np.eye(n)
-        for j in range(1, block):
-            powers[j] = powers[j - 1] @ F
-        step = powers[-1] @ F  # F^block
-        head = np.eye(n)  # F^(k·block)
-        total = np.zeros((n, n))
-        norm_sum = sup = 0.0
-        for _ in range(max_blocks):
-            chunk = head @ powers  # F^(k·block + j), j < block
-            total += np.abs(chunk).sum(axis=0)
-            norms = np.abs(chunk).sum(axis=2).max(axis=1)
-            norm_sum += float(norms.sum())
-            sup = max(sup, float(norms.max()))
-            head = head @ step
-            rho = float(np.abs(head).sum(axis=1).max())
-            if rho < tail_ratio:
-                _SUMS_CACHE[key] = (total + norm_sum * rho / (1.0 - rho), sup)
-                break
-        else:
-            raise ValueError(
-                f"closed-loop matrix F={F.tolist()} is not stable: K does not converge"
-            )
-    total, sup = _SUMS_CACHE[key]
-    return total.copy(), sup
 
 
 def _check_bits(name: str, value: Any, hi: int) -> int:
@@ -371,11 +285,11 @@ class FixedPointBiasKalmanFilter:
             + self._correction_rounding(K_q is not None)
         )
         x0 = round(self._S * math.pi / 2) + 1.0
-        x_bar = (G @ u_bar + sup * x0) * _BOUND_MARGIN
+        x_bar = (G @ u_bar + sup * x0) * BOUND_MARGIN
         prior = x_bar[0] + x_bar[1] / fdt + 0.5
         bias_s = x_bar[2] / 2**sb + 0.5
-        y_bar = np.array([m_bar[0] + prior, m_bar[1] + x_bar[1] + bias_s]) * _BOUND_MARGIN
-        corr = (np.abs(Ks) @ y_bar) * _BOUND_MARGIN + self._correction_rounding(K_q is not None)
+        y_bar = np.array([m_bar[0] + prior, m_bar[1] + x_bar[1] + bias_s]) * BOUND_MARGIN
+        corr = (np.abs(Ks) @ y_bar) * BOUND_MARGIN + self._correction_rounding(K_q is not None)
         bounds = {
             "phi": x_bar[0],
             "omega": x_bar[1],
@@ -418,7 +332,7 @@ class FixedPointBiasKalmanFilter:
             + np.abs(Ks[:, 0]) * (0.5 + dc)
             + self._correction_rounding(self._gain_form == "integer")
         )
-        d = (G @ w_bar + sup * initial_error_counts) * _BOUND_MARGIN
+        d = (G @ w_bar + sup * initial_error_counts) * BOUND_MARGIN
         return d / (self._S * np.array([1.0, 1.0, 2.0**sb]))
 
     @staticmethod

@@ -63,13 +63,26 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any, Literal, NamedTuple, Protocol, runtime_checkable
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from pushbench.envs.sensing.filter_common import (
+    DEFAULT_STATE_SHIFT,
+    GAIN_FORMS,
+    INT32_MAX,
+    AttitudeFilter,
+    FilterOutput,
+    GainForm,
+    check_batch_size,
+    check_initial_angle,
+    fdt_from_dt,
+)
+from pushbench.envs.sensing.filter_gains import gain_for
 from pushbench.envs.sensing.imu_calibration import ImuCalibration, tilt_and_rate_counts
-from pushbench.envs.sensing.kalman_gain import DEFAULT_DT, DEFAULT_Q, DEFAULT_R, attitude_gain
+from pushbench.envs.sensing.kalman_gain import DEFAULT_DT
+from pushbench.envs.sensing.overflow_bounds import BOUND_MARGIN, closed_loop_sums
 
 __all__ = [
     "GAIN_FORMS",
@@ -87,35 +100,7 @@ __all__ = [
     "gain_for",
 ]
 
-INT32_MAX = int(np.iinfo(np.int32).max)
-GainForm = Literal["paper", "integer"]
-GAIN_FORMS: tuple[str, ...] = ("paper", "integer")  # the values ``gain=`` accepts
 _MAX_FRAC_BITS = 15
-DEFAULT_STATE_SHIFT = 4
-# Margin for the float64 evaluation of the bounds and of the paper form's float products.
-_BOUND_MARGIN = 1.0 + 1e-9
-
-
-class FilterOutput(NamedTuple):
-    """Filter estimate in SI units, axis order (roll, pitch): angle (N, 2) rad, rate rad/s."""
-
-    angle: NDArray[np.float64]
-    rate: NDArray[np.float64]
-
-
-@runtime_checkable
-class AttitudeFilter(Protocol):
-    """What every attitude estimator offers the env (this module's integer filter and the
-    float references of :mod:`pushbench.envs.sensing.reference_filters`): N robots' raw ADC counts
-    in, their roll/pitch angle and rate out, one control period per ``update``."""
-
-    def reset(self, initial_angle: ArrayLike | None = None) -> FilterOutput:
-        """Start from ``initial_angle`` (rad, broadcast to (N, 2); default 0), zero rate."""
-        ...
-
-    def update(self, acc_counts: ArrayLike, gyro_counts: ArrayLike) -> FilterOutput:
-        """One period from (N, 3) or (N, 2) integer counts (x, y[, z])."""
-        ...
 
 
 class FixedPointState(NamedTuple):
@@ -123,113 +108,6 @@ class FixedPointState(NamedTuple):
 
     angle: NDArray[np.int32]
     rate: NDArray[np.int32]
-
-
-def fdt_from_dt(dt: float) -> int:
-    """``f_dt = 1/δt`` as an integer; the predict step divides by it, so it must be one."""
-    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.integer, np.floating)):
-        raise ValueError(f"dt={dt!r} must be a real number of seconds in (0, 1]")
-    if not (math.isfinite(dt) and 0 < dt <= 1):
-        raise ValueError(f"dt={dt!r} is outside the allowed range (0, 1] seconds")
-    fdt = round(1.0 / dt)
-    if abs(fdt * dt - 1.0) > 1e-9:
-        raise ValueError(
-            f"dt={dt!r}: 1/dt must be an integer (f_dt is an integer divisor), e.g. 0.01 or 0.005"
-        )
-    return int(fdt)
-
-
-def check_batch_size(batch_size: Any) -> int:
-    """Validate the number of independent robots filtered per call."""
-    if isinstance(batch_size, bool) or not isinstance(batch_size, (int, np.integer)):
-        raise ValueError(f"batch_size={batch_size!r} must be an integer >= 1")
-    if batch_size < 1:
-        raise ValueError(f"batch_size={batch_size!r} is outside the allowed range [1, inf)")
-    return int(batch_size)
-
-
-def check_initial_angle(initial_angle: ArrayLike | None, batch_size: int) -> NDArray[np.float64]:
-    """Initial roll/pitch in rad, broadcast to (N, 2); must be finite and within ±π/2."""
-    if initial_angle is None:
-        return np.zeros((batch_size, 2))
-    try:
-        arr = np.array(initial_angle, dtype=np.float64)
-        arr = np.broadcast_to(arr, (batch_size, 2)).copy()
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"initial_angle must broadcast to shape ({batch_size}, 2) (roll, pitch in rad), "
-            f"got {initial_angle!r}"
-        ) from None
-    if not np.all(np.isfinite(arr)) or np.any(np.abs(arr) > math.pi / 2):
-        raise ValueError(
-            f"initial_angle values must be finite and in [-pi/2, pi/2] rad, got {arr.tolist()}"
-        )
-    return arr
-
-
-def gain_for(dt: float, Q: ArrayLike | None, R: ArrayLike | None) -> NDArray[np.float64]:
-    """Steady-state K for (dt, Q, R), memoised: filters are built often, K is offline."""
-    Qt = _as_key(DEFAULT_Q if Q is None else Q, "Q")
-    Rt = _as_key(DEFAULT_R if R is None else R, "R")
-    return _gain_cached(float(dt), Qt, Rt).copy()
-
-
-def _as_key(m: ArrayLike, name: str) -> tuple[float, ...]:
-    arr = np.asarray(m, dtype=np.float64)
-    if arr.shape != (2, 2):
-        raise ValueError(f"{name} must have shape (2, 2), got {arr.shape}")
-    return tuple(float(v) for v in arr.ravel())
-
-
-_GAIN_CACHE: dict[tuple[Any, ...], NDArray[np.float64]] = {}
-
-
-def _gain_cached(dt: float, Q: tuple[float, ...], R: tuple[float, ...]) -> NDArray[np.float64]:
-    key = (dt, Q, R)
-    if key not in _GAIN_CACHE:
-        K = attitude_gain(dt, np.reshape(Q, (2, 2)), np.reshape(R, (2, 2))).K
-        K.setflags(write=False)
-        _GAIN_CACHE[key] = K
-    return _GAIN_CACHE[key]
-
-
-_SUMS_CACHE: dict[tuple[bytes, float], tuple[NDArray[np.float64], float]] = {}
-
-
-def closed_loop_sums(
-    F: NDArray[np.float64], tail_ratio: float = 1e-9, max_terms: int = 10_000_000
-) -> tuple[NDArray[np.float64], float]:
-    """Upper bounds on ``Σ_j |F^j|`` (elementwise) and on ``sup_j ‖F^j‖∞``.
-
-    Sums the first J powers exactly; once ``ρ_J = ‖F^J‖∞ < tail_ratio`` the rest obeys
-    ``Σ_{j≥J} ‖F^j‖ ≤ ρ_J/(1−ρ_J) · Σ_{j<J} ‖F^j‖`` (sub-multiplicativity), added to every
-    element. Raises ``ValueError`` if F is not (numerically) stable.
-    """
-    key = (np.ascontiguousarray(F, dtype=np.float64).tobytes(), float(tail_ratio))
-    if key not in _SUMS_CACHE:  # filters are built often with the same gain
-        _SUMS_CACHE[key] = _closed_loop_sums(F, tail_ratio, max_terms)
-    total, sup = _SUMS_CACHE[key]
-    return total.copy(), sup
-
-
-def _closed_loop_sums(
-    F: NDArray[np.float64], tail_ratio: float, max_terms: int
-) -> tuple[NDArray[np.float64], float]:
-    n = F.shape[0]
-    power = np.eye(n)
-    total = np.zeros((n, n))
-    norm_sum = 0.0
-    sup = 0.0
-    for _ in range(max_terms):
-        total += np.abs(power)
-        nrm = float(np.max(np.sum(np.abs(power), axis=1)))
-        norm_sum += nrm
-        sup = max(sup, nrm)
-        power = power @ F
-        rho = float(np.max(np.sum(np.abs(power), axis=1)))
-        if rho < tail_ratio:
-            return total + norm_sum * rho / (1.0 - rho), sup
-    raise ValueError(f"closed-loop matrix F={F.tolist()} is not stable: K does not converge")
 
 
 class FixedPointKalmanFilter:
@@ -393,9 +271,9 @@ class FixedPointKalmanFilter:
         m_bar = np.array([c * self._A_max + 0.5, float(self._omega_meas_scale * self._W_max)])
         u_bar = np.abs(K) @ m_bar + 0.5 * np.abs(IK[:, 0]) + 0.5
         x0 = round(self._S * math.pi / 2) + 1.0
-        x_bar = (G @ u_bar + sup * x0) * _BOUND_MARGIN
+        x_bar = (G @ u_bar + sup * x0) * BOUND_MARGIN
         prior = x_bar[0] + x_bar[1] / fdt + 0.5
-        y_bar = np.array([m_bar[0] + prior, m_bar[1] + x_bar[1]]) * _BOUND_MARGIN
+        y_bar = np.array([m_bar[0] + prior, m_bar[1] + x_bar[1]]) * BOUND_MARGIN
         bounds = {
             "phi": x_bar[0],
             "omega": x_bar[1],
@@ -410,7 +288,7 @@ class FixedPointKalmanFilter:
             bounds["acc_product"] = float(self._A_max * self._c_q + (1 << self._bc >> 1))
             for i, axis in enumerate(("phi", "omega")):
                 bounds[f"gain_acc_{axis}"] = float(np.abs(K_q[i]) @ y_bar) + (1 << b >> 1)
-        corr = (np.abs(K) @ y_bar) * _BOUND_MARGIN + 0.5
+        corr = (np.abs(K) @ y_bar) * BOUND_MARGIN + 0.5
         bounds["corr_phi"], bounds["corr_omega"] = float(corr[0]), float(corr[1])
         return {k: float(v) for k, v in bounds.items()}
 
@@ -429,7 +307,7 @@ class FixedPointKalmanFilter:
         G, sup = closed_loop_sums(IK @ A)
         dc = abs(self._c_eff - self._c) * self._A_max
         w_bar = 0.5 * np.abs(IK[:, 0]) + np.abs(K[:, 0]) * (0.5 + dc) + 0.5
-        return (G @ w_bar + sup * initial_error_counts) * _BOUND_MARGIN / self._S
+        return (G @ w_bar + sup * initial_error_counts) * BOUND_MARGIN / self._S
 
     # ------------------------------------------------------------------ API
     @property
