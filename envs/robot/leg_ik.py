@@ -309,12 +309,37 @@ def solve_leg_ik_rows(
     transcendental through ``math`` per element, so each row equals the scalar IK's result
     exactly (a test checks it, clamped and refused rows included).
     """
-    m = len(a)
     finite = np.isfinite(p).all(axis=1) & np.isfinite(r).all(axis=1)
     if not finite.all():  # keep NaN/inf out of math.*; those rows go to the scalar IK
         p, r = p.copy(), r.copy()
         p[~finite] = (0.0, 0.0, -1.0)
         r[~finite] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    rx, ry, rz, dist = _ankle_to_hip_rows(h, p, r)
+    rx, ry, rz, dist, clamped = _clamp_reach_rows(a, b, rx, ry, rz, dist, clamp)
+    failed = ~finite | (dist > a + b + _TOL) | (dist < np.abs(a - b) + 1e-4)
+    # min(1.0, max(-1.0, x)) as Python evaluates it: max returns x only if x > -1.0.
+    x = (dist * dist - a * a - b * b) / (2 * a * b)
+    x = np.where(x > -1.0, x, -1.0)
+    cos_knee = np.where(x < 1.0, x, 1.0)
+    dist = np.where(failed, 1.0, dist)  # (a refused row may have a zero distance)
+    q_knee, q_ankle_pitch, roll, cr, sr, cb, sb = _knee_ankle_rows(cos_knee, dist, a, rx, ry, rz)
+    q_yaw, q_roll, q_pitch = _hip_rows(r, cr, sr, cb, sb)
+    q = np.stack([q_yaw, q_roll, q_pitch, q_knee, q_ankle_pitch, roll], axis=1)
+    bad = ((q < lower - 1e-9) | (q > upper + 1e-9)).any(axis=1)
+    fix = bad & clamp
+    if fix.any():  # min(upper, max(lower, q)) as Python evaluates it
+        lo_q = np.where(q > lower, q, lower)
+        q = np.where(fix[:, None], np.where(lo_q < upper, lo_q, upper), q)
+        clamped |= fix
+    failed |= bad & ~clamp
+    return q, clamped & ~failed, failed
+
+
+def _ankle_to_hip_rows(
+    h: np.ndarray, p: np.ndarray, r: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The vector from the ankle to the hip in the foot frame (Kajita's r), per row, and
+    its length (:func:`solve_leg_ik_tuple`'s first lines)."""
     px, py, pz = p[:, 0], p[:, 1], p[:, 2]
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = (r[:, j] for j in range(9))
     ax, ay, az = px + r02 * h, py + r12 * h, pz + r22 * h
@@ -322,7 +347,21 @@ def solve_leg_ik_rows(
     ry = -(r01 * ax + r11 * ay + r21 * az)
     rz = -(r02 * ax + r12 * ay + r22 * az)
     dist = np.sqrt(rx * rx + ry * ry + rz * rz)
-    clamped = np.zeros(m, dtype=bool)
+    return rx, ry, rz, dist
+
+
+def _clamp_reach_rows(
+    a: np.ndarray,
+    b: np.ndarray,
+    rx: np.ndarray,
+    ry: np.ndarray,
+    rz: np.ndarray,
+    dist: np.ndarray,
+    clamp: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The rows with ``clamp`` pulled in to the reach, or out to the folded leg, along the
+    hip-ankle line: ``(rx, ry, rz, dist, clamped)``."""
+    clamped = np.zeros(len(a), dtype=bool)
     with np.errstate(divide="ignore", invalid="ignore"):
         reach = (a + b) * _REACH_CLAMP
         far = clamp & (dist > reach)
@@ -338,15 +377,23 @@ def solve_leg_ik_rows(
             rx, ry, rz = (np.where(near, v * k, v) for v in (rx, ry, rz))
             dist = np.where(near, fold, dist)
             clamped |= near
-    failed = ~finite | (dist > a + b + _TOL) | (dist < np.abs(a - b) + 1e-4)
-    # min(1.0, max(-1.0, x)) as Python evaluates it: max returns x only if x > -1.0.
-    x = (dist * dist - a * a - b * b) / (2 * a * b)
-    x = np.where(x > -1.0, x, -1.0)
-    cos_knee = np.where(x < 1.0, x, 1.0)
-    dist = np.where(failed, 1.0, dist)  # (a refused row may have a zero distance)
-    # The transcendentals through ``math``, element by element (libm's results, bit for bit
-    # the scalar IK's; numpy's vectorised ones may differ in the last ulp), in two loops
-    # around the matrix products that need their results.
+    return rx, ry, rz, dist, clamped
+
+
+def _knee_ankle_rows(
+    cos_knee: np.ndarray,
+    dist: np.ndarray,
+    a: np.ndarray,
+    rx: np.ndarray,
+    ry: np.ndarray,
+    rz: np.ndarray,
+) -> np.ndarray:
+    """The knee, ankle pitch and ankle roll per row, with the cosines and sines of the roll
+    and of ``-(knee + ankle pitch)`` the hip's rotation needs: a (7, M) array.
+
+    The transcendentals through ``math``, element by element (libm's results, bit for bit
+    the scalar IK's; numpy's vectorised ones may differ in the last ulp), here and in
+    :func:`_hip_rows`, around the matrix products that need their results."""
     asin, atan2, cos, sin, hypot, copysign = (
         math.asin, math.atan2, math.cos, math.sin, math.hypot, math.copysign
     )  # fmt: skip
@@ -372,7 +419,16 @@ def solve_leg_ik_rows(
         pitch = -atan2(xl, copysign(hypot(yl, zl), zl)) - alpha
         b_ = -(knee + pitch)
         angles.append((knee, pitch, roll, cos(roll), sin(roll), cos(b_), sin(b_)))
-    q_knee, q_ankle_pitch, roll, cr, sr, cb, sb = np.array(angles).T
+    return np.array(angles).T
+
+
+def _hip_rows(
+    r: np.ndarray, cr: np.ndarray, sr: np.ndarray, cb: np.ndarray, sb: np.ndarray
+) -> np.ndarray:
+    """The hip's yaw, roll and pitch per row (a (3, M) array), from what remains of the foot
+    rotation ``r`` (M, 9): ``R_foot Rx(-roll) Ry(-pitch')``."""
+    r01, r02, r11, r12, r20, r21, r22 = (r[:, j] for j in (1, 2, 4, 5, 6, 7, 8))
+    atan2, cos, sin = math.atan2, math.cos, math.sin
     m01 = r01 * cr - r02 * sr  # (R_foot Rx(-roll) Ry(-pitch'))[i, j]: the hip's rotation
     m11 = r11 * cr - r12 * sr
     m21 = r21 * cr - r22 * sr
@@ -385,13 +441,4 @@ def solve_leg_ik_rows(
     ):
         yaw = atan2(n01, v11)
         hip.append((yaw, atan2(v21, n01 * sin(yaw) + v11 * cos(yaw)), atan2(n20, v22)))
-    q_yaw, q_roll, q_pitch = np.array(hip).T
-    q = np.stack([q_yaw, q_roll, q_pitch, q_knee, q_ankle_pitch, roll], axis=1)
-    bad = ((q < lower - 1e-9) | (q > upper + 1e-9)).any(axis=1)
-    fix = bad & clamp
-    if fix.any():  # min(upper, max(lower, q)) as Python evaluates it
-        lo_q = np.where(q > lower, q, lower)
-        q = np.where(fix[:, None], np.where(lo_q < upper, lo_q, upper), q)
-        clamped |= fix
-    failed |= bad & ~clamp
-    return q, clamped & ~failed, failed
+    return np.array(hip).T

@@ -49,6 +49,7 @@ from pushbench.envs.sensing.attitude_truth import (
 )
 from pushbench.envs.sensing.imu_model import FAULT_KINDS, ImuModel, ImuSample, ImuSequence
 from pushbench.envs.sensing.imu_params import ImuParams
+from pushbench.envs.sensing.imu_params import Vec3 as Vec3
 from pushbench.envs.sensing.imu_reader import MujocoImuReader
 from pushbench.envs.sensing.imu_rows import ImuRows, sample_units
 
