@@ -41,9 +41,11 @@ class FilterOutput(NamedTuple):
 
 @runtime_checkable
 class AttitudeFilter(Protocol):
-    """What every attitude estimator offers the env (this module's integer filter and the
-    float references of :mod:`pushbench.envs.sensing.reference_filters`): N robots' raw ADC counts
-    in, their roll/pitch angle and rate out, one control period per ``update``."""
+    """What every attitude estimator offers the env (the integer filters of
+    :mod:`~pushbench.envs.sensing.fixed_point_filter` and
+    :mod:`~pushbench.envs.sensing.bias_filter`, the float references of
+    :mod:`pushbench.envs.sensing.reference_filters`): N robots' raw ADC counts in, their
+    roll/pitch angle and rate out, one control period per ``update``."""
 
     def reset(self, initial_angle: ArrayLike | None = None) -> FilterOutput:
         """Start from ``initial_angle`` (rad, broadcast to (N, 2); default 0), zero rate."""
