@@ -47,9 +47,9 @@ DEFAULT_R: NDArray[np.float64] = np.diag([5.66e-3, 4.0e-4])
 # Only the ratios set K = [[0.0067, 0], [0.0022, 1 − 1e-5], [−0.0022, 0]]: the accelerometer
 # pulls the angle back (δt/K11 ≈ 1.5 s) and the same angle innovation moves the bias estimate;
 # the closed loop's angle and bias modes settle together (poles 0.9967, about 3 s), and the
-# rate is the gyro's minus the bias. Q_ΦΦ is negligible: once the bias is estimated the gyro's integral needs no angle
-# noise of its own. How these were chosen (`pushbench tune-filter --filter fixed_point_bias`,
-# the training split): docs/tuning.md.
+# rate is the gyro's minus the bias. Q_ΦΦ is negligible: once the bias is estimated, the
+# gyro's integral needs no angle noise of its own. How these were chosen (`pushbench
+# tune-filter --filter fixed_point_bias`, the training split): docs/tuning.md.
 DEFAULT_BIAS_Q: NDArray[np.float64] = np.diag([1e-11, 40.0, 1e-6])
 DEFAULT_BIAS_R: NDArray[np.float64] = np.diag([0.2, 4.0e-4])
 
