@@ -322,8 +322,6 @@ of ``-v1`` that warns (``UnstableEnvIdWarning``) |
         sensors = SensorChain(
             self.model, self.data, robot, args.imu_params, args.imu_filter, self.sim.control_dt
         )
-        # (scripts/record_log.py and scripts/classifier_agreement.py read these two.)
-        self._imu, self._calibration = sensors.board, sensors.calibration
         self.disturbances = DisturbanceManager(
             self.model, self.data, robot, CONTROL_DT, imu=sensors.board
         )

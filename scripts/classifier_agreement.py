@@ -40,7 +40,7 @@ def episode_flags(suite_name: str, index: int) -> dict[str, Any]:
     try:
         sl = PolicyContext.from_env(env).slices()
         dt = float(env.unwrapped.control_dt)
-        cal = env.unwrapped._calibration  # what the env's own filter believes
+        cal = env.unwrapped.phases.sensors.calibration  # what the env's own filter believes
         det = IntegerDetector(calibration=cal, dt=dt)
         S = det.state_scale
         f_paper, f_int = InstabilityClassifier(dt=dt), InstabilityClassifier(dt=dt)

@@ -62,7 +62,8 @@ def record_episode(
     try:
         pol = make_policy(spec.policy, PolicyContext.from_env(env))
         obs, info = env.reset(seed=spec.seed)
-        adc_max = env.unwrapped._imu.params.adc_max  # the board's ADC, not the belief
+        board = env.unwrapped.phases.sensors.board  # its ADC, not the filter's belief
+        adc_max = board.params.adc_max
 
         def keep(info: dict) -> None:
             c = info["imu_counts"]
