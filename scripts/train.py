@@ -51,10 +51,6 @@ from pushbench.envs.registration import ENV_IDS, ENV_SPECS
 from pushbench.scripts.cli_support import ArgumentParser
 
 ALGOS = ("ppo", "sac", "td3", "residual-reflex", "capture-step")
-DEFAULT_VEC_ENV = "dummy"
-"""``--vec-env`` when none is given (``native``: where the config allows it, else ``dummy``
-with a note). ``pushbench bench-train`` measures what the native env costs or gains at the
-file's ``n_envs``: at the packaged 2 it is slower, so the zoo's DummyVecEnv stays default."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -79,54 +75,6 @@ def _parser() -> argparse.ArgumentParser:
         help="continue RUN (a run folder with checkpoint/) into itself; nothing else is needed",
     )
     return p
-
-
-def vec_env_choice(args: argparse.Namespace, conf: str) -> tuple[str, str | None]:
-    """(the VecEnv to train on, a note for stderr or None); ValueError when ``--vec-env
-    native`` cannot run the config."""
-    from pushbench.baselines.zoo import VEC_ENVS
-    from pushbench.baselines.zoo_native import conf_native_refusal
-
-    if args.vec_env is not None and args.vec_env not in VEC_ENVS:
-        raise ValueError(f"--vec-env must be one of {VEC_ENVS}, got {args.vec_env!r}")
-    wanted = args.vec_env or DEFAULT_VEC_ENV
-    if wanted in ("dummy", "subproc"):
-        return wanted, None
-    reason = conf_native_refusal(conf, args.env)
-    if reason is None:
-        return "native", None
-    if args.vec_env == "native":
-        raise ValueError(f"--vec-env native: {reason}")
-    return "dummy", f"training on the zoo's DummyVecEnv, not the native vector env: {reason}"
-
-
-def zoo_argv(args: argparse.Namespace, extra: list[str]) -> list[str]:
-    from pushbench.baselines.zoo import conf_file, env_kwargs_args, zoo_command
-
-    algo = "ppo" if args.algo in ("residual-reflex", "capture-step") else args.algo
-    conf = args.conf_file or conf_file(args.algo)
-    more = ["--num-threads", "1", "-f", args.log_dir]
-    if "--env-kwargs" not in extra:  # the zoo's eval env needs them on the command line
-        more += env_kwargs_args(conf, args.env)
-    if args.timesteps is not None:
-        more += ["-n", str(args.timesteps)]
-    vec_env = _zoo_vec_env(extra)
-    if vec_env is None:
-        vec_env = vec_env_choice(args, str(conf))[0]
-    else:  # the zoo's own --vec-env after "--" (as before): it decides
-        i = extra.index("--vec-env")
-        extra = extra[:i] + extra[i + 2 :]
-    return zoo_command(algo, args.env, conf, args.seed, [*more, *extra], vec_env=vec_env)
-
-
-def _zoo_vec_env(extra: list[str]) -> str | None:
-    """The value of a ``--vec-env`` among the zoo's arguments, or None."""
-    if "--vec-env" not in extra:
-        return None
-    i = extra.index("--vec-env")
-    if i + 1 >= len(extra):
-        raise ValueError("--vec-env after '--' needs a value")
-    return extra[i + 1]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -164,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
         from pushbench.baselines.extras import install_hint
 
         return fail(f"training runs rl-baselines3-zoo: {install_hint('rl')}")
-    from pushbench.baselines.zoo import conf_file, format_command
+    from pushbench.baselines.zoo import conf_file, format_command, vec_env_choice, zoo_argv
 
     if args.vec_env is not None and "--vec-env" in extra:
         return fail("give --vec-env once: before '--' or among the zoo's arguments")
