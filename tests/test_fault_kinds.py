@@ -86,6 +86,16 @@ def test_the_event_and_the_sensor_refuse_the_same_magnitudes(kind, bad, good) ->
         _ideal_imu().set_fault(kind, value)
 
 
+def test_the_magnitude_problems_read_as_documented() -> None:
+    """If this fails, the one-line refusal of a bad noise factor or dropout fraction no longer
+    says what the allowed range is (the event's and the sensor's messages are built from
+    these words, so the test above cannot see them change)."""
+    assert fault_magnitude_problem("noise", 0.5) == "must be >= 1"
+    assert fault_magnitude_problem("dropout", 1.5) == "must be in [0, 1]"
+    assert fault_magnitude_problem("dropout", -0.1) == "must be in [0, 1]"
+    assert fault_magnitude_problem("acc_offset", -3.0) is None
+
+
 def test_overlapping_faults_combine_by_kind_in_the_manager() -> None:
     """If this fails, two faults of one kind on at once reach the IMU as the last one only
     (or combined the wrong way): offsets and drifts add, noise factors multiply, dropouts

@@ -82,6 +82,18 @@ def test_levelling_tilt_scales_roll_and_pitch_by_their_own_gains() -> None:
     assert levelling_tilt(CaptureStepConfig(), None) is None
 
 
+@pytest.mark.parametrize("tilt", [0.025, 0.361])
+@pytest.mark.parametrize("side", [-1.0, 1.0])
+def test_untilt_survives_a_foot_at_ninety_degrees_of_pitch_to_the_trunk(tilt, side) -> None:
+    """At these tilts the rotation's ``[2][0]`` element rounds to just past ±1: if this fails,
+    ``untilt`` no longer clamps it before ``asin`` and raises a math domain error (or returns
+    a pitch other than ∓90°) for a foot turned a right angle to the trunk."""
+    from pushbench.envs.robot.levelling import untilt
+
+    f = untilt(FootTarget(0.0, 0.0, -0.3, 0.0, tilt + side * math.pi / 2, 0.0), 0.0, tilt)
+    assert f.pitch == pytest.approx(side * math.pi / 2, abs=1e-7)
+
+
 # --------------------------------------------------------------------------- held posture
 def test_held_posture_starts_at_the_estimate_and_follows_it_unless_stepping() -> None:
     """If this fails, the posture a recovery's tilt is measured from is wrong: not the first
