@@ -190,3 +190,52 @@ def test_the_evaluation_name_is_the_same_rule() -> None:
     for name in leaf.__all__:
         assert getattr(detection_scoring, name) is getattr(leaf, name), name
     assert sorted(detection_scoring.__all__) == sorted(leaf.__all__)
+
+
+def _one_episode(n: int, push: float, fall: float, undisturbed: bool = False):
+    """Step times as a run accumulates them (sums of ``DT``, so off the decimal grid by a few
+    ulp), and the rule's windows of one episode pushed at ``push`` that falls at ``fall``."""
+    t = np.cumsum(np.full(n, DT))
+    w = detection_scoring.windows(
+        t, np.array([0]), np.array([n]), np.array([fall]), [[push]], np.array([undisturbed]), DT
+    )
+    return t, w
+
+
+def test_the_window_starts_at_the_push_step_and_stops_before_the_fall_step() -> None:
+    """If this fails, an onset on the very step of the push is not counted (or one a step
+    before it is), or one on the step of the fall is: step times are sums of substeps, so
+    the window's ends are found with a small tolerance below each time, not above it."""
+    t, w = _one_episode(300, push=0.5, fall=2.0)
+    assert list(w.fall_eps) == [0]
+    assert t[w.w_start[0]] == pytest.approx(0.5) and t[w.w_stop[0]] == pytest.approx(2.0)
+    assert w.w_start[0] == int(np.argmin(abs(t - 0.5)))
+    assert w.w_stop[0] == int(np.argmin(abs(t - 2.0)))
+
+
+def test_a_fall_with_an_empty_window_is_not_a_fall_to_detect() -> None:
+    """If this fails, a fall at the instant of its push (no step in which to alarm) counts
+    as a missed detection, lowering every detector's TPR alike."""
+    _, w = _one_episode(300, push=1.0, fall=1.0)
+    assert len(w.fall_eps) == 0 and len(w.w_start) == len(w.w_stop) == 0
+
+
+def test_windows_refuse_episode_bounds_of_different_lengths() -> None:
+    """If this fails, episodes given more starts than stops (or fewer) are scored on the
+    shorter list without a word, dropping the episodes past its end."""
+    t = np.cumsum(np.full(20, DT))
+    with pytest.raises(ValueError):
+        detection_scoring.windows(
+            t, np.array([0, 10]), np.array([10]), np.array([np.nan, np.nan]), [[], []],
+            np.array([True, True]), DT,
+        )  # fmt: skip
+
+
+def test_windows_are_frozen() -> None:
+    """If this fails, a sweep's windows can be changed after they are laid (a shared
+    ``Windows`` edited by one threshold sweep would change the next one's figures)."""
+    import dataclasses
+
+    _, w = _one_episode(50, push=0.1, fall=0.3)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        w.fa_minutes = 1.0  # type: ignore[misc]

@@ -192,12 +192,22 @@ def _ry(a: float) -> np.ndarray:
 
 @pytest.mark.parametrize(
     "turn",
-    [(0.0, 0.0, 0.0), (0.3, 0.0, 0.0), (0.0, 0.3, 0.0), (0.0, 0.0, 0.3), (0.2, -0.1, 0.15)],
+    [
+        (0.0, 0.0, 0.0),
+        (0.3, 0.0, 0.0),
+        (0.0, 0.3, 0.0),
+        (0.0, 0.0, 0.3),
+        (1.0, 0.0, 0.0),
+        (0.0, 1.0, 0.0),
+        (0.0, 0.0, 1.0),
+        (0.2, -0.1, 0.15),
+    ],
 )
 def test_leg_pose_is_the_foot_target_seen_from_the_leaning_trunk(turn) -> None:
     """Against numpy's matrices: the sole is ``Ry(lean)ᵀ p - hip`` and the foot rotation
     ``Ry(lean)ᵀ Rz Ry Rx``. If this fails, the leg IK is aimed at the wrong pose, e.g. for a
-    foot turned about one axis only (the untilted shortcut taken for it)."""
+    foot turned about one axis only, by any angle (the shortcut for an unturned foot taken
+    for it)."""
     from scipy.spatial.transform import Rotation
 
     geom, lean = _geom(), 0.2
