@@ -239,3 +239,16 @@ def test_windows_are_frozen() -> None:
     _, w = _one_episode(50, push=0.1, fall=0.3)
     with pytest.raises(dataclasses.FrozenInstanceError):
         w.fa_minutes = 1.0  # type: ignore[misc]
+
+
+def test_an_alarm_on_an_episodes_first_step_is_an_onset() -> None:
+    """If this fails, the detector no longer starts stable: an episode whose score is above
+    the threshold from its first step (or one right after another episode's high last
+    step) has no onset, so its false alarm or its detection goes uncounted."""
+    score = np.array([0.2, 1.5, 1.5, 1.5, 0.2])
+    start = np.array([0, 2])
+    assert list(detection_scoring.previous_scores(score, start)) == [
+        -np.inf, 0.2, -np.inf, 1.5, 1.5,
+    ]  # fmt: skip
+    mask = np.ones(5, dtype=bool)
+    assert list(detection_scoring.onset_counts(score, mask, start, np.array([1.0]))) == [2]

@@ -10,11 +10,14 @@ on it, or a change to the single env's step would leave the vector env running o
 from __future__ import annotations
 
 import ast
+import dataclasses
 from pathlib import Path
+
+import pytest
 
 import pushbench.envs
 from pushbench.envs.push_env import PushRecoveryEnv
-from pushbench.envs.rewards import REWARD_TERMS, RewardWeights, reward_terms
+from pushbench.envs.rewards import MAX_REWARD_WEIGHT, REWARD_TERMS, RewardWeights, reward_terms
 
 VECTOR_MODULES = ("vector_env.py", "vector_rows.py", "engine_rows.py")
 ENVS_DIR = Path(next(iter(pushbench.envs.__path__)))
@@ -76,3 +79,16 @@ def test_reward_terms_follow_the_documented_table() -> None:
     assert up[2] == -0.5 * ((0.25 + 1.0 + 0.0) / 3)
     down = reward_terms(w, float("nan"), 0.0, [0.0], fell=True, unprovoked_step=False)
     assert down == (0.0, -0.0, -0.0, -10.0, 0.0)  # a diverged step: no tilt cost, a fall
+
+
+def test_reward_weights_are_frozen_and_capped() -> None:
+    """If this fails, a weight above ``MAX_REWARD_WEIGHT`` (1e6, the cap that keeps every
+    term finite) is accepted, the cap no longer admits 1e6 itself, or an env's weights can
+    be changed after the arguments were checked."""
+    assert MAX_REWARD_WEIGHT == 1e6
+    with pytest.raises(ValueError, match="fall_penalty"):
+        PushRecoveryEnv(fall_penalty=1.5e6)
+    env = PushRecoveryEnv(fall_penalty=1e6)
+    env.close()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        RewardWeights().alive_reward = 2.0  # type: ignore[misc]
