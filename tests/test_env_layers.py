@@ -92,3 +92,15 @@ def test_reward_weights_are_frozen_and_capped() -> None:
     env.close()
     with pytest.raises(dataclasses.FrozenInstanceError):
         RewardWeights().alive_reward = 2.0  # type: ignore[misc]
+
+
+def test_reward_weights_default_to_the_envs_defaults() -> None:
+    """If this fails, ``RewardWeights()`` (documented as the env arguments of the same names)
+    no longer pays what a default env pays: a caller of :func:`reward_terms` with the
+    default weights would compute another reward than the env's."""
+    import inspect
+
+    params = inspect.signature(PushRecoveryEnv.__init__).parameters
+    assert dataclasses.asdict(RewardWeights()) == {
+        f.name: params[f.name].default for f in dataclasses.fields(RewardWeights)
+    }
