@@ -270,8 +270,8 @@ def test_a_threshold_equal_to_a_score_alarms_only_above_it() -> None:
 
 def test_false_alarms_are_per_minute_even_under_a_minute_of_episodes() -> None:
     """If this fails, the sweep's false-alarm rate is wrong for undisturbed episodes that
-    add up to less than a minute (it must be the onsets per minute of them, 0 only when
-    there are none), so a short tuning split would look free of false alarms."""
+    add up to less than a minute (it must be the onsets per minute of them), so a short
+    tuning split would look free of false alarms, or it is not 0 without any."""
     n = 3000  # 30 s
     t = np.cumsum(np.full(n, DT))
     w = detection_scoring.windows(
@@ -281,3 +281,9 @@ def test_false_alarms_are_per_minute_even_under_a_minute_of_episodes() -> None:
     score = np.where((t > 10.0) & (t < 10.5), 1.5, 0.2)
     figures = detection_scoring.threshold_sweep(score, t, w, np.array([1.0, 2.0]))
     assert figures["fa"] == pytest.approx([2.0, 0.0])
+    pushed = detection_scoring.windows(
+        t, np.array([0]), np.array([n]), np.array([np.nan]), [[5.0]], np.array([False]), DT
+    )
+    assert pushed.fa_minutes == 0.0  # no undisturbed episode: no rate, not a division by 0
+    none = detection_scoring.threshold_sweep(score, t, pushed, np.array([1.0, 2.0]))
+    assert list(none["fa"]) == [0.0, 0.0]
