@@ -190,3 +190,100 @@ def test_the_evaluation_name_is_the_same_rule() -> None:
     for name in leaf.__all__:
         assert getattr(detection_scoring, name) is getattr(leaf, name), name
     assert sorted(detection_scoring.__all__) == sorted(leaf.__all__)
+
+
+def _one_episode(n: int, push: float, fall: float, undisturbed: bool = False):
+    """Step times as a run accumulates them (sums of ``DT``, so off the decimal grid by a few
+    ulp), and the rule's windows of one episode pushed at ``push`` that falls at ``fall``."""
+    t = np.cumsum(np.full(n, DT))
+    w = detection_scoring.windows(
+        t, np.array([0]), np.array([n]), np.array([fall]), [[push]], np.array([undisturbed]), DT
+    )
+    return t, w
+
+
+def test_the_window_starts_at_the_push_step_and_stops_before_the_fall_step() -> None:
+    """If this fails, an onset on the very step of the push is not counted (or one a step
+    before it is), or one on the step of the fall is: step times are sums of substeps, so
+    the window's ends are found with a small tolerance below each time, not above it."""
+    t, w = _one_episode(300, push=0.5, fall=2.0)
+    assert list(w.fall_eps) == [0]
+    assert t[w.w_start[0]] == pytest.approx(0.5) and t[w.w_stop[0]] == pytest.approx(2.0)
+    assert w.w_start[0] == int(np.argmin(abs(t - 0.5)))
+    assert w.w_stop[0] == int(np.argmin(abs(t - 2.0)))
+
+
+def test_a_fall_with_an_empty_window_is_not_a_fall_to_detect() -> None:
+    """If this fails, a fall at the instant of its push (no step in which to alarm) counts
+    as a missed detection, lowering every detector's TPR alike."""
+    _, w = _one_episode(300, push=1.0, fall=1.0)
+    assert len(w.fall_eps) == 0 and len(w.w_start) == len(w.w_stop) == 0
+
+
+def test_windows_refuse_episode_bounds_of_different_lengths() -> None:
+    """If this fails, episodes given more starts than stops (or fewer) are scored on the
+    shorter list without a word, dropping the episodes past its end."""
+    t = np.cumsum(np.full(20, DT))
+    with pytest.raises(ValueError):
+        detection_scoring.windows(
+            t, np.array([0, 10]), np.array([10]), np.array([np.nan, np.nan]), [[], []],
+            np.array([True, True]), DT,
+        )  # fmt: skip
+
+
+def test_windows_are_frozen() -> None:
+    """If this fails, a sweep's windows can be changed after they are laid (a shared
+    ``Windows`` edited by one threshold sweep would change the next one's figures)."""
+    import dataclasses
+
+    _, w = _one_episode(50, push=0.1, fall=0.3)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        w.fa_minutes = 1.0  # type: ignore[misc]
+
+
+def test_an_alarm_on_an_episodes_first_step_is_an_onset() -> None:
+    """If this fails, the detector no longer starts stable: an episode whose score is above
+    the threshold from its first step (or one right after another episode's high last
+    step) has no onset, so its false alarm or its detection goes uncounted."""
+    score = np.array([0.2, 1.5, 1.5, 1.5, 0.2])
+    start = np.array([0, 2])
+    assert list(detection_scoring.previous_scores(score, start)) == [
+        -np.inf, 0.2, -np.inf, 1.5, 1.5,
+    ]  # fmt: skip
+    mask = np.ones(5, dtype=bool)
+    assert list(detection_scoring.onset_counts(score, mask, start, np.array([1.0]))) == [2]
+
+
+def test_a_threshold_equal_to_a_score_alarms_only_above_it() -> None:
+    """If this fails, the sweep's per-fall onsets no longer mean ``score > t`` against a
+    stable ``score <= t`` the step before: at a threshold equal to the high score nothing
+    alarms, at one equal to the low score the rise alarms (and ``onset_counts`` agrees)."""
+    t, w = _one_episode(100, push=0.1, fall=0.8)
+    score = np.where((t > 0.4 - 1e-9) & (t < 0.6), 1.5, 0.2)
+    figures = detection_scoring.threshold_sweep(score, t, w, np.array([0.2, 1.0, 1.5]))
+    assert list(figures["tpr"]) == [1.0, 1.0, 0.0]
+    assert figures["lead"][:2] == pytest.approx([0.4, 0.4])
+    mask = np.ones(len(t), dtype=bool)
+    counts = detection_scoring.onset_counts(score, mask, w.start, np.array([0.2, 1.0, 1.5]))
+    assert list(counts) == [1, 1, 0]
+
+
+def test_false_alarms_are_per_minute_even_under_a_minute_of_episodes() -> None:
+    """If this fails, the sweep's false-alarm rate is wrong for undisturbed episodes that
+    add up to less than a minute (it must be the onsets per minute of them), so a short
+    tuning split would look free of false alarms, or it is not 0 without any."""
+    n = 3000  # 30 s
+    t = np.cumsum(np.full(n, DT))
+    w = detection_scoring.windows(
+        t, np.array([0]), np.array([n]), np.array([np.nan]), [[]], np.array([True]), DT
+    )
+    assert w.fa_minutes == pytest.approx(0.5)
+    score = np.where((t > 10.0) & (t < 10.5), 1.5, 0.2)
+    figures = detection_scoring.threshold_sweep(score, t, w, np.array([1.0, 2.0]))
+    assert figures["fa"] == pytest.approx([2.0, 0.0])
+    pushed = detection_scoring.windows(
+        t, np.array([0]), np.array([n]), np.array([np.nan]), [[5.0]], np.array([False]), DT
+    )
+    assert pushed.fa_minutes == 0.0  # no undisturbed episode: no rate, not a division by 0
+    none = detection_scoring.threshold_sweep(score, t, pushed, np.array([1.0, 2.0]))
+    assert list(none["fa"]) == [0.0, 0.0]
