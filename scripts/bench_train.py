@@ -60,7 +60,7 @@ def zoo_args(args: Any, kind: str, logs: str) -> list[str]:
     """The zoo's arguments of ``pushbench train --vec-env KIND`` (after ``python -m ...``)."""
     import argparse
 
-    from pushbench.baselines.zoo import zoo_argv
+    from pushbench.baselines.zoo_cli import zoo_argv
 
     ns = argparse.Namespace(algo=args.algo, env=args.env, seed=args.seed, log_dir=logs,
                             timesteps=args.timesteps, conf_file=None, vec_env=kind)  # fmt: skip

@@ -112,7 +112,8 @@ def main(argv: list[str] | None = None) -> int:
         from pushbench.baselines.extras import install_hint
 
         return fail(f"training runs rl-baselines3-zoo: {install_hint('rl')}")
-    from pushbench.baselines.zoo import conf_file, format_command, vec_env_choice, zoo_argv
+    from pushbench.baselines.zoo import conf_file, format_command
+    from pushbench.baselines.zoo_cli import vec_env_choice, zoo_argv
 
     if args.vec_env is not None and "--vec-env" in extra:
         return fail("give --vec-env once: before '--' or among the zoo's arguments")

@@ -41,13 +41,7 @@ SHARED_LEAVES = frozenset({"pushbench.envs.validation"})
 
 # Known exceptions, each an edge (importer, imported), commented with its fix. Only these: a
 # new upward arrow or a new cycle fails the tests.
-ALLOWED_UPWARD: frozenset[tuple[str, str]] = frozenset(
-    {
-        # bench-train builds the zoo's argv with train's `zoo_argv`; fix: move `zoo_argv` to
-        # baselines/zoo_train.py (or cli_support) and import it from there in both commands.
-        ("pushbench.scripts.bench_train", "pushbench.scripts.train"),
-    }
-)
+ALLOWED_UPWARD: frozenset[tuple[str, str]] = frozenset()
 ALLOWED_CYCLE_EDGES: frozenset[tuple[str, str]] = frozenset(
     {
         # policies (loading a checkpoint) reads the training run's files through the training
