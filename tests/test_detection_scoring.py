@@ -257,11 +257,13 @@ def test_an_alarm_on_an_episodes_first_step_is_an_onset() -> None:
 def test_a_threshold_equal_to_a_score_alarms_only_above_it() -> None:
     """If this fails, the sweep's per-fall onsets no longer mean ``score > t`` against a
     stable ``score <= t`` the step before: at a threshold equal to the high score nothing
-    alarms, at one equal to the low score the rise alarms (and ``onset_counts`` agrees)."""
+    alarms, at one equal to the low score the rise alarms (and ``onset_counts`` agrees); the
+    sweep also reports how many falls it scored."""
     t, w = _one_episode(100, push=0.1, fall=0.8)
     score = np.where((t > 0.4 - 1e-9) & (t < 0.6), 1.5, 0.2)
     figures = detection_scoring.threshold_sweep(score, t, w, np.array([0.2, 1.0, 1.5]))
     assert list(figures["tpr"]) == [1.0, 1.0, 0.0]
+    assert list(figures["falls"]) == [1, 1, 1]  # the falls with a window, at every threshold
     assert figures["lead"][:2] == pytest.approx([0.4, 0.4])
     mask = np.ones(len(t), dtype=bool)
     counts = detection_scoring.onset_counts(score, mask, w.start, np.array([0.2, 1.0, 1.5]))
