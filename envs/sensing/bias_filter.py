@@ -28,7 +28,9 @@ order 1e-4) and would otherwise round to a standstill::
 
 ``gain="paper"`` forms ``c·Δacc`` and ``K_s·y`` in float64 and rounds once per result (the
 paper's "partially ∈ ℝ due to K"); ``gain="integer"`` uses ``c_q = round(c·2^bc)`` and
-``K_q = round(K_s·2^b)`` in int32 with rounding shifts, microcontroller-ready.
+``K_q,ij = round(K_s,ij·2^b_ij)`` in int32, each product brought back by its own rounding shift
+``(K_q,ij·y_j + 2^(b_ij−1)) >> b_ij`` (the rate row's K ≈ 1 leaves room for few bits against
+its innovation, its angle entry of ≈ 0.002 needs many), microcontroller-ready.
 
 Overflow argument
 -----------------
@@ -134,8 +136,8 @@ class FixedPointBiasKalmanFilter:
         Extra fractional bits ``sb`` of the bias state (0-``MAX_BIAS_SHIFT``); default the
         largest the overflow bound admits. A forced value that could overflow is refused.
     gain_frac_bits:
-        Force the integer gain's fractional bits (``gain="integer"`` only); default the
-        largest (≤ 15) that provably fits int32.
+        Force every integer gain entry's fractional bits (``gain="integer"`` only); default
+        each entry's largest (≤ 15) with which every bound provably fits int32.
     checked:
         Compute in int64, record the largest |intermediate| and raise ``OverflowError`` if
         one leaves int32 (same results, slower).
