@@ -96,3 +96,24 @@ def check_initial_angle(initial_angle: ArrayLike | None, batch_size: int) -> NDA
             f"initial_angle values must be finite and in [-pi/2, pi/2] rad, got {arr.tolist()}"
         )
     return arr
+
+
+def check_rows(rows: ArrayLike, batch_size: int) -> NDArray[np.intp]:
+    """Batch rows for ``reset_rows`` / ``update_rows``: distinct indices in [0, batch_size)."""
+    idx = np.asarray(rows, dtype=np.intp).reshape(-1)
+    if idx.size and (idx.min() < 0 or idx.max() >= batch_size or np.unique(idx).size < idx.size):
+        raise ValueError(
+            f"rows must be distinct indices in [0, {batch_size}), got {idx.tolist()!r}"
+        )
+    return idx
+
+
+def record_peak(seen: dict[str, int], name: str, value: NDArray[Any]) -> None:
+    """Checked mode: keep the running max |value| of ``name`` in ``seen``; an intermediate
+    outside int32 raises ``OverflowError``."""
+    peak = float(max(value.max(), -value.min())) if value.size else 0.0
+    if peak > INT32_MAX:
+        raise OverflowError(
+            f"fixed-point intermediate {name!r} reached |{peak:.6g}| > int32 max {INT32_MAX}"
+        )
+    seen[name] = max(seen.get(name, 0), int(peak))

@@ -77,7 +77,9 @@ from pushbench.envs.sensing.filter_common import (
     GainForm,
     check_batch_size,
     check_initial_angle,
+    check_rows,
     fdt_from_dt,
+    record_peak,
 )
 from pushbench.envs.sensing.filter_gains import gain_for
 from pushbench.envs.sensing.imu_calibration import ImuCalibration, tilt_and_rate_counts
@@ -450,12 +452,7 @@ class FixedPointKalmanFilter:
         return FilterOutput(phi_all[idx] / self._S, omega_all[idx] / self._S)
 
     def _rows(self, rows: ArrayLike) -> NDArray[np.intp]:
-        idx = np.asarray(rows, dtype=np.intp).reshape(-1)
-        if idx.size and (idx.min() < 0 or idx.max() >= self._n or np.unique(idx).size < idx.size):
-            raise ValueError(
-                f"rows must be distinct indices in [0, {self._n}), got {idx.tolist()!r}"
-            )
-        return idx
+        return check_rows(rows, self._n)
 
     def update_one(
         self, acc_counts: Sequence[int], gyro_counts: Sequence[int]
@@ -525,13 +522,8 @@ class FixedPointKalmanFilter:
 
     # ------------------------------------------------------------------ arithmetic
     def _record(self, name: str, value: NDArray[Any]) -> None:
-        """Checked mode: keep the running max |value| and refuse anything outside int32."""
-        peak = float(max(value.max(), -value.min())) if value.size else 0.0
-        if peak > INT32_MAX:
-            raise OverflowError(
-                f"fixed-point intermediate {name!r} reached |{peak:.6g}| > int32 max {INT32_MAX}"
-            )
-        self._max_abs_seen[name] = max(self._max_abs_seen.get(name, 0), int(peak))
+        """Checked mode: the running max |value|, nothing outside int32."""
+        record_peak(self._max_abs_seen, name, value)
 
     def _step(
         self,
