@@ -11,14 +11,16 @@ them; the scoring is the benchmark's own rule
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -33,13 +35,15 @@ from pushbench.envs.suites import content_hash, load_suite
 SUITES: tuple[str, str] = ("train-push-v0", "train-undisturbed-v0")
 
 
-def rollout(job: tuple[str, int]) -> dict:
-    """One open-loop episode: per-step filtered obs, times, pushes and the fall label."""
+def rollout(job: tuple[str, int], env_kwargs: Mapping[str, Any] | None = None) -> dict:
+    """One open-loop episode: per-step filtered obs, times, pushes and the fall label
+    (``env_kwargs``: over the suite's, e.g. ``{"imu_filter": "fixed_point_bias"}``)."""
     suite_name, index = job
     suite = load_suite(suite_name)
     ep = suite.episodes[index]
     # The protocol's env of that episode, open loop (the runner's own construction).
-    env = make_env(EpisodeSpec.from_suite(suite, index, "no-reflex")).unwrapped
+    spec = EpisodeSpec.from_suite(suite, index, "no-reflex", env_kwargs=env_kwargs)
+    env = make_env(spec).unwrapped
     obs, info = env.reset(seed=ep.seed)
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
     n = round(suite.episode_duration_s / CONTROL_DT)
@@ -62,6 +66,19 @@ def rollout(job: tuple[str, int]) -> dict:
         "diverged": bool(info["physics_diverged"]),
         "pushes": pushes,
     }
+
+
+def check_env_kwargs(env_kwargs: Mapping[str, Any]) -> None:
+    """A ValueError naming the problem when the rollouts' env cannot be built with
+    ``env_kwargs`` (an unknown key, a bad value), before any worker starts."""
+    suite = load_suite(SUITES[0])
+    try:
+        make_env(EpisodeSpec.from_suite(suite, 0, "no-reflex", env_kwargs=env_kwargs)).close()
+    except TypeError as exc:  # gymnasium's "unexpected keyword argument ..." (one line)
+        why = str(exc).split(" was raised from the environment creator")[0]
+        raise ValueError(f"--env-kwargs {dict(env_kwargs)}: {why}") from None
+    except ValueError as exc:
+        raise ValueError(f"--env-kwargs: {exc}") from None
 
 
 @dataclass
@@ -87,12 +104,19 @@ def rollout_jobs(episodes: int | None) -> list[tuple[str, int]]:
     return jobs
 
 
-def cache_path(cache_dir: Path, jobs: list[tuple[str, int]]) -> Path:
+def cache_path(
+    cache_dir: Path, jobs: list[tuple[str, int]], env_kwargs: Mapping[str, Any] | None = None
+) -> Path:
     from pushbench.envs.sensing.fixed_point_filter import gain_for
+    from pushbench.envs.sensing.kalman_gain import DEFAULT_BIAS_Q, DEFAULT_BIAS_R
 
     # The cached observations are the filter's output: a new default Q/R is a new cache.
     gain = gain_for(CONTROL_DT, None, None).tolist()
-    key = json.dumps([[content_hash(load_suite(s)) for s in SUITES], jobs, gain])
+    parts: list[Any] = [[content_hash(load_suite(s)) for s in SUITES], jobs, gain]
+    if env_kwargs:  # (without, the key of the caches written before env kwargs existed)
+        bias_qr = [np.asarray(DEFAULT_BIAS_Q).tolist(), np.asarray(DEFAULT_BIAS_R).tolist()]
+        parts += [sorted((k, repr(v)) for k, v in env_kwargs.items()), bias_qr]
+    key = json.dumps(parts)
     return cache_dir / f"rollouts_{hashlib.sha256(key.encode()).hexdigest()[:12]}.npz"
 
 
@@ -102,10 +126,12 @@ def record(
     cache_dir: Path,
     backend: str = "process",
     address: str | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
 ) -> tuple[Data, float, bool]:
-    """The rollouts from the cache, or simulated (``workers`` on ``backend``) and cached."""
+    """The rollouts from the cache, or simulated (``workers`` on ``backend``) and cached;
+    ``env_kwargs`` go to every episode's env (over the suite's) and into the cache key."""
     jobs = rollout_jobs(episodes)
-    path = cache_path(cache_dir, jobs)
+    path = cache_path(cache_dir, jobs, env_kwargs)
     t0 = time.perf_counter()
     if path.exists():
         z = np.load(path, allow_pickle=False)
@@ -123,7 +149,8 @@ def record(
         )
         return data, time.perf_counter() - t0, True
     with make_executor(backend, workers, address) as executor:
-        results = executor.map(rollout, jobs)
+        task = functools.partial(rollout, env_kwargs=dict(env_kwargs)) if env_kwargs else rollout
+        results = executor.map(task, jobs)
     lengths = np.array([len(r["t"]) for r in results])
     stop = np.cumsum(lengths)
     data = Data(
@@ -218,6 +245,7 @@ __all__ = [
     "Data",
     "Windows",
     "cache_path",
+    "check_env_kwargs",
     "check_with_detector",
     "evaluate_scores",
     "record",

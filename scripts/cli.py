@@ -75,6 +75,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "pushbench.scripts.train",
         "train an agent through rl-baselines3-zoo with the packaged hyperparameter files",
     ),
+    "clone-reference": (
+        "pushbench.scripts.clone_reference",
+        "a PPO step policy cloned from the paper reflex, to train a raw step agent from",
+    ),
     "train-detector": (
         "pushbench.scripts.train_detector",
         "fit the learned (logistic-regression) detector on the training split",

@@ -45,12 +45,14 @@ import importlib.util
 import os
 import subprocess
 import sys
+from pathlib import Path
 from typing import Any
 
 from pushbench.envs.registration import ENV_IDS, ENV_SPECS
 from pushbench.scripts.cli_support import ArgumentParser
 
 ALGOS = ("ppo", "sac", "td3", "residual-reflex", "capture-step")
+STARTS = ("zero", "reference")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -66,6 +68,14 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="dummy (the zoo's DummyVecEnv, the default), native (pushbench's vector env) "
         "or subproc",
+    )
+    p.add_argument(
+        "--start",
+        choices=STARTS,
+        default="zero",
+        help="zero: PPO's own initial policy; reference (--algo ppo): the paper reflex cloned "
+        "by pushbench clone-reference into LOG_DIR/starts/<env>_s<seed>/ (reused when there), "
+        "trained from with the zoo's -i",
     )
     p.add_argument("--dry-run", action="store_true", help="print the zoo command, run nothing")
     p.add_argument(
@@ -117,6 +127,15 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.vec_env is not None and "--vec-env" in extra:
         return fail("give --vec-env once: before '--' or among the zoo's arguments")
+    if args.start == "reference":
+        if args.algo != "ppo":
+            return fail(f"--start reference clones a step policy: --algo ppo, got {args.algo!r}")
+        if "-i" in extra or "--trained-agent" in extra:
+            return fail("--start reference trains from its own start: drop the zoo's -i")
+        try:
+            extra = [*extra, "-i", str(_reference_start(args))]
+        except ValueError as exc:
+            return fail(str(exc))
     try:
         if "--vec-env" not in extra:
             note = vec_env_choice(args, str(args.conf_file or conf_file(args.algo)))[1]
@@ -134,6 +153,23 @@ def main(argv: list[str] | None = None) -> int:
         return subprocess.call(cmd, env=env)
     except KeyboardInterrupt:  # the zoo saves the model so far on Ctrl-C itself
         return 130
+
+
+def _reference_start(args: argparse.Namespace) -> Path:
+    """The cloned reference of ``args``' env and seed (made now unless already there)."""
+    from pushbench.baselines.zoo import conf_file
+    from pushbench.scripts import clone_reference
+
+    out = Path(args.log_dir) / "starts" / f"{args.env.replace('/', '-')}_s{args.seed}"
+    if (out / "start.json").is_file() and (out / "start.zip").is_file():
+        print(f"pushbench train: training from {out / 'start.zip'} (made before)", flush=True)
+        return out / "start.zip"
+    conf = Path(args.conf_file or conf_file(args.algo))
+    if args.dry_run:
+        print(f"pushbench train: would clone the reference into {out}", flush=True)
+        return out / "start.zip"
+    clone_reference.clone(args.env, conf, args.seed, 100_000, 20, out)
+    return out / "start.zip"
 
 
 def _resume(args: argparse.Namespace, fail: Any) -> int:

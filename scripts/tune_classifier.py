@@ -39,7 +39,7 @@ import argparse
 import json
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -51,6 +51,7 @@ from pushbench.baselines.detection_rollouts import (
     Data,
     Windows,
     cache_path,
+    check_env_kwargs,
     check_with_detector,
     evaluate_scores,
     record,
@@ -77,6 +78,7 @@ from pushbench.scripts.cli_support import (
     add_study_options,
     backend_checked,
     fail,
+    parse_key_values,
     study_error,
 )
 
@@ -84,7 +86,8 @@ PROG = "pushbench tune-classifier"
 FA_PER_MIN_MAX = 0.2
 LEAD_MEDIAN_MIN_S = 0.15
 TPR_TARGET = 0.9
-BETA = ClassifierParams().beta  # fixed by the Fig. 3 requirement, not tuned
+BETA = ClassifierParams().beta  # fixed by the Fig. 3 requirement (tuned by --objective lead)
+OBJECTIVES: tuple[str, ...] = ("detection", "lead")
 
 
 def _hp(x: np.ndarray, data: Data, beta: float) -> np.ndarray:
@@ -95,26 +98,53 @@ def _hp(x: np.ndarray, data: Data, beta: float) -> np.ndarray:
     return out
 
 
-def _pick_scale(m: dict, fa_max: float) -> tuple[int, bool]:
-    """The overall scale of one shape (index into the sweep) by the rule in the module
-    docstring: meeting the lead and false-alarm constraints first, then the detection rate,
-    the median lead, fewer false alarms; and whether it meets the constraints."""
-    feasible = (m["fa"] < fa_max) & (m["lead"] >= LEAD_MEDIAN_MIN_S)
-    keys = list(zip(feasible, m["tpr"], m["lead"], -m["fa"], strict=True))
+@dataclass(frozen=True)
+class Rule:
+    """What a study maximises and under which constraints.
+
+    ``objective="detection"`` (the default rule of the module docstring): the detection rate,
+    with a median lead >= ``lead_min`` and false alarms < ``fa_max``. ``objective="lead"``
+    (earlier warnings): the median lead, with a detection rate >= ``tpr_min`` and false alarms
+    < ``fa_max``."""
+
+    fa_max: float
+    objective: str = "detection"
+    tpr_min: float = TPR_TARGET
+    lead_min: float = LEAD_MEDIAN_MIN_S
+
+    def feasible(self, m: dict) -> np.ndarray:
+        if self.objective == "lead":
+            return (m["fa"] < self.fa_max) & (m["tpr"] >= self.tpr_min)
+        return (m["fa"] < self.fa_max) & (m["lead"] >= self.lead_min)
+
+    def keys(self, m: dict) -> list[tuple]:
+        """Sort keys per scale: the constraints met first, then the objective, the other
+        figure, fewer false alarms."""
+        first, second = ("lead", "tpr") if self.objective == "lead" else ("tpr", "lead")
+        return list(zip(self.feasible(m), m[first], m[second], -m["fa"], strict=True))
+
+    def violations(self, tpr: float, lead: float, fa: float) -> tuple[float, float]:
+        second = self.tpr_min - tpr if self.objective == "lead" else self.lead_min - lead
+        return fa - self.fa_max, second
+
+
+def _pick_scale(m: dict, rule: Rule) -> tuple[int, bool]:
+    """The overall scale of one shape (index into the sweep) by ``rule``, and whether it
+    meets the rule's constraints."""
+    keys = rule.keys(m)
     i = max(range(len(keys)), key=keys.__getitem__)  # the first of equal keys, as a grid scan
-    return i, bool(feasible[i])
+    return i, bool(keys[i][0])
 
 
-def _outcome(
-    m: dict, i: int, feasible: bool, fa_max: float, shape_ok: bool, extra: dict
-) -> Outcome:
-    lead, fa = float(m["lead"][i]), float(m["fa"][i])
+def _outcome(m: dict, i: int, feasible: bool, rule: Rule, shape_ok: bool, extra: dict) -> Outcome:
+    tpr, lead, fa = float(m["tpr"][i]), float(m["lead"][i]), float(m["fa"][i])
+    lead_objective = rule.objective == "lead"
     return Outcome(
-        value=float(m["tpr"][i]),
+        value=lead if lead_objective else tpr,
         admissible=feasible and shape_ok,
-        violations=(fa - fa_max, LEAD_MEDIAN_MIN_S - lead, 0.0 if shape_ok else 1.0),
-        tiebreak=(lead, -fa),
-        info={"tpr": float(m["tpr"][i]), "lead": lead, "fa": fa, "feasible": feasible, **extra},
+        violations=(*rule.violations(tpr, lead, fa), 0.0 if shape_ok else 1.0),
+        tiebreak=(tpr, -fa) if lead_objective else (lead, -fa),
+        info={"tpr": tpr, "lead": lead, "fa": fa, "feasible": feasible, **extra},
     )
 
 
@@ -126,6 +156,16 @@ CLASSIFIER_SPACE = (
 )
 """The classifier's look-ahead α_ω per axis and its bound's shape (lateral and backward over
 forward); the values are the baseline grid."""
+EARLY_CLASSIFIER_SPACE = (
+    Param("tau_roll", (0.1, 0.2, 0.3, 0.4, 0.5)),
+    Param("tau_pitch", (0.1, 0.2, 0.3, 0.4, 0.5)),
+    Param("lateral_ratio", (1.0, 1.25, 1.5, 2.0, 2.5)),
+    Param("backward_ratio", (0.75, 1.0, 1.25, 1.5)),
+    Param("beta", (0.005, 0.01, 0.02, 0.05)),
+)
+"""``--objective lead``'s space: longer look-aheads, and the adaptive neutral's β searched too
+(a slower neutral absorbs less of a slow tip-over; the default β = 0.05 is the Fig. 3
+requirement's, which a preset for earlier warnings need not keep)."""
 THRESHOLD_SPACE = (
     Param("rate_ratio_roll", (2.0, 3.0, 4.0, 6.0, 8.0, 12.0)),  # ω_th / Φ_th, 1/s
     Param("rate_ratio_pitch", (2.0, 3.0, 4.0, 6.0, 8.0, 12.0)),
@@ -134,21 +174,28 @@ THRESHOLD_SPACE = (
 
 
 def classifier_objective(
-    data: Data, w: Windows, ts: np.ndarray, fa_max: float
+    data: Data, w: Windows, ts: np.ndarray, rule: Rule
 ) -> Callable[[dict[str, float]], Outcome]:
     """A classifier shape → its best overall scale's figures (the paper's §3.3 shape, a
-    higher bound sideways than forward and backward, is a constraint)."""
-    hp = [_hp(data.obs[:, k].copy(), data, BETA) for k in range(4)]
+    higher bound sideways than forward and backward, is a constraint). A shape without
+    ``beta`` keeps the default β."""
+    high_passed: dict[float, list[np.ndarray]] = {}
+
+    def hp_for(beta: float) -> list[np.ndarray]:
+        if beta not in high_passed:
+            high_passed[beta] = [_hp(data.obs[:, k].copy(), data, beta) for k in range(4)]
+        return high_passed[beta]
 
     def objective(p: dict[str, float]) -> Outcome:
+        hp = hp_for(p.get("beta", BETA))
         d_r = hp[0] + p["tau_roll"] * hp[2]
         d_p = hp[1] + p["tau_pitch"] * hp[3]
         sag = np.where(d_p >= 0.0, 1.0, p["backward_ratio"])
         u = np.sqrt((d_r / p["lateral_ratio"]) ** 2 + (d_p / sag) ** 2)  # score × forward_bound
         m = evaluate_scores(u, data, w, ts, near=False)
-        i, feasible = _pick_scale(m, fa_max)
+        i, feasible = _pick_scale(m, rule)
         paper = p["lateral_ratio"] > max(1.0, p["backward_ratio"])
-        return _outcome(m, i, feasible, fa_max, paper, {"scale": float(ts[i]), "paper": paper})
+        return _outcome(m, i, feasible, rule, paper, {"scale": float(ts[i]), "paper": paper})
 
     return objective
 
@@ -158,7 +205,7 @@ def classifier_params(p: dict[str, float], scale: float) -> ClassifierParams:
     return ClassifierParams(
         alpha_phi=(1.0, 1.0),
         alpha_omega=(round(p["tau_roll"], 4), round(p["tau_pitch"], 4)),
-        beta=BETA,
+        beta=round(p.get("beta", BETA), 5),
         lateral_bound=round(fwd * p["lateral_ratio"], 4),
         forward_bound=round(fwd, 4),
         backward_bound=round(fwd * p["backward_ratio"], 4),
@@ -166,7 +213,7 @@ def classifier_params(p: dict[str, float], scale: float) -> ClassifierParams:
 
 
 def threshold_objective(
-    data: Data, w: Windows, ts: np.ndarray, fa_max: float
+    data: Data, w: Windows, ts: np.ndarray, rule: Rule
 ) -> Callable[[dict[str, float]], Outcome]:
     """A threshold detector shape → its best overall scale's figures."""
     a_r, a_p = np.abs(data.obs[:, 0]), np.abs(data.obs[:, 1])
@@ -176,8 +223,8 @@ def threshold_objective(
         c_r, c_p, q = p["rate_ratio_roll"], p["rate_ratio_pitch"], p["roll_ratio"]
         u = np.maximum((a_r + w_r / c_r) / q, a_p + w_p / c_p)  # score × pitch_angle
         m = evaluate_scores(u, data, w, ts, near=False)
-        i, feasible = _pick_scale(m, fa_max)
-        return _outcome(m, i, feasible, fa_max, True, {"scale": float(ts[i])})
+        i, feasible = _pick_scale(m, rule)
+        return _outcome(m, i, feasible, rule, True, {"scale": float(ts[i])})
 
     return objective
 
@@ -222,11 +269,12 @@ def _study(
     )
     if args.target is not None:
         k = trials_to_reach(trials, args.target)
-        print(f"  trials to reach detection rate {args.target:g}: {k or 'not reached'}")
+        what = "median lead (s)" if args.objective == "lead" else "detection rate"
+        print(f"  trials to reach {what} {args.target:g}: {k or 'not reached'}")
     return study, trials, best
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def _parser() -> ArgumentParser:
     ap = ArgumentParser(prog=PROG, description=__doc__)
     ap.add_argument("--episodes", type=int, default=None, help="first N episodes of each suite")
     ap.add_argument("--workers", type=int, default=2)
@@ -238,18 +286,53 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="false alarms/min allowed while tuning (default 0.1: half the benchmark's 0.2, "
         "a margin for the unseen evaluation episodes)",
     )
+    ap.add_argument(
+        "--objective",
+        choices=OBJECTIVES,
+        default="detection",
+        help="detection: the largest detection rate with a median lead >= 150 ms (the "
+        "defaults' rule); lead: the longest median lead with a detection rate >= --tpr-min, "
+        "over a space with longer look-aheads and the neutral's beta (earlier warnings)",
+    )
+    ap.add_argument(
+        "--tpr-min", type=float, default=0.95, help="--objective lead: detection rate to keep"
+    )
+    ap.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="env kwargs of the rollouts over the suites', e.g. imu_filter=fixed_point_bias "
+        "(a detector for another filter); part of the cache key",
+    )
     add_study_options(ap)
     add_backend_options(ap)
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = _parser()
     args = ap.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         ap.error(f"--episodes must be >= 1, got {args.episodes}")
+    if not 0.0 < args.tpr_min <= 1.0:
+        ap.error(f"--tpr-min must be in (0, 1], got {args.tpr_min}")
     if (problem := study_error(args)) is not None:
         return fail(PROG, problem)
+    try:
+        env_kwargs = parse_key_values(args.env_kwargs)
+        if env_kwargs:
+            check_env_kwargs(env_kwargs)
+    except ValueError as exc:
+        return fail(PROG, str(exc))
     workers = max(1, args.workers)
     if not backend_checked(PROG, args.backend, workers, args.address):
         return 2
+    rule = Rule(args.fa_target, args.objective, args.tpr_min)
     t0 = time.perf_counter()
-    data, t_rec, cached = record(args.episodes, workers, args.cache, args.backend, args.address)
+    data, t_rec, cached = record(
+        args.episodes, workers, args.cache, args.backend, args.address, env_kwargs
+    )
     w = windows(data)
     n_ud = int(data.undisturbed.sum())
     print(
@@ -262,23 +345,34 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{w.fa_minutes:.1f} min undisturbed motion for false alarms"
     )
     ts = np.geomspace(0.01, 1.5, 400)
-    base = {
-        "rollouts": cache_path(args.cache, rollout_jobs(args.episodes)).stem,
+    base: dict[str, Any] = {
+        "rollouts": cache_path(args.cache, rollout_jobs(args.episodes), env_kwargs).stem,
         "fa_target": args.fa_target,
         "scales": [float(ts[0]), float(ts[-1]), len(ts)],
     }
+    if rule.objective != "detection":  # (the default rule's studies keep their names)
+        base.update(objective=rule.objective, tpr_min=rule.tpr_min)
     t1 = time.perf_counter()
     found = {}
+    classifier_space = EARLY_CLASSIFIER_SPACE if rule.objective == "lead" else CLASSIFIER_SPACE
     try:
         for kind, space, make in (
-            ("classifier", CLASSIFIER_SPACE, classifier_objective),
+            ("classifier", classifier_space, classifier_objective),
             ("threshold", THRESHOLD_SPACE, threshold_objective),
         ):
             settings = {**base, "space": {p.name: list(p.grid) for p in space}}
-            found[kind] = _study(args, kind, space, settings, make(data, w, ts, args.fa_target))
+            found[kind] = _study(args, kind, space, settings, make(data, w, ts, rule))
     except ValueError as exc:
         return fail(PROG, str(exc))
     print(f"studies: {time.perf_counter() - t1:.1f} s")
+    _report(args, found, data, w, rule)
+    print(f"\ntotal run time: {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def _report(args: argparse.Namespace, found: dict, data: Data, w: Windows, rule: Rule) -> None:
+    """The chosen parameters, re-checked with the real per-step detectors, beside the
+    defaults (and written to ``--best-out``)."""
     # The paper's §3.3 restricts the classifier's shape; what the search would pick without
     # that restriction is printed for information.
     free = [t for t in found["classifier"][1] if t.user_attrs["info"]["feasible"]]
@@ -308,9 +402,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"\n{type(p).__name__}(**{asdict(p)!r})")
         print(_fmt("  study    ", best.user_attrs["info"]))
         print(_fmt("  detector ", chk))
-        ok = chk["tpr"] >= TPR_TARGET and chk["lead"] >= LEAD_MEDIAN_MIN_S
-        ok = ok and chk["fa"] < FA_PER_MIN_MAX
-        print(f"  targets (>= 90 %, >= 150 ms, < 0.2/min): {'met' if ok else 'NOT met'}")
+        if rule.objective == "lead":
+            ok = chk["tpr"] >= rule.tpr_min and chk["fa"] < rule.fa_max
+            wanted = f">= {100 * rule.tpr_min:g} %, < {rule.fa_max:g}/min"
+        else:
+            ok = chk["tpr"] >= TPR_TARGET and chk["lead"] >= LEAD_MEDIAN_MIN_S
+            ok = ok and chk["fa"] < FA_PER_MIN_MAX
+            wanted = ">= 90 %, >= 150 ms, < 0.2/min"
+        print(f"  targets ({wanted}): {'met' if ok else 'NOT met'}")
     for name, p in (
         ("default ClassifierParams", ClassifierParams()),
         ("default ThresholdParams", ThresholdParams()),
@@ -321,8 +420,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             else (lambda p=p: ThresholdDetector(p, CONTROL_DT))
         )
         print(_fmt(f"\n{name}", check_with_detector(factory, data, w)))
-    print(f"\ntotal run time: {time.perf_counter() - t0:.1f} s")
-    return 0
 
 
 if __name__ == "__main__":

@@ -1,0 +1,130 @@
+"""The cloned reference a raw step agent trains from (``pushbench clone-reference``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from scipy.signal import lfilter
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("rl_zoo3")
+
+from pushbench.baselines.policies import make_policy
+from pushbench.baselines.policy_api import PolicyContext
+from pushbench.baselines.reference_cloning import (
+    NO_STEP,
+    CloneSettings,
+    clone_start,
+    discounted_returns,
+    make_training_env,
+    record_reference,
+    write_start,
+)
+from pushbench.baselines.zoo import conf_file, find_vecnormalize
+
+ENV_ID = "pushbench/Walk-v1"
+
+
+@pytest.fixture(scope="module")
+def hyper() -> dict:
+    return yaml.safe_load(Path(conf_file("ppo")).read_text())[ENV_ID]
+
+
+@pytest.fixture(scope="module")
+def recorded(hyper: dict):
+    env = make_training_env(ENV_ID, hyper)
+    return env, record_reference(env, 2500, seed=7)
+
+
+def test_discounted_returns_match_an_iir_filter_per_episode() -> None:
+    """The value targets: sum_k gamma^k r_(t+k) to the episode's end, which is the reversed
+    IIR filter 1 / (1 - gamma z^-1) on each episode alone; a return leaking across an episode
+    end (or a wrong power of gamma) would make the critic's start wrong."""
+    rng = np.random.default_rng(0)
+    rewards = rng.normal(size=40)
+    ends = np.zeros(40, dtype=bool)
+    ends[[12, 29, 39]] = True
+    got = discounted_returns(rewards, ends, 0.9)
+    start = 0
+    for stop in (13, 30, 40):
+        seg = rewards[start:stop]
+        want = lfilter([1.0], [1.0, -0.9], seg[::-1])[::-1]
+        np.testing.assert_allclose(got[start:stop], want, rtol=1e-12)
+        start = stop
+
+
+def test_the_recording_is_the_reflex_s_own_decisions(hyper: dict, recorded) -> None:
+    """Replaying the recorded observations through a fresh paper reflex gives back every
+    recorded trigger (+1 exactly where the reflex requests a step) and its proposed step:
+    a clone fitted to anything else would not start at the reference."""
+    env, rollouts = recorded
+    assert rollouts.obs.shape == (2500, env.observation_space.shape[0])
+    assert set(np.unique(rollouts.actions[:, 0])) <= {1.0, NO_STEP}
+    assert (rollouts.actions[:, 0] > 0).any(), "the boundary pushes must make it step"
+    context = PolicyContext.from_env(env)
+    reflex = make_policy("paper-reflex", context)
+    ends = np.flatnonzero(rollouts.episode_end)
+    first_end = int(ends[0]) if len(ends) else len(rollouts.obs) - 1
+    for k in range(first_end + 1):  # the first episode: one reflex state from its reset
+        action, _ = reflex.predict(rollouts.obs[k])
+        assert (float(action[0]) > 0.0) == (rollouts.actions[k, 0] > 0.0), k
+        dx, dy = reflex.proposed_step
+        m = context.max_step_offset
+        np.testing.assert_allclose(
+            rollouts.actions[k, 1:], np.clip([dx / m, dy / m], -1, 1), rtol=1e-6, atol=1e-7
+        )
+
+
+def test_the_clone_agrees_with_the_reference_and_loads_where_the_zoo_looks(
+    hyper: dict, recorded, tmp_path: Path
+) -> None:
+    """Fitted, the policy's mean trigger has the reference's sign on held-out periods (an
+    unfitted one sits at 0 and agrees on about half); the start is where rl-baselines3-zoo's
+    ``-i`` and the ``ppo:PATH`` loader look for it and its statistics."""
+    from stable_baselines3 import PPO
+
+    env, rollouts = recorded
+    model, venv, figures = clone_start(rollouts, env, hyper, CloneSettings(epochs=30, seed=1))
+    assert figures["holdout_agreement"] >= 0.9, figures
+    assert figures["holdout_steps_kept"] >= 0.8, figures
+    np.testing.assert_allclose(venv.obs_rms.mean, rollouts.obs.mean(axis=0), rtol=1e-6)
+    path = write_start(model, venv, ENV_ID, tmp_path / "start")
+    assert (tmp_path / "start" / "pushbench-Walk-v1" / "vecnormalize.pkl").is_file()
+    assert find_vecnormalize(path) is not None
+    loaded = PPO.load(path, device="cpu")
+    x = venv.normalize_obs(rollouts.obs[:50])
+    np.testing.assert_array_equal(
+        loaded.predict(x, deterministic=True)[0], model.predict(x, deterministic=True)[0]
+    )
+
+
+def test_cloning_refuses_a_joint_env() -> None:
+    env = make_training_env(ENV_ID, {"env_kwargs": {"action_mode": "joint_residual"}})
+    with pytest.raises(ValueError, match="action_mode='step'"):
+        record_reference(env, 10, seed=0)
+
+
+def test_clone_reference_command_errors_name_the_argument(tmp_path: Path, capsys) -> None:
+    from pushbench.scripts import clone_reference
+
+    assert clone_reference.main(["--out", str(tmp_path), "--periods", "0"]) == 2
+    assert "--periods must be >= 1, got 0" in capsys.readouterr().err
+    conf = tmp_path / "c.yml"
+    conf.write_text("pushbench/Stand-v1: {policy: MlpPolicy}\n")
+    args = ["--out", str(tmp_path), "--conf-file", str(conf), "--periods", "5"]
+    assert clone_reference.main(args) == 2
+    assert "has no entry for --env 'pushbench/Walk-v1'" in capsys.readouterr().err
+
+
+def test_train_start_reference_adds_the_start_to_the_zoo_command(tmp_path: Path, capsys) -> None:
+    from pushbench.scripts import train
+
+    argv = ["--algo", "ppo", "--start", "reference", "--log-dir", str(tmp_path), "--dry-run"]
+    assert train.main(argv) == 0
+    out = capsys.readouterr().out
+    assert f"-i {tmp_path}/starts/pushbench-Walk-v1_s0/start.zip" in out
+    assert train.main(["--algo", "td3", "--start", "reference", "--dry-run"]) == 2
+    assert "--algo ppo, got 'td3'" in capsys.readouterr().err
