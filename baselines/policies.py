@@ -85,6 +85,11 @@ BUILTIN_POLICIES: tuple[BuiltinPolicy, ...] = (
         "reflex", _build_reflex, detector="paper",
     ),
     BuiltinPolicy(
+        "early-reflex",
+        "the paper's classifier with its early-warning preset driving the capture-step "
+        "controller", "reflex", _build_reflex, detector="early",
+    ),
+    BuiltinPolicy(
         "paper-lunge", "the paper's literal one-shot lunge (env step_executor='lunge')",
         "reflex", _build_paper_lunge, detector="paper", env_kwargs={"step_executor": "lunge"},
     ),

@@ -143,15 +143,23 @@ def robot_reflex_params(robot: Any = "kidsize", **overrides: Any) -> ReflexParam
     return dataclasses.replace(ReflexParams(), **{**entry.reflex, **overrides})
 
 
-DETECTORS = ("paper", "threshold")
+DETECTORS = ("paper", "threshold", "early")
 
 
 def make_detector(kind: str, dt: float) -> Any:
-    """The paper's classifier or the threshold baseline, with their tuned defaults."""
-    if kind == "paper":
-        from pushbench.baselines.classifier import ClassifierParams, InstabilityClassifier
+    """The paper's classifier or the threshold baseline, with their tuned defaults, or the
+    paper's classifier with its early-warning preset (``"early"``,
+    :data:`~pushbench.baselines.classifier.EARLY_WARNING_PARAMS`)."""
+    if kind in ("paper", "early"):
+        from pushbench.baselines.classifier import (
+            EARLY_WARNING_PARAMS,
+            ClassifierParams,
+            InstabilityClassifier,
+        )
 
-        return InstabilityClassifier(ClassifierParams(), dt)
+        return InstabilityClassifier(
+            EARLY_WARNING_PARAMS if kind == "early" else ClassifierParams(), dt
+        )
     if kind == "threshold":
         from pushbench.baselines.threshold_detector import ThresholdDetector, ThresholdParams
 

@@ -44,8 +44,8 @@ def test_the_public_tables_are_the_registry() -> None:
     assert policies.POLICY_ENV_KWARGS == {"paper-lunge": {"step_executor": "lunge"}}
     assert policies.SB3_ALGOS == ("ppo", "sac", "td3")
     assert policies.POLICY_NAMES == (
-        "no-reflex", "threshold", "paper-reflex", "paper-lunge", "ppo:PATH", "sac:PATH",
-        "td3:PATH", "residual-reflex:PATH", "learned-detector:PATH",
+        "no-reflex", "threshold", "paper-reflex", "early-reflex", "paper-lunge", "ppo:PATH",
+        "sac:PATH", "td3:PATH", "residual-reflex:PATH", "learned-detector:PATH",
     )  # fmt: skip
     for p in reg:
         assert p.kind in policies.POLICY_KINDS
