@@ -33,20 +33,26 @@ from pushbench.envs.robot.motion_config import CONTROL_DT
 from pushbench.envs.suites import content_hash, load_suite
 
 SUITES: tuple[str, str] = ("train-push-v0", "train-undisturbed-v0")
+WALK_COMMANDS = "walk-commands"
+"""The job group of the extra undisturbed walks (``record(walk_commands=N)``): N episodes at
+each of walk-undisturbed-v0's seven walking commands (its commands, not its seeds: training
+seeds from :data:`WALK_COMMANDS_SEED`), :data:`WALK_COMMANDS_S` long. train-undisturbed-v0
+walks at random commands up to 0.16 m/s, so a detector tuned on it alone never saw the
+benchmark's 0.2 m/s gait."""
+WALK_COMMANDS_SEED = 3_900_000
+WALK_COMMANDS_S = 20.0
 
 
 def rollout(job: tuple[str, int], env_kwargs: Mapping[str, Any] | None = None) -> dict:
     """One open-loop episode: per-step filtered obs, times, pushes and the fall label
     (``env_kwargs``: over the suite's, e.g. ``{"imu_filter": "fixed_point_bias"}``)."""
     suite_name, index = job
-    suite = load_suite(suite_name)
-    ep = suite.episodes[index]
+    spec = _episode_spec(suite_name, index, env_kwargs)
     # The protocol's env of that episode, open loop (the runner's own construction).
-    spec = EpisodeSpec.from_suite(suite, index, "no-reflex", env_kwargs=env_kwargs)
     env = make_env(spec).unwrapped
-    obs, info = env.reset(seed=ep.seed)
+    obs, info = env.reset(seed=spec.seed)
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
-    n = round(suite.episode_duration_s / CONTROL_DT)
+    n = round(spec.duration_s / CONTROL_DT)
     rows, times = [], []
     for _ in range(n):
         obs, _, terminated, truncated, info = env.step(zero)
@@ -58,14 +64,43 @@ def rollout(job: tuple[str, int], env_kwargs: Mapping[str, Any] | None = None) -
     pushes = [d["start_time"] for d in info["disturbances"] if is_mechanical(d["type"])]
     return {
         "suite": suite_name,
-        "id": ep.id,
-        "motion": ep.motion,
+        "id": f"{WALK_COMMANDS}-{index}" if suite_name == WALK_COMMANDS else _suite_id(job),
+        "motion": spec.motion,
         "obs": np.asarray(rows, dtype=np.float64),
         "t": np.asarray(times, dtype=np.float64),
         "fall_time": float(info["fall_time"]) if info["fallen"] else math.nan,
         "diverged": bool(info["physics_diverged"]),
         "pushes": pushes,
     }
+
+
+def _episode_spec(suite_name: str, index: int, env_kwargs: Mapping[str, Any] | None) -> EpisodeSpec:
+    if suite_name == WALK_COMMANDS:
+        from pushbench.baselines.zoo import UNDISTURBED_WALK_COMMANDS
+
+        command = UNDISTURBED_WALK_COMMANDS[index % len(UNDISTURBED_WALK_COMMANDS)]
+        return EpisodeSpec(
+            motion="walk",
+            command=command,
+            kick_leg=None,
+            seed=WALK_COMMANDS_SEED + index,
+            events=(),
+            duration_s=WALK_COMMANDS_S,
+            policy="no-reflex",
+            env_kwargs=dict(env_kwargs or {}),
+        )
+    return EpisodeSpec.from_suite(load_suite(suite_name), index, "no-reflex", env_kwargs=env_kwargs)
+
+
+def _suite_id(job: tuple[str, int]) -> str:
+    return load_suite(job[0]).episodes[job[1]].id
+
+
+def walk_command_jobs(per_command: int) -> list[tuple[str, int]]:
+    """The extra undisturbed walks: ``per_command`` episodes at each of the seven commands."""
+    from pushbench.baselines.zoo import UNDISTURBED_WALK_COMMANDS
+
+    return [(WALK_COMMANDS, i) for i in range(per_command * len(UNDISTURBED_WALK_COMMANDS))]
 
 
 def check_env_kwargs(env_kwargs: Mapping[str, Any]) -> None:
@@ -113,6 +148,8 @@ def cache_path(
     # The cached observations are the filter's output: a new default Q/R is a new cache.
     gain = gain_for(CONTROL_DT, None, None).tolist()
     parts: list[Any] = [[content_hash(load_suite(s)) for s in SUITES], jobs, gain]
+    if any(name == WALK_COMMANDS for name, _ in jobs):
+        parts.append([WALK_COMMANDS_SEED, WALK_COMMANDS_S])
     if env_kwargs:  # (without, the key of the caches written before env kwargs existed)
         bias_qr = [np.asarray(DEFAULT_BIAS_Q).tolist(), np.asarray(DEFAULT_BIAS_R).tolist()]
         parts += [sorted((k, repr(v)) for k, v in env_kwargs.items()), bias_qr]
@@ -127,12 +164,46 @@ def record(
     backend: str = "process",
     address: str | None = None,
     env_kwargs: Mapping[str, Any] | None = None,
+    walk_commands: int = 0,
 ) -> tuple[Data, float, bool]:
     """The rollouts from the cache, or simulated (``workers`` on ``backend``) and cached;
-    ``env_kwargs`` go to every episode's env (over the suite's) and into the cache key."""
-    jobs = rollout_jobs(episodes)
-    path = cache_path(cache_dir, jobs, env_kwargs)
+    ``env_kwargs`` go to every episode's env (over the suite's) and into the cache key;
+    ``walk_commands`` adds that many undisturbed walks per benchmark command
+    (:data:`WALK_COMMANDS`, cached apart). Returns (data, seconds, all from the cache)."""
+    if walk_commands < 0:
+        raise ValueError(f"walk_commands must be >= 0, got {walk_commands}")
     t0 = time.perf_counter()
+    run = (workers, cache_dir, backend, address, env_kwargs)
+    data, cached = _record_jobs(rollout_jobs(episodes), *run)
+    if walk_commands:
+        extra, extra_cached = _record_jobs(walk_command_jobs(walk_commands), *run)
+        data, cached = _concat(data, extra), cached and extra_cached
+    return data, time.perf_counter() - t0, cached
+
+
+def _concat(a: Data, b: Data) -> Data:
+    return Data(
+        obs=np.concatenate([a.obs, b.obs]),
+        t=np.concatenate([a.t, b.t]),
+        start=np.concatenate([a.start, b.start + len(a.t)]),
+        stop=np.concatenate([a.stop, b.stop + len(a.t)]),
+        undisturbed=np.concatenate([a.undisturbed, b.undisturbed]),
+        fall_time=np.concatenate([a.fall_time, b.fall_time]),
+        pushes=[*a.pushes, *b.pushes],
+        ids=[*a.ids, *b.ids],
+        motions=[*a.motions, *b.motions],
+    )
+
+
+def _record_jobs(
+    jobs: list[tuple[str, int]],
+    workers: int,
+    cache_dir: Path,
+    backend: str,
+    address: str | None,
+    env_kwargs: Mapping[str, Any] | None,
+) -> tuple[Data, bool]:
+    path = cache_path(cache_dir, jobs, env_kwargs)
     if path.exists():
         z = np.load(path, allow_pickle=False)
         meta = json.loads(str(z["meta"]))
@@ -147,7 +218,7 @@ def record(
             meta["ids"],
             meta["motions"],
         )
-        return data, time.perf_counter() - t0, True
+        return data, True
     with make_executor(backend, workers, address) as executor:
         task = functools.partial(rollout, env_kwargs=dict(env_kwargs)) if env_kwargs else rollout
         results = executor.map(task, jobs)
@@ -158,7 +229,7 @@ def record(
         t=np.concatenate([r["t"] for r in results]),
         start=stop - lengths,
         stop=stop,
-        undisturbed=np.array([r["suite"] == SUITES[1] for r in results]),
+        undisturbed=np.array([r["suite"] in (SUITES[1], WALK_COMMANDS) for r in results]),
         fall_time=np.array([r["fall_time"] for r in results]),
         pushes=[r["pushes"] for r in results],
         ids=[r["id"] for r in results],
@@ -178,7 +249,7 @@ def record(
         meta=np.array(meta),
     )
     os.replace(tmp, path)
-    return data, time.perf_counter() - t0, False
+    return data, False
 
 
 @dataclass
@@ -242,6 +313,9 @@ def check_with_detector(detector_factory: Callable[[], Detector], data: Data, w:
 
 __all__ = [
     "SUITES",
+    "WALK_COMMANDS",
+    "WALK_COMMANDS_S",
+    "WALK_COMMANDS_SEED",
     "Data",
     "Windows",
     "cache_path",
@@ -251,5 +325,6 @@ __all__ = [
     "record",
     "rollout",
     "rollout_jobs",
+    "walk_command_jobs",
     "windows",
 ]

@@ -88,6 +88,7 @@ LEAD_MEDIAN_MIN_S = 0.15
 TPR_TARGET = 0.9
 BETA = ClassifierParams().beta  # fixed by the Fig. 3 requirement (tuned by --objective lead)
 OBJECTIVES: tuple[str, ...] = ("detection", "lead")
+PUSHED_EPISODE_S = 10.0  # train-push-v0's episode length: no lead is longer
 
 
 def _hp(x: np.ndarray, data: Data, beta: float) -> np.ndarray:
@@ -111,6 +112,7 @@ class Rule:
     objective: str = "detection"
     tpr_min: float = TPR_TARGET
     lead_min: float = LEAD_MEDIAN_MIN_S
+    lead_norm_s: float = 10.0  # the study's value is lead / this: a pushed episode's length
 
     def feasible(self, m: dict) -> np.ndarray:
         if self.objective == "lead":
@@ -140,7 +142,7 @@ def _outcome(m: dict, i: int, feasible: bool, rule: Rule, shape_ok: bool, extra:
     tpr, lead, fa = float(m["tpr"][i]), float(m["lead"][i]), float(m["fa"][i])
     lead_objective = rule.objective == "lead"
     return Outcome(
-        value=lead if lead_objective else tpr,
+        value=lead / rule.lead_norm_s if lead_objective else tpr,
         admissible=feasible and shape_ok,
         violations=(*rule.violations(tpr, lead, fa), 0.0 if shape_ok else 1.0),
         tiebreak=(tpr, -fa) if lead_objective else (lead, -fa),
@@ -268,8 +270,9 @@ def _study(
         + ("none" if best is None else f"trial {best.number}, reached after {reached}")
     )
     if args.target is not None:
-        k = trials_to_reach(trials, args.target)
-        what = "median lead (s)" if args.objective == "lead" else "detection rate"
+        lead = args.objective == "lead"
+        k = trials_to_reach(trials, args.target / PUSHED_EPISODE_S if lead else args.target)
+        what = "median lead (s)" if lead else "detection rate"
         print(f"  trials to reach {what} {args.target:g}: {k or 'not reached'}")
     return study, trials, best
 
@@ -305,6 +308,15 @@ def _parser() -> ArgumentParser:
         help="env kwargs of the rollouts over the suites', e.g. imu_filter=fixed_point_bias "
         "(a detector for another filter); part of the cache key",
     )
+    ap.add_argument(
+        "--walk-commands",
+        type=int,
+        default=0,
+        metavar="N",
+        help="add N undisturbed walks (training seeds, 20 s) at each of walk-undisturbed-v0's "
+        "seven commands to the false-alarm minutes (train-undisturbed-v0 walks at most "
+        "0.16 m/s); default 0",
+    )
     add_study_options(ap)
     add_backend_options(ap)
     return ap
@@ -315,6 +327,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         ap.error(f"--episodes must be >= 1, got {args.episodes}")
+    if args.walk_commands < 0:
+        ap.error(f"--walk-commands must be >= 0, got {args.walk_commands}")
     if not 0.0 < args.tpr_min <= 1.0:
         ap.error(f"--tpr-min must be in (0, 1], got {args.tpr_min}")
     if (problem := study_error(args)) is not None:
@@ -328,10 +342,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     workers = max(1, args.workers)
     if not backend_checked(PROG, args.backend, workers, args.address):
         return 2
-    rule = Rule(args.fa_target, args.objective, args.tpr_min)
+    rule = Rule(args.fa_target, args.objective, args.tpr_min, lead_norm_s=PUSHED_EPISODE_S)
     t0 = time.perf_counter()
     data, t_rec, cached = record(
-        args.episodes, workers, args.cache, args.backend, args.address, env_kwargs
+        args.episodes,
+        workers,
+        args.cache,
+        args.backend,
+        args.address,
+        env_kwargs,
+        args.walk_commands,
     )
     w = windows(data)
     n_ud = int(data.undisturbed.sum())
@@ -352,6 +372,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     }
     if rule.objective != "detection":  # (the default rule's studies keep their names)
         base.update(objective=rule.objective, tpr_min=rule.tpr_min)
+    if args.walk_commands:
+        base["walk_commands"] = args.walk_commands
     t1 = time.perf_counter()
     found = {}
     classifier_space = EARLY_CLASSIFIER_SPACE if rule.objective == "lead" else CLASSIFIER_SPACE

@@ -27,7 +27,8 @@ def test_the_lead_rule_takes_the_longest_lead_that_keeps_the_detection_rate() ->
     lead = tc.Rule(fa_max=0.1, objective="lead", tpr_min=0.95)
     assert tc._pick_scale(SWEEP, lead) == (1, True)
     out = tc._outcome(SWEEP, 1, True, lead, True, {})
-    assert out.value == pytest.approx(0.30) and out.tiebreak == (0.97, -0.05)
+    assert out.value == pytest.approx(0.30 / lead.lead_norm_s) and out.tiebreak == (0.97, -0.05)
+    assert out.info["lead"] == pytest.approx(0.30)
     detection = tc.Rule(fa_max=0.1)
     assert tc._pick_scale(SWEEP, detection) == (1, True)
     assert tc._outcome(SWEEP, 1, True, detection, True, {}).value == pytest.approx(0.97)
@@ -48,6 +49,13 @@ def test_a_searched_beta_reaches_the_classifier_and_the_default_one_stays() -> N
     assert tc.classifier_params(shape, 0.2).beta == ClassifierParams().beta
     assert tc.classifier_params({**shape, "beta": 0.01}, 0.2).beta == 0.01
     assert {p.name for p in tc.EARLY_CLASSIFIER_SPACE} >= {"beta", "tau_roll", "tau_pitch"}
+
+
+def test_the_pushed_episodes_bound_the_lead() -> None:
+    """The study's value must stay in [0, 1] for any lead the rollouts allow."""
+    from pushbench.envs.suites import load_suite
+
+    assert load_suite("train-push-v0").episode_duration_s == tc.PUSHED_EPISODE_S
 
 
 def test_env_kwargs_are_part_of_the_rollouts_cache_key() -> None:
@@ -75,3 +83,42 @@ def test_tpr_min_out_of_range_is_refused(capsys: pytest.CaptureFixture) -> None:
         tc.main(["--objective", "lead", "--tpr-min", "1.5"])
     assert exc.value.code == 2
     assert "--tpr-min must be in (0, 1], got 1.5" in capsys.readouterr().err
+
+
+def test_the_extra_walks_are_the_benchmark_commands_on_training_seeds() -> None:
+    """--walk-commands adds undisturbed walking at walk-undisturbed-v0's seven commands (the
+    0.2 m/s gait train-undisturbed-v0 lacks), on training seeds: an evaluation seed here
+    would tune the detector on the suite it is judged on."""
+    from pushbench.baselines import detection_rollouts as dr
+    from pushbench.baselines.zoo import UNDISTURBED_WALK_COMMANDS
+    from pushbench.envs.suites import TRAIN_SEED_START, load_suite
+
+    jobs = dr.walk_command_jobs(2)
+    specs = [dr._episode_spec(name, i, {"imu_filter": "float"}) for name, i in jobs]
+    assert len(specs) == 14
+    assert {s.command for s in specs} == set(UNDISTURBED_WALK_COMMANDS)
+    assert all(s.motion == "walk" and s.events == () and s.duration_s == 20.0 for s in specs)
+    assert all(s.env_kwargs == {"imu_filter": "float"} for s in specs)
+    seeds = [s.seed for s in specs]
+    assert len(set(seeds)) == 14 and min(seeds) >= TRAIN_SEED_START
+    assert not set(seeds) & {e.seed for e in load_suite("walk-undisturbed-v0").episodes}
+    assert cache_path(Path("c"), jobs) != cache_path(Path("c"), rollout_jobs(None))
+
+
+def test_concatenated_rollouts_keep_each_episode_s_rows() -> None:
+    from pushbench.baselines.detection_rollouts import Data, _concat
+
+    def data(n: list[int], tag: str, undisturbed: bool) -> Data:
+        stop = np.cumsum(n)
+        rows = np.arange(stop[-1] * 4, dtype=float).reshape(-1, 4)
+        k = len(n)
+        ids = [f"{tag}{i}" for i in range(k)]
+        flags, falls = np.array([undisturbed] * k), np.full(k, np.nan)
+        t = np.arange(stop[-1]) * 0.01
+        return Data(rows, t, stop - n, stop, flags, falls, [[]] * k, ids, ["walk"] * k)
+
+    a, b = data([3, 2], "a", False), data([4], "b", True)
+    c = _concat(a, b)
+    assert c.ids == ["a0", "a1", "b0"] and c.undisturbed.tolist() == [False, False, True]
+    np.testing.assert_array_equal(c.obs[c.start[2] : c.stop[2]], b.obs)
+    np.testing.assert_array_equal(c.obs[c.start[1] : c.stop[1]], a.obs[3:5])
