@@ -195,12 +195,7 @@ def plot_seeds(curves: Sequence[Curves], out: Path, title: str | None = None) ->
 
     from pushbench.baselines.seed_intervals import curve_band
 
-    if any(not len(c.eval_t) for c in curves):
-        raise ValueError("--seeds needs evaluations.npz in every run")
-    common = sorted(set.intersection(*(set(c.eval_t.tolist()) for c in curves)))
-    if not common:
-        raise ValueError("--seeds: the runs share no evaluation timestep")
-    t = np.array(common)
+    t = _common_evaluations(curves)
 
     def stack(attr: str) -> np.ndarray:
         return np.stack([getattr(c, attr)[np.isin(c.eval_t, t)] for c in curves])
@@ -228,6 +223,45 @@ def plot_seeds(curves: Sequence[Curves], out: Path, title: str | None = None) ->
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+LAST_SHARE = 0.2  # "flattened": the gain over the last 20 % of the steps holds 0
+
+
+def _common_evaluations(curves: Sequence[Curves]) -> np.ndarray:
+    if any(not len(c.eval_t) for c in curves):
+        raise ValueError("--seeds needs evaluations.npz in every run")
+    common = sorted(set.intersection(*(set(c.eval_t.tolist()) for c in curves)))
+    if not common:
+        raise ValueError("--seeds: the runs share no evaluation timestep")
+    return np.array(common)
+
+
+def seed_summary(curves: Sequence[Curves]) -> list[str]:
+    """Per evaluation measure, the first and the last evaluation (mean over seeds with its
+    stratified-bootstrap 95 % interval) and the gain over the last :data:`LAST_SHARE` of the
+    steps, from the evaluation nearest that point: flattened when its interval holds 0."""
+    from pushbench.baselines.seed_intervals import curve_band
+
+    t = _common_evaluations(curves)
+    k = int(np.argmin(np.abs(t - (1.0 - LAST_SHARE) * t[-1])))
+    lines = []
+    for attr, name, fmt in (("eval_mean", "return", "{:.1f}"), ("eval_survival", "survival",
+                                                                 "{:.2f}")):  # fmt: skip
+        v = np.stack([getattr(c, attr)[np.isin(c.eval_t, t)] for c in curves])
+        if not np.all(np.isfinite(v)):
+            continue
+        ends = np.stack([v[:, 0], v[:, -1], v[:, -1] - v[:, k]], axis=1)
+        mean, lo, hi = curve_band(ends)
+        ci = [f"{fmt.format(m)} [{fmt.format(a)}, {fmt.format(b)}]" for m, a, b in
+              zip(mean, lo, hi, strict=True)]  # fmt: skip
+        flat = "flattened" if lo[2] <= 0.0 <= hi[2] else ("rising" if lo[2] > 0 else "falling")
+        lines.append(
+            f"evaluation {name} over {len(curves)} seeds: first {ci[0]} at {t[0]:.0f} steps, "
+            f"last {ci[1]} at {t[-1]:.0f}; last {LAST_SHARE:.0%} of the steps ({t[k]:.0f} -> "
+            f"{t[-1]:.0f}): {ci[2]}, {flat}"
+        )
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -276,6 +310,8 @@ def main(argv: list[str] | None = None) -> int:
         last = f"{c.eval_mean[-1]:.1f}" if len(c.eval_t) else "–"
         print(f"{c.label}: {len(c.eval_t)} evaluations (last mean reward {last}), "
               f"{len(c.train_t)} training episodes")  # fmt: skip
+    if args.seeds:
+        print("\n".join(seed_summary(curves)))
     print(f"wrote {args.out}")
     return 0
 

@@ -315,3 +315,30 @@ def test_seed_report_pairs_seeds_with_a_baseline(tmp_path: Path) -> None:
     vs = json.loads(out.read_text())["vs_baseline"]
     assert vs["iqm"] == pytest.approx(stats.trim_mean(gains.ravel(), 0.25))
     assert vs["runs"] == 3 and vs["directions"] == 2 and vs["verdict"] == "better"
+
+
+def test_seed_summary_reports_the_ends_and_whether_the_curve_flattened() -> None:
+    """Three seeds rising 100 per 100 k steps to 1 M: the last fifth gains 200 on every
+    seed, so the summary must say "rising" with that gain; held flat over the last fifth it
+    must say "flattened". A wrong slice (the whole curve, the first fifth) or a wrong sign
+    would change the words or the figures."""
+    t = np.arange(0, 1_000_001, 100_000, dtype=float)
+
+    def curves(tail_flat: bool) -> list:
+        out = []
+        for s in range(3):
+            m = 500.0 + t / 1000.0 + s
+            if tail_flat:
+                m[t >= 800_000] = m[t == 800_000]
+            surv = np.full(len(t), 0.5)
+            out.append(plot_learning_curve.Curves(
+                f"s{s}", t, m, np.zeros(len(t)), surv, np.empty(0), np.empty(0), np.empty(0)
+            ))  # fmt: skip
+        return out
+
+    rising = plot_learning_curve.seed_summary(curves(False))
+    assert rising[0].startswith("evaluation return over 3 seeds: first 501.0")
+    assert "last 1501.0" in rising[0] and "(800000 -> 1000000): 200.0" in rising[0]
+    assert rising[0].endswith("rising")
+    assert rising[1].endswith("flattened")  # survival 0.5 throughout
+    assert plot_learning_curve.seed_summary(curves(True))[0].endswith("flattened")
