@@ -27,6 +27,8 @@ the reference, per period and on the periods the reference steps, is reported).
 
 from __future__ import annotations
 
+import json
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +40,7 @@ import numpy as np
 from pushbench.baselines.policy_api import PolicyContext
 
 NO_STEP = -1.0  # the cloned trigger when the reference does not step (far from the 0 boundary)
+SEED_STRIDE = 100_000  # seed s records episodes from s x this: seeds share no episode
 
 
 @dataclass
@@ -256,12 +259,58 @@ def write_start(model: Any, venv: Any, env_id: str, out: Path) -> Path:
     return out / "start.zip"
 
 
+def clone_reference(
+    env_id: str, conf: Path, seed: int, periods: int, epochs: int, out: Path
+) -> dict[str, Any]:
+    """Record, fit and write (the module docstring) for ``conf``'s entry of ``env_id``:
+    ``out/start.zip`` and ``out/start.json``, whose record (timings and the fit's figures)
+    is returned. Episodes are seeded ``seed`` x :data:`SEED_STRIDE` upwards."""
+    import yaml
+
+    hyper = yaml.safe_load(conf.read_text(encoding="utf-8")).get(env_id)
+    if not isinstance(hyper, dict):
+        raise ValueError(f"--conf-file {conf} has no entry for --env {env_id!r}")
+    env = make_training_env(env_id, hyper)
+    t0 = time.perf_counter()
+    rollouts = record_reference(env, periods, seed * SEED_STRIDE)
+    t1 = time.perf_counter()
+    model, venv, figures = clone_start(rollouts, env, hyper, CloneSettings(epochs, seed=seed))
+    t2 = time.perf_counter()
+    write_start(model, venv, env_id, out)
+    record = {
+        "env": env_id,
+        "conf_file": str(conf),
+        "seed": seed,
+        "record_s": round(t1 - t0, 1),
+        "fit_s": round(t2 - t1, 1),
+        "reference_survived": rollouts.survived,
+        **figures,
+    }
+    (out / "start.json").write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    return record
+
+
+def summary_line(record: dict[str, Any]) -> str:
+    """One line on a :func:`clone_reference` record."""
+    return (
+        f"the reference survived {record['reference_survived']} of {record['episodes']} "
+        f"episodes ({record['periods']} periods, {100 * record['reference_step_share']:.1f} % "
+        f"of them stepping; {record['record_s']} s); the clone agrees on "
+        f"{100 * record['holdout_agreement']:.1f} % of held-out periods, keeps "
+        f"{100 * record['holdout_steps_kept']:.1f} % of the reference's steps, adds "
+        f"{100 * record['holdout_false_steps']:.1f} % false ones (fit {record['fit_s']} s)"
+    )
+
+
 __all__ = [
+    "SEED_STRIDE",
     "CloneSettings",
     "ReferenceRollouts",
+    "clone_reference",
     "clone_start",
     "discounted_returns",
     "make_training_env",
     "record_reference",
+    "summary_line",
     "write_start",
 ]

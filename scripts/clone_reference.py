@@ -18,16 +18,13 @@ on held-out periods, and writes them to ``DIR/start.json``.
 
 from __future__ import annotations
 
-import json
 import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
 
 from pushbench.scripts.cli_support import ArgumentParser, fail
 
 PROG = "pushbench clone-reference"
-SEED_STRIDE = 100_000  # the episodes of seed s start at s x this: seeds do not share episodes
 
 
 def _parser() -> ArgumentParser:
@@ -43,65 +40,26 @@ def _parser() -> ArgumentParser:
     return ap
 
 
-def clone(env_id: str, conf: Path, seed: int, periods: int, epochs: int, out: Path) -> dict:
-    """Record, fit and write (the module docstring); the figures written to ``start.json``."""
-    import yaml
-
-    from pushbench.baselines.reference_cloning import (
-        CloneSettings,
-        clone_start,
-        make_training_env,
-        record_reference,
-        write_start,
-    )
-
-    hyper = yaml.safe_load(conf.read_text(encoding="utf-8")).get(env_id)
-    if not isinstance(hyper, dict):
-        raise ValueError(f"--conf-file {conf} has no entry for --env {env_id!r}")
-    env = make_training_env(env_id, hyper)
-    t0 = time.perf_counter()
-    rollouts = record_reference(env, periods, seed * SEED_STRIDE)
-    t1 = time.perf_counter()
-    model, venv, figures = clone_start(rollouts, env, hyper, CloneSettings(epochs, seed=seed))
-    t2 = time.perf_counter()
-    path = write_start(model, venv, env_id, out)
-    record = {
-        "env": env_id,
-        "conf_file": str(conf),
-        "seed": seed,
-        "record_s": round(t1 - t0, 1),
-        "fit_s": round(t2 - t1, 1),
-        **figures,
-    }
-    (out / "start.json").write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
-    print(
-        f"{PROG}: the reference survived {rollouts.survived} of {rollouts.episodes} episodes "
-        f"({periods} periods, {100 * figures['reference_step_share']:.1f} % of them stepping; "
-        f"{record['record_s']} s); the clone agrees on {100 * figures['holdout_agreement']:.1f} "
-        f"% of held-out periods, keeps {100 * figures['holdout_steps_kept']:.1f} % of the "
-        f"reference's steps, adds {100 * figures['holdout_false_steps']:.1f} % false ones "
-        f"(fit {record['fit_s']} s)\nwrote {path}"
-    )
-    return record
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.periods < 1:
         return fail(PROG, f"--periods must be >= 1, got {args.periods}")
     if args.epochs < 1:
         return fail(PROG, f"--epochs must be >= 1, got {args.epochs}")
+    from pushbench.baselines.reference_cloning import SEED_STRIDE, clone_reference, summary_line
+    from pushbench.baselines.zoo import conf_file
+
     if not 0 <= args.seed < 2**32 // SEED_STRIDE:
         return fail(PROG, f"--seed must be in [0, {2**32 // SEED_STRIDE}), got {args.seed}")
-    from pushbench.baselines.zoo import conf_file
 
     conf = args.conf_file or Path(conf_file("ppo"))
     if not conf.is_file():
         return fail(PROG, f"--conf-file {str(conf)!r} does not exist")
     try:
-        clone(args.env, conf, args.seed, args.periods, args.epochs, args.out)
+        record = clone_reference(args.env, conf, args.seed, args.periods, args.epochs, args.out)
     except ValueError as exc:
         return fail(PROG, str(exc))
+    print(f"{PROG}: {summary_line(record)}\nwrote {args.out / 'start.zip'}")
     return 0
 
 

@@ -157,8 +157,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _reference_start(args: argparse.Namespace) -> Path:
     """The cloned reference of ``args``' env and seed (made now unless already there)."""
+    from pushbench.baselines.reference_cloning import clone_reference, summary_line
     from pushbench.baselines.zoo import conf_file
-    from pushbench.scripts import clone_reference
 
     out = Path(args.log_dir) / "starts" / f"{args.env.replace('/', '-')}_s{args.seed}"
     if (out / "start.json").is_file() and (out / "start.zip").is_file():
@@ -168,7 +168,8 @@ def _reference_start(args: argparse.Namespace) -> Path:
     if args.dry_run:
         print(f"pushbench train: would clone the reference into {out}", flush=True)
         return out / "start.zip"
-    clone_reference.clone(args.env, conf, args.seed, 100_000, 20, out)
+    record = clone_reference(args.env, conf, args.seed, 100_000, 20, out)
+    print(f"pushbench train: {summary_line(record)}", flush=True)
     return out / "start.zip"
 
 
