@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pushbench.baselines.c_templates import DRIVER_SOURCE, SOURCE_NAME
-from pushbench.baselines.integer_classifier import OUTPUT_FIELDS
+from pushbench.baselines.integer_classifier import BIAS_OUTPUT_FIELDS, OUTPUT_FIELDS
 
 __all__ = ["CFLAGS", "compile_driver", "find_c_compiler", "replay_c"]
 
@@ -54,7 +54,8 @@ def compile_driver(src_dir: str | os.PathLike[str], build_dir: str | os.PathLike
 
 
 def replay_c(driver: str | os.PathLike[str], counts: NDArray[np.integer]) -> NDArray[np.int64]:
-    """Run ``driver replay`` on (n, 6) counts; (n, len(OUTPUT_FIELDS)) int64 outputs."""
+    """Run ``driver replay`` on (n, 6) counts; (n, len(OUTPUT_FIELDS)) int64 outputs, or
+    (n, len(BIAS_OUTPUT_FIELDS)) for a bias-filter module (its driver prints the bias)."""
     arr = np.asarray(counts)
     if arr.ndim != 2 or arr.shape[1] != 6 or arr.dtype.kind not in "iu":
         raise ValueError(f"counts must be an (n, 6) integer array, got {arr.shape} {arr.dtype}")
@@ -62,5 +63,9 @@ def replay_c(driver: str | os.PathLike[str], counts: NDArray[np.integer]) -> NDA
     res = subprocess.run(
         [str(driver), "replay"], input=text, capture_output=True, text=True, check=True
     )
+    lines = res.stdout.splitlines()
+    width = len(lines[0].split()) if lines else len(OUTPUT_FIELDS)
+    if width not in (len(OUTPUT_FIELDS), len(BIAS_OUTPUT_FIELDS)):
+        raise RuntimeError(f"driver replay printed {width} fields per line: {lines[0]!r}")
     out = np.array(res.stdout.split(), dtype=np.int64)
-    return out.reshape(-1, len(OUTPUT_FIELDS))
+    return out.reshape(-1, width)

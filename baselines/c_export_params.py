@@ -17,13 +17,19 @@ from pathlib import Path
 from typing import Any
 
 from pushbench.baselines.classifier import ClassifierParams
-from pushbench.baselines.integer_classifier import CORDIC_ATAN_UDEG, IntegerDetector
+from pushbench.baselines.integer_classifier import (
+    CORDIC_ATAN_UDEG,
+    DETECTOR_FILTERS,
+    IntegerDetector,
+)
 from pushbench.envs.sensing.imu_calibration import ImuCalibration
 
 __all__ = ["FORMAT_VERSION", "build_detector", "load_params", "params_hash", "params_spec"]
 
 FORMAT_VERSION = 1
-_FILTER_KEYS = frozenset({"dt", "Q", "R", "state_shift", "calibration"})
+_FILTER_KEYS = frozenset({"kind", "dt", "Q", "R", "state_shift", "calibration"})
+# What only the bias filter takes (the paper filter refuses them as unknown keys, as before).
+_BIAS_FILTER_KEYS = _FILTER_KEYS | {"bias_shift", "gain_frac_bits"}
 _CAL_KEYS = frozenset(f.name for f in fields(ImuCalibration))
 _CLF_KEYS = frozenset(f.name for f in fields(ClassifierParams))
 
@@ -32,10 +38,14 @@ def load_params(path: str | os.PathLike[str] | None) -> tuple[dict[str, Any], Cl
     """``(filter_kwargs, classifier_params)`` from a JSON file, or the defaults for ``None``.
 
     The file is ``{"filter": {...}, "classifier": {...}}``, both optional: ``filter`` takes
-    ``dt``, ``Q``, ``R`` (2×2, SI), ``state_shift`` and ``calibration`` (the fields of
+    ``kind`` (:data:`~pushbench.baselines.integer_classifier.DETECTOR_FILTERS`, default
+    ``"fixed_point"``, the paper's filter; ``"fixed_point_bias"`` adds a gyro-bias state and
+    takes ``bias_shift`` and ``gain_frac_bits`` too), ``dt``, ``Q``, ``R`` (SI; 2×2, or 3×3
+    ``Q`` for the bias filter), ``state_shift`` and ``calibration`` (the fields of
     :class:`~pushbench.envs.sensing.imu_calibration.ImuCalibration`); ``classifier`` the fields of
     :class:`~pushbench.baselines.classifier.ClassifierParams` (``"inf"`` for an off bound).
-    Unknown keys are refused, naming them.
+    Unknown keys are refused, naming them. ``kind`` comes back as the ``filter`` keyword of
+    :class:`~pushbench.baselines.integer_classifier.IntegerDetector`.
     """
     if path is None:
         return {}, ClassifierParams()
@@ -50,9 +60,19 @@ def load_params(path: str | os.PathLike[str] | None) -> tuple[dict[str, Any], Cl
             f"params={str(path)!r} must be a JSON object with the keys 'filter' and/or "
             f"'classifier', got {sorted(data) if isinstance(data, dict) else type(data).__name__}"
         )
-    flt = _section(data, "filter", _FILTER_KEYS, path)
+    raw = data.get("filter", {})
+    kind = raw.get("kind") if isinstance(raw, dict) else None  # not an object: _section says
+    if kind is not None and kind not in DETECTOR_FILTERS:
+        raise ValueError(
+            f"params={str(path)!r}: filter.kind={kind!r} is not one of the allowed values "
+            f"{DETECTOR_FILTERS}"
+        )
+    keys = _BIAS_FILTER_KEYS if kind == "fixed_point_bias" else _FILTER_KEYS
+    flt = _section(data, "filter", keys, path)
     clf = _section(data, "classifier", _CLF_KEYS, path)
-    kwargs: dict[str, Any] = {k: v for k, v in flt.items() if k != "calibration"}
+    kwargs: dict[str, Any] = {k: v for k, v in flt.items() if k not in ("calibration", "kind")}
+    if kind is not None:
+        kwargs["filter"] = kind
     if "calibration" in flt:
         cal = flt["calibration"]
         if not isinstance(cal, dict) or set(cal) - _CAL_KEYS:
@@ -94,13 +114,17 @@ def build_detector(
 
 
 def params_spec(det: IntegerDetector) -> dict[str, Any]:
-    """Everything the generated C depends on: source parameters and baked integers."""
+    """Everything the generated C depends on: source parameters and baked integers. The
+    paper filter's spec has no ``kind`` (it is the one it always was, so its hash is too);
+    the bias filter's says ``"kind": "fixed_point_bias"``, its 3×2 gain and its integers."""
     f, c = det.filter, det.classifier
     cal = f.calibration
     k = f.integer_constants
+    kind = {} if det.filter_kind == "fixed_point" else {"kind": det.filter_kind}
     return {
         "format": FORMAT_VERSION,
         "filter": {
+            **kind,
             "dt": f.dt,
             "gain": f.gain.tolist(),
             "state_scale": f.state_scale,

@@ -44,11 +44,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pushbench.baselines.classifier import PAPER_DT, ClassifierParams
+from pushbench.baselines.integer_bias_step import BiasFilterStepper
+from pushbench.envs.sensing.bias_filter import FixedPointBiasKalmanFilter
 from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
 
 __all__ = [
     "ALPHA_BITS",
+    "BIAS_OUTPUT_FIELDS",
     "CORDIC_ATAN_UDEG",
+    "DETECTOR_FILTERS",
     "INT32_MAX",
     "INT64_MAX",
     "NEUTRAL_BITS",
@@ -99,6 +103,10 @@ OUTPUT_FIELDS: tuple[str, ...] = (
     "score",
     "intensity",
 )
+# The bias filter's replay rows (and its C driver's) end with the raw bias state.
+BIAS_OUTPUT_FIELDS: tuple[str, ...] = (*OUTPUT_FIELDS, "bias_roll", "bias_pitch")
+# The integer filters the detector (and the C export) can run, by the env's imu_filter names.
+DETECTOR_FILTERS: tuple[str, ...] = ("fixed_point", "fixed_point_bias")
 STATUS_OK, STATUS_RANGE = 0, 1
 _UDEG_PER_CDEG = 10_000
 _FULL_TURN_CDEG = 36_000
@@ -158,6 +166,10 @@ class IntegerInstabilityClassifier:
         ``["omega"]``): the overflow proof of this classifier starts from them.
     dt:
         Sample period in s (for the memory's leak and gain).
+    neutral_int64:
+        Prove the neutral ``N`` inside int64 instead of int32 (the C then stores it as
+        ``int64_t``). The values are the same; the bias filter's larger proven state bounds
+        (``IntegerDetector(filter="fixed_point_bias")``) put ``L·2^8`` past int32.
     """
 
     def __init__(
@@ -166,6 +178,7 @@ class IntegerInstabilityClassifier:
         state_scale: float = 0.0,
         state_bounds: tuple[float, float] = (0.0, 0.0),
         dt: float = PAPER_DT,
+        neutral_int64: bool = False,
     ) -> None:
         p = params or ClassifierParams()
         if not isinstance(p, ClassifierParams):
@@ -187,6 +200,7 @@ class IntegerInstabilityClassifier:
         if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt={dt!r} must be a finite number > 0 s")
         self.params, self.state_scale, self.dt = p, float(state_scale), float(dt)
+        self.neutral_int64 = bool(neutral_int64)
         S = self.state_scale
         self.a_phi = tuple(round(a * 2**ALPHA_BITS) for a in p.alpha_phi)
         self.a_omega = tuple(round(a * 2**ALPHA_BITS) for a in p.alpha_omega)
@@ -254,7 +268,7 @@ class IntegerInstabilityClassifier:
         b["score"] = score
         # |(x, y)| ≤ √2·max|D|·2^16 grows by the CORDIC gain 1.647: below 2.33× that.
         b["cordic"] = 3 * (b["deviation"] << CORDIC_INPUT_SHIFT)
-        int32_names = ("L", "neutral", "deviation")
+        int32_names = ("L", "deviation") if self.neutral_int64 else ("L", "neutral", "deviation")
         for name, value in b.items():
             limit = INT32_MAX if name in int32_names else INT64_MAX
             if value > limit:
@@ -329,21 +343,63 @@ class DetectorSample(NamedTuple):
 class IntegerDetector:
     """Filter (``gain="integer"``) + integer classifier: the chain the C export runs.
 
-    ``filter_kwargs`` go to :class:`FixedPointKalmanFilter` (``calibration``, ``dt``, ``Q``,
-    ``R``, ``state_shift``); ``gain`` is always ``"integer"`` (the paper form has real
-    products and cannot be exported).
+    ``filter`` picks the integer filter (:data:`DETECTOR_FILTERS`, the env's ``imu_filter``
+    names): ``"fixed_point"`` (default) the paper's :class:`FixedPointKalmanFilter`,
+    ``"fixed_point_bias"`` the :class:`FixedPointBiasKalmanFilter` with a gyro-bias state,
+    stepped on Python ints by :class:`~pushbench.baselines.integer_bias_step.BiasFilterStepper`
+    (its state is the stepper's, :attr:`bias_state`; ``filter`` holds the constants and the
+    proof). ``filter_kwargs`` go to the filter (``calibration``, ``dt``, ``Q``, ``R``,
+    ``state_shift``; the bias filter's 3×3 ``Q``, ``bias_shift``, ``gain_frac_bits``);
+    ``gain`` is always ``"integer"`` (the paper form has real products and cannot be
+    exported). Both filters give the angle and the (bias-corrected) rate in the same state
+    units, so the classifier takes them alike, its overflow proof starting from the chosen
+    filter's own proven bounds.
     """
 
-    def __init__(self, params: ClassifierParams | None = None, **filter_kwargs: object) -> None:
+    def __init__(
+        self,
+        params: ClassifierParams | None = None,
+        filter: str = "fixed_point",  # the env's imu_filter name, as --filter
+        **filter_kwargs: object,
+    ) -> None:
+        if filter not in DETECTOR_FILTERS:
+            raise ValueError(
+                f"filter={filter!r} is not one of the allowed values {DETECTOR_FILTERS}"
+            )
         if "gain" in filter_kwargs and filter_kwargs["gain"] != "integer":
             gain = filter_kwargs["gain"]
             raise ValueError(f"gain={gain!r}: the integer detector needs gain='integer'")
         filter_kwargs["gain"] = "integer"
-        self.filter = FixedPointKalmanFilter(1, **filter_kwargs)  # type: ignore[arg-type]
+        self.filter_kind = filter
+        self.filter: FixedPointKalmanFilter | FixedPointBiasKalmanFilter
+        self._stepper: BiasFilterStepper | None = None
+        if filter == "fixed_point_bias":
+            self.filter = FixedPointBiasKalmanFilter(1, **filter_kwargs)  # type: ignore[arg-type]
+            self._stepper = BiasFilterStepper(self.filter)
+            self._step = self._stepper.update_one_raw
+        else:
+            self.filter = FixedPointKalmanFilter(1, **filter_kwargs)  # type: ignore[arg-type]
+            self._step = self.filter.update_one_raw
         wc = self.filter.worst_case
         self.classifier = IntegerInstabilityClassifier(
-            params, self.filter.state_scale, (wc["phi"], wc["omega"]), self.filter.dt
+            params,
+            self.filter.state_scale,
+            (wc["phi"], wc["omega"]),
+            self.filter.dt,
+            neutral_int64=self._stepper is not None,  # see c_templates_bias's NEUTRAL_T
         )
+
+    @property
+    def output_fields(self) -> tuple[str, ...]:
+        """Columns of :meth:`replay`: :data:`OUTPUT_FIELDS`, and with the bias filter
+        ``bias_roll``, ``bias_pitch`` after them (:data:`BIAS_OUTPUT_FIELDS`)."""
+        return OUTPUT_FIELDS if self._stepper is None else BIAS_OUTPUT_FIELDS
+
+    @property
+    def bias_state(self) -> tuple[int, int] | None:
+        """The bias filter's raw bias (roll, pitch), state counts × 2^``bias_shift``;
+        ``None`` for the paper filter."""
+        return None if self._stepper is None else self._stepper.bias
 
     @property
     def state_scale(self) -> float:
@@ -351,27 +407,31 @@ class IntegerDetector:
         return self.filter.state_scale
 
     def reset(self) -> None:
-        """Filter at zero angle and rate, classifier neutral 0 (the C ``init``)."""
+        """Filter at zero angle and rate (and bias), classifier neutral 0 (the C ``init``)."""
         self.filter.reset()
+        if self._stepper is not None:
+            self._stepper.sync()
         self.classifier.reset()
 
     def update(self, acc_counts: Sequence[int], gyro_counts: Sequence[int]) -> DetectorSample:
         """One 10 ms step from raw ADC counts (x, y[, z]); ``ValueError`` outside the ADC range."""
-        phi, omega = self.filter.update_one_raw(acc_counts, gyro_counts)
+        phi, omega = self._step(acc_counts, gyro_counts)
         verdict = self.classifier.update(phi, omega)
         return DetectorSample((phi[0], phi[1]), (omega[0], omega[1]), verdict)
 
     def replay(self, counts: ArrayLike) -> NDArray[np.int64]:
         """From :meth:`reset`, every row of (n, 6) counts (acc xyz, gyro xyz): an (n, 15)
-        int64 array in :data:`OUTPUT_FIELDS` order. A row outside the ADC range gets
-        status 1 and zeros and leaves the state unchanged (as the C ``update``)."""
+        int64 array in :data:`OUTPUT_FIELDS` order (n, 17 with the bias filter:
+        :attr:`output_fields`). A row outside the ADC range gets status 1 and zeros and
+        leaves the state unchanged (as the C ``update``)."""
         arr = np.asarray(counts)
         if arr.ndim != 2 or arr.shape[1] != 6 or arr.dtype.kind not in "iu":
             raise ValueError(f"counts must be an (n, 6) integer array, got {arr.shape} {arr.dtype}")
         self.reset()
         rows = []
-        rejected = [STATUS_RANGE] + [0] * (len(OUTPUT_FIELDS) - 1)
-        update = self.update
+        width = len(self.output_fields)
+        rejected = [STATUS_RANGE] + [0] * (width - 1)
+        update, stepper = self.update, self._stepper
         for row in arr.tolist():
             try:
                 s = update(row[:3], row[3:])
@@ -391,6 +451,7 @@ class IntegerDetector:
                     v.direction_cdeg,
                     v.score,
                     v.intensity,
+                    *(() if stepper is None else stepper.bias),
                 ]
             )
-        return np.array(rows, dtype=np.int64).reshape(len(rows), len(OUTPUT_FIELDS))
+        return np.array(rows, dtype=np.int64).reshape(len(rows), width)

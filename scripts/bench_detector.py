@@ -1,10 +1,11 @@
 """ns per update: the exported C detector against the Python ``update_one``, in one run.
 
-Run: ``pushbench bench-detector [--c-updates 2000000] [--py-updates 50000]``. Exports the
-module with the current defaults into a temporary folder, compiles it with
+Run: ``pushbench bench-detector [--c-updates 2000000] [--py-updates 50000]
+[--filter fixed_point|fixed_point_bias]``. Exports the module with the current defaults (and
+the chosen integer filter, the paper's by default) into a temporary folder, compiles it with
 ``cc -std=c99 -Wall -Wextra -Werror -O2`` (:data:`~pushbench.baselines.c_export.CFLAGS`),
 and replays the shipped sample log's counts in a loop: the C ``pushbench_update`` (filter +
-classifier), the Python filter's ``update_one`` (both gain forms; the env runs
+classifier), that Python filter's ``update_one`` (both gain forms; the env runs
 ``"paper"``) and the Python integer detector (filter + integer classifier, what the C
 equals). Prints ns per update and the ratios to the C, plus ``size`` of the compiled object
 and ``sizeof(pushbench_state)``.
@@ -19,9 +20,10 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from pushbench.baselines.c_export import compile_driver, export_c
+from pushbench.baselines.c_export import DETECTOR_FILTERS, compile_driver, export_c
 from pushbench.baselines.imu_log import read_log, sample_log_path
 from pushbench.baselines.integer_classifier import IntegerDetector
+from pushbench.envs.sensing.bias_filter import FixedPointBiasKalmanFilter
 from pushbench.envs.sensing.fixed_point_filter import FixedPointKalmanFilter
 from pushbench.scripts.cli_support import ArgumentParser
 
@@ -49,6 +51,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = ArgumentParser(prog="pushbench bench-detector", description=__doc__)
     ap.add_argument("--c-updates", type=int, default=2_000_000)
     ap.add_argument("--py-updates", type=int, default=100_000)
+    ap.add_argument("--filter", choices=DETECTOR_FILTERS, default="fixed_point")
     args = ap.parse_args(argv)
     if args.c_updates < 1 or args.py_updates < 1:
         ap.error("--c-updates and --py-updates must be >= 1")
@@ -56,7 +59,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     rows = [(r[:3], r[3:]) for r in counts.tolist()]
     with tempfile.TemporaryDirectory() as tmp:
         src = Path(tmp)
-        export_c(src)
+        export_c(src, filter=args.filter)
         exe = compile_driver(src, src / "build")
         text = "\n".join(" ".join(map(str, r)) for r in counts.tolist()) + "\n"
         res = subprocess.run(
@@ -80,12 +83,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             else "(no `size` tool on PATH)"
         )
     timings = {"C pushbench_update (filter + classifier)": (c_mean, c_best)}
+    bias = args.filter == "fixed_point_bias"
+    cls = FixedPointBiasKalmanFilter if bias else FixedPointKalmanFilter
     for gain in ("paper", "integer"):
-        f = FixedPointKalmanFilter(1, gain=gain)  # type: ignore[arg-type]
-        timings[f"Python update_one, gain={gain!r} (filter)"] = _time_python(
-            f.update_one, rows, args.py_updates
+        f = cls(1, gain=gain)  # type: ignore[arg-type]
+        timings[f"Python update_one, gain={gain!r} ({'bias ' if bias else ''}filter)"] = (
+            _time_python(f.update_one, rows, args.py_updates)
         )
-    det = IntegerDetector()
+    det = IntegerDetector(filter=args.filter)
     timings["Python IntegerDetector.update (filter + classifier)"] = _time_python(
         det.update, rows, args.py_updates
     )

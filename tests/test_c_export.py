@@ -11,6 +11,7 @@ from the export would not be the detector the benchmark measured.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 import subprocess
@@ -222,6 +223,50 @@ def test_export_is_deterministic_and_carries_the_hash(tmp_path: Path) -> None:
     other = build_detector(params=ClassifierParams(forward_bound=0.25))
     assert params_hash(other) != ha
     assert generate_c(other)[SOURCE_NAME] != (tmp_path / "a" / SOURCE_NAME).read_text()
+
+
+# sha256 of the paper filter's module (header, source) and of its parameters, as exported
+# before the bias filter became an option (commit 9702862): defaults and a parameters file.
+PINNED_DEFAULT = (
+    "31d5a59ea4a1f549473db8491d72323f062052ef697ccae7a69b34bdae53f283",
+    "a836a9f69cec4c966950eed9680f8e6331933e2194bd73ede33f94daa3495e57",
+    "85a4865b6ecb47ff89ad1673c35cf31a93a71b95b8f7f792ef6d895e05554683",
+)
+PINNED_PARAMS_FILE = (
+    "b989dd31a30d3b4164062cd5bcefed04db216aed704cc19a4151bb83292fb698",
+    "327d909a8685326a90016e0d11e68a5910980a0b39382b4ed783f658aeef446f",
+    "467c7dc2ba3eca307d93184249fe77d951b5ba05735484aaba9d054e188438b4",
+)
+
+
+def test_paper_filter_export_is_pinned_byte_for_byte(tmp_path: Path) -> None:
+    """The paper filter's files, default and from a parameters file, are the ones exported
+    before the bias filter became an option. If this fails, the template or the spec changed
+    the firmware of every robot that regenerates it (a changed default Q/R, calibration or
+    classifier bound also lands here: then update the digests on purpose)."""
+    params = {
+        "filter": {
+            "Q": [[4e-5, 0], [0, 1e-2]],
+            "R": [[1e-2, 0], [0, 1e-3]],
+            "state_shift": 3,
+            "calibration": {"acc_zero": [500, 520, 512], "gyro_zero": 505},
+        },
+        "classifier": {
+            "alpha_omega": [0.25, 0.15],
+            "beta": 0.03,
+            "roll_bound": 0.3,
+            "pitch_bounds": [0.25, "inf"],
+            "lateral_bound": 0.4,
+            "memory": True,
+        },
+    }
+    pfile = tmp_path / "p.json"
+    pfile.write_text(json.dumps(params))
+    for pinned, args in ((PINNED_DEFAULT, ()), (PINNED_PARAMS_FILE, (pfile,))):
+        out = tmp_path / str(len(args))
+        _, digest = export_c(out, *args)
+        texts = [(out / name).read_bytes() for name in (HEADER_NAME, SOURCE_NAME)]
+        assert (digest, *(hashlib.sha256(t).hexdigest() for t in texts)) == pinned
 
 
 def test_update_path_is_integer_only() -> None:
