@@ -19,7 +19,9 @@ files and a robot's firmware names the parameters it runs.
 
 :data:`DRIVER_SOURCE` is a small host program around the module (tests and the benchmark):
 ``driver replay`` reads ``acc_x acc_y acc_z gyro_x gyro_y gyro_z`` per line and prints every
-output field per line; ``driver bench N`` times N updates over the samples read.
+output field per line (:data:`OUTPUT_FIELDS`; for the bias filter's module, which defines
+``PUSHBENCH_HAS_BIAS``, the raw bias after them: :data:`BIAS_OUTPUT_FIELDS`); ``driver bench
+N`` times N updates over the samples read.
 
 The parameters (:mod:`~pushbench.baselines.c_export_params`), the C text
 (:mod:`~pushbench.baselines.c_templates`) and the host build

@@ -162,7 +162,7 @@ def test_long_still_run_bias_converges_in_c_and_python(
     bias_counts: np.ndarray, bias_driver: Path
 ) -> None:
     """10 min still with gyro offsets of +6 / −4 counts: the bias state must end near them
-    (6·f_ω-scale·2^sb raw) in both paths, and the bias-corrected rate near 0. If the C
+    (6 × omega_scale × 2^sb raw) in both paths, and the bias-corrected rate near 0. If the C
     mishandled the bias shift (a plain >> of a negative bias, the rounding), the roll and
     pitch biases, of opposite signs, would part from Python over the run."""
     tail = bias_counts[-60_000:]
