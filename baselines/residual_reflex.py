@@ -64,10 +64,23 @@ class ResidualReflexParams:
     timing_range: float = 1.0
     placement_range: float = 0.03
     detector: str = "paper"
+    earlier_only: bool = False
+    """``residual`` mode: a0 < 0 reads as 0, so the agent may bring the reference's step
+    earlier but never remove or delay it (the reference's decision is a floor)."""
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"ResidualReflexParams.mode must be one of {MODES}, got {self.mode!r}")
+        if not isinstance(self.earlier_only, bool):
+            raise ValueError(
+                f"ResidualReflexParams.earlier_only must be True or False, got "
+                f"{self.earlier_only!r}"
+            )
+        if self.earlier_only and self.mode != "residual":
+            raise ValueError(
+                f"ResidualReflexParams.earlier_only bounds the residual mode's timing, got "
+                f"mode={self.mode!r}"
+            )
         for name, high in (("timing_range", 4.0), ("placement_range", 0.2)):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and 0.0 <= v <= high):
@@ -141,6 +154,8 @@ class ReflexResidual:
         ref_trigger, dx, dy, score, offset, lunging = self._ref
         self._ref = None
         p = self.params
+        if p.earlier_only and a[0] < 0.0:
+            a[0] = 0.0
         if p.mode == "capture":
             trigger = bool(a[0] > CAPTURE_TRIGGER)
         elif p.mode == "capture_point":
@@ -176,9 +191,10 @@ class ResidualReflexWrapper(gym.Wrapper):
         timing_range: float = 1.0,
         placement_range: float = 0.03,
         detector: str = "paper",
+        earlier_only: bool = False,
     ) -> None:
         super().__init__(env)
-        params = ResidualReflexParams(mode, timing_range, placement_range, detector)
+        params = ResidualReflexParams(mode, timing_range, placement_range, detector, earlier_only)
         self.core = ReflexResidual(PolicyContext.from_env(env), params)
         inner = env.observation_space
         n = inner.shape[0] + len(FEATURES)

@@ -125,6 +125,23 @@ def test_timing_moves_the_first_step_the_right_way() -> None:
     assert early < ref < late
 
 
+def test_earlier_only_keeps_every_reference_step() -> None:
+    """With ``earlier_only`` a negative timing action is the reference bit for bit (the
+    reference's step cannot be delayed or removed), a positive one still steps earlier: the
+    floor the residual reflex's next design needs, and no more."""
+    ref, _ = _wrapped_run([0.0, 0.0, 0.0])
+    floored, info = _wrapped_run([-1.0, 0.0, 0.0], earlier_only=True)
+    assert _same(ref, floored) and info["requested_steps"] == info["reference_steps"] > 0
+    late, _ = _wrapped_run([-1.0, 0.0, 0.0])
+    assert not _same(ref, late)  # without the floor the same action changes the episode
+    early, _ = _wrapped_run([1.0, 0.0, 0.0], earlier_only=True)
+    assert _same(early, _wrapped_run([1.0, 0.0, 0.0])[0])
+    with pytest.raises(ValueError, match="earlier_only bounds the residual mode"):
+        ResidualReflexParams(mode="capture_point", earlier_only=True)
+    with pytest.raises(ValueError, match="earlier_only must be True or False, got 1"):
+        ResidualReflexParams(earlier_only=1)  # type: ignore[arg-type]
+
+
 def test_placement_correction_is_added_to_the_reference_step() -> None:
     """The requested offset is the reference's capture-point step + a·placement_range."""
     env = gym.make("pushbench/Walk-v1", disturbances=PUSH)
