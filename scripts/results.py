@@ -122,7 +122,11 @@ def build_tables(out: Path, workers: int, options: dict[str, Any] | None = None)
         folder = out / "recovery" / _tag(label)
         runs.append(cmp.load_run(_run(name, RECOVERY_SUITE, folder, workers, False, options)))
     rows = cmp.headline_rows(runs, [label for label, _ in recovery])
-    detectors = [("paper classifier", "paper-reflex"), ("threshold", "threshold")]
+    detectors = [
+        ("paper classifier", "paper-reflex"),
+        ("paper classifier, early-warning preset", "early-reflex"),
+        ("threshold", "threshold"),
+    ]
     if learned_detector():
         detectors.append(("learned (logistic regression)", learned_detector()))
     pushed, calm = [], []
