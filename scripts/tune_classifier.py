@@ -25,6 +25,13 @@ Onsets after a push that did not make the robot fall are **not** false alarms: s
 need a reaction; the script prints how many there were, per minute of pushed motion outside fall
 windows, for information.
 
+``--objective lead`` (earlier warnings, a preset beside the defaults): the longest median lead
+with a detection rate >= ``--tpr-min`` and false alarms under ``--fa-target``, over a space
+with longer look-aheads and the neutral's β (``EARLY_CLASSIFIER_SPACE``). ``--env-kwargs``
+records the rollouts through another env setting (``imu_filter=fixed_point_bias``);
+``--walk-commands N`` adds N undisturbed walks per benchmark walking command, on training
+seeds, to the false-alarm minutes.
+
 Target: ≥ 90 % detected, median lead ≥ 150 ms, < 0.2 false alarms per minute. The search
 asks for fewer false alarms than that, ``--fa-target`` (default 0.1/min, half the limit), as a
 margin for episodes it has not seen; among the candidates meeting the lead and false-alarm
@@ -36,6 +43,7 @@ parameters as Python literals and the figures reached, and its run time.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import time
 from collections.abc import Callable, Sequence
@@ -181,12 +189,11 @@ def classifier_objective(
     """A classifier shape → its best overall scale's figures (the paper's §3.3 shape, a
     higher bound sideways than forward and backward, is a constraint). A shape without
     ``beta`` keeps the default β."""
-    high_passed: dict[float, list[np.ndarray]] = {}
 
+    # TPE draws a new β almost every trial: keep the few latest (4 x N floats each), not all.
+    @functools.lru_cache(maxsize=4)
     def hp_for(beta: float) -> list[np.ndarray]:
-        if beta not in high_passed:
-            high_passed[beta] = [_hp(data.obs[:, k].copy(), data, beta) for k in range(4)]
-        return high_passed[beta]
+        return [_hp(data.obs[:, k].copy(), data, beta) for k in range(4)]
 
     def objective(p: dict[str, float]) -> Outcome:
         hp = hp_for(p.get("beta", BETA))
