@@ -164,6 +164,17 @@ class CloneSettings:
     holdout: float = 0.1
     seed: int = 0
 
+    def __post_init__(self) -> None:
+        for name in ("epochs", "batch_size"):
+            if not (isinstance(getattr(self, name), int) and getattr(self, name) >= 1):
+                raise ValueError(f"CloneSettings.{name} must be an int >= 1, got "
+                                 f"{getattr(self, name)!r}")  # fmt: skip
+        for name, lo, hi in (("learning_rate", 0.0, 1.0), ("step_weight", 0.0, 1e6),
+                             ("holdout", 0.0, 1.0)):  # fmt: skip
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and lo < v < hi):
+                raise ValueError(f"CloneSettings.{name} must be in ({lo:g}, {hi:g}), got {v!r}")
+
 
 def _agreement(mean_trigger: np.ndarray, target: np.ndarray) -> dict[str, float]:
     steps = target > 0.0

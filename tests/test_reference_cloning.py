@@ -101,6 +101,13 @@ def test_the_clone_agrees_with_the_reference_and_loads_where_the_zoo_looks(
     )
 
 
+def test_bad_clone_settings_are_refused_by_name() -> None:
+    with pytest.raises(ValueError, match=r"CloneSettings\.epochs must be an int >= 1, got 0"):
+        CloneSettings(epochs=0)
+    with pytest.raises(ValueError, match=r"CloneSettings.holdout must be in \(0, 1\), got 1.0"):
+        CloneSettings(holdout=1.0)
+
+
 def test_cloning_refuses_a_joint_env() -> None:
     env = make_training_env(ENV_ID, {"env_kwargs": {"action_mode": "joint_residual"}})
     with pytest.raises(ValueError, match="action_mode='step'"):
