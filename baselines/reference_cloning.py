@@ -27,6 +27,7 @@ the reference, per period and on the periods the reference steps, is reported).
 
 from __future__ import annotations
 
+import importlib
 import json
 import time
 from collections.abc import Mapping
@@ -57,13 +58,18 @@ class ReferenceRollouts:
 
 def make_training_env(env_id: str, hyper: Mapping[str, Any]) -> gym.Env:
     """The env a zoo run of ``hyper`` (one YAML entry) trains on, less the zoo's Monitor:
-    ``gym.make(env_id, **env_kwargs)`` wrapped by its ``env_wrapper`` list, as the zoo's own
-    ``get_wrapper_class`` builds it."""
-    from rl_zoo3.utils import get_wrapper_class
-
+    ``gym.make(env_id, **env_kwargs)`` wrapped by its ``env_wrapper`` list (dotted class
+    names, or ``{name: kwargs}``), innermost first, as rl-baselines3-zoo builds it. The zoo is
+    not imported: its import patches gymnasium's TimeLimit for the whole process."""
     env = gym.make(env_id, **dict(hyper.get("env_kwargs") or {}))
-    wrap = get_wrapper_class(dict(hyper))
-    return env if wrap is None else wrap(env)
+    entries = hyper.get("env_wrapper") or []
+    for entry in entries if isinstance(entries, list) else [entries]:
+        name, kwargs = (entry, {}) if isinstance(entry, str) else next(iter(entry.items()))
+        module, _, cls = str(name).rpartition(".")
+        if not module:
+            raise ValueError(f"env_wrapper entries must be dotted class names, got {name!r}")
+        env = getattr(importlib.import_module(module), cls)(env, **dict(kwargs or {}))
+    return env
 
 
 def record_reference(env: gym.Env, periods: int, seed: int) -> ReferenceRollouts:

@@ -71,6 +71,19 @@ def conf_native_refusal(conf: str | os.PathLike[str], env_id: str) -> str | None
     return native_refusal(env_id, entry.get("env_wrapper"))
 
 
+def seeds_only_conf(conf: str | os.PathLike[str], out: Path) -> Path:
+    """``conf`` with every entry's ``env_wrapper`` cut to ``TrainingSeeds`` (written to
+    ``out``): a file the native env can run, for comparing its path with the DummyVecEnv's on
+    the same PPO (``ppo.yml``'s ``TrainingMix`` wraps each single env)."""
+    data = yaml.safe_load(Path(conf).read_text(encoding="utf-8")) or {}
+    for entry in data.values():
+        if isinstance(entry, dict):
+            entry["env_wrapper"] = ["pushbench.baselines.zoo.TrainingSeeds"]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return out
+
+
 def seed_map_of(env_wrapper: Any) -> Callable[[int], int] | None:
     """The seed map reproducing ``env_wrapper``'s TrainingSeeds (None without it)."""
     names = [name for name, _ in wrapper_entries(env_wrapper)]

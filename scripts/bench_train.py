@@ -60,10 +60,16 @@ def zoo_args(args: Any, kind: str, logs: str) -> list[str]:
     """The zoo's arguments of ``pushbench train --vec-env KIND`` (after ``python -m ...``)."""
     import argparse
 
+    from pushbench.baselines.zoo import conf_file
     from pushbench.baselines.zoo_cli import zoo_argv
+    from pushbench.baselines.zoo_native import conf_native_refusal, seeds_only_conf
 
+    conf = conf_file(args.algo)
+    if conf_native_refusal(conf, args.env) is not None:  # both paths on the same file
+        conf = seeds_only_conf(conf, Path(logs).parent / f"{args.algo}_seeds_only.yml")
     ns = argparse.Namespace(algo=args.algo, env=args.env, seed=args.seed, log_dir=logs,
-                            timesteps=args.timesteps, conf_file=None, vec_env=kind)  # fmt: skip
+                            timesteps=args.timesteps, conf_file=str(conf),
+                            vec_env=kind)  # fmt: skip
     extra = ["--eval-freq", "-1", "--device", "cpu"]
     if args.n_envs is not None:
         extra += ["--hyperparams", f"n_envs:{args.n_envs}"]

@@ -14,8 +14,9 @@ only when the command line names them, :func:`pushbench.baselines.zoo.env_kwargs
 ``python -m pushbench.baselines.zoo_train ... --vec-env native``: the zoo's training and
 evaluation envs are pushbench's native vector env (N robots in one process, each bit-identical
 to ``gym.make``; ``TrainingSeeds`` as a seed map; one ``0.monitor.csv`` from VecMonitor; see
-:mod:`pushbench.baselines.zoo_native`). It is valid for ``ppo``, ``sac`` and ``td3``;
-``residual-reflex`` and ``capture-step`` wrap each single env in ``ResidualReflexWrapper``,
+:mod:`pushbench.baselines.zoo_native`). It is valid for ``sac`` and ``td3`` (and ``ppo``
+with a file whose only wrapper is ``TrainingSeeds``); ``ppo.yml``'s ``TrainingMix`` and
+``residual-reflex`` and ``capture-step``'s ``ResidualReflexWrapper`` wrap each single env,
 which the native env cannot run (``--vec-env native`` with them is refused). The default is
 ``--vec-env dummy`` (the zoo's ``DummyVecEnv`` of ``gym.make`` envs), which at the packaged
 files' 1-2 envs is the faster (``pushbench bench-train``: the native env 0.70 x its env

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib.util
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -9,8 +12,10 @@ import pytest
 import yaml
 from scipy.signal import lfilter
 
-pytest.importorskip("stable_baselines3")
-pytest.importorskip("rl_zoo3")
+# Looked up, not imported: importing rl_zoo3 patches gymnasium's TimeLimit for the whole
+# test process (the later tests' episodes would carry its info keys).
+if importlib.util.find_spec("stable_baselines3") is None:
+    pytest.skip("stable-baselines3 is not installed (the rl extra)", allow_module_level=True)
 
 from pushbench.baselines.policies import make_policy
 from pushbench.baselines.policy_api import PolicyContext
@@ -106,6 +111,21 @@ def test_bad_clone_settings_are_refused_by_name() -> None:
         CloneSettings(epochs=0)
     with pytest.raises(ValueError, match=r"CloneSettings.holdout must be in \(0, 1\), got 1.0"):
         CloneSettings(holdout=1.0)
+
+
+def test_cloning_leaves_the_zoo_unimported() -> None:
+    """make_training_env builds the zoo's wrapper chain itself: importing rl_zoo3 would
+    patch gymnasium's TimeLimit for every later env of the process."""
+    code = (
+        "import sys, yaml; from pathlib import Path\n"
+        "from pushbench.baselines.zoo import conf_file\n"
+        "from pushbench.baselines.reference_cloning import make_training_env\n"
+        f"hyper = yaml.safe_load(Path(conf_file('ppo')).read_text())[{ENV_ID!r}]\n"
+        "make_training_env(" + repr(ENV_ID) + ", hyper).reset(seed=0)\n"
+        "assert 'rl_zoo3' not in sys.modules, 'rl_zoo3 was imported'\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
 
 
 def test_cloning_refuses_a_joint_env() -> None:

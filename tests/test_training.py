@@ -91,10 +91,13 @@ def test_zoo_run_folder_and_record(ppo_run: Path) -> None:
     assert (pdir / "vecnormalize.pkl").is_file()
     rec = zoo.run_record(ppo_run / "best_model.zip")
     assert rec is not None
-    assert rec["env_kwargs"] == {"action_mode": "step", "obs_mode": "minimal", "step_cost": 0.3}
+    assert rec["env_kwargs"] == {
+        "action_mode": "step", "obs_mode": "minimal", "step_cost": 0.3, "disturbances": "boundary"
+    }  # fmt: skip
     assert rec["args"]["seed"] == 3 and rec["args"]["algo"] == "ppo"
     assert "rl_zoo3.train" in rec["command"]
     assert zoo.wrapper_kwargs(rec, "TrainingSeeds") == {}
+    assert zoo.wrapper_kwargs(rec, "TrainingMix") == {"undisturbed_probability": 0.25}
     assert zoo.wrapper_kwargs(rec, "ResidualReflexWrapper") is None
     # Monitor's is_success is the env's survival flag: a column with True/False values.
     rows = (ppo_run / "0.monitor.csv").read_text().splitlines()

@@ -43,13 +43,23 @@ TINY_SAC = ["--hyperparams", "learning_starts:100", "buffer_size:1000", "batch_s
             "--eval-freq", "128", "--eval-episodes", "1", "--device", "cpu"]  # fmt: skip
 
 
+def native_ppo_conf(folder: Path) -> Path:
+    """``ppo.yml`` with ``TrainingSeeds`` as its only wrapper: the packaged file's
+    ``TrainingMix`` wraps each single env, which the native vector env cannot (refused, see
+    below); the PPO path itself is what these tests compare."""
+    from pushbench.baselines.zoo_native import seeds_only_conf
+
+    return seeds_only_conf(zoo.conf_file("ppo"), folder / "ppo_native.yml")
+
+
 def _train(
     kind: str, logs: Path, capsys: pytest.CaptureFixture[str], algo: str = "ppo", steps: int = 512
 ) -> Path:
     """``pushbench train --algo ALGO --vec-env KIND`` for ``steps`` steps; the run folder."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    conf = ["--conf-file", str(native_ppo_conf(logs))] if algo == "ppo" else []
     argv = ["--algo", algo, "--seed", "3", "--timesteps", str(steps), "--log-dir", str(logs),
-            "--vec-env", kind, "--", *(TINY if algo == "ppo" else TINY_SAC)]  # fmt: skip
+            *conf, "--vec-env", kind, "--", *(TINY if algo == "ppo" else TINY_SAC)]  # fmt: skip
     assert train_cli.main(argv) == 0, capsys.readouterr()
     return logs / algo / f"{NAME}_1"
 
@@ -95,14 +105,15 @@ def test_native_run_trains_the_same_agent_as_the_dummy_run(
         assert list(za["timesteps"]) == list(zb["timesteps"]) == [128, 256, 384, 512]
         assert np.array_equal(za["ep_lengths"], zb["ep_lengths"])
         assert np.array_equal(za["successes"], zb["successes"])
-        np.testing.assert_allclose(za["results"], zb["results"], rtol=1e-6)
+        # float32 sums over up to 1000 steps: ~1e-6 relative each way (1.1e-6 seen)
+        np.testing.assert_allclose(za["results"], zb["results"], rtol=1e-5)
     # One VecMonitor file for both envs where each env had a Monitor file.
     assert [p.name for p in native.glob("*.monitor.csv")] == ["0.monitor.csv"]
     assert sorted(p.name for p in dummy.glob("*.monitor.csv")) == ["0.monitor.csv",
                                                                    "1.monitor.csv"]  # fmt: skip
     ea, eb = _episodes(native), _episodes(dummy)
     assert ea and [e[:2] for e in ea] == [e[:2] for e in eb]
-    np.testing.assert_allclose([e[2] for e in ea], [e[2] for e in eb], rtol=1e-6)
+    np.testing.assert_allclose([e[2] for e in ea], [e[2] for e in eb], rtol=1e-5)
     rec = zoo.run_record(native / "best_model.zip")
     assert rec is not None and rec["args"]["vec_env"] == "native"
     assert (
@@ -151,7 +162,7 @@ finally:
 def test_native_run_resets_every_env_on_training_seeds(seed: int, tmp_path: Path) -> None:
     """Both training envs and both EvalCallback envs are seeded once, each with
     training_seed(zoo seed + i): in the training range, also where seed + i passes 2**32."""
-    conf = zoo.conf_file("ppo")
+    conf = native_ppo_conf(tmp_path / "conf")
     cmd = zoo.zoo_command("ppo", ENV, conf, seed, vec_env="native")[3:]
     cmd += zoo.env_kwargs_args(conf, ENV)
     cmd += ["-n", "128", "-f", str(tmp_path), "--num-threads", "1", "--n-eval-envs", "2", *TINY]
@@ -173,17 +184,23 @@ def test_native_path_is_refused_for_per_env_wrappers(
 ) -> None:
     """ResidualReflexWrapper configs keep the DummyVecEnv path (the default); naming
     --vec-env native for them is refused, by pushbench train and by the zoo entry point."""
-    for name in ("ppo", "sac", "td3"):
+    for name in ("sac", "td3"):
         assert conf_native_refusal(zoo.conf_file(name), ENV) is None, name
     for name in ("residual-reflex", "capture-step"):
         reason = conf_native_refusal(zoo.conf_file(name), ENV)
         assert reason is not None and "ResidualReflexWrapper" in reason
+    reason = conf_native_refusal(zoo.conf_file("ppo"), ENV)  # its walking mix
+    assert reason is not None and "['TrainingMix']" in reason
     assert "not 'CartPole-v1'" in (native_refusal("CartPole-v1", None) or "")
-    assert train_cli.main(["--algo", "ppo", "--vec-env", "native", "--dry-run"]) == 0
+    conf = str(native_ppo_conf(tmp_path / "conf"))
+    argv = ["--algo", "ppo", "--conf-file", conf, "--vec-env", "native", "--dry-run"]
+    assert train_cli.main(argv) == 0
     out = capsys.readouterr().out
     assert " -m pushbench.baselines.zoo_train --algo ppo " in out and out.strip().endswith(
         "--vec-env native"
     )
+    assert train_cli.main(["--algo", "ppo", "--vec-env", "native", "--dry-run"]) == 2
+    assert "--vec-env native: env_wrapper ['TrainingMix']" in capsys.readouterr().err
     for default in ([], ["--vec-env", "dummy"]):  # the default is the zoo's own command
         assert train_cli.main(["--algo", "ppo", *default, "--dry-run"]) == 0
         out = capsys.readouterr().out
