@@ -120,7 +120,7 @@ class Rule:
     objective: str = "detection"
     tpr_min: float = TPR_TARGET
     lead_min: float = LEAD_MEDIAN_MIN_S
-    lead_norm_s: float = 10.0  # the study's value is lead / this: a pushed episode's length
+    lead_norm_s: float = PUSHED_EPISODE_S  # the study's value is lead / this
 
     def feasible(self, m: dict) -> np.ndarray:
         if self.objective == "lead":
@@ -349,7 +349,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     workers = max(1, args.workers)
     if not backend_checked(PROG, args.backend, workers, args.address):
         return 2
-    rule = Rule(args.fa_target, args.objective, args.tpr_min, lead_norm_s=PUSHED_EPISODE_S)
+    rule = Rule(args.fa_target, args.objective, args.tpr_min)
     t0 = time.perf_counter()
     data, t_rec, cached = record(
         args.episodes,

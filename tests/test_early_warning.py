@@ -37,9 +37,9 @@ def test_a_slow_tip_over_the_paper_neutral_absorbs_alarms_early() -> None:
     assert _first_alarm(ClassifierParams(), 0.3, 3.0) is None
     t = _first_alarm(EARLY_WARNING_PARAMS, 0.3, 3.0)
     assert t is not None and 0.3 * t < 0.45, t
-    # the steady-state lag of an EMA behind a ramp: (1 - beta) / beta steps of its slope
-    lag_paper = (1 - 0.05) / 0.05 * DT * 0.3
-    assert lag_paper < ClassifierParams().forward_bound
+    # why: an EMA trails a ramp by (1 - beta) / beta steps of its slope, under the bound
+    beta = ClassifierParams().beta
+    assert (1 - beta) / beta * DT * 0.3 < ClassifierParams().forward_bound
 
 
 def test_the_early_detector_is_the_preset_and_the_paper_one_the_defaults() -> None:
