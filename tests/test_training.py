@@ -137,11 +137,12 @@ def test_residual_reflex_trains_and_evaluates(
         "mode": "residual",
         "timing_range": 1.0,
         "placement_range": 0.03,
+        "earlier_only": True,
     }
     env = gym.make(ENV, action_mode="step", obs_mode="minimal")
     policy = make_policy(f"residual-reflex:{model}", PolicyContext.from_env(env))
     assert isinstance(policy, ResidualReflexPolicy) and policy.obs_normalizer is not None
-    assert policy.core.params == ResidualReflexParams("residual", 1.0, 0.03)
+    assert policy.core.params == ResidualReflexParams("residual", 1.0, 0.03, earlier_only=True)
     summary = evaluate(
         f"residual-reflex:{model}", _tiny_suite(tmp_path), tmp_path / "out", progress=False
     )

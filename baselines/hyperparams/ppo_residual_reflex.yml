@@ -21,6 +21,9 @@
 # have no push (TrainingMix): trained at 0.1 m/s only with a push in every episode, the
 # residual reflex stepped 2.1 times a minute and fell in 1-2 of 32 undisturbed episodes at
 # 0.2 m/s (walk-push-v0: +0.08 / +0.12 N·s over the paper reflex, seeds 0 / 1).
+# earlier_only: the agent may bring the reference's step earlier, never remove or delay it.
+# Free to delay it, all three seeds of the mix above learned to suppress the backward step
+# (walk-push-v0 at 180°: 0.87 N·s, no reflex's figure, against the paper reflex's 1.05).
 pushbench/Walk-v1: &residual
   policy: MlpPolicy
   n_timesteps: !!float 2e6
@@ -34,6 +37,7 @@ pushbench/Walk-v1: &residual
         mode: residual
         timing_range: 1.0
         placement_range: 0.03
+        earlier_only: true
   env_kwargs: {action_mode: step, obs_mode: minimal, step_cost: 0.3, disturbances: boundary}
   monitor_kwargs: "dict(info_keywords=('is_success',))"
   n_steps: 2048
