@@ -210,9 +210,12 @@ def headline_rows(
                 word = SHORT_VERDICT.get(m["verdict"] or "", "")
                 vs = f"{confidence.fmt_ci(m['difference'], m['ci95'], 2, True)} {word}".strip()
         lunges = s.get("lunges_per_min_undisturbed")
+        label = (labels[i] if labels else run.short_label)[:26]
+        if s.get("trained_env_mismatch"):
+            label = f"{label[:24]} {OTHER_ENV_MARK}"
         rows.append(
             {
-                "policy": (labels[i] if labels else run.short_label)[:26],
+                "policy": label,
                 "survival": confidence.fmt_ci(s.get("survival_rate"), s.get("survival_rate_ci95")),
                 "impulse": confidence.fmt_ci(
                     s.get("max_impulse_bisection_mean"), s.get("max_impulse_bisection_mean_ci95")
@@ -233,6 +236,20 @@ HEADERS = {
 }
 
 
+OTHER_ENV_MARK = "†"
+OTHER_ENV_LEGEND = (
+    f"{OTHER_ENV_MARK} trained in another env version than it is evaluated in "
+    "(summary.json: trained_env_id)"
+)
+
+
+def _legend(rows: Sequence[Mapping[str, str]], legend: tuple[str, ...]) -> tuple[str, ...]:
+    """The legend, with the other-env-version line when a row carries its mark."""
+    if any(r.get("policy", "").endswith(f" {OTHER_ENV_MARK}") for r in rows):
+        return (*legend, OTHER_ENV_LEGEND)
+    return legend
+
+
 def _headers(versus: str) -> tuple[dict[str, str], tuple[str, ...]]:
     """The headline's column titles and legend, the paired baseline named ``versus``."""
     if versus == "no reflex":
@@ -246,13 +263,13 @@ def headline_text(rows: Sequence[Mapping[str, str]], versus: str = "no reflex") 
     """The terminal table: aligned columns, then the two legend lines (``versus``: the
     baseline run the ``vs`` column is paired with)."""
     headers, legend = _headers(versus)
-    return text_table(headers, rows) + "\n".join(legend) + "\n"
+    return text_table(headers, rows) + "\n".join(_legend(rows, legend)) + "\n"
 
 
 def headline_markdown(rows: Sequence[Mapping[str, str]], versus: str = "no reflex") -> str:
     """The same table in Markdown (the README's results block), legend below it."""
     headers, legend = _headers(versus)
-    return markdown_table(headers, rows) + "\n" + "".join(f"{x}.\n" for x in legend)
+    return markdown_table(headers, rows) + "\n" + "".join(f"{x}.\n" for x in _legend(rows, legend))
 
 
 DETECTION_HEADERS = {

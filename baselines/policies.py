@@ -14,7 +14,8 @@ so ``pushbench evaluate --policy no-reflex`` never pays for torch and a machine 
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+import re
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -342,6 +343,36 @@ def checkpoint_env_kwargs(policy: str | PolicySpec) -> dict[str, Any]:
     return dict(kwargs)
 
 
+def checkpoint_env_id(policy: str | PolicySpec) -> str | None:
+    """The Gymnasium id an SB3 checkpoint was trained in: its ``.json`` record's ``env_id``
+    or the zoo run's ``args.yml`` ``env``; None for other policies or a record without it."""
+    found = training_record(policy)
+    if found is None:
+        return None
+    _rec, data = found
+    env_id = data.get("env_id") or (data.get("args") or {}).get("env")
+    return env_id if isinstance(env_id, str) else None
+
+
+def _env_version(env_id: str) -> str | None:
+    match = re.search(r"-(v\d+)$", env_id)
+    return match.group(1) if match else None
+
+
+def training_env_values(policy: str | PolicySpec, env_ids: Sequence[str]) -> dict[str, Any]:
+    """``trained_env_id`` (None when the policy has no training env) and
+    ``trained_env_mismatch``: True when that id's version (``-vN``) is not the version of
+    every id in ``env_ids`` (what the run was evaluated in). An env's id is bumped when its
+    behaviour changes, so an agent trained in another version was trained on other physics,
+    sensors or rewards than it is evaluated on; None without a training env."""
+    trained = checkpoint_env_id(policy)
+    if trained is None:
+        return {"trained_env_id": None, "trained_env_mismatch": None}
+    version = _env_version(trained)
+    mismatch = any(_env_version(e) != version for e in env_ids)
+    return {"trained_env_id": trained, "trained_env_mismatch": mismatch}
+
+
 def check_policy_name(policy: str | PolicySpec, argument: str | None = None) -> PolicySpec:
     """Validate a policy without building it (the CLI calls this before any work) and return
     its :class:`PolicySpec`, to pass on instead of the name.
@@ -512,9 +543,11 @@ __all__ = [
     "PolicySpec",
     "SB3Policy",
     "check_policy_name",
+    "checkpoint_env_id",
     "checkpoint_env_kwargs",
     "make_policy",
     "parse_policy",
     "policy_env_kwargs",
+    "training_env_values",
     "training_record",
 ]

@@ -127,6 +127,13 @@ def main(argv: list[str] | None = None) -> int:
         print(headline_text(headline_rows([load_run(args.out)], baseline=None)))
     else:
         print(summary.to_markdown())
+    if summary.values.get("trained_env_mismatch"):
+        from pushbench.baselines.evaluation.report import trained_env_note
+
+        print(
+            f"pushbench evaluate: warning: {args.policy} was {trained_env_note(summary.values)}",
+            file=sys.stderr,
+        )
     print(f"wrote {args.out}/episodes.jsonl, summary.json, summary.md, summary.csv and plots")
     where = f"{args.workers} worker{'s' if args.workers > 1 else ''}"
     if args.backend == "ray":

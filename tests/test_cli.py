@@ -169,6 +169,47 @@ def test_checkpoints_bring_their_env_kwargs(suite_file: Path, tmp_path: Path) ->
                             progress=False)  # fmt: skip
 
 
+def test_agent_trained_in_another_env_version_is_flagged(
+    suite_file: Path, tmp_path: Path, capsys: Any
+) -> None:
+    """If this fails, an agent trained in pushbench/Walk-v0 (other physics, sensors or
+    rewards than the suite's -v1 env) is reported like one trained where it is evaluated:
+    its summary, its headline row and `pushbench evaluate` say nothing."""
+    pytest.importorskip("stable_baselines3")
+    from pushbench.baselines import comparison
+    from pushbench.baselines.policies import training_env_values
+    from pushbench.scripts.results import CHECKPOINTS
+
+    for name in ("sac_residual_v0.zip", "sac_residual_v0.json"):
+        shutil.copy(CHECKPOINTS / name, tmp_path / name)
+    policy = f"sac:{tmp_path / 'sac_residual_v0.zip'}"
+    out = tmp_path / "run"
+    assert main(["evaluate", "--policy", policy, "--suite", str(suite_file), "--out", str(out),
+                 "--episodes", "1"]) == 0  # fmt: skip
+    err = capsys.readouterr().err
+    assert "warning" in err and "trained in pushbench/Walk-v0, evaluated in pushbench/" in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["trained_env_id"] == "pushbench/Walk-v0" and summary["trained_env_mismatch"]
+    assert "trained in pushbench/Walk-v0" in (out / "summary.md").read_text()
+    rows = comparison.headline_rows([comparison.load_run(out)], baseline=None)
+    assert rows[0]["policy"].endswith(" †")
+    assert comparison.OTHER_ENV_LEGEND in comparison.headline_text(rows)
+    # Trained in the version it is evaluated in, or not a checkpoint: no flag.
+    record = json.loads((tmp_path / "sac_residual_v0.json").read_text())
+    (tmp_path / "sac_residual_v0.json").write_text(
+        json.dumps({**record, "env_id": "pushbench/Walk-v1"})
+    )
+    assert training_env_values(policy, ["pushbench/Walk-v1"]) == {
+        "trained_env_id": "pushbench/Walk-v1", "trained_env_mismatch": False}  # fmt: skip
+    assert training_env_values(policy, ["pushbench/Stand-v1", "pushbench/Walk-v2"])[
+        "trained_env_mismatch"
+    ]
+    assert training_env_values("paper-reflex", ["pushbench/Walk-v1"]) == {
+        "trained_env_id": None, "trained_env_mismatch": None}  # fmt: skip
+    clean = comparison.headline_rows([comparison.load_run(out)], labels=["x"], baseline=None)
+    assert clean[0]["policy"] == "x †"  # the run itself still says where it was trained
+
+
 def test_version(capsys: Any) -> None:
     """If this fails, `pushbench --version` does not say which pushbench is installed."""
     assert main(["--version"]) == 0

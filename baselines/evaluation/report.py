@@ -131,11 +131,22 @@ def table_row(values: Mapping[str, Any]) -> dict[str, Any]:
     return row
 
 
+def trained_env_note(values: Mapping[str, Any]) -> str:
+    """The warning on a run whose agent was trained in another env version than the one it
+    was evaluated in (``trained_env_mismatch``)."""
+    return (
+        f"trained in {values.get('trained_env_id')}, evaluated in "
+        f"{', '.join(values.get('env_ids') or [])}: another env version"
+    )
+
+
 def summary_markdown(values: Mapping[str, Any]) -> str:
     """The summary as Markdown: headline table, max impulse per direction, survival grid."""
     lines = [f"# {values.get('policy')} on {values.get('suite')} ({values.get('track')} track)", ""]
     if not values.get("complete", True):
         lines += [f"**Incomplete**: {values['episodes']} of {values['episodes_requested']}.", ""]
+    if values.get("trained_env_mismatch"):
+        lines += [f"**{trained_env_note(values)}**", ""]
     lines += ["| metric | value | 95 % interval |", "|---|---|---|"]
     for k, label in scalar_columns()[len(IDENTITY_COLUMNS) :]:
         ci = values.get(f"{k}_ci95")
@@ -206,5 +217,6 @@ __all__ = [
     "scalar_columns",
     "summary_markdown",
     "table_row",
+    "trained_env_note",
     "write_summary_files",
 ]

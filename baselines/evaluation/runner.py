@@ -48,7 +48,12 @@ from pushbench.baselines.evaluation.store import (
     prepare_out,
     read_jsonl,
 )
-from pushbench.baselines.policies import PolicySpec, make_policy, parse_policy
+from pushbench.baselines.policies import (
+    PolicySpec,
+    make_policy,
+    parse_policy,
+    training_env_values,
+)
 from pushbench.baselines.policy_api import PolicyContext
 from pushbench.envs.suites import Suite, content_hash, load_suite
 
@@ -151,6 +156,7 @@ def evaluate(
         (r for r in saved.done.values() if r["id"] in wanted), key=lambda r: r["index"]
     )
     values = _summary_values(identity, records, len(tasks), bisect, bis_configs, saved, kwargs)
+    values.update(training_env_values(policy_spec, suite_obj.env_ids))
     write_summary_files(out, values)
     # matplotlib only where a summary is plotted (pool workers import this package too)
     from pushbench.baselines.evaluation.plots import plot_summary
