@@ -22,8 +22,9 @@
 # residual reflex stepped 2.1 times a minute and fell in 1-2 of 32 undisturbed episodes at
 # 0.2 m/s (walk-push-v0: +0.08 / +0.12 N·s over the paper reflex, seeds 0 / 1).
 # earlier_only: the agent may bring the reference's step earlier, never remove or delay it.
-# Free to delay it, all three seeds of the mix above learned to suppress the backward step
-# (walk-push-v0 at 180°: 0.87 N·s, no reflex's figure, against the paper reflex's 1.05).
+# Free to delay it, design 3 (the mix above) lost backward on all three seeds, and two of them
+# learned to suppress the backward step (walk-push-v0 at 180°: 0.87 N·s, no reflex's figure,
+# against the paper reflex's 1.05).
 pushbench/Walk-v1: &residual
   policy: MlpPolicy
   n_timesteps: !!float 2e6
