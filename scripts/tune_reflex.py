@@ -5,7 +5,7 @@ Run: ``python -m pushbench.scripts.tune_reflex [--motion walk] [--episodes N]
 [--capture-triggers 0.05 0.06 0.08 inf] [--capture-trigger-slopes 0 0.28]
 [--level-gains 0.3 0.5 0.7] [--level-pitch-gains 0.5 0.65] [--ankle-gains 0 0.5]
 [--walk-steer-steps 0 8] [--walk-hip-gains 0 0.25]
-[--workers 2]
+[--env-kwargs imu_filter=fixed_point_bias] [--workers 2]
 [--sampler tpe|cmaes|random|grid] [--trials N] [--storage sqlite:///tune.db]
 [--backend process|ray]``.
 
@@ -21,7 +21,9 @@ foot levelled against the trunk's roll and pitch), ``ankle_gain`` (``--ankle-gai
 ankle strategy's stance-foot pitch per rad of trunk pitch) and, walking,
 ``walk_steer_steps`` (``--walk-steer-steps``: how many recovery steps the requests re-aim
 in direction, not only in length) and ``walk_hip_gain`` (``--walk-hip-gains``: the hip
-strategy's trunk lean per rad of pitch). Each
+strategy's trunk lean per rad of pitch). ``--env-kwargs`` sets the env of every episode,
+no-reflex's included (e.g. ``imu_filter=fixed_point_bias``: triggers for another filter);
+it is part of the study's settings, so another env is another study. Each
 candidate runs, in closed loop (the paper classifier, step mode, the env's ``--executor``:
 the capture-step controller, or the paper's one-shot lunge), the episodes of one motion
 (walking by default) of
@@ -87,7 +89,13 @@ CAPTURE_TRIGGERS = (0.05, 0.06, 0.08, math.inf)
 LEVEL_GAINS = (0.3, 0.5, 0.7)
 
 
-def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, int]:
+Job = tuple[str, int, dict[str, float] | None, str, dict[str, Any]]
+"""(suite, episode index, reflex params or None for no reflex, executor, env kwargs)."""
+OWN_ENV_KWARGS = ("step_executor", "capture_config")
+"""Env kwargs the command sets itself (``--executor`` and the searched capture fields)."""
+
+
+def _episode(job: Job) -> tuple[bool, int]:
     """One training episode in closed loop: (survived, lunges). ``None``: no reflex. The
     suite names its robot; the reflex and capture defaults are that robot's."""
     import dataclasses
@@ -97,11 +105,11 @@ def _episode(job: tuple[str, int, dict[str, float] | None, str]) -> tuple[bool, 
     from pushbench.envs.robots import get_robot
     from pushbench.envs.suites import load_suite
 
-    suite_name, index, params, executor = job
+    suite_name, index, params, executor, extra_kwargs = job
     robot = load_suite(suite_name).robot
     policy = "paper-reflex" if params is not None else "no-reflex"
     params = dict(params) if params is not None else None
-    env_kwargs: dict[str, Any] = {"step_executor": executor}
+    env_kwargs: dict[str, Any] = {**extra_kwargs, "step_executor": executor}
     capture = _capture_fields(params) if params is not None else {}
     if capture:  # the capture-step executor's own fields (env side)
         config = dataclasses.replace(get_robot(robot).capture, **capture)
@@ -166,6 +174,24 @@ def _capture_fields(params: dict[str, float]) -> dict[str, Any]:
     return {name: cast(params.pop(name)) for name, cast in CAPTURE_FIELDS.items() if name in params}
 
 
+def _env_kwargs(items: list[str]) -> dict[str, Any]:
+    """``--env-kwargs`` as a dict, checked by building the training env with it; the keys
+    the command sets itself are refused (a ValueError naming them)."""
+    from pushbench.baselines.detection_rollouts import check_env_kwargs
+    from pushbench.scripts.cli_support import parse_key_values
+
+    kwargs = parse_key_values(items)
+    own = sorted(set(kwargs) & set(OWN_ENV_KWARGS))
+    if own:
+        raise ValueError(
+            f"--env-kwargs may not set {own}: tune-reflex sets them (--executor, the searched "
+            "capture fields)"
+        )
+    if kwargs:
+        check_env_kwargs(kwargs)
+    return kwargs
+
+
 def _indices(suite_name: str, motion: str, n: int | None) -> list[int]:
     from pushbench.envs.suites import load_suite
 
@@ -203,6 +229,11 @@ def _parser() -> ArgumentParser:
             o.flag, type=o.kind, nargs="+", default=None, dest=o.field,
             help=f"{o.help} ({where}; default: the robot's)",
         )  # fmt: skip
+    parser.add_argument(
+        "--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+        help="env kwargs of every episode, e.g. imu_filter=fixed_point_bias (triggers for "
+        "another filter); part of the study's settings",
+    )  # fmt: skip
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument(
         "--robot", default="kidsize", choices=robot_names(),
@@ -293,6 +324,7 @@ def _settings(
         "episodes": args.episodes,
         "executor": args.executor,
         "max_lunges_per_min": args.max_lunges_per_min,
+        **({"env_kwargs": args.env_kwargs_dict} if args.env_kwargs_dict else {}),
         "suites": [content_hash(load_suite(pushed_suite)), content_hash(load_suite(calm_suite))],
         "space": {p.name: list(p.grid) for p in space},
         # What is not searched comes from the defaults: new defaults make a new study.
@@ -320,9 +352,12 @@ def _run_trials(
     with make_executor(args.backend, args.workers, args.address) as executor:
 
         def run(params: dict[str, float] | None) -> tuple[float, int, float]:
-            jobs = [(pushed_suite, i, params, args.executor) for i in pushed]
+            kw = args.env_kwargs_dict
+            jobs = [(pushed_suite, i, params, args.executor, kw) for i in pushed]
             out = executor.map(_episode, jobs)
-            quiet = executor.map(_episode, [(calm_suite, i, params, args.executor) for i in calm])
+            quiet = executor.map(
+                _episode, [(calm_suite, i, params, args.executor, kw) for i in calm]
+            )
             survival = float(np.mean([ok for ok, _ in out]))
             falls = sum(not ok for ok, _ in quiet)
             return survival, falls, sum(n for _, n in quiet) / calm_min
@@ -398,6 +433,10 @@ def main(argv: list[str] | None = None) -> int:
     _check_args(parser, args)
     if (problem := study_error(args)) is not None:
         return fail(PROG, problem)
+    try:
+        args.env_kwargs_dict = _env_kwargs(args.env_kwargs)
+    except ValueError as exc:
+        return fail(PROG, str(exc))
     if not backend_checked(PROG, args.backend, args.workers, args.address):
         return 2
     t0 = time.perf_counter()

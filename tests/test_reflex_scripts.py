@@ -132,6 +132,43 @@ def test_tune_reflex_searches_walk_steer_steps_as_a_capture_step_field(
     assert "ankle_gain=0.4)" in out
 
 
+def test_tune_reflex_env_kwargs_reach_every_episode(capsys, tmp_path, monkeypatch) -> None:
+    """``--env-kwargs imu_filter=fixed_point_bias`` runs every episode, the no-reflex
+    reference's included, with the bias filter, in a study of its own; the keys the command
+    sets itself and a bad value are one-line errors. If this fails the reflex's triggers for
+    another filter are chosen on the default filter's episodes, or mixed into its study."""
+    from pushbench.baselines import evaluation
+
+    seen = []
+    real = evaluation.simulate
+
+    def spy(spec, *args, **kwargs):
+        seen.append((spec.policy, spec.env_kwargs.get("imu_filter")))
+        return real(spec, *args, **kwargs)
+
+    monkeypatch.setattr(evaluation, "simulate", spy)
+    db = f"sqlite:///{tmp_path / 'e.db'}"
+    argv = ["--episodes", "1", "--trigger-scales", "0.9", "--step-gains", "0.15"]
+    argv += ["--capture-triggers", "0.06", "--level-gains", "0.5", "--workers", "1"]
+    argv += ["--sampler", "grid", "--storage", db]
+    assert tune_reflex.main([*argv, "--env-kwargs", "imu_filter=fixed_point_bias"]) == 0
+    names = {str(p) for p, _ in seen}
+    assert len(seen) == 4 and {f for _, f in seen} == {"fixed_point_bias"}, seen
+    assert any("no-reflex" in n for n in names) and any("paper-reflex" in n for n in names)
+    bias_study = next(x for x in capsys.readouterr().out.split() if "tune-reflex-" in x)
+    seen.clear()
+    assert tune_reflex.main(argv) == 0  # the default filter: another study, run again
+    assert len(seen) == 4 and {f for _, f in seen} == {None}
+    assert bias_study not in capsys.readouterr().out
+    for bad, message in (
+        ("step_executor=lunge", "--env-kwargs may not set ['step_executor']"),
+        ("imu_filter=kalman", "imu_filter"),
+    ):
+        assert tune_reflex.main([*argv, "--env-kwargs", bad]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and message in err, err
+
+
 def test_tune_reflex_runs_on_the_teensize_training_suites(capsys, tmp_path) -> None:
     """``--robot teensize`` tunes on that robot's own training suites (the kid-size ones
     would run the kid-size robot). If this fails the tuning command works for one robot."""
