@@ -101,6 +101,8 @@ class TrainingMix(gym.Wrapper):
     """Each episode a walking command from ``commands`` and, with ``undisturbed_probability``,
     no pushes at all (else the env's own ``disturbances``), drawn from the reset's seed: a
     step agent then also learns when not to step, at every speed it will be judged at.
+    Standing or kicking (``pushbench/Stand-v1``, ``Kick-v1``: no command to draw) it mixes
+    only the unpushed episodes, so one hyperparameter entry trains every motion.
 
     It asks the env through its reset options (``{"command": ..., "disturbances": "none"}``,
     see ``envs/episode_options.py``), so the env is never reconfigured behind its back and
@@ -116,11 +118,12 @@ class TrainingMix(gym.Wrapper):
     ) -> None:
         super().__init__(env)
         motion = getattr(env.unwrapped, "motion", None)
-        if motion != "walk":
+        if motion not in ("walk", "stand", "kick"):
             raise ValueError(
-                f"TrainingMix mixes walking commands: the env's motion must be 'walk', got "
-                f"{motion!r}"
+                f"TrainingMix needs a pushbench env (motion 'walk', 'stand' or 'kick'), got "
+                f"motion {motion!r}"
             )
+        self._walking = motion == "walk"
         if not 0.0 <= undisturbed_probability <= 1.0:
             raise ValueError(
                 f"undisturbed_probability must be in [0, 1], got {undisturbed_probability!r}"
@@ -134,9 +137,10 @@ class TrainingMix(gym.Wrapper):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
         if seed is not None:
             self._mix_rng = np.random.default_rng(seed)
-        command = self._commands[int(self._mix_rng.integers(len(self._commands)))]
+        mix: dict[str, Any] = {}
+        if self._walking:
+            mix["command"] = self._commands[int(self._mix_rng.integers(len(self._commands)))]
         pushed = bool(self._mix_rng.random() >= self._p_none)
-        mix: dict[str, Any] = {"command": command}
         if not pushed:
             mix["disturbances"] = "none"
         return self.env.reset(seed=seed, options={**mix, **(options or {})})

@@ -182,6 +182,53 @@ def test_training_mix_draws_commands_and_quiet_episodes_from_the_reset_seed() ->
         TrainingMix(gym.make(ENV), undisturbed_probability=1.5)
 
 
+def _mix_resets(motion_env: str, seeds: range) -> list[tuple[int, dict]]:
+    """The reset options TrainingMix asks of its env, per seed."""
+    import gymnasium as gym
+
+    from pushbench.baselines.zoo import TrainingMix
+
+    seen: list[tuple[int, dict]] = []
+
+    class Spy(gym.Wrapper):
+        def reset(self, *, seed=None, options=None):  # type: ignore[override]
+            seen.append((seed, dict(options or {})))
+            return self.env.reset(seed=seed, options=options)
+
+    mix = TrainingMix(Spy(gym.make(motion_env, disturbances="boundary")))
+    for seed in seeds:
+        mix.reset(seed=seed)
+    return seen
+
+
+def test_training_mix_walking_draws_are_the_ones_the_agents_trained_on() -> None:
+    """The walking draws of seeds 0-11, as the shipped -v1 agents' training saw them
+    (TrainingMix at commit adcd18b, before it learned standing and kicking). If this fails,
+    the mix of a continued or re-run training is no longer the one its checkpoints had."""
+    quiet = {3, 10}
+    commands = [(0.0, 0.0, 0.5), (0.0, 0.05, 0.0), (0.0, 0.0, 0.5), (0.0, 0.0, 0.5),
+                (0.0, 0.0, 0.5), (0.0, -0.05, 0.0), (0.0, 0.05, 0.0), (0.0, 0.0, -0.5),
+                (0.0, 0.0, 0.5), (-0.1, 0.0, 0.0), (0.0, 0.0, 0.5), (0.1, 0.0, 0.0)]  # fmt: skip
+    expected = [
+        (s, {"command": c, **({"disturbances": "none"} if s in quiet else {})})
+        for s, c in enumerate(commands)
+    ]
+    assert _mix_resets(ENV, range(12)) == expected
+
+
+@pytest.mark.parametrize("env_id", ["pushbench/Stand-v1", "pushbench/Kick-v1"])
+def test_training_mix_standing_and_kicking_mix_only_unpushed_episodes(env_id: str) -> None:
+    """Standing or kicking there is no command to draw: TrainingMix asks for none and leaves
+    about a quarter of the episodes unpushed, the same ones for the same seeds. If this
+    fails, the packaged YAMLs' Stand-v1 / Kick-v1 entries (which share the walking entry's
+    wrappers) cannot train, or train with a walking command on a standing robot."""
+    resets = _mix_resets(env_id, range(40))
+    assert all(set(o) <= {"disturbances"} for _, o in resets)
+    quiet = [s for s, o in resets if o.get("disturbances") == "none"]
+    assert 4 <= len(quiet) <= 18, quiet  # 25 % of 40, binomial 99 % range
+    assert [s for s, o in _mix_resets(env_id, range(40)) if o] == quiet
+
+
 def test_the_fixed_evaluation_leaves_out_the_wrappers_that_change_episodes() -> None:
     """TrainingSeeds and TrainingMix choose a reset's seed, command and pushes; the fixed
     evaluation must not run through them, or its episodes are not the ones it names."""
