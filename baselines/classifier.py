@@ -266,18 +266,18 @@ _OBS_NAMES = ("roll", "pitch", "roll_rate", "pitch_rate")
 
 
 EARLY_WARNING_PARAMS = ClassifierParams(
-    alpha_omega=(0.2868, 0.1264),
-    beta=0.00601,
-    lateral_bound=0.5139,
-    forward_bound=0.2969,
-    backward_bound=0.3083,
+    alpha_omega=(0.4025, 0.169),
+    beta=0.00624,
+    lateral_bound=0.7264,
+    forward_bound=0.3584,
+    backward_bound=0.4067,
 )
 """The early-warning preset (detector ``"early"``, policy ``early-reflex``): the same
-classifier with a neutral eight times slower (β 0.006, a 1.7 s time constant), so that less
-of a slow tip-over is absorbed before it alarms, longer look-aheads (0.29 s roll, 0.13 s
-pitch) and wider bounds to keep false alarms out (0.51 rad sideways, 0.30 forward, 0.31
-backward). ``pushbench tune-classifier --objective lead --walk-commands 12`` chose it on the
-training split: the longest median lead with every fall detected and no false alarm
-(``docs/tuning.md``). It gives up the paper's Fig. 3 behaviour (a held offset is 90 %
-absorbed after ≈ 3.8 s, not 0.45 s): it is an option beside the paper's defaults, not
-them."""
+classifier with a neutral eight times slower (β 0.006, a 1.6 s time constant), so that less
+of a slow tip-over is absorbed before it alarms, longer look-aheads (0.40 s roll, 0.17 s
+pitch) and wider bounds to keep false alarms out (0.73 rad sideways, 0.36 forward, 0.41
+backward). ``pushbench tune-classifier --objective lead --fa-target 0.005 --walk-commands
+36`` chose it on the training split: the longest median lead with every fall detected and
+no false alarm in 127 undisturbed minutes (``docs/tuning.md``). It gives up the paper's
+Fig. 3 behaviour (a held offset is 90 % absorbed after ≈ 3.7 s, not 0.45 s): it is an
+option beside the paper's defaults, not them."""

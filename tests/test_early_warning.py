@@ -13,6 +13,7 @@ from pushbench.baselines.classifier import (
 )
 from pushbench.baselines.policies import parse_policy
 from pushbench.baselines.reflex import make_detector
+from pushbench.envs.robot.falls import FallCriteria
 
 DT = 0.01
 
@@ -31,12 +32,14 @@ def _first_alarm(params: ClassifierParams, rate: float, seconds: float) -> float
 def test_a_slow_tip_over_the_paper_neutral_absorbs_alarms_early() -> None:
     """A tip-over at 0.3 rad/s: the paper's neutral (beta 0.05) trails a ramp by 0.19 s of
     it, a deviation of 0.06 rad, under its 0.24 rad bound, so it never alarms however far
-    the robot leans (the slow tip-overs the issue names); the preset's 20 x slower neutral
-    lets the deviation reach its bound before the lean passes 0.45 rad. If the first half fails
-    the paper's classifier changed; if the second, the preset lost what it is for."""
+    the robot leans (the slow tip-overs the issue names); the preset's eight times slower
+    neutral lets the deviation reach its bound while the lean is under three quarters of
+    the tilt at which the robot counts as fallen (FallCriteria.max_tilt, 50°). If the first
+    half fails the paper's classifier changed; if the second, the preset lost what it is
+    for."""
     assert _first_alarm(ClassifierParams(), 0.3, 3.0) is None
     t = _first_alarm(EARLY_WARNING_PARAMS, 0.3, 3.0)
-    assert t is not None and 0.3 * t < 0.45, t
+    assert t is not None and 0.3 * t < 0.75 * FallCriteria().max_tilt, t
     # why: an EMA trails a ramp by (1 - beta) / beta steps of its slope, under the bound
     beta = ClassifierParams().beta
     assert (1 - beta) / beta * DT * 0.3 < ClassifierParams().forward_bound
