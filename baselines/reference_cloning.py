@@ -23,6 +23,12 @@ start of DAPG-style fine-tuning):
 The policy sees only the env's observation, as any ``ppo:`` agent: it cannot hold the
 reflex's adaptive neutral, so the clone is the nearest memoryless copy (its agreement with
 the reference, per period and on the periods the reference steps, is reported).
+
+In ``action_mode="joint_residual"`` (the joint residual agents) the reference is the same
+reflex stepping through the joint offsets it writes itself
+(:mod:`~pushbench.baselines.residual_lunge`): the clone is fitted to those 20 offsets, the
+periods of a recovery step weighted as the step requests are, and its error is reported on
+the held-out periods that step and on those that do not.
 """
 
 from __future__ import annotations
@@ -49,11 +55,20 @@ class ReferenceRollouts:
     """What :func:`record_reference` recorded, one row per control period."""
 
     obs: np.ndarray  # (N, obs_dim), float32, the env's observation the action answered
-    actions: np.ndarray  # (N, 3): trigger (+1 / -1), dx, dy over max_step_offset
+    actions: np.ndarray  # step: (N, 3) trigger (+1 / -1), dx, dy / max_step_offset; joint: (N, J)
     rewards: np.ndarray  # (N,)
     episode_end: np.ndarray  # (N,) bool: the period ended its episode
     episodes: int
     survived: int
+    action_mode: str = "step"
+
+    @property
+    def stepping(self) -> np.ndarray:
+        """(N,) bool: the periods the reference steps (requests a step; joint mode: writes a
+        non-zero offset, which it does only while a recovery step runs)."""
+        if self.action_mode == "step":
+            return self.actions[:, 0] > 0.0
+        return np.abs(self.actions).max(axis=1) > 0.0
 
 
 def make_training_env(env_id: str, hyper: Mapping[str, Any]) -> gym.Env:
@@ -72,28 +87,48 @@ def make_training_env(env_id: str, hyper: Mapping[str, Any]) -> gym.Env:
     return env
 
 
+def _episode_reflex(env: gym.Env, reflex: Any) -> Any:
+    """The reflex for the episode ``env`` was just reset to. In step mode the same one, reset
+    (it reads the walking command from the observation). In joint mode a new one: its copies
+    of the motion engine run the episode's command, which a training mix draws per episode
+    (``TrainingMix``), and are built from the context."""
+    from pushbench.baselines.policies import make_policy
+
+    if PolicyContext.from_env(env).action_mode == "step":
+        reflex.reset()
+        return reflex
+    return make_policy("paper-reflex", PolicyContext.from_env(env))
+
+
 def record_reference(env: gym.Env, periods: int, seed: int) -> ReferenceRollouts:
-    """The paper reflex's raw step requests over ``periods`` control periods of ``env``
-    (episodes seeded ``seed``, ``seed + 1`` ...; an unfinished last episode is kept)."""
+    """The paper reflex's raw step requests (joint mode: its joint offsets) over ``periods``
+    control periods of ``env`` (episodes seeded ``seed``, ``seed + 1`` ...; an unfinished
+    last episode is kept)."""
     from pushbench.baselines.policies import make_policy
 
     if periods < 1:
         raise ValueError(f"periods must be >= 1, got {periods}")
     context = PolicyContext.from_env(env)
-    if context.action_mode != "step":
-        raise ValueError(f"cloning needs action_mode='step', got {context.action_mode!r}")
+    if context.action_mode not in ("step", "joint_residual"):
+        raise ValueError(
+            f"cloning needs action_mode 'step' or 'joint_residual', got {context.action_mode!r}"
+        )
     reflex = make_policy("paper-reflex", context)
     m = context.max_step_offset
     obs_rows, act_rows, rewards, ends = [], [], [], []
     episodes = survived = 0
     obs, _ = env.reset(seed=seed)
-    reflex.reset()
+    reflex = _episode_reflex(env, reflex)
     while len(obs_rows) < periods:
         action, _ = reflex.predict(obs)
-        dx, dy = reflex.proposed_step
-        trigger = 1.0 if float(action[0]) > 0.0 else NO_STEP
         obs_rows.append(np.asarray(obs, dtype=np.float32))
-        act_rows.append((trigger, float(np.clip(dx / m, -1, 1)), float(np.clip(dy / m, -1, 1))))
+        if context.action_mode == "step":
+            dx, dy = reflex.proposed_step
+            trigger = 1.0 if float(action[0]) > 0.0 else NO_STEP
+            act_rows.append((trigger, float(np.clip(dx / m, -1, 1)), float(np.clip(dy / m, -1, 1))))
+        else:
+            # as the env reads it: offsets past residual_scale are clipped by its action space
+            act_rows.append(np.clip(np.asarray(action, dtype=np.float32).reshape(-1), -1, 1))
         obs, reward, terminated, truncated, _ = env.step(action)
         rewards.append(float(reward))
         ends.append(bool(terminated or truncated))
@@ -101,7 +136,7 @@ def record_reference(env: gym.Env, periods: int, seed: int) -> ReferenceRollouts
             episodes += 1
             survived += int(not terminated)
             obs, _ = env.reset(seed=seed + episodes)
-            reflex.reset()
+            reflex = _episode_reflex(env, reflex)
     return ReferenceRollouts(
         np.stack(obs_rows),
         np.asarray(act_rows, dtype=np.float32),
@@ -109,6 +144,7 @@ def record_reference(env: gym.Env, periods: int, seed: int) -> ReferenceRollouts
         np.asarray(ends),
         episodes,
         survived,
+        context.action_mode,
     )
 
 
@@ -182,6 +218,27 @@ class CloneSettings:
                 raise ValueError(f"CloneSettings.{name} must be in ({lo:g}, {hi:g}), got {v!r}")
 
 
+def _rmse(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.sqrt(np.mean((a - b) ** 2))) if len(a) else float("nan")
+
+
+def _fit_figures(
+    mode: str, mean: np.ndarray, target: np.ndarray, steps: np.ndarray
+) -> dict[str, float]:
+    """The clone against the reference on held-out periods: step mode, the trigger's
+    agreement and the placement's error where the reference steps; joint mode, the offsets'
+    error (in action units, x ``residual_scale`` rad) where it steps and where it does not."""
+    if mode == "step":
+        return {
+            **{f"holdout_{k}": v for k, v in _agreement(mean[:, 0], target[:, 0]).items()},
+            "holdout_placement_rmse": _rmse(mean[steps, 1:], target[steps, 1:]),
+        }
+    return {
+        "holdout_stepping_rmse": _rmse(mean[steps], target[steps]),
+        "holdout_quiet_rmse": _rmse(mean[~steps], target[~steps]),
+    }
+
+
 def _agreement(mean_trigger: np.ndarray, target: np.ndarray) -> dict[str, float]:
     steps = target > 0.0
     fired = mean_trigger > 0.0
@@ -224,7 +281,10 @@ def clone_start(
     n_hold = round(settings.holdout * len(x))
     hold, fit = order[:n_hold], order[n_hold:]
     weights = np.ones_like(rollouts.actions)
-    weights[rollouts.actions[:, 0] > 0.0, 0] = settings.step_weight
+    if rollouts.action_mode == "step":
+        weights[rollouts.stepping, 0] = settings.step_weight  # the trigger's loss
+    else:
+        weights[rollouts.stepping] = settings.step_weight  # every joint of a recovery step
     tensors = [torch.as_tensor(a) for a in (x, rollouts.actions, weights, value_target)]
     policy = model.policy
     optimizer = torch.optim.Adam(policy.parameters(), lr=settings.learning_rate)
@@ -244,18 +304,14 @@ def clone_start(
         mean_hold = policy.get_distribution(tensors[0][hold]).distribution.mean.numpy()
         v_hold = policy.predict_values(tensors[0][hold]).squeeze(-1).numpy()
     target = rollouts.actions[hold]
-    steps = target[:, 0] > 0.0
+    steps = rollouts.stepping[hold]
     figures = {
+        "action_mode": rollouts.action_mode,
         "periods": len(x),
         "episodes": rollouts.episodes,
         "reference_survival": rollouts.survived / max(rollouts.episodes, 1),
-        "reference_step_share": float(np.mean(rollouts.actions[:, 0] > 0.0)),
-        **{f"holdout_{k}": v for k, v in _agreement(mean_hold[:, 0], target[:, 0]).items()},
-        "holdout_placement_rmse": float(
-            np.sqrt(np.mean((mean_hold[steps, 1:] - target[steps, 1:]) ** 2))
-        )
-        if steps.any()
-        else float("nan"),
+        "reference_step_share": float(np.mean(rollouts.stepping)),
+        **_fit_figures(rollouts.action_mode, mean_hold, target, steps),
         "holdout_value_r2": float(
             1.0 - np.var(v_hold - value_target[hold]) / max(np.var(value_target[hold]), 1e-12)
         ),
@@ -309,6 +365,15 @@ def clone_reference(
 
 def summary_line(record: dict[str, Any]) -> str:
     """One line on a :func:`clone_reference` record."""
+    if record.get("action_mode", "step") != "step":
+        return (
+            f"the reference survived {record['reference_survived']} of {record['episodes']} "
+            f"episodes ({record['periods']} periods, {100 * record['reference_step_share']:.1f}"
+            f" % of them stepping; {record['record_s']} s); the clone's joint offsets are "
+            f"off by {record['holdout_stepping_rmse']:.3f} (RMS, action units) on held-out "
+            f"stepping periods and {record['holdout_quiet_rmse']:.3f} on the others (fit "
+            f"{record['fit_s']} s)"
+        )
     return (
         f"the reference survived {record['reference_survived']} of {record['episodes']} "
         f"episodes ({record['periods']} periods, {100 * record['reference_step_share']:.1f} % "

@@ -62,10 +62,12 @@ CONF_FILES: dict[str, str] = {
     "td3": "td3.yml",
     "residual-reflex": "ppo_residual_reflex.yml",
     "capture-step": "ppo_capture_step.yml",
+    "ppo-joint": "ppo_joint.yml",
 }
 """Packaged hyperparameter files (zoo format): an algorithm's, the residual reflex's and the
 capture-step action's (PPO with :class:`~pushbench.baselines.residual_reflex.
-ResidualReflexWrapper` in its ``residual`` and ``capture`` modes)."""
+ResidualReflexWrapper` in its ``residual`` and ``capture`` modes), and the joint residual
+agent's (PPO on ``action_mode="joint_residual"``)."""
 VECNORMALIZE_FILE = "vecnormalize.pkl"
 
 

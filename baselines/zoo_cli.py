@@ -42,7 +42,7 @@ def zoo_argv(args: argparse.Namespace, extra: list[str]) -> list[str]:
     """The command ``pushbench train`` runs for its parsed ``args`` (``algo``, ``env``,
     ``seed``, ``log_dir``, ``timesteps``, ``conf_file``, ``vec_env``) and the zoo's own
     arguments ``extra`` (those after ``--``; a ``--vec-env`` among them decides the VecEnv)."""
-    algo = "ppo" if args.algo in ("residual-reflex", "capture-step") else args.algo
+    algo = "ppo" if args.algo in ("residual-reflex", "capture-step", "ppo-joint") else args.algo
     conf = args.conf_file or conf_file(args.algo)
     more = ["--num-threads", "1", "-f", args.log_dir]
     if "--env-kwargs" not in extra:  # the zoo's eval env needs them on the command line

@@ -28,13 +28,14 @@ arguments ``--checkpoint-freq N --fixed-eval-freq N --fixed-eval-episodes K
 ``python -m pushbench.baselines.zoo_train``; :mod:`pushbench.baselines.zoo_runs`).
 
 ``ALGO`` is ``ppo``, ``sac``, ``td3``, ``residual-reflex`` (PPO on the residual reflex,
-``hyperparams/ppo_residual_reflex.yml``) or ``capture-step`` (PPO on the capture-step action,
-``hyperparams/ppo_capture_step.yml``); arguments after ``--`` go to the zoo unchanged
-(``-- --vec-env subproc --eval-freq 20000 --n-eval-envs 2``). Everything else (run folders
-``LOG/ALGO/<env>_<n>/``, EvalCallback, VecNormalize, checkpoints, Optuna with ``-optimize``)
-is the zoo's; see :mod:`pushbench.baselines.zoo`. ``--num-threads 1`` (and
-``OMP_NUM_THREADS=1``): on a small CPU machine torch's own threads fight the envs for the
-cores and training slows down several times.
+``hyperparams/ppo_residual_reflex.yml``), ``capture-step`` (PPO on the capture-step action,
+``hyperparams/ppo_capture_step.yml``) or ``ppo-joint`` (PPO on 20 joint offsets,
+``action_mode="joint_residual"``, ``hyperparams/ppo_joint.yml``); arguments after ``--`` go
+to the zoo unchanged (``-- --vec-env subproc --eval-freq 20000 --n-eval-envs 2``).
+Everything else (run folders ``LOG/ALGO/<env>_<n>/``, EvalCallback, VecNormalize,
+checkpoints, Optuna with ``-optimize``) is the zoo's; see :mod:`pushbench.baselines.zoo`.
+``--num-threads 1`` (and ``OMP_NUM_THREADS=1``): on a small CPU machine torch's own threads
+fight the envs for the cores and training slows down several times.
 Evaluate a run with ``pushbench evaluate --policy ppo:LOG/ppo/pushbench-Walk-v1_1/best_model.zip``
 (``residual-reflex:...`` for the residual reflex; the run's VecNormalize statistics load).
 """
@@ -52,7 +53,7 @@ from typing import Any
 from pushbench.envs.registration import ENV_IDS, ENV_SPECS
 from pushbench.scripts.cli_support import ArgumentParser
 
-ALGOS = ("ppo", "sac", "td3", "residual-reflex", "capture-step")
+ALGOS = ("ppo", "sac", "td3", "residual-reflex", "capture-step", "ppo-joint")
 STARTS = ("zero", "reference")
 
 
@@ -129,8 +130,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.vec_env is not None and "--vec-env" in extra:
         return fail("give --vec-env once: before '--' or among the zoo's arguments")
     if args.start == "reference":
-        if args.algo != "ppo":
-            return fail(f"--start reference clones a step policy: --algo ppo, got {args.algo!r}")
+        if args.algo not in ("ppo", "ppo-joint"):
+            return fail(
+                f"--start reference clones a PPO policy: --algo ppo or ppo-joint, got {args.algo!r}"
+            )
         if "-i" in extra or "--trained-agent" in extra:
             return fail("--start reference trains from its own start: drop the zoo's -i")
         try:

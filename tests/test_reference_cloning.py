@@ -128,10 +128,38 @@ def test_cloning_leaves_the_zoo_unimported() -> None:
     assert done.returncode == 0, done.stderr[-2000:]
 
 
-def test_cloning_refuses_a_joint_env() -> None:
-    env = make_training_env(ENV_ID, {"env_kwargs": {"action_mode": "joint_residual"}})
-    with pytest.raises(ValueError, match="action_mode='step'"):
-        record_reference(env, 10, seed=0)
+@pytest.fixture(scope="module")
+def joint_hyper() -> dict:
+    return yaml.safe_load(Path(conf_file("ppo-joint")).read_text())[ENV_ID]
+
+
+def test_a_joint_clone_is_the_reflex_s_own_offsets_fitted(joint_hyper: dict) -> None:
+    """In joint_residual mode the recording is the paper reflex's joint offsets (its own
+    stepping, residual_lunge), zero exactly where it does not step, and a fresh reflex fed
+    the recorded observations writes them again; fitted, the clone's offsets on held-out
+    stepping periods are closer to the reference's than PPO's own start (offsets near 0,
+    i.e. no reflex), and near 0 where the reference does not step. If this fails, the joint
+    agent starts at something other than the reference."""
+    env = make_training_env(ENV_ID, joint_hyper)
+    rollouts = record_reference(env, 3000, seed=7)
+    n_joints = env.action_space.shape[0]
+    assert rollouts.action_mode == "joint_residual"
+    assert rollouts.actions.shape == (3000, n_joints)
+    assert np.abs(rollouts.actions).max() <= 1.0
+    assert rollouts.stepping.any() and not rollouts.stepping.all(), "boundary pushes must step"
+    # the first episode again, its reflex's engines at that episode's command (TrainingMix)
+    env.reset(seed=7)
+    reflex = make_policy("paper-reflex", PolicyContext.from_env(env))
+    ends = np.flatnonzero(rollouts.episode_end)
+    first_end = int(ends[0]) if len(ends) else len(rollouts.obs) - 1
+    for k in range(first_end + 1):
+        action, _ = reflex.predict(rollouts.obs[k])
+        np.testing.assert_allclose(np.clip(action, -1, 1), rollouts.actions[k], atol=1e-6)
+    _, _, figures = clone_start(rollouts, env, joint_hyper, CloneSettings(epochs=30))
+    steps = rollouts.stepping
+    zero_start_rmse = float(np.sqrt(np.mean(rollouts.actions[steps] ** 2)))
+    assert figures["holdout_stepping_rmse"] < 0.7 * zero_start_rmse, (figures, zero_start_rmse)
+    assert figures["holdout_quiet_rmse"] < 0.1, figures
 
 
 def test_clone_reference_command_errors_name_the_argument(tmp_path: Path, capsys) -> None:
@@ -154,4 +182,8 @@ def test_train_start_reference_adds_the_start_to_the_zoo_command(tmp_path: Path,
     out = capsys.readouterr().out
     assert f"-i {tmp_path}/starts/pushbench-Walk-v1_s0/start.zip" in out
     assert train.main(["--algo", "td3", "--start", "reference", "--dry-run"]) == 2
-    assert "--algo ppo, got 'td3'" in capsys.readouterr().err
+    assert "--algo ppo or ppo-joint, got 'td3'" in capsys.readouterr().err
+    joint = ["--algo", "ppo-joint", "--start", "reference", "--log-dir", str(tmp_path / "j")]
+    assert train.main([*joint, "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert "ppo_joint.yml" in out and f"-i {tmp_path}/j/starts/pushbench-Walk-v1_s0" in out
