@@ -9,6 +9,9 @@
 # From PPO's own start (offsets near 0: no reflex) it did not learn to step: 300 k steps
 # left train-push-v0's first 150 episodes at 0.34 survival against no reflex's 0.33
 # (`pushbench evaluate --policy ppo:PATH --suite train-push-v0 --episodes 150`).
+# Status: no agent of this file is shipped. Its cloned start fits the reference's offsets
+# open loop (0.014 rad RMS while stepping) but falls closed loop (0.03 of train-push-v0's
+# first 150, no reflex 0.33); docs/training.md has the trials and the next design.
 # residual_scale 0.6: at the env's default 0.15 rad the reference's own steps are clipped
 # and it saves less (train-push-v0, first 150 episodes: 0.37 survival at 0.15, 0.43 at 0.3,
 # 0.47 at 0.6, as in step mode; no reflex 0.33).
