@@ -77,7 +77,15 @@ def make_training_env(env_id: str, hyper: Mapping[str, Any]) -> gym.Env:
     names, or ``{name: kwargs}``), innermost first, as rl-baselines3-zoo builds it. The zoo is
     not imported: its import patches gymnasium's TimeLimit for the whole process."""
     env = gym.make(env_id, **dict(hyper.get("env_kwargs") or {}))
-    entries = hyper.get("env_wrapper") or []
+    return apply_env_wrappers(env, hyper.get("env_wrapper"))
+
+
+def apply_env_wrappers(env: gym.Env, env_wrapper: Any) -> gym.Env:
+    """``env`` wrapped by a zoo ``env_wrapper`` value (a dotted class name, ``{name:
+    kwargs}``, or a list of those), innermost first, as rl-baselines3-zoo's
+    ``get_wrapper_class`` applies it, without importing the zoo (see
+    :func:`make_training_env`)."""
+    entries = env_wrapper or []
     for entry in entries if isinstance(entries, list) else [entries]:
         name, kwargs = (entry, {}) if isinstance(entry, str) else next(iter(entry.items()))
         module, _, cls = str(name).rpartition(".")
@@ -388,6 +396,7 @@ __all__ = [
     "SEED_STRIDE",
     "CloneSettings",
     "ReferenceRollouts",
+    "apply_env_wrappers",
     "clone_reference",
     "clone_start",
     "discounted_returns",

@@ -184,8 +184,9 @@ def fixed_episode_specs(
 
 def eval_wrapper(env_wrapper: Any) -> Callable[[gym.Env], gym.Env] | None:
     """The run's ``env_wrapper`` chain without :data:`EPISODE_WRAPPERS` (a fixed episode
-    keeps its own seed, command and pushes), as the zoo builds it."""
-    from rl_zoo3.utils import get_wrapper_class
+    keeps its own seed, command and pushes), as the zoo builds it. The zoo is not imported
+    (its import patches gymnasium's TimeLimit for the whole process)."""
+    from pushbench.baselines.reference_cloning import apply_env_wrappers
 
     entries = env_wrapper if isinstance(env_wrapper, list) else [env_wrapper]
     kept = [
@@ -193,7 +194,9 @@ def eval_wrapper(env_wrapper: Any) -> Callable[[gym.Env], gym.Env] | None:
         for e in entries
         if e is not None and (e if isinstance(e, str) else next(iter(e))) not in EPISODE_WRAPPERS
     ]
-    return get_wrapper_class({"env_wrapper": kept}) if kept else None
+    if not kept:
+        return None
+    return lambda env: apply_env_wrappers(env, kept)
 
 
 class FixedEpisodeEval(BaseCallback):

@@ -114,14 +114,18 @@ def test_bad_clone_settings_are_refused_by_name() -> None:
 
 
 def test_cloning_leaves_the_zoo_unimported() -> None:
-    """make_training_env builds the zoo's wrapper chain itself: importing rl_zoo3 would
-    patch gymnasium's TimeLimit for every later env of the process."""
+    """make_training_env and the fixed evaluation's wrapper chain (zoo_runs.eval_wrapper)
+    build the zoo's wrappers themselves: importing rl_zoo3 would patch gymnasium's TimeLimit
+    for every later env of the process (a test run in another order saw the -v1 digests
+    change)."""
     code = (
-        "import sys, yaml; from pathlib import Path\n"
+        "import sys, yaml; import gymnasium as gym; from pathlib import Path\n"
         "from pushbench.baselines.zoo import conf_file\n"
         "from pushbench.baselines.reference_cloning import make_training_env\n"
-        f"hyper = yaml.safe_load(Path(conf_file('ppo')).read_text())[{ENV_ID!r}]\n"
+        "from pushbench.baselines.zoo_runs import eval_wrapper\n"
+        f"hyper = yaml.safe_load(Path(conf_file('residual-reflex')).read_text())[{ENV_ID!r}]\n"
         "make_training_env(" + repr(ENV_ID) + ", hyper).reset(seed=0)\n"
+        "eval_wrapper(hyper['env_wrapper'])(gym.make(" + repr(ENV_ID) + ")).reset(seed=0)\n"
         "assert 'rl_zoo3' not in sys.modules, 'rl_zoo3 was imported'\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
