@@ -66,7 +66,7 @@
   - - track
     - false
   - - trained_agent
-    - ''
+    - logs/residual_reflex_d4_s2/ppo/pushbench-Walk-v1_1/checkpoint/model.zip
   - - trial_id
     - null
   - - truncate_last_trajectory
