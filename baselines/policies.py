@@ -14,7 +14,6 @@ so ``pushbench evaluate --policy no-reflex`` never pays for torch and a machine 
 from __future__ import annotations
 
 import json
-import re
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -354,22 +353,19 @@ def checkpoint_env_id(policy: str | PolicySpec) -> str | None:
     return env_id if isinstance(env_id, str) else None
 
 
-def _env_version(env_id: str) -> str | None:
-    match = re.search(r"-(v\d+)$", env_id)
-    return match.group(1) if match else None
-
-
 def training_env_values(policy: str | PolicySpec, env_ids: Sequence[str]) -> dict[str, Any]:
     """``trained_env_id`` (None when the policy has no training env) and
     ``trained_env_mismatch``: True when that id's version (``-vN``) is not the version of
     every id in ``env_ids`` (what the run was evaluated in). An env's id is bumped when its
     behaviour changes, so an agent trained in another version was trained on other physics,
     sensors or rewards than it is evaluated on; None without a training env."""
+    from gymnasium.envs.registration import parse_env_id
+
     trained = checkpoint_env_id(policy)
     if trained is None:
         return {"trained_env_id": None, "trained_env_mismatch": None}
-    version = _env_version(trained)
-    mismatch = any(_env_version(e) != version for e in env_ids)
+    version = parse_env_id(trained)[2]
+    mismatch = any(parse_env_id(e)[2] != version for e in env_ids)
     return {"trained_env_id": trained, "trained_env_mismatch": mismatch}
 
 

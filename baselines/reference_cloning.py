@@ -33,7 +33,6 @@ the held-out periods that step and on those that do not.
 
 from __future__ import annotations
 
-import importlib
 import json
 import time
 from collections.abc import Mapping
@@ -76,36 +75,24 @@ def make_training_env(env_id: str, hyper: Mapping[str, Any]) -> gym.Env:
     ``gym.make(env_id, **env_kwargs)`` wrapped by its ``env_wrapper`` list (dotted class
     names, or ``{name: kwargs}``), innermost first, as rl-baselines3-zoo builds it. The zoo is
     not imported: its import patches gymnasium's TimeLimit for the whole process."""
+    from pushbench.baselines.zoo import apply_env_wrappers
+
     env = gym.make(env_id, **dict(hyper.get("env_kwargs") or {}))
     return apply_env_wrappers(env, hyper.get("env_wrapper"))
 
 
-def apply_env_wrappers(env: gym.Env, env_wrapper: Any) -> gym.Env:
-    """``env`` wrapped by a zoo ``env_wrapper`` value (a dotted class name, ``{name:
-    kwargs}``, or a list of those), innermost first, as rl-baselines3-zoo's
-    ``get_wrapper_class`` applies it, without importing the zoo (see
-    :func:`make_training_env`)."""
-    entries = env_wrapper or []
-    for entry in entries if isinstance(entries, list) else [entries]:
-        name, kwargs = (entry, {}) if isinstance(entry, str) else next(iter(entry.items()))
-        module, _, cls = str(name).rpartition(".")
-        if not module:
-            raise ValueError(f"env_wrapper entries must be dotted class names, got {name!r}")
-        env = getattr(importlib.import_module(module), cls)(env, **dict(kwargs or {}))
-    return env
-
-
-def _episode_reflex(env: gym.Env, reflex: Any) -> Any:
+def _episode_reflex(env: gym.Env, reflex: Any | None) -> Any:
     """The reflex for the episode ``env`` was just reset to. In step mode the same one, reset
     (it reads the walking command from the observation). In joint mode a new one: its copies
     of the motion engine run the episode's command, which a training mix draws per episode
     (``TrainingMix``), and are built from the context."""
     from pushbench.baselines.policies import make_policy
 
-    if PolicyContext.from_env(env).action_mode == "step":
-        reflex.reset()
-        return reflex
-    return make_policy("paper-reflex", PolicyContext.from_env(env))
+    context = PolicyContext.from_env(env)
+    if reflex is None or context.action_mode != "step":
+        return make_policy("paper-reflex", context)
+    reflex.reset()
+    return reflex
 
 
 def record_reference(env: gym.Env, periods: int, seed: int) -> ReferenceRollouts:
@@ -121,7 +108,9 @@ def record_reference(env: gym.Env, periods: int, seed: int) -> ReferenceRollouts
         raise ValueError(
             f"cloning needs action_mode 'step' or 'joint_residual', got {context.action_mode!r}"
         )
-    reflex = make_policy("paper-reflex", context)
+    # step mode: one reflex for the whole recording, reset per episode; joint mode: one per
+    # episode (_episode_reflex)
+    reflex = make_policy("paper-reflex", context) if context.action_mode == "step" else None
     m = context.max_step_offset
     obs_rows, act_rows, rewards, ends = [], [], [], []
     episodes = survived = 0
@@ -396,7 +385,6 @@ __all__ = [
     "SEED_STRIDE",
     "CloneSettings",
     "ReferenceRollouts",
-    "apply_env_wrappers",
     "clone_reference",
     "clone_start",
     "discounted_returns",

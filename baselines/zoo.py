@@ -119,11 +119,13 @@ class TrainingMix(gym.Wrapper):
         undisturbed_probability: float = 0.25,
     ) -> None:
         super().__init__(env)
+        from pushbench.envs.robot.open_loop_gait import MOTIONS
+
         motion = getattr(env.unwrapped, "motion", None)
-        if motion not in ("walk", "stand", "kick"):
+        if motion not in MOTIONS:
             raise ValueError(
-                f"TrainingMix needs a pushbench env (motion 'walk', 'stand' or 'kick'), got "
-                f"motion {motion!r}"
+                f"TrainingMix needs a pushbench env (motion one of {MOTIONS}), got motion "
+                f"{motion!r}"
             )
         self._walking = motion == "walk"
         if not 0.0 <= undisturbed_probability <= 1.0:
@@ -210,24 +212,44 @@ def run_record(model_path: Path) -> dict[str, Any] | None:
     }
 
 
-def wrapper_entries(env_wrapper: Any) -> list[tuple[str, dict[str, Any]]]:
-    """``(class name, kwargs)`` of each entry of a zoo ``env_wrapper`` value (a dotted name,
-    ``{name: kwargs}``, or a list of those), in order; the name without its module."""
+def _dotted_entries(env_wrapper: Any) -> list[tuple[str, dict[str, Any]]]:
+    """``(dotted class name, kwargs)`` of each entry of a zoo ``env_wrapper`` value (a dotted
+    name, ``{name: kwargs}``, or a list of those), in order."""
     entries = env_wrapper or []
     if not isinstance(entries, list):
         entries = [entries]
     out: list[tuple[str, dict[str, Any]]] = []
     for entry in entries:
         if isinstance(entry, str):
-            out.append((entry.rsplit(".", 1)[-1], {}))
+            out.append((entry, {}))
         elif isinstance(entry, dict) and len(entry) == 1:
             (name, kwargs), = entry.items()  # fmt: skip
-            out.append((str(name).rsplit(".", 1)[-1], dict(kwargs or {})))
+            out.append((str(name), dict(kwargs or {})))
         else:
             raise ValueError(
                 f"env_wrapper entries must be a dotted name or {{name: kwargs}}, got {entry!r}"
             )
     return out
+
+
+def wrapper_entries(env_wrapper: Any) -> list[tuple[str, dict[str, Any]]]:
+    """``(class name, kwargs)`` of each entry of a zoo ``env_wrapper`` value (a dotted name,
+    ``{name: kwargs}``, or a list of those), in order; the name without its module."""
+    return [(name.rsplit(".", 1)[-1], kwargs) for name, kwargs in _dotted_entries(env_wrapper)]
+
+
+def apply_env_wrappers(env: gym.Env, env_wrapper: Any) -> gym.Env:
+    """``env`` wrapped by a zoo ``env_wrapper`` value, innermost first, as rl-baselines3-zoo's
+    ``get_wrapper_class`` applies it, without importing the zoo: its import patches
+    gymnasium's TimeLimit for the whole process (every later env of it would differ)."""
+    import importlib
+
+    for name, kwargs in _dotted_entries(env_wrapper):
+        module, _, cls = name.rpartition(".")
+        if not module:
+            raise ValueError(f"env_wrapper entries must be dotted class names, got {name!r}")
+        env = getattr(importlib.import_module(module), cls)(env, **kwargs)
+    return env
 
 
 def wrapper_kwargs(record: dict[str, Any] | None, class_name: str) -> dict[str, Any] | None:
@@ -427,6 +449,7 @@ __all__ = [
     "TRAIN_ENV_SEED_BASE",
     "VEC_ENVS",
     "TrainingSeeds",
+    "apply_env_wrappers",
     "conf_file",
     "env_kwargs_args",
     "find_vecnormalize",

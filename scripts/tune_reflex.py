@@ -324,7 +324,7 @@ def _settings(
         "episodes": args.episodes,
         "executor": args.executor,
         "max_lunges_per_min": args.max_lunges_per_min,
-        **({"env_kwargs": args.env_kwargs_dict} if args.env_kwargs_dict else {}),
+        **({"env_kwargs": args.env_kwargs} if args.env_kwargs else {}),
         "suites": [content_hash(load_suite(pushed_suite)), content_hash(load_suite(calm_suite))],
         "space": {p.name: list(p.grid) for p in space},
         # What is not searched comes from the defaults: new defaults make a new study.
@@ -352,7 +352,7 @@ def _run_trials(
     with make_executor(args.backend, args.workers, args.address) as executor:
 
         def run(params: dict[str, float] | None) -> tuple[float, int, float]:
-            kw = args.env_kwargs_dict
+            kw = args.env_kwargs
             jobs = [(pushed_suite, i, params, args.executor, kw) for i in pushed]
             out = executor.map(_episode, jobs)
             quiet = executor.map(
@@ -434,7 +434,7 @@ def main(argv: list[str] | None = None) -> int:
     if (problem := study_error(args)) is not None:
         return fail(PROG, problem)
     try:
-        args.env_kwargs_dict = _env_kwargs(args.env_kwargs)
+        args.env_kwargs = _env_kwargs(args.env_kwargs)  # KEY=VALUE strings -> checked dict
     except ValueError as exc:
         return fail(PROG, str(exc))
     if not backend_checked(PROG, args.backend, args.workers, args.address):
