@@ -75,7 +75,7 @@ def make_training_env(env_id: str, hyper: Mapping[str, Any]) -> gym.Env:
     ``gym.make(env_id, **env_kwargs)`` wrapped by its ``env_wrapper`` list (dotted class
     names, or ``{name: kwargs}``), innermost first, as rl-baselines3-zoo builds it. The zoo is
     not imported: its import patches gymnasium's TimeLimit for the whole process."""
-    from pushbench.baselines.zoo import apply_env_wrappers
+    from pushbench.baselines.zoo_wrappers import apply_env_wrappers
 
     env = gym.make(env_id, **dict(hyper.get("env_kwargs") or {}))
     return apply_env_wrappers(env, hyper.get("env_wrapper"))

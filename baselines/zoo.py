@@ -49,6 +49,7 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
+from pushbench.baselines.zoo_wrappers import apply_env_wrappers, wrapper_entries
 from pushbench.envs.suites import MAX_SEED, TRAIN_SEED_START
 
 TRAIN_ENV_SEED_BASE = 2_000_000
@@ -210,46 +211,6 @@ def run_record(model_path: Path) -> dict[str, Any] | None:
         "command": cmd.read_text(encoding="utf-8").strip() if cmd.is_file() else None,
         "env_wrapper": hyper.get("env_wrapper"),
     }
-
-
-def _dotted_entries(env_wrapper: Any) -> list[tuple[str, dict[str, Any]]]:
-    """``(dotted class name, kwargs)`` of each entry of a zoo ``env_wrapper`` value (a dotted
-    name, ``{name: kwargs}``, or a list of those), in order."""
-    entries = env_wrapper or []
-    if not isinstance(entries, list):
-        entries = [entries]
-    out: list[tuple[str, dict[str, Any]]] = []
-    for entry in entries:
-        if isinstance(entry, str):
-            out.append((entry, {}))
-        elif isinstance(entry, dict) and len(entry) == 1:
-            (name, kwargs), = entry.items()  # fmt: skip
-            out.append((str(name), dict(kwargs or {})))
-        else:
-            raise ValueError(
-                f"env_wrapper entries must be a dotted name or {{name: kwargs}}, got {entry!r}"
-            )
-    return out
-
-
-def wrapper_entries(env_wrapper: Any) -> list[tuple[str, dict[str, Any]]]:
-    """``(class name, kwargs)`` of each entry of a zoo ``env_wrapper`` value (a dotted name,
-    ``{name: kwargs}``, or a list of those), in order; the name without its module."""
-    return [(name.rsplit(".", 1)[-1], kwargs) for name, kwargs in _dotted_entries(env_wrapper)]
-
-
-def apply_env_wrappers(env: gym.Env, env_wrapper: Any) -> gym.Env:
-    """``env`` wrapped by a zoo ``env_wrapper`` value, innermost first, as rl-baselines3-zoo's
-    ``get_wrapper_class`` applies it, without importing the zoo: its import patches
-    gymnasium's TimeLimit for the whole process (every later env of it would differ)."""
-    import importlib
-
-    for name, kwargs in _dotted_entries(env_wrapper):
-        module, _, cls = name.rpartition(".")
-        if not module:
-            raise ValueError(f"env_wrapper entries must be dotted class names, got {name!r}")
-        env = getattr(importlib.import_module(module), cls)(env, **kwargs)
-    return env
 
 
 def wrapper_kwargs(record: dict[str, Any] | None, class_name: str) -> dict[str, Any] | None:

@@ -186,7 +186,7 @@ def eval_wrapper(env_wrapper: Any) -> Callable[[gym.Env], gym.Env] | None:
     """The run's ``env_wrapper`` chain without :data:`EPISODE_WRAPPERS` (a fixed episode
     keeps its own seed, command and pushes), as the zoo builds it. The zoo is not imported
     (its import patches gymnasium's TimeLimit for the whole process)."""
-    from pushbench.baselines.zoo import apply_env_wrappers
+    from pushbench.baselines.zoo_wrappers import apply_env_wrappers
 
     entries = env_wrapper if isinstance(env_wrapper, list) else [env_wrapper]
     kept = [
